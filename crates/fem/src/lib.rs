@@ -1,0 +1,1 @@
+//! motile-fem (under construction).

@@ -1,0 +1,173 @@
+//! The error type of `motile-mesh`.
+
+use std::path::PathBuf;
+
+/// Result alias of this crate.
+pub type Result<T, E = MeshError> = std::result::Result<T, E>;
+
+/// Everything that can go wrong when building, moving, reading or writing a mesh.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MeshError {
+    /// The mesh has no cells.
+    #[error("the mesh has no cells")]
+    Empty,
+    /// A cell refers to a vertex that does not exist.
+    #[error("cell {cell} refers to vertex {vertex}, but the mesh has {num_vertices} vertices")]
+    VertexOutOfRange {
+        /// Index of the offending cell.
+        cell: usize,
+        /// The vertex index it refers to.
+        vertex: usize,
+        /// Number of vertices in the mesh.
+        num_vertices: usize,
+    },
+    /// A cell uses the same vertex twice.
+    #[error("cell {cell} uses vertex {vertex} more than once")]
+    RepeatedVertex {
+        /// Index of the offending cell.
+        cell: usize,
+        /// The repeated vertex.
+        vertex: usize,
+    },
+    /// A vertex coordinate is NaN or infinite.
+    #[error("vertex {vertex} has a non-finite coordinate")]
+    NonFiniteVertex {
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// A cell is degenerate or inverted: its Jacobian determinant is not positive at a corner.
+    #[error(
+        "cell {cell} is degenerate or inverted: Jacobian determinant {jacobian:e} at its local vertex {corner}"
+    )]
+    DegenerateCell {
+        /// Index of the offending cell.
+        cell: usize,
+        /// Local vertex (0..4) where the determinant is smallest.
+        corner: usize,
+        /// The determinant found there.
+        jacobian: f64,
+    },
+    /// A cell is clockwise where counter-clockwise cells are required.
+    #[error("cell {cell} is clockwise; cells must be counter-clockwise")]
+    Clockwise {
+        /// Index of the offending cell.
+        cell: usize,
+    },
+    /// Two cells have the same vertices.
+    #[error("cells {first} and {second} have the same vertices")]
+    DuplicateCell {
+        /// The first of the two cells.
+        first: usize,
+        /// The second of the two cells.
+        second: usize,
+    },
+    /// More than two cells share an edge, or two cells traverse a shared edge in the same direction.
+    #[error("edge ({a}, {b}) is shared inconsistently by cells {cells:?}")]
+    NonManifoldEdge {
+        /// First vertex of the edge.
+        a: usize,
+        /// Second vertex of the edge.
+        b: usize,
+        /// The cells that share it.
+        cells: Vec<usize>,
+    },
+    /// A boundary vertex where the boundary touches itself (not exactly two boundary edges).
+    #[error("vertex {vertex} lies on {count} boundary edges; a boundary vertex must lie on exactly 2")]
+    NonManifoldVertex {
+        /// The vertex index.
+        vertex: usize,
+        /// Number of boundary edges through it.
+        count: usize,
+    },
+    /// A vertex belongs to no cell.
+    #[error("vertex {vertex} belongs to no cell")]
+    UnusedVertex {
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// The cells fall into several pieces that share no edge.
+    #[error("the mesh is disconnected: {components} pieces (cell {cell} is not connected to cell 0)")]
+    Disconnected {
+        /// Number of connected pieces.
+        components: usize,
+        /// A cell outside the piece of cell 0.
+        cell: usize,
+    },
+    /// The requested mesh would not fit in memory.
+    #[error(
+        "a mesh of {cells} cells needs about {bytes_needed} bytes, more than the limit of {bytes_limit} bytes"
+    )]
+    TooLarge {
+        /// Number of cells requested.
+        cells: u128,
+        /// Estimated memory use.
+        bytes_needed: u128,
+        /// The limit it exceeds.
+        bytes_limit: u128,
+    },
+    /// An invalid parameter (negative size, zero cells, non-finite value, ...).
+    #[error("invalid parameter {name}: {reason}")]
+    InvalidParameter {
+        /// The parameter.
+        name: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A nodal field has the wrong length.
+    #[error("{what} has {found} entries, but the mesh has {expected} vertices")]
+    LengthMismatch {
+        /// What the field is.
+        what: &'static str,
+        /// Its length.
+        found: usize,
+        /// The number of vertices.
+        expected: usize,
+    },
+    /// A move would invert or degenerate a cell; the mesh was left unchanged.
+    #[error(
+        "moving the nodes would invert cell {cell} (Jacobian determinant {jacobian:e} at local vertex {corner}); the mesh was not moved"
+    )]
+    InvertedByMotion {
+        /// Index of the offending cell.
+        cell: usize,
+        /// Local vertex where the determinant is smallest.
+        corner: usize,
+        /// The determinant the move would produce.
+        jacobian: f64,
+    },
+    /// A velocity or time step is not finite.
+    #[error("the motion has a non-finite {what} (at vertex {vertex})")]
+    NonFiniteMotion {
+        /// Which quantity.
+        what: &'static str,
+        /// The vertex (0 for the time step).
+        vertex: usize,
+    },
+    /// An I/O error while reading or writing a file.
+    #[error("cannot access {path}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A malformed mesh file.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong and where (line or element).
+        message: String,
+    },
+    /// A mesh file whose contents are readable but invalid as a mesh.
+    #[error("{path}: invalid mesh")]
+    InvalidFile {
+        /// The file.
+        path: PathBuf,
+        /// Why the mesh is invalid.
+        #[source]
+        source: Box<MeshError>,
+    },
+}

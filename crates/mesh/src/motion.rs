@@ -1,0 +1,240 @@
+//! Node motion `x^{n+1} = x^n + τ w` (SPEC §2).
+//!
+//! - **Lagrangian** ([`QuadMesh::advance`]): every node moves with the given velocity (the material
+//!   velocity in the thesis).
+//! - **ALE** ([`AleMover`]): boundary nodes move with the velocity, interior nodes with a discrete
+//!   harmonic extension of the boundary displacement (Laplacian smoothing on the edge graph:
+//!   each interior displacement becomes the mean of its neighbours', by Gauss–Seidel sweeps
+//!   started from the Lagrangian displacement). The models then carry the relative advection
+//!   term with the mesh velocity [`AleMover::mesh_velocity`].
+//!
+//! Both are all-or-nothing: a move that would invert or degenerate any cell is refused with
+//! [`MeshError::InvertedByMotion`] naming the cell, and the coordinates are left bit-for-bit as
+//! they were.
+
+use nalgebra::{Point2, Vector2};
+
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+
+use crate::error::{MeshError, Result};
+use crate::mesh::{QuadMesh, check_cell};
+
+impl QuadMesh {
+    /// Moves every node: `x ← x + τ w`. All or nothing.
+    ///
+    /// # Errors
+    /// [`MeshError::LengthMismatch`] if `velocity` does not have one entry per vertex,
+    /// [`MeshError::NonFiniteMotion`] for a non-finite velocity or time step, and
+    /// [`MeshError::InvertedByMotion`] naming the first cell (lowest index) the move would invert
+    /// or degenerate. On error the mesh is unchanged.
+    ///
+    /// # Examples
+    /// ```
+    /// use motile_mesh::{rectangle, Vector2};
+    /// let mut mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2)?;
+    /// let w = vec![Vector2::new(1.0, 0.0); mesh.num_vertices()];
+    /// mesh.advance(&w, 0.5)?;
+    /// assert_eq!(mesh.vertices()[0].x, 0.5);
+    /// // Collapsing the mesh onto a line is refused and changes nothing.
+    /// let squash: Vec<_> = mesh.vertices().iter().map(|p| Vector2::new(0.0, -p.y)).collect();
+    /// assert!(mesh.advance(&squash, 1.0).is_err());
+    /// assert_eq!(mesh.vertices()[0].x, 0.5);
+    /// # Ok::<(), motile_mesh::MeshError>(())
+    /// ```
+    pub fn advance(&mut self, velocity: &[Vector2<f64>], tau: f64) -> Result<()> {
+        if velocity.len() != self.num_vertices() {
+            return Err(MeshError::LengthMismatch {
+                what: "velocity",
+                found: velocity.len(),
+                expected: self.num_vertices(),
+            });
+        }
+        if !tau.is_finite() {
+            return Err(MeshError::NonFiniteMotion { what: "time step", vertex: 0 });
+        }
+        if let Some(v) = velocity.iter().position(|w| !(w.x.is_finite() && w.y.is_finite())) {
+            return Err(MeshError::NonFiniteMotion { what: "velocity", vertex: v });
+        }
+        self.check_displacement(|v| velocity[v] * tau)?;
+        for (x, w) in self.vertices.iter_mut().zip(velocity) {
+            *x += w * tau;
+        }
+        Ok(())
+    }
+
+    /// Moves every node by a displacement `d`: `x ← x + d`. All or nothing, as
+    /// [`QuadMesh::advance`].
+    ///
+    /// # Errors
+    /// As [`QuadMesh::advance`].
+    pub fn displace(&mut self, displacement: &[Vector2<f64>]) -> Result<()> {
+        self.advance(displacement, 1.0)
+    }
+
+    /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell.
+    fn check_displacement(&self, d: impl Fn(usize) -> Vector2<f64> + Sync) -> Result<()> {
+        let moved = |c: usize| -> Option<(usize, usize, f64)> {
+            let cell = self.cells[c];
+            let p: [Point2<f64>; 4] = cell.map(|v| self.vertices[v] + d(v));
+            check_cell(&p).map(|(corner, j)| (c, corner, j))
+        };
+        #[cfg(feature = "parallel")]
+        let bad = (0..self.num_cells()).into_par_iter().find_map_first(moved);
+        #[cfg(not(feature = "parallel"))]
+        let bad = (0..self.num_cells()).find_map(moved);
+        match bad {
+            Some((cell, corner, jacobian)) => {
+                Err(MeshError::InvertedByMotion { cell, corner, jacobian })
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+/// Parameters of the ALE smoothing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AleParams {
+    /// Maximum number of Gauss–Seidel sweeps.
+    pub max_sweeps: usize,
+    /// Stop when the largest change of a sweep is below `tolerance` times the largest boundary
+    /// displacement.
+    pub tolerance: f64,
+}
+
+impl Default for AleParams {
+    fn default() -> Self {
+        Self { max_sweeps: 200, tolerance: 1e-6 }
+    }
+}
+
+/// What an ALE move did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AleInfo {
+    /// Gauss–Seidel sweeps performed.
+    pub sweeps: usize,
+    /// Largest change of the last sweep relative to the largest boundary displacement.
+    pub relative_change: f64,
+}
+
+/// ALE node mover: boundary nodes follow the velocity, interior nodes are relaxed by Laplacian
+/// smoothing of the displacement. Holds the vertex graph (built once from the topology) and the
+/// displacement scratch, so a move allocates nothing.
+#[derive(Debug, Clone)]
+pub struct AleMover {
+    params: AleParams,
+    offsets: Vec<usize>,
+    neighbours: Vec<usize>,
+    displacement: Vec<Vector2<f64>>,
+    tau: f64,
+}
+
+impl AleMover {
+    /// Builds the mover for `mesh`'s topology.
+    pub fn new(mesh: &QuadMesh, params: AleParams) -> Self {
+        let n = mesh.num_vertices();
+        let mut offsets = vec![0usize; n + 1];
+        for &[a, b] in mesh.edges() {
+            offsets[a + 1] += 1;
+            offsets[b + 1] += 1;
+        }
+        for i in 0..n {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut fill = offsets.clone();
+        let mut neighbours = vec![0usize; offsets[n]];
+        for &[a, b] in mesh.edges() {
+            neighbours[fill[a]] = b;
+            fill[a] += 1;
+            neighbours[fill[b]] = a;
+            fill[b] += 1;
+        }
+        Self { params, offsets, neighbours, displacement: vec![Vector2::zeros(); n], tau: 0.0 }
+    }
+
+    /// Moves the mesh: boundary nodes by `τ w`, interior nodes by the smoothed displacement.
+    /// All or nothing.
+    ///
+    /// # Errors
+    /// As [`QuadMesh::advance`]; additionally [`MeshError::LengthMismatch`] if the mesh is not
+    /// the one (in size) this mover was built for. On error the mesh is unchanged.
+    pub fn advance(
+        &mut self,
+        mesh: &mut QuadMesh,
+        velocity: &[Vector2<f64>],
+        tau: f64,
+    ) -> Result<AleInfo> {
+        let n = mesh.num_vertices();
+        if self.displacement.len() != n {
+            return Err(MeshError::LengthMismatch {
+                what: "ALE mover graph",
+                found: self.displacement.len(),
+                expected: n,
+            });
+        }
+        if velocity.len() != n {
+            return Err(MeshError::LengthMismatch {
+                what: "velocity",
+                found: velocity.len(),
+                expected: n,
+            });
+        }
+        if !(tau.is_finite() && tau != 0.0) {
+            return Err(MeshError::NonFiniteMotion { what: "time step", vertex: 0 });
+        }
+        if let Some(v) = velocity.iter().position(|w| !(w.x.is_finite() && w.y.is_finite())) {
+            return Err(MeshError::NonFiniteMotion { what: "velocity", vertex: v });
+        }
+        let on_boundary = mesh.boundary_vertex_flags();
+        let mut scale: f64 = 0.0;
+        for (i, d) in self.displacement.iter_mut().enumerate() {
+            *d = velocity[i] * tau;
+            if on_boundary[i] {
+                scale = scale.max(d.norm());
+            }
+        }
+        let mut info = AleInfo { sweeps: 0, relative_change: 0.0 };
+        if scale > 0.0 {
+            for sweep in 1..=self.params.max_sweeps {
+                let mut change: f64 = 0.0;
+                for i in 0..n {
+                    if on_boundary[i] {
+                        continue;
+                    }
+                    let nb = &self.neighbours[self.offsets[i]..self.offsets[i + 1]];
+                    let mut s = Vector2::zeros();
+                    for &j in nb {
+                        s += self.displacement[j];
+                    }
+                    let new = s / nb.len() as f64;
+                    change = change.max((new - self.displacement[i]).norm());
+                    self.displacement[i] = new;
+                }
+                info = AleInfo { sweeps: sweep, relative_change: change / scale };
+                if info.relative_change < self.params.tolerance {
+                    break;
+                }
+            }
+        }
+        mesh.displace(&self.displacement)?;
+        self.tau = tau;
+        Ok(info)
+    }
+
+    /// Displacement of the last successful move.
+    pub fn displacement(&self) -> &[Vector2<f64>] {
+        &self.displacement
+    }
+
+    /// Mesh velocity of the last successful move, `d / τ`, into `out` (overwritten).
+    ///
+    /// # Panics
+    /// If `out` does not have one entry per vertex.
+    pub fn mesh_velocity_into(&self, out: &mut [Vector2<f64>]) {
+        assert_eq!(out.len(), self.displacement.len(), "one velocity per vertex");
+        let inv = if self.tau != 0.0 { 1.0 / self.tau } else { 0.0 };
+        for (o, d) in out.iter_mut().zip(&self.displacement) {
+            *o = d * inv;
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! motile-solvers (under construction).
