@@ -73,7 +73,9 @@ pub enum MeshError {
         cells: Vec<usize>,
     },
     /// A boundary vertex where the boundary touches itself (not exactly two boundary edges).
-    #[error("vertex {vertex} lies on {count} boundary edges; a boundary vertex must lie on exactly 2")]
+    #[error(
+        "vertex {vertex} lies on {count} boundary edges; a boundary vertex must lie on exactly 2"
+    )]
     NonManifoldVertex {
         /// The vertex index.
         vertex: usize,
@@ -87,7 +89,9 @@ pub enum MeshError {
         vertex: usize,
     },
     /// The cells fall into several pieces that share no edge.
-    #[error("the mesh is disconnected: {components} pieces (cell {cell} is not connected to cell 0)")]
+    #[error(
+        "the mesh is disconnected: {components} pieces (cell {cell} is not connected to cell 0)"
+    )]
     Disconnected {
         /// Number of connected pieces.
         components: usize,

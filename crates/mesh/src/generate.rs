@@ -33,12 +33,27 @@ pub fn disk_coarse(center: Point2<f64>, radius: f64) -> Result<QuadMesh> {
     }
     let a = std::f64::consts::FRAC_1_SQRT_2;
     let s = a / (1.0 + std::f64::consts::SQRT_2);
-    let unit = [(-s, -s), (s, -s), (s, s), (-s, s), (-a, -a), (a, -a), (a, a), (-a, a)];
+    let unit = [
+        (-s, -s),
+        (s, -s),
+        (s, s),
+        (-s, s),
+        (-a, -a),
+        (a, -a),
+        (a, a),
+        (-a, a),
+    ];
     let vertices = unit
         .iter()
         .map(|&(x, y)| center + Vector2::new(x, y) * radius)
         .collect();
-    let cells = vec![[0, 1, 2, 3], [4, 5, 1, 0], [5, 6, 2, 1], [6, 7, 3, 2], [7, 4, 0, 3]];
+    let cells = vec![
+        [0, 1, 2, 3],
+        [4, 5, 1, 0],
+        [5, 6, 2, 1],
+        [6, 7, 3, 2],
+        [7, 4, 0, 3],
+    ];
     QuadMesh::new(vertices, cells)
 }
 
@@ -103,13 +118,24 @@ pub fn rectangle(lower: [f64; 2], upper: [f64; 2], nx: usize, ny: usize) -> Resu
         });
     }
     check_size((nx as u128) * (ny as u128), 0, DEFAULT_MEMORY_LIMIT)?;
-    let (hx, hy) = ((upper[0] - lower[0]) / nx as f64, (upper[1] - lower[1]) / ny as f64);
+    let (hx, hy) = (
+        (upper[0] - lower[0]) / nx as f64,
+        (upper[1] - lower[1]) / ny as f64,
+    );
     let mut vertices = Vec::with_capacity((nx + 1) * (ny + 1));
     for j in 0..=ny {
         // The last row and column are set to the corner exactly.
-        let y = if j == ny { upper[1] } else { lower[1] + j as f64 * hy };
+        let y = if j == ny {
+            upper[1]
+        } else {
+            lower[1] + j as f64 * hy
+        };
         for i in 0..=nx {
-            let x = if i == nx { upper[0] } else { lower[0] + i as f64 * hx };
+            let x = if i == nx {
+                upper[0]
+            } else {
+                lower[0] + i as f64 * hx
+            };
             vertices.push(Point2::new(x, y));
         }
     }

@@ -76,11 +76,15 @@ impl QuadMesh {
     }
     /// Smallest cell diameter.
     pub fn h_min(&self) -> f64 {
-        self.cell_diameters().into_iter().fold(f64::INFINITY, f64::min)
+        self.cell_diameters()
+            .into_iter()
+            .fold(f64::INFINITY, f64::min)
     }
     /// Length of the boundary (sum of boundary edge lengths).
     pub fn perimeter(&self) -> f64 {
-        (0..self.num_boundary_edges()).map(|i| self.boundary_edge_length(i)).sum()
+        (0..self.num_boundary_edges())
+            .map(|i| self.boundary_edge_length(i))
+            .sum()
     }
     /// Centroid of the domain (area-weighted centroids of the cells).
     pub fn centroid(&self) -> Point2<f64> {
@@ -125,7 +129,11 @@ impl QuadMesh {
             let p = m.cell_points(c);
             let corner = corner_jacobians(&p);
             let gauss = m.gauss_jacobians(c);
-            let min_j = corner.iter().chain(&gauss).copied().fold(f64::INFINITY, f64::min);
+            let min_j = corner
+                .iter()
+                .chain(&gauss)
+                .copied()
+                .fold(f64::INFINITY, f64::min);
             let len = [0, 1, 2, 3].map(|k| (p[(k + 1) % 4] - p[k]).norm());
             let scaled = (0..4)
                 .map(|k| corner[k] / (len[k] * len[(k + 3) % 4]))
@@ -199,7 +207,10 @@ impl QuadMesh {
     fn map_cells<T: Send>(&self, f: impl Fn(&Self, usize) -> T + Sync) -> Vec<T> {
         #[cfg(feature = "parallel")]
         {
-            (0..self.num_cells()).into_par_iter().map(|c| f(self, c)).collect()
+            (0..self.num_cells())
+                .into_par_iter()
+                .map(|c| f(self, c))
+                .collect()
         }
         #[cfg(not(feature = "parallel"))]
         {

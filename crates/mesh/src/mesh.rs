@@ -84,19 +84,18 @@ pub fn corner_jacobians(p: &[Point2<f64>; 4]) -> [f64; 4] {
 #[inline]
 pub(crate) fn check_cell(p: &[Point2<f64>; 4]) -> Option<(usize, f64)> {
     let jac = corner_jacobians(p);
-    let d2 = (p[2] - p[0]).norm_squared().max((p[3] - p[1]).norm_squared());
+    let d2 = (p[2] - p[0])
+        .norm_squared()
+        .max((p[3] - p[1]).norm_squared());
     let mut worst = 0;
     for k in 1..4 {
         if jac[k] < jac[worst] {
             worst = k;
         }
     }
-    // `!(a > b)` also catches NaN.
-    if !(jac[worst] > DEGENERACY_TOLERANCE * d2) {
-        Some((worst, jac[worst]))
-    } else {
-        None
-    }
+    // `is_gt` is false for NaN too, so NaN coordinates count as degenerate.
+    let ok = jac[worst].partial_cmp(&(DEGENERACY_TOLERANCE * d2)).is_some_and(|o| o.is_gt());
+    if ok { None } else { Some((worst, jac[worst])) }
 }
 
 impl QuadMesh {
@@ -122,7 +121,12 @@ impl QuadMesh {
     pub fn new(vertices: Vec<Point2<f64>>, cells: Vec<[usize; 4]>) -> Result<Self> {
         validate_cells(&vertices, &cells, false)?;
         let topology = Topology::build(vertices.len(), &cells)?;
-        Ok(Self { reference: vertices.clone(), vertices, cells, topology })
+        Ok(Self {
+            reference: vertices.clone(),
+            vertices,
+            cells,
+            topology,
+        })
     }
 
     /// Like [`QuadMesh::new`], but clockwise cells are reoriented instead of refused.
@@ -157,7 +161,12 @@ impl QuadMesh {
     ) -> Self {
         debug_assert_eq!(vertices.len(), reference.len());
         debug_assert_eq!(cells.len(), topology.cell_edges.len());
-        Self { vertices, reference, cells, topology }
+        Self {
+            vertices,
+            reference,
+            cells,
+            topology,
+        }
     }
 
     /// Replaces the reference coordinates (labels of material points).
@@ -173,7 +182,10 @@ impl QuadMesh {
                 expected: self.vertices.len(),
             });
         }
-        if let Some(v) = reference.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+        if let Some(v) = reference
+            .iter()
+            .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+        {
             return Err(MeshError::NonFiniteVertex { vertex: v });
         }
         self.reference = reference;
@@ -294,14 +306,21 @@ fn validate_indices(vertices: &[Point2<f64>], cells: &[[usize; 4]]) -> Result<()
     if cells.is_empty() {
         return Err(MeshError::Empty);
     }
-    if let Some(v) = vertices.iter().position(|p| !(p.x.is_finite() && p.y.is_finite())) {
+    if let Some(v) = vertices
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite()))
+    {
         return Err(MeshError::NonFiniteVertex { vertex: v });
     }
     let n = vertices.len();
     for (c, cell) in cells.iter().enumerate() {
         for (k, &v) in cell.iter().enumerate() {
             if v >= n {
-                return Err(MeshError::VertexOutOfRange { cell: c, vertex: v, num_vertices: n });
+                return Err(MeshError::VertexOutOfRange {
+                    cell: c,
+                    vertex: v,
+                    num_vertices: n,
+                });
             }
             if cell[..k].contains(&v) {
                 return Err(MeshError::RepeatedVertex { cell: c, vertex: v });
@@ -319,7 +338,11 @@ fn validate_cells(vertices: &[Point2<f64>], cells: &[[usize; 4]], _reoriented: b
             return Err(MeshError::Clockwise { cell: c });
         }
         if let Some((corner, jacobian)) = check_cell(&p) {
-            return Err(MeshError::DegenerateCell { cell: c, corner, jacobian });
+            return Err(MeshError::DegenerateCell {
+                cell: c,
+                corner,
+                jacobian,
+            });
         }
     }
     // Duplicates: the same vertex set.
@@ -335,7 +358,10 @@ fn validate_cells(vertices: &[Point2<f64>], cells: &[[usize; 4]], _reoriented: b
     keys.sort_unstable();
     for w in keys.windows(2) {
         if w[0].0 == w[1].0 {
-            return Err(MeshError::DuplicateCell { first: w[0].1, second: w[1].1 });
+            return Err(MeshError::DuplicateCell {
+                first: w[0].1,
+                second: w[1].1,
+            });
         }
     }
     let mut used = vec![false; vertices.len()];
@@ -380,7 +406,11 @@ impl Topology {
                     let (_, _, c1, k1) = keys[i + 1];
                     // Counter-clockwise neighbours traverse a shared edge in opposite directions.
                     if cells[c1][k1] != first[1] {
-                        return Err(MeshError::NonManifoldEdge { a, b, cells: vec![c0, c1] });
+                        return Err(MeshError::NonManifoldEdge {
+                            a,
+                            b,
+                            cells: vec![c0, c1],
+                        });
                     }
                     edge_cells.push([c0, c1]);
                 }
@@ -490,12 +520,18 @@ fn order_boundary(num_vertices: usize, boundary: Vec<BoundaryEdge>) -> Result<Ve
         count[a] = count[a].saturating_add(1);
         count[e] = count[e].saturating_add(1);
         if starts[a] != usize::MAX {
-            return Err(MeshError::NonManifoldVertex { vertex: a, count: count_at(&boundary, a) });
+            return Err(MeshError::NonManifoldVertex {
+                vertex: a,
+                count: count_at(&boundary, a),
+            });
         }
         starts[a] = i;
     }
     if let Some(v) = count.iter().position(|&c| c != 0 && c != 2) {
-        return Err(MeshError::NonManifoldVertex { vertex: v, count: count_at(&boundary, v) });
+        return Err(MeshError::NonManifoldVertex {
+            vertex: v,
+            count: count_at(&boundary, v),
+        });
     }
     let mut done = vec![false; boundary.len()];
     let mut ordered = Vec::with_capacity(boundary.len());
@@ -514,7 +550,10 @@ fn count_at(boundary: &[BoundaryEdge], v: usize) -> usize {
     boundary.iter().filter(|b| b.vertices.contains(&v)).count()
 }
 
-pub(crate) fn vertex_cells_csr(num_vertices: usize, cells: &[[usize; 4]]) -> (Vec<usize>, Vec<usize>) {
+pub(crate) fn vertex_cells_csr(
+    num_vertices: usize,
+    cells: &[[usize; 4]],
+) -> (Vec<usize>, Vec<usize>) {
     let mut offsets = vec![0usize; num_vertices + 1];
     for cell in cells {
         for &v in cell {

@@ -51,10 +51,19 @@ impl QuadMesh {
             });
         }
         if !tau.is_finite() {
-            return Err(MeshError::NonFiniteMotion { what: "time step", vertex: 0 });
+            return Err(MeshError::NonFiniteMotion {
+                what: "time step",
+                vertex: 0,
+            });
         }
-        if let Some(v) = velocity.iter().position(|w| !(w.x.is_finite() && w.y.is_finite())) {
-            return Err(MeshError::NonFiniteMotion { what: "velocity", vertex: v });
+        if let Some(v) = velocity
+            .iter()
+            .position(|w| !(w.x.is_finite() && w.y.is_finite()))
+        {
+            return Err(MeshError::NonFiniteMotion {
+                what: "velocity",
+                vertex: v,
+            });
         }
         self.check_displacement(|v| velocity[v] * tau)?;
         for (x, w) in self.vertices.iter_mut().zip(velocity) {
@@ -84,9 +93,11 @@ impl QuadMesh {
         #[cfg(not(feature = "parallel"))]
         let bad = (0..self.num_cells()).find_map(moved);
         match bad {
-            Some((cell, corner, jacobian)) => {
-                Err(MeshError::InvertedByMotion { cell, corner, jacobian })
-            }
+            Some((cell, corner, jacobian)) => Err(MeshError::InvertedByMotion {
+                cell,
+                corner,
+                jacobian,
+            }),
             None => Ok(()),
         }
     }
@@ -104,7 +115,10 @@ pub struct AleParams {
 
 impl Default for AleParams {
     fn default() -> Self {
-        Self { max_sweeps: 200, tolerance: 1e-6 }
+        Self {
+            max_sweeps: 200,
+            tolerance: 1e-6,
+        }
     }
 }
 
@@ -149,7 +163,13 @@ impl AleMover {
             neighbours[fill[b]] = a;
             fill[b] += 1;
         }
-        Self { params, offsets, neighbours, displacement: vec![Vector2::zeros(); n], tau: 0.0 }
+        Self {
+            params,
+            offsets,
+            neighbours,
+            displacement: vec![Vector2::zeros(); n],
+            tau: 0.0,
+        }
     }
 
     /// Moves the mesh: boundary nodes by `τ w`, interior nodes by the smoothed displacement.
@@ -180,10 +200,19 @@ impl AleMover {
             });
         }
         if !(tau.is_finite() && tau != 0.0) {
-            return Err(MeshError::NonFiniteMotion { what: "time step", vertex: 0 });
+            return Err(MeshError::NonFiniteMotion {
+                what: "time step",
+                vertex: 0,
+            });
         }
-        if let Some(v) = velocity.iter().position(|w| !(w.x.is_finite() && w.y.is_finite())) {
-            return Err(MeshError::NonFiniteMotion { what: "velocity", vertex: v });
+        if let Some(v) = velocity
+            .iter()
+            .position(|w| !(w.x.is_finite() && w.y.is_finite()))
+        {
+            return Err(MeshError::NonFiniteMotion {
+                what: "velocity",
+                vertex: v,
+            });
         }
         let on_boundary = mesh.boundary_vertex_flags();
         let mut scale: f64 = 0.0;
@@ -193,12 +222,15 @@ impl AleMover {
                 scale = scale.max(d.norm());
             }
         }
-        let mut info = AleInfo { sweeps: 0, relative_change: 0.0 };
+        let mut info = AleInfo {
+            sweeps: 0,
+            relative_change: 0.0,
+        };
         if scale > 0.0 {
             for sweep in 1..=self.params.max_sweeps {
                 let mut change: f64 = 0.0;
-                for i in 0..n {
-                    if on_boundary[i] {
+                for (i, &fixed) in on_boundary.iter().enumerate() {
+                    if fixed {
                         continue;
                     }
                     let nb = &self.neighbours[self.offsets[i]..self.offsets[i + 1]];
@@ -210,7 +242,10 @@ impl AleMover {
                     change = change.max((new - self.displacement[i]).norm());
                     self.displacement[i] = new;
                 }
-                info = AleInfo { sweeps: sweep, relative_change: change / scale };
+                info = AleInfo {
+                    sweeps: sweep,
+                    relative_change: change / scale,
+                };
                 if info.relative_change < self.params.tolerance {
                     break;
                 }
@@ -231,7 +266,11 @@ impl AleMover {
     /// # Panics
     /// If `out` does not have one entry per vertex.
     pub fn mesh_velocity_into(&self, out: &mut [Vector2<f64>]) {
-        assert_eq!(out.len(), self.displacement.len(), "one velocity per vertex");
+        assert_eq!(
+            out.len(),
+            self.displacement.len(),
+            "one velocity per vertex"
+        );
         let inv = if self.tau != 0.0 { 1.0 / self.tau } else { 0.0 };
         for (o, d) in out.iter_mut().zip(&self.displacement) {
             *o = d * inv;

@@ -83,8 +83,16 @@ impl QuadMesh {
                 let (ek, ekm1) = (ce[k], ce[km1]);
                 cells.push([cell[k], nv + ek, centre, nv + ekm1]);
                 // Half of edge k that contains v_k; half of edge k-1 that contains v_k.
-                let h0 = if topo.edges[ek][0] == cell[k] { 2 * ek } else { 2 * ek + 1 };
-                let h3 = if topo.edges[ekm1][1] == cell[k] { 2 * ekm1 + 1 } else { 2 * ekm1 };
+                let h0 = if topo.edges[ek][0] == cell[k] {
+                    2 * ek
+                } else {
+                    2 * ek + 1
+                };
+                let h3 = if topo.edges[ekm1][1] == cell[k] {
+                    2 * ekm1 + 1
+                } else {
+                    2 * ekm1
+                };
                 cell_edges.push([h0, 2 * ne + 4 * c + k, 2 * ne + 4 * c + km1, h3]);
             }
         }
@@ -116,8 +124,17 @@ impl QuadMesh {
                 vertices: [cells[c1][3], cells[c1][0]],
             });
         }
-        let topology = Topology::from_refinement(vertices.len(), &cells, edges, cell_edges, edge_cells, boundary);
-        Ok(QuadMesh::from_parts_unchecked(vertices, reference, cells, topology))
+        let topology = Topology::from_refinement(
+            vertices.len(),
+            &cells,
+            edges,
+            cell_edges,
+            edge_cells,
+            boundary,
+        );
+        Ok(QuadMesh::from_parts_unchecked(
+            vertices, reference, cells, topology,
+        ))
     }
 
     /// Refines `times` times; see [`QuadMesh::refined`].
@@ -173,29 +190,43 @@ fn refine_points(
     let mid = |e: usize| {
         let [a, b] = topo.edges[e];
         let m = Point2::from((old[a].coords + old[b].coords) * 0.5);
-        if project && topo.edge_cells[e][1] == NO_CELL { shape.project(m) } else { m }
+        if project && topo.edge_cells[e][1] == NO_CELL {
+            shape.project(m)
+        } else {
+            m
+        }
     };
     #[cfg(feature = "parallel")]
-    mids.par_iter_mut().enumerate().for_each(|(e, p)| *p = mid(e));
+    mids.par_iter_mut()
+        .enumerate()
+        .for_each(|(e, p)| *p = mid(e));
     #[cfg(not(feature = "parallel"))]
     mids.iter_mut().enumerate().for_each(|(e, p)| *p = mid(e));
     let mids: &[Point2<f64>] = mids;
     let centre = |c: usize| {
         let cell = mesh.cells[c];
         let ce = topo.cell_edges[c];
-        let vsum = old[cell[0]].coords + old[cell[1]].coords + old[cell[2]].coords + old[cell[3]].coords;
+        let vsum =
+            old[cell[0]].coords + old[cell[1]].coords + old[cell[2]].coords + old[cell[3]].coords;
         let curved = project && ce.iter().any(|&e| topo.edge_cells[e][1] == NO_CELL);
         if curved {
-            let msum = mids[ce[0]].coords + mids[ce[1]].coords + mids[ce[2]].coords + mids[ce[3]].coords;
+            let msum =
+                mids[ce[0]].coords + mids[ce[1]].coords + mids[ce[2]].coords + mids[ce[3]].coords;
             Point2::from(msum * 0.5 - vsum * 0.25)
         } else {
             Point2::from(vsum * 0.25)
         }
     };
     #[cfg(feature = "parallel")]
-    centres.par_iter_mut().enumerate().for_each(|(c, p)| *p = centre(c));
+    centres
+        .par_iter_mut()
+        .enumerate()
+        .for_each(|(c, p)| *p = centre(c));
     #[cfg(not(feature = "parallel"))]
-    centres.iter_mut().enumerate().for_each(|(c, p)| *p = centre(c));
+    centres
+        .iter_mut()
+        .enumerate()
+        .for_each(|(c, p)| *p = centre(c));
     pts
 }
 
@@ -216,6 +247,14 @@ impl Topology {
         }
         let (vertex_cell_offsets, vertex_cell_list) =
             crate::mesh::vertex_cells_csr(num_vertices, cells);
-        Self { edges, cell_edges, edge_cells, boundary, vertex_cell_offsets, vertex_cell_list, on_boundary }
+        Self {
+            edges,
+            cell_edges,
+            edge_cells,
+            boundary,
+            vertex_cell_offsets,
+            vertex_cell_list,
+            on_boundary,
+        }
     }
 }

@@ -39,7 +39,10 @@ pub struct Circle {
 impl Circle {
     /// The unit circle about the origin.
     pub fn unit() -> Self {
-        Self { center: Point2::origin(), radius: 1.0 }
+        Self {
+            center: Point2::origin(),
+            radius: 1.0,
+        }
     }
 }
 

@@ -24,7 +24,11 @@ fn disk_reproduces_table_3_4() {
         let mesh = disk(Point2::origin(), 1.0, r as u32).unwrap();
         assert_eq!(mesh.num_cells(), 5 * 4usize.pow(r as u32));
         assert_eq!(mesh.num_boundary_edges(), 4 * 2usize.pow(r as u32));
-        assert!(rounds_to(mesh.h_max(), h), "h at r = {r}: {} vs {h}", mesh.h_max());
+        assert!(
+            rounds_to(mesh.h_max(), h),
+            "h at r = {r}: {} vs {h}",
+            mesh.h_max()
+        );
         let err = mesh.boundary_normal_rms_error(&Circle::unit()).unwrap();
         assert!(rounds_to(err, n), "normal error at r = {r}: {err} vs {n}");
     }

@@ -1,4 +1,7 @@
-//! Integration tests of motile-mesh.
+//! Integration tests of motile-mesh: generators, construction errors, geometry, motion, files.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod construct;
 mod generate;
+mod geometry;
+mod motion;

@@ -1,0 +1,178 @@
+//! Validation in `QuadMesh::new`: every error variant from a crafted input.
+
+use motile_mesh::{MeshError, Point2, QuadMesh};
+
+fn grid(nx: usize, ny: usize) -> (Vec<Point2<f64>>, Vec<[usize; 4]>) {
+    let m = motile_mesh::rectangle([0.0, 0.0], [nx as f64, ny as f64], nx, ny).unwrap();
+    (m.vertices().to_vec(), m.cells().to_vec())
+}
+
+#[test]
+fn empty_mesh() {
+    assert!(matches!(
+        QuadMesh::new(vec![], vec![]),
+        Err(MeshError::Empty)
+    ));
+}
+
+#[test]
+fn vertex_out_of_range() {
+    let (v, mut c) = grid(2, 1);
+    c[1][2] = 99;
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::VertexOutOfRange {
+            cell: 1,
+            vertex: 99,
+            ..
+        })
+    ));
+}
+
+#[test]
+fn repeated_vertex() {
+    let (v, mut c) = grid(2, 1);
+    c[0][3] = c[0][0];
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::RepeatedVertex { cell: 0, .. })
+    ));
+}
+
+#[test]
+fn non_finite_vertex() {
+    let (mut v, c) = grid(2, 1);
+    v[3].x = f64::NAN;
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::NonFiniteVertex { vertex: 3 })
+    ));
+}
+
+#[test]
+fn clockwise_cell_refused_or_reoriented() {
+    let (v, mut c) = grid(2, 2);
+    c[2].swap(1, 3);
+    assert!(matches!(
+        QuadMesh::new(v.clone(), c.clone()),
+        Err(MeshError::Clockwise { cell: 2 })
+    ));
+    let (mesh, reversed) = QuadMesh::new_reorienting(v, c).unwrap();
+    assert_eq!(reversed, vec![2]);
+    assert!(mesh.quality().min_jacobian > 0.0);
+}
+
+#[test]
+fn degenerate_and_bow_tie_cells() {
+    // Collapse vertex 4 (centre of a 2x2 grid) onto vertex 0: cell 0 degenerates.
+    let (mut v, c) = grid(2, 2);
+    v[4] = v[0];
+    let err = QuadMesh::new(v, c).unwrap_err();
+    assert!(
+        matches!(err, MeshError::DegenerateCell { cell: 0, .. }),
+        "{err}"
+    );
+    // A bow tie (self-intersecting quad) has corners of both signs.
+    let v = vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(0.0, 1.0),
+        Point2::new(1.0, 1.0),
+    ];
+    assert!(matches!(
+        QuadMesh::new(v, vec![[0, 1, 2, 3]]),
+        Err(MeshError::DegenerateCell { cell: 0, .. })
+    ));
+}
+
+#[test]
+fn duplicate_cell() {
+    let (v, mut c) = grid(2, 1);
+    c.push([c[0][1], c[0][2], c[0][3], c[0][0]]);
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::DuplicateCell {
+            first: 0,
+            second: 2
+        })
+    ));
+}
+
+#[test]
+fn non_manifold_edge() {
+    // Three cells on one edge: a third quad hanging off the shared edge of a 2x1 grid.
+    let (mut v, mut c) = grid(2, 1);
+    // Shared edge is (1, 4). Add a quad folded over cell 1 that also uses edge 4 -> 1.
+    v.push(Point2::new(1.5, 0.5));
+    v.push(Point2::new(1.6, 0.2));
+    let n = v.len();
+    c.push([4, 1, n - 1, n - 2]);
+    let err = QuadMesh::new(v, c).unwrap_err();
+    assert!(matches!(err, MeshError::NonManifoldEdge { .. }), "{err}");
+}
+
+#[test]
+fn unused_vertex() {
+    let (mut v, c) = grid(1, 1);
+    v.push(Point2::new(5.0, 5.0));
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::UnusedVertex { vertex: 4 })
+    ));
+}
+
+#[test]
+fn disconnected() {
+    let (mut v, mut c) = grid(1, 1);
+    let n = v.len();
+    for p in [(3.0, 0.0), (4.0, 0.0), (4.0, 1.0), (3.0, 1.0)] {
+        v.push(Point2::new(p.0, p.1));
+    }
+    c.push([n, n + 1, n + 2, n + 3]);
+    assert!(matches!(
+        QuadMesh::new(v, c),
+        Err(MeshError::Disconnected {
+            components: 2,
+            cell: 1
+        })
+    ));
+}
+
+#[test]
+fn touching_at_a_vertex_is_non_manifold() {
+    // Two squares sharing only vertex 2.
+    let v = vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(1.0, 0.0),
+        Point2::new(1.0, 1.0),
+        Point2::new(0.0, 1.0),
+        Point2::new(2.0, 1.0),
+        Point2::new(2.0, 2.0),
+        Point2::new(1.0, 2.0),
+    ];
+    let err = QuadMesh::new(v, vec![[0, 1, 2, 3], [2, 4, 5, 6]]).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            MeshError::NonManifoldVertex {
+                vertex: 2,
+                count: 4
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn topology_of_a_grid() {
+    let m = motile_mesh::rectangle([0.0, 0.0], [3.0, 2.0], 3, 2).unwrap();
+    assert_eq!(m.num_edges(), 3 * 3 + 4 * 2);
+    assert_eq!(m.num_boundary_edges(), 10);
+    assert_eq!(m.vertex_cells(5), &[0, 1, 3, 4]);
+    // Boundary edges form one counter-clockwise loop.
+    let b = m.boundary_edges();
+    for i in 0..b.len() {
+        assert_eq!(b[i].vertices[1], b[(i + 1) % b.len()].vertices[0]);
+    }
+    assert!(m.is_boundary_vertex(0) && !m.is_boundary_vertex(5));
+}

@@ -1,0 +1,143 @@
+//! Node motion: valid moves keep quality positive, invalid ones are refused and leave the mesh
+//! bit for bit unchanged; ALE keeps the boundary motion and smooths the interior.
+
+use approx::assert_relative_eq;
+use motile_mesh::{AleMover, AleParams, MeshError, Point2, QuadMesh, Vector2, disk};
+use proptest::prelude::*;
+
+fn smooth_velocity(m: &QuadMesh, a: [f64; 6]) -> Vec<Vector2<f64>> {
+    m.vertices()
+        .iter()
+        .map(|p| {
+            Vector2::new(
+                a[0] + a[1] * p.x + a[2] * (3.0 * p.y).sin(),
+                a[3] + a[4] * p.y + a[5] * (2.0 * p.x).cos(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn reference_coordinates_are_kept() {
+    let mut m = disk(Point2::origin(), 1.0, 2).unwrap();
+    let reference = m.vertices().to_vec();
+    let w = vec![Vector2::new(0.3, -0.1); m.num_vertices()];
+    m.advance(&w, 0.5).unwrap();
+    assert_eq!(m.reference_vertices(), reference.as_slice());
+    assert_relative_eq!(m.vertices()[0].x, reference[0].x + 0.15, epsilon = 1e-15);
+}
+
+#[test]
+fn inverting_move_names_the_cell() {
+    let mut m = motile_mesh::rectangle([0.0, 0.0], [2.0, 1.0], 2, 1).unwrap();
+    // Push the top-right corner (vertex 5) left past the middle column: cell 1 inverts.
+    let mut w = vec![Vector2::zeros(); m.num_vertices()];
+    w[5] = Vector2::new(-1.5, 0.0);
+    let before = m.clone();
+    let err = m.advance(&w, 1.0).unwrap_err();
+    assert!(
+        matches!(err, MeshError::InvertedByMotion { cell: 1, .. }),
+        "{err}"
+    );
+    assert_eq!(m, before);
+}
+
+#[test]
+fn bad_motion_input() {
+    let mut m = disk(Point2::origin(), 1.0, 1).unwrap();
+    let n = m.num_vertices();
+    assert!(matches!(
+        m.advance(&vec![Vector2::zeros(); n - 1], 1.0),
+        Err(MeshError::LengthMismatch { .. })
+    ));
+    let mut w = vec![Vector2::zeros(); n];
+    w[3].y = f64::INFINITY;
+    assert!(matches!(
+        m.advance(&w, 1.0),
+        Err(MeshError::NonFiniteMotion { vertex: 3, .. })
+    ));
+    assert!(matches!(
+        m.advance(&vec![Vector2::zeros(); n], f64::NAN),
+        Err(MeshError::NonFiniteMotion { .. })
+    ));
+}
+
+#[test]
+fn ale_follows_the_boundary_and_smooths_the_interior() {
+    let mut m = disk(Point2::origin(), 1.0, 4).unwrap();
+    let mut lag = m.clone();
+    // A velocity that is wild in the interior but a translation on the boundary.
+    let w: Vec<Vector2<f64>> = m
+        .vertices()
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            if m.is_boundary_vertex(i) {
+                Vector2::new(1.0, 0.5)
+            } else {
+                Vector2::new(1.0 + 40.0 * (20.0 * p.y).sin(), 0.5)
+            }
+        })
+        .collect();
+    let mut ale = AleMover::new(
+        &m,
+        AleParams {
+            max_sweeps: 2000,
+            tolerance: 1e-10,
+        },
+    );
+    let info = ale.advance(&mut m, &w, 0.01).unwrap();
+    assert!(info.relative_change < 1e-10, "{info:?}");
+    // The harmonic extension of a translation is that translation.
+    for (p, q) in m.vertices().iter().zip(m.reference_vertices()) {
+        assert_relative_eq!(p.x - q.x, 0.01, epsilon = 1e-8);
+        assert_relative_eq!(p.y - q.y, 0.005, epsilon = 1e-8);
+    }
+    let mut v = vec![Vector2::zeros(); m.num_vertices()];
+    ale.mesh_velocity_into(&mut v);
+    assert_relative_eq!(v[0].x, 1.0, epsilon = 1e-6);
+    // The Lagrangian move with the same velocity inverts cells.
+    assert!(matches!(
+        lag.advance(&w, 0.01),
+        Err(MeshError::InvertedByMotion { .. })
+    ));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
+
+    /// Small smooth motions are accepted and keep every Jacobian positive.
+    #[test]
+    fn valid_motions_keep_quality(a in proptest::array::uniform6(-1.0f64..1.0), tau in 0.0f64..0.05) {
+        let mut m = disk(Point2::origin(), 1.0, 3).unwrap();
+        let w = smooth_velocity(&m, a);
+        m.advance(&w, tau).unwrap();
+        prop_assert!(m.quality().min_jacobian > 0.0);
+    }
+
+    /// Large random motions are either accepted with positive quality, or refused with the mesh
+    /// unchanged bit for bit.
+    #[test]
+    fn invalid_motions_leave_mesh_unchanged(
+        w in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 89),
+        tau in 0.05f64..2.0,
+    ) {
+        let mut m = disk(Point2::origin(), 1.0, 2).unwrap();
+        let before = m.clone();
+        let w: Vec<Vector2<f64>> = w.iter().map(|&(x, y)| Vector2::new(x, y)).collect();
+        match m.advance(&w, tau) {
+            Ok(()) => prop_assert!(m.quality().min_jacobian > 0.0),
+            Err(MeshError::InvertedByMotion { cell, .. }) => {
+                prop_assert!(cell < m.num_cells());
+                prop_assert_eq!(m.vertices(), before.vertices());
+                prop_assert_eq!(&m, &before);
+            }
+            Err(e) => prop_assert!(false, "unexpected error {e}"),
+        }
+        let mut ale = AleMover::new(&before, AleParams::default());
+        let mut m2 = before.clone();
+        if ale.advance(&mut m2, &w, tau).is_err() {
+            prop_assert_eq!(&m2, &before);
+        }
+    }
+}
