@@ -174,4 +174,46 @@ pub enum MeshError {
         #[source]
         source: Box<MeshError>,
     },
+    /// A field to write does not have one entry per vertex (point data) or per cell (cell data).
+    #[error("field {name:?} has {found} entries, but the mesh has {expected} {entities}")]
+    FieldLength {
+        /// The field's name.
+        name: String,
+        /// Its number of entries.
+        found: usize,
+        /// The number of vertices or cells.
+        expected: usize,
+        /// `"vertices"` or `"cells"`.
+        entities: &'static str,
+    },
+    /// A field to write has an empty or repeated name.
+    #[error("invalid field name {name:?}: {reason}")]
+    InvalidFieldName {
+        /// The name.
+        name: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
+    /// A field asked for by name is not in a file that was read.
+    #[error("no point field {name:?} with {components} component(s); the file has {available:?}")]
+    MissingField {
+        /// The name asked for.
+        name: String,
+        /// The number of components asked for.
+        components: usize,
+        /// The point fields the file has.
+        available: Vec<String>,
+    },
+    /// A mesh file whose mesh is invalid, naming the place in the file (VTK cell index, Gmsh
+    /// element tag and line, node).
+    #[error("{path}: {place}: {error}")]
+    InvalidMeshFile {
+        /// The file.
+        path: PathBuf,
+        /// Where in the file, e.g. `element 17 (line 42)` or `cell 3`.
+        place: String,
+        /// What is wrong, in the mesh's own numbering (cells and vertices after dropping ignored
+        /// elements and unused nodes). Shown in the message, so not also a `source`.
+        error: Box<MeshError>,
+    },
 }

@@ -10,6 +10,8 @@
 //!   error of thesis Table 3.4.
 //! - Node motion, Lagrangian ([`QuadMesh::advance`]) or ALE ([`AleMover`]), refusing any move that
 //!   would invert a cell.
+//! - Files ([`io`]): VTK `.vtu` (write and read) and `.pvd` collections, Gmsh `.msh` 4.1/2.2
+//!   (read), validated on reading.
 //!
 //! # Conventions
 //! Cells are counter-clockwise (VTK `VTK_QUAD` order); local edge `k` joins local vertices `k` and
@@ -29,6 +31,7 @@
 mod error;
 mod generate;
 mod geometry;
+pub mod io;
 mod mesh;
 mod motion;
 mod refine;

@@ -4,4 +4,5 @@
 mod construct;
 mod generate;
 mod geometry;
+mod io;
 mod motion;

@@ -1,0 +1,1042 @@
+//! Mesh files: `.vtu` and `.pvd` writing, `.vtu` and `.msh` reading (our files and meshio's), and
+//! every reader error produced by a crafted bad file.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use motile_mesh::io::{
+    Field, FieldData, PvdEntry, PvdWriter, ReadMesh, VtuFormat, VtuWriter, read_mesh, read_msh,
+    read_msh_str, read_pvd, read_vtu, read_vtu_bytes, write_vtu,
+};
+use motile_mesh::{MeshError, Point2, QuadMesh, Vector2, disk, rectangle};
+use proptest::prelude::*;
+
+fn bits(p: &[Point2<f64>]) -> Vec<[u64; 2]> {
+    p.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+}
+
+fn fbits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Awkward values for exactness: shortest forms, extremes, subnormals, signed zero.
+const AWKWARD: [f64; 8] = [
+    0.1 + 0.2,
+    1e-300,
+    -5e-324,
+    f64::MAX,
+    -0.0,
+    std::f64::consts::PI,
+    1.0 / 3.0,
+    123456789.0,
+];
+
+struct Disk {
+    mesh: QuadMesh,
+    u: Vec<f64>,
+    beta: Vec<Vector2<f64>>,
+    area: Vec<f64>,
+    flux: Vec<Vector2<f64>>,
+}
+
+fn refined_disk() -> Disk {
+    let mesh = disk(Point2::new(0.25, -1.5), 2.0, 3).unwrap();
+    let mut u: Vec<f64> = mesh
+        .vertices()
+        .iter()
+        .map(|p| (p.x * 7.0).sin() + p.y.exp())
+        .collect();
+    u[..AWKWARD.len()].copy_from_slice(&AWKWARD);
+    let beta = mesh
+        .vertices()
+        .iter()
+        .map(|p| Vector2::new(p.y / 3.0, -p.x * 0.1))
+        .collect();
+    let area = mesh.cell_areas();
+    let flux = (0..mesh.num_cells())
+        .map(|c| Vector2::new(c as f64 * 0.1, 1.0 / (c + 1) as f64))
+        .collect();
+    Disk {
+        mesh,
+        u,
+        beta,
+        area,
+        flux,
+    }
+}
+
+fn fields(d: &Disk) -> [Field<'_>; 4] {
+    [
+        Field::point_scalar("u", &d.u),
+        Field::point_vector("beta", &d.beta),
+        Field::cell_scalar("area", &d.area),
+        Field {
+            name: "flux <&\"'>",
+            data: FieldData::CellVector(&d.flux),
+        },
+    ]
+}
+
+fn check_round_trip(d: &Disk, read: &ReadMesh) {
+    assert_eq!(bits(read.mesh.vertices()), bits(d.mesh.vertices()));
+    assert_eq!(
+        bits(read.mesh.reference_vertices()),
+        bits(d.mesh.vertices())
+    );
+    assert_eq!(read.mesh.cells(), d.mesh.cells());
+    assert!(
+        read.reoriented.is_empty() && read.warnings.is_empty(),
+        "{:?}",
+        read.warnings
+    );
+    assert_eq!(fbits(read.point_scalar("u").unwrap()), fbits(&d.u));
+    let beta = read.point_field("beta").unwrap();
+    assert_eq!(beta.num_components, 3);
+    assert!(beta.values.chunks(3).all(|c| c[2] == 0.0));
+    assert_eq!(read.point_vector("beta").unwrap(), d.beta);
+    assert_eq!(
+        fbits(read.cell_field("area").unwrap().as_scalar().unwrap()),
+        fbits(&d.area)
+    );
+    assert_eq!(
+        read.cell_field("flux <&\"'>")
+            .unwrap()
+            .to_vectors()
+            .unwrap(),
+        d.flux
+    );
+    let names: Vec<&str> = read.point_fields.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["u", "beta"]);
+}
+
+#[test]
+fn vtu_round_trip_is_exact_in_both_formats() {
+    let d = refined_disk();
+    let dir = tempfile::tempdir().unwrap();
+    for format in [VtuFormat::Binary, VtuFormat::Ascii] {
+        let path = dir.path().join(format!("disk_{format:?}.vtu"));
+        write_vtu(&path, &d.mesh, &fields(&d), format).unwrap();
+        check_round_trip(&d, &read_vtu(&path).unwrap());
+        check_round_trip(&d, &read_mesh(&path).unwrap());
+    }
+    // Only the two files: the temporary files were renamed away.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+}
+
+#[test]
+fn vtu_layout_is_what_paraview_expects() {
+    let d = refined_disk();
+    let mut w = VtuWriter::new(VtuFormat::Ascii);
+    let text = String::from_utf8(w.render(&d.mesh, &fields(&d)).unwrap().to_vec()).unwrap();
+    for needle in [
+        r#"<VTKFile type="UnstructuredGrid" version="1.0" byte_order="LittleEndian" header_type="UInt64">"#,
+        format!(
+            r#"<Piece NumberOfPoints="{}" NumberOfCells="320">"#,
+            d.mesh.num_vertices()
+        )
+        .as_str(),
+        r#"<DataArray type="Float64" Name="beta" NumberOfComponents="3" format="ascii">"#,
+        r#"<DataArray type="Float64" Name="flux &lt;&amp;&quot;&apos;&gt;" NumberOfComponents="3" format="ascii">"#,
+        r#"<DataArray type="Int64" Name="offsets" format="ascii">"#,
+        r#"<DataArray type="UInt8" Name="types" format="ascii">"#,
+    ] {
+        assert!(text.contains(needle), "{needle}");
+    }
+    let u = &text[text.find(r#"Name="u""#).unwrap()..];
+    assert!(
+        u.contains("\n          0.30000000000000004\n          1e-300\n          -5e-324\n"),
+        "{u:.200}"
+    );
+    // The writer reuses its buffer and gives the same bytes again.
+    let again = String::from_utf8(w.render(&d.mesh, &fields(&d)).unwrap().to_vec()).unwrap();
+    assert_eq!(again, text);
+}
+
+#[test]
+fn vtu_of_a_moved_mesh_holds_the_current_coordinates() {
+    let mut mesh = disk(Point2::origin(), 1.0, 2).unwrap();
+    let w: Vec<Vector2<f64>> = mesh.vertices().iter().map(|p| p.coords * 0.1).collect();
+    mesh.advance(&w, 0.5).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("moved.vtu");
+    write_vtu(&path, &mesh, &[], VtuFormat::Binary).unwrap();
+    let read = read_vtu(&path).unwrap();
+    assert_eq!(bits(read.mesh.vertices()), bits(mesh.vertices()));
+    assert!(read.point_fields.is_empty() && read.cell_fields.is_empty());
+}
+
+#[test]
+fn writer_refuses_bad_fields() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let short = vec![0.0; 8];
+    let ok = vec![0.0; 9];
+    let cells = vec![Vector2::zeros(); 4];
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.vtu");
+    let err = write_vtu(
+        &path,
+        &mesh,
+        &[Field::point_scalar("u", &short)],
+        VtuFormat::Ascii,
+    );
+    assert!(
+        matches!(&err, Err(MeshError::FieldLength { name, found: 8, expected: 9, entities: "vertices" }) if name == "u"),
+        "{err:?}"
+    );
+    let err = write_vtu(
+        &path,
+        &mesh,
+        &[Field::cell_scalar("c", &ok)],
+        VtuFormat::Binary,
+    );
+    assert!(matches!(
+        err,
+        Err(MeshError::FieldLength {
+            expected: 4,
+            entities: "cells",
+            ..
+        })
+    ));
+    let err = write_vtu(
+        &path,
+        &mesh,
+        &[Field::point_scalar("u", &ok), Field::point_scalar("u", &ok)],
+        VtuFormat::Binary,
+    );
+    assert!(
+        matches!(err, Err(MeshError::InvalidFieldName { .. })),
+        "{err:?}"
+    );
+    let err = write_vtu(
+        &path,
+        &mesh,
+        &[Field::cell_vector("", &cells)],
+        VtuFormat::Binary,
+    );
+    assert!(
+        matches!(err, Err(MeshError::InvalidFieldName { .. })),
+        "{err:?}"
+    );
+    // A point field and a cell field may share a name.
+    write_vtu(
+        &path,
+        &mesh,
+        &[
+            Field::point_scalar("u", &ok),
+            Field::cell_vector("u", &cells),
+        ],
+        VtuFormat::Binary,
+    )
+    .unwrap();
+    // No file is left behind by the refused writes, and a bad directory is an I/O error.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    let err = write_vtu(
+        dir.path().join("no/such/dir.vtu"),
+        &mesh,
+        &[],
+        VtuFormat::Binary,
+    );
+    assert!(matches!(err, Err(MeshError::Io { .. })), "{err:?}");
+}
+
+#[test]
+fn a_failed_write_keeps_the_previous_file() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("keep.vtu");
+    write_vtu(&path, &mesh, &[], VtuFormat::Ascii).unwrap();
+    let before = std::fs::read(&path).unwrap();
+    let bad = [0.0; 3];
+    assert!(
+        write_vtu(
+            &path,
+            &mesh,
+            &[Field::point_scalar("u", &bad)],
+            VtuFormat::Ascii
+        )
+        .is_err()
+    );
+    assert_eq!(std::fs::read(&path).unwrap(), before);
+}
+
+#[test]
+fn pvd_collection_is_rewritten_after_each_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let pvd_path = dir.path().join("run.pvd");
+    let mesh = rectangle([0.0, 0.0], [2.0, 1.0], 4, 2).unwrap();
+    let mut vtu = VtuWriter::new(VtuFormat::Binary);
+    let mut pvd = PvdWriter::create(&pvd_path).unwrap();
+    assert_eq!(read_pvd(&pvd_path).unwrap(), []);
+    let mut u = vec![0.0; mesh.num_vertices()];
+    for step in 0..4 {
+        u.iter_mut().for_each(|x| *x += 0.5);
+        let t = 0.1 * f64::from(step);
+        let file = format!("out/u_{step:04}.vtu");
+        if step == 0 {
+            std::fs::create_dir(dir.path().join("out")).unwrap();
+        }
+        let written = pvd
+            .write_step(t, &file, &mut vtu, &mesh, &[Field::point_scalar("u", &u)])
+            .unwrap();
+        assert_eq!(written, dir.path().join(&file));
+        // After every step the collection on disk is complete.
+        let entries = read_pvd(&pvd_path).unwrap();
+        assert_eq!(entries.len(), step as usize + 1);
+        assert_eq!(
+            entries.last().unwrap(),
+            &PvdEntry {
+                time: t,
+                file: file.clone()
+            }
+        );
+    }
+    let text = std::fs::read_to_string(&pvd_path).unwrap();
+    let expected = concat!(
+        "<?xml version=\"1.0\"?>\n",
+        "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n",
+        "  <Collection>\n",
+        "    <DataSet timestep=\"0.0\" group=\"\" part=\"0\" file=\"out/u_0000.vtu\"/>\n",
+        "    <DataSet timestep=\"0.1\" group=\"\" part=\"0\" file=\"out/u_0001.vtu\"/>\n",
+        "    <DataSet timestep=\"0.2\" group=\"\" part=\"0\" file=\"out/u_0002.vtu\"/>\n",
+        "    <DataSet timestep=\"0.30000000000000004\" group=\"\" part=\"0\" file=\"out/u_0003.vtu\"/>\n",
+        "  </Collection>\n",
+        "</VTKFile>\n"
+    );
+    assert_eq!(text, expected);
+    // Each referenced file reads back with its step's data.
+    for (k, e) in read_pvd(&pvd_path).unwrap().iter().enumerate() {
+        let read = read_vtu(dir.path().join(&e.file)).unwrap();
+        assert!(
+            read.point_scalar("u")
+                .unwrap()
+                .iter()
+                .all(|&x| x == 0.5 * (k + 1) as f64)
+        );
+    }
+    // An absolute path inside the directory is stored relative; a non-finite time is refused.
+    pvd.add(0.5, dir.path().join("extra.vtu")).unwrap();
+    assert_eq!(pvd.entries().last().unwrap().file, "extra.vtu");
+    assert!(matches!(
+        pvd.add(f64::NAN, "x.vtu"),
+        Err(MeshError::InvalidParameter { .. })
+    ));
+    assert_eq!(read_pvd(&pvd_path).unwrap().len(), 5);
+    // Resuming from a checkpoint at t = 0.2 keeps the entries up to it.
+    let resumed = PvdWriter::resume(&pvd_path, 0.2).unwrap();
+    assert_eq!(resumed.entries().len(), 3);
+    assert_eq!(read_pvd(&pvd_path).unwrap().len(), 3);
+    // Only the collection, the extra directory and no temporary files.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn pvd_reader_refuses_bad_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.pvd");
+    for (text, needle) in [
+        (
+            "<VTKFile type=\"Collection\"><Collection><DataSet file=\"a.vtu\"/>",
+            "timestep",
+        ),
+        ("<VTKFile type=\"Collection\"><Collection>", "truncated"),
+        ("<VTKFile/>", "Collection"),
+    ] {
+        std::fs::write(&path, text).unwrap();
+        let err = read_pvd(&path).unwrap_err();
+        assert!(
+            matches!(err, MeshError::Parse { .. }) && err.to_string().contains(needle),
+            "{err}"
+        );
+    }
+}
+
+// --------------------------------------------------------------------------------------------
+// Files written by meshio 5.3.5 (`.txt` so that the repository's `*.vtu` ignore rule keeps them):
+// a 3×2 grid of unit quads on [0,3]×[0,2] with cell 4 clockwise, two line cells, an unused
+// point (9, 9), point data u, v, velocity and cell data id.
+
+const MESHIO_ASCII: &str = include_str!("data/meshio_ascii.vtu.txt");
+const MESHIO_BINARY: &str = include_str!("data/meshio_binary.vtu.txt");
+const MESHIO_ZLIB: &str = include_str!("data/meshio_zlib.vtu.txt");
+
+#[test]
+fn reads_meshio_files() {
+    let u: Vec<f64> = (0..12).map(|k| 0.1 * f64::from(k) + 1.0 / 3.0).collect();
+    let v: Vec<f64> = (0..12).map(|k| f64::from(k).sin()).collect();
+    for (text, exact) in [
+        (MESHIO_ASCII, false),
+        (MESHIO_BINARY, true),
+        (MESHIO_ZLIB, true),
+    ] {
+        let read = read_vtu_bytes(text.as_bytes(), Path::new("meshio.vtu")).unwrap();
+        let m = &read.mesh;
+        assert_eq!(
+            (m.num_cells(), m.num_vertices(), m.num_boundary_edges()),
+            (6, 12, 10)
+        );
+        assert!((m.area() - 6.0).abs() < 1e-14);
+        assert_eq!(read.reoriented, [4]);
+        assert_eq!(read.warnings.len(), 3, "{:?}", read.warnings); // lines, unused point, clockwise
+        assert!(
+            read.warnings
+                .iter()
+                .any(|w| w.contains("reoriented") && w.contains("cell 6"))
+        );
+        let (ru, rv) = (
+            read.point_scalar("u").unwrap(),
+            read.point_scalar("v").unwrap(),
+        );
+        for (a, b) in ru.iter().zip(&u).chain(rv.iter().zip(&v)) {
+            if exact {
+                assert_eq!(a.to_bits(), b.to_bits());
+            } else {
+                assert!((a - b).abs() <= 1e-11 * b.abs().max(1.0), "{a} {b}");
+            }
+        }
+        let vel = read.point_vector("velocity").unwrap();
+        assert!(
+            vel.iter()
+                .zip(m.vertices())
+                .all(|(w, p)| *w == Vector2::new(p.x, -p.y))
+        );
+        assert_eq!(
+            read.cell_field("id").unwrap().values,
+            [0.0, 1.0, 2.0, 3.0, 4.0, 5.0]
+        );
+        assert_eq!(read.require_point_scalar("u").unwrap().len(), 12);
+        let err = read.require_point_scalar("rho").unwrap_err();
+        assert!(matches!(err, MeshError::MissingField { .. }), "{err}");
+        assert!(err.to_string().contains("\"velocity\""), "{err}");
+    }
+}
+
+// --------------------------------------------------------------------------------------------
+// Crafted `.vtu` files.
+
+/// An ASCII `.vtu` with the given points, cells (VTK type, points) and point data.
+fn vtu(points: &[[f64; 2]], cells: &[(u8, &[i64])], point_data: &[(&str, &[f64])]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\">\n<UnstructuredGrid>"
+    );
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        points.len(),
+        cells.len()
+    );
+    s.push_str("<PointData>\n");
+    for (name, v) in point_data {
+        let _ = writeln!(
+            s,
+            "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
+        );
+        for x in *v {
+            let _ = write!(s, "{x:?} ");
+        }
+        s.push_str("\n</DataArray>\n");
+    }
+    s.push_str("</PointData>\n<Points>\n<DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for p in points {
+        let _ = writeln!(s, "{} {} 0", p[0], p[1]);
+    }
+    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">\n");
+    for (_, c) in cells {
+        for v in *c {
+            let _ = write!(s, "{v} ");
+        }
+        s.push('\n');
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"ascii\">\n");
+    let mut o = 0;
+    for (_, c) in cells {
+        o += c.len();
+        let _ = write!(s, "{o} ");
+    }
+    s.push_str("\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for (t, _) in cells {
+        let _ = write!(s, "{t} ");
+    }
+    s.push_str("\n</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+/// Two unit squares side by side: points 0..6 on [0,2]×[0,1].
+const TWO: [[f64; 2]; 6] = [
+    [0.0, 0.0],
+    [1.0, 0.0],
+    [2.0, 0.0],
+    [0.0, 1.0],
+    [1.0, 1.0],
+    [2.0, 1.0],
+];
+
+fn read_str(text: &str) -> Result<ReadMesh, MeshError> {
+    read_vtu_bytes(text.as_bytes(), Path::new("crafted.vtu"))
+}
+
+fn parse_message(err: &MeshError) -> String {
+    match err {
+        MeshError::Parse { message, .. } => message.clone(),
+        other => panic!("expected a parse error, got {other:?}"),
+    }
+}
+
+fn invalid(err: &MeshError) -> (&str, &MeshError) {
+    match err {
+        MeshError::InvalidMeshFile { place, error, .. } => (place.as_str(), &**error),
+        other => panic!("expected an invalid-mesh error, got {other:?}"),
+    }
+}
+
+#[test]
+fn crafted_vtu_valid_with_lines_and_unused_points() {
+    let mut pts = TWO.to_vec();
+    pts.insert(2, [5.0, 5.0]); // unused point 2; the others shift
+    let text = vtu(
+        &pts,
+        &[
+            (3, &[0, 1]),
+            (9, &[0, 1, 5, 4]),
+            (9, &[1, 3, 6, 5]),
+            (1, &[2]),
+        ],
+        &[("u", &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0])],
+    );
+    let read = read_str(&text).unwrap();
+    assert_eq!(read.mesh.num_cells(), 2);
+    assert_eq!(read.mesh.num_vertices(), 6);
+    assert_eq!(
+        read.point_scalar("u").unwrap(),
+        [0.0, 1.0, 3.0, 4.0, 5.0, 6.0]
+    );
+    assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+}
+
+#[test]
+fn crafted_vtu_errors() {
+    let good = vtu(
+        &TWO,
+        &[(9, &[0, 1, 4, 3]), (9, &[1, 2, 5, 4])],
+        &[("u", &[0.0; 6])],
+    );
+    assert!(read_str(&good).is_ok());
+
+    // Truncated: anywhere in the middle.
+    for cut in [good.len() / 3, good.len() / 2, good.len() - 12] {
+        let err = read_str(&good[..cut]).unwrap_err();
+        let m = parse_message(&err);
+        assert!(m.starts_with("line "), "{m}");
+    }
+    let m = parse_message(&read_str(&good[..good.len() / 2]).unwrap_err());
+    assert!(m.contains("truncated"), "{m}");
+
+    // Garbage.
+    for g in ["", "hello world", "\u{0}\u{1}\u{2}<<<>>>", "<a><b></a>"] {
+        let err = read_str(g).unwrap_err();
+        assert!(matches!(err, MeshError::Parse { .. }), "{g:?}: {err}");
+    }
+    let m = parse_message(&read_str(&good.replace("1 1 0", "1 x 0")).unwrap_err());
+    assert!(
+        m.contains("not a number") && m.starts_with("line 11:"),
+        "{m}"
+    );
+
+    // Index out of range.
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (9, &[1, 2, 9, 4])], &[]);
+    let err = read_str(&text).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "cell 1");
+    assert!(matches!(
+        inner,
+        MeshError::VertexOutOfRange {
+            cell: 1,
+            vertex: 9,
+            num_vertices: 6
+        }
+    ));
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, -3])], &[]);
+    assert!(matches!(
+        invalid(&read_str(&text).unwrap_err()).1,
+        MeshError::VertexOutOfRange { .. }
+    ));
+
+    // Non-quad cells.
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (5, &[1, 2, 5])], &[]);
+    let m = parse_message(&read_str(&text).unwrap_err());
+    assert!(m.contains("cell 1 is a triangle (VTK type 5)"), "{m}");
+    let text = vtu(&TWO, &[(28, &[0, 1, 4, 3, 0, 1, 4, 3, 2])], &[]);
+    assert!(parse_message(&read_str(&text).unwrap_err()).contains("biquadratic"));
+
+    // Duplicate cells.
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (9, &[1, 4, 3, 0])], &[]);
+    let err = read_str(&text).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "cell 0 and cell 1");
+    assert!(matches!(inner, MeshError::DuplicateCell { .. }), "{inner}");
+
+    // Degenerate cell: three collinear corners.
+    let pts = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [0.0, 1.0]];
+    let err = read_str(&vtu(&pts, &[(9, &[0, 1, 2, 3])], &[])).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "cell 0");
+    assert!(
+        matches!(inner, MeshError::DegenerateCell { cell: 0, .. }),
+        "{inner}"
+    );
+    assert!(
+        err.to_string()
+            .starts_with("crafted.vtu: cell 0: cell 0 is degenerate"),
+        "{err}"
+    );
+
+    // Clockwise: reoriented, with a warning naming the cell.
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (9, &[1, 4, 5, 2])], &[]);
+    let read = read_str(&text).unwrap();
+    assert_eq!(read.reoriented, [1]);
+    assert_eq!(read.mesh.cells()[1], [1, 2, 5, 4]);
+    assert!(read.warnings[0].contains("cell 1"), "{:?}", read.warnings);
+
+    // Disconnected: two squares sharing only a corner are refused (non-manifold vertex), two
+    // apart are disconnected.
+    let mut pts = TWO[..2].to_vec();
+    pts.extend([
+        [1.0, 1.0],
+        [0.0, 1.0],
+        [5.0, 5.0],
+        [6.0, 5.0],
+        [6.0, 6.0],
+        [5.0, 6.0],
+    ]);
+    let err = read_str(&vtu(&pts, &[(9, &[0, 1, 2, 3]), (9, &[4, 5, 6, 7])], &[])).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "cell 1");
+    assert!(
+        matches!(
+            inner,
+            MeshError::Disconnected {
+                components: 2,
+                cell: 1
+            }
+        ),
+        "{inner}"
+    );
+
+    // Wrong counts and unsupported content.
+    let m = parse_message(
+        &read_str(&good.replace("NumberOfPoints=\"6\"", "NumberOfPoints=\"7\"")).unwrap_err(),
+    );
+    assert!(m.contains("expected 21 values, found 18"), "{m}");
+    let m =
+        parse_message(&read_str(&good.replace("UnstructuredGrid\"", "PolyData\"")).unwrap_err());
+    assert!(m.contains("PolyData"), "{m}");
+    let m = parse_message(&read_str(&good.replace("1 1 0", "1 1 0.5")).unwrap_err());
+    assert!(m.contains("planar"), "{m}");
+    let no_cells = vtu(&TWO, &[(3, &[0, 1])], &[]);
+    let m = parse_message(&read_str(&no_cells).unwrap_err());
+    assert!(m.contains("no quadrilateral"), "{m}");
+}
+
+#[test]
+fn crafted_binary_vtu_errors() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    let u = vec![1.5; mesh.num_vertices()];
+    let mut w = VtuWriter::new(VtuFormat::Binary);
+    let good = String::from_utf8(
+        w.render(&mesh, &[Field::point_scalar("u", &u)])
+            .unwrap()
+            .to_vec(),
+    )
+    .unwrap();
+    assert!(read_str(&good).is_ok());
+    // Cut inside the base64 of the points.
+    let start = good.find("<Points>").unwrap();
+    let data = start + good[start..].find("format=\"binary\">").unwrap() + 30;
+    let cut = format!(
+        "{}</DataArray>{}",
+        &good[..data],
+        &good[good[data..].find("</DataArray>").unwrap() + data + 12..]
+    );
+    let m = parse_message(&read_str(&cut).unwrap_err());
+    assert!(m.contains("truncated") || m.contains("base64"), "{m}");
+    // Corrupt base64.
+    let bad = good.replacen("AAAA", "A*AA", 1);
+    let m = parse_message(&read_str(&bad).unwrap_err());
+    assert!(m.contains("base64"), "{m}");
+    // Truncated at the end of the file.
+    let m = parse_message(&read_str(&good[..good.len() - 40]).unwrap_err());
+    assert!(m.contains("truncated") || m.contains("XML"), "{m}");
+}
+
+/// Rewrites one of our ASCII-free binary files into the appended layout ParaView writes.
+fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
+    use base64::Engine as _;
+    use std::io::Write as _;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let pts: Vec<u8> = mesh
+        .vertices()
+        .iter()
+        .flat_map(|p| [p.x, p.y, 0.0])
+        .flat_map(f64::to_le_bytes)
+        .collect();
+    let conn: Vec<u8> = mesh
+        .cells()
+        .iter()
+        .flatten()
+        .flat_map(|&v| (v as i32).to_le_bytes())
+        .collect();
+    let offs: Vec<u8> = (1..=mesh.num_cells())
+        .flat_map(|c| (4 * c as i32).to_le_bytes())
+        .collect();
+    let types: Vec<u8> = vec![9; mesh.num_cells()];
+    let uu: Vec<u8> = u.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let mut payload = Vec::new();
+    let mut offsets = Vec::new();
+    for data in [&uu, &pts, &conn, &offs, &types] {
+        offsets.push(payload.len());
+        let block = if compress {
+            // Blocks of 64 bytes, so most arrays span several.
+            let chunks: Vec<&[u8]> = data.chunks(64).collect();
+            let compressed: Vec<Vec<u8>> = chunks
+                .iter()
+                .map(|c| {
+                    let mut e =
+                        flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+                    e.write_all(c).unwrap();
+                    e.finish().unwrap()
+                })
+                .collect();
+            let last = data.len() % 64;
+            let mut header: Vec<u32> = vec![chunks.len() as u32, 64, last as u32];
+            header.extend(compressed.iter().map(|c| c.len() as u32));
+            let h: Vec<u8> = header.iter().flat_map(|x| x.to_le_bytes()).collect();
+            let body: Vec<u8> = compressed.concat();
+            if raw {
+                [h, body].concat()
+            } else {
+                format!("{}{}", b64.encode(h), b64.encode(body)).into_bytes()
+            }
+        } else {
+            let h = (data.len() as u32).to_le_bytes().to_vec();
+            // ParaView encodes header and data separately.
+            if raw {
+                [h, data.clone()].concat()
+            } else {
+                format!("{}{}", b64.encode(h), b64.encode(data)).into_bytes()
+            }
+        };
+        payload.extend(block);
+    }
+    let comp = if compress {
+        " compressor=\"vtkZLibDataCompressor\""
+    } else {
+        ""
+    };
+    let enc = if raw { "raw" } else { "base64" };
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\"{comp}>\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
+        mesh.num_vertices(),
+        mesh.num_cells()
+    );
+    let _ = write!(
+        s,
+        "<PointData Scalars=\"u\">\n<DataArray type=\"Float64\" Name=\"u\" format=\"appended\" RangeMin=\"0\" RangeMax=\"1\" offset=\"{}\"/>\n</PointData>\n<CellData>\n</CellData>\n\
+<Points>\n<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"appended\" offset=\"{}\">\n<InformationKey name=\"L2_NORM_RANGE\"/>\n</DataArray>\n</Points>\n\
+<Cells>\n<DataArray type=\"Int32\" Name=\"connectivity\" format=\"appended\" offset=\"{}\"/>\n<DataArray type=\"Int32\" Name=\"offsets\" format=\"appended\" offset=\"{}\"/>\n\
+<DataArray type=\"UInt8\" Name=\"types\" format=\"appended\" offset=\"{}\"/>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n<AppendedData encoding=\"{enc}\">\n   _",
+        offsets[0], offsets[1], offsets[2], offsets[3], offsets[4]
+    );
+    let mut bytes = s.into_bytes();
+    bytes.extend(payload);
+    bytes.extend(b"\n</AppendedData>\n</VTKFile>\n");
+    bytes
+}
+
+#[test]
+fn reads_appended_data_raw_and_base64_compressed_or_not() {
+    let mesh = disk(Point2::origin(), 1.0, 2).unwrap();
+    let u: Vec<f64> = mesh.vertices().iter().map(|p| p.x - 2.0 * p.y).collect();
+    for raw in [true, false] {
+        for compress in [false, true] {
+            let bytes = appended(&mesh, &u, raw, compress);
+            let read = read_vtu_bytes(&bytes, Path::new("appended.vtu"))
+                .unwrap_or_else(|e| panic!("raw {raw} compress {compress}: {e}"));
+            assert_eq!(bits(read.mesh.vertices()), bits(mesh.vertices()));
+            assert_eq!(read.mesh.cells(), mesh.cells());
+            assert_eq!(fbits(read.point_scalar("u").unwrap()), fbits(&u));
+            // Truncated inside the appended data.
+            let cut = &bytes[..bytes.len() - 60];
+            let err = read_vtu_bytes(cut, Path::new("appended.vtu")).unwrap_err();
+            assert!(err.to_string().contains("truncated"), "{err}");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    #[test]
+    fn vtu_round_trip_random(
+        nx in 1usize..6,
+        ny in 1usize..6,
+        x0 in -1e3f64..1e3,
+        y0 in -1e3f64..1e3,
+        wx in 1e-3f64..1e3,
+        wy in 1e-3f64..1e3,
+        seed_values in prop::collection::vec(any::<f64>().prop_filter("finite", |x| x.is_finite()), 36),
+        ascii in any::<bool>(),
+    ) {
+        let mesh = rectangle([x0, y0], [x0 + wx, y0 + wy], nx, ny).unwrap();
+        let n = mesh.num_vertices();
+        let u: Vec<f64> = (0..n).map(|i| seed_values[i % 36]).collect();
+        let w: Vec<Vector2<f64>> = (0..n).map(|i| Vector2::new(seed_values[(i + 7) % 36], seed_values[(i + 3) % 36])).collect();
+        let c: Vec<f64> = (0..mesh.num_cells()).map(|i| seed_values[(i * 5) % 36]).collect();
+        let format = if ascii { VtuFormat::Ascii } else { VtuFormat::Binary };
+        let mut writer = VtuWriter::new(format);
+        let bytes = writer
+            .render(&mesh, &[Field::point_scalar("u", &u), Field::point_vector("w", &w), Field::cell_scalar("c", &c)])
+            .unwrap()
+            .to_vec();
+        let read = read_vtu_bytes(&bytes, Path::new("random.vtu")).unwrap();
+        prop_assert_eq!(bits(read.mesh.vertices()), bits(mesh.vertices()));
+        prop_assert_eq!(read.mesh.cells(), mesh.cells());
+        prop_assert_eq!(fbits(read.point_scalar("u").unwrap()), fbits(&u));
+        let rw = read.point_vector("w").unwrap();
+        prop_assert_eq!(rw.iter().map(|v| [v.x.to_bits(), v.y.to_bits()]).collect::<Vec<_>>(),
+                        w.iter().map(|v| [v.x.to_bits(), v.y.to_bits()]).collect::<Vec<_>>());
+        prop_assert_eq!(fbits(&read.cell_field("c").unwrap().values), fbits(&c));
+    }
+}
+
+// --------------------------------------------------------------------------------------------
+// Gmsh.
+
+/// MSH 4.1: the two squares of `TWO` (node tags 10..15, the second element clockwise), with
+/// geometry points, boundary lines and a node (99) that no quad uses.
+const MSH41: &str = "$MeshFormat
+4.1 0 8
+$EndMeshFormat
+$PhysicalNames
+1
+2 1 \"domain $EndNodes in a name\"
+$EndPhysicalNames
+$Entities
+1 0 0 1
+1 0 0 0 0
+1 0 0 0 2 1 0 0 1 1
+$EndEntities
+$Nodes
+3 7 10 99
+0 1 0 1
+99
+7 7 0
+1 1 0 2
+10
+11
+0 0 0
+1 0 0
+2 1 0 4
+12
+13
+14
+15
+2 0 0
+0 1 0
+1 1 0
+2 1 0
+$EndNodes
+$Elements
+3 4 1 4
+0 1 15 1
+1 99
+1 1 1 1
+2 10 11
+2 1 3 2
+3 10 11 14 13
+4 11 14 15 12
+$EndElements
+";
+
+/// MSH 2.2: the same mesh.
+const MSH22: &str = "$MeshFormat
+2.2 0 8
+$EndMeshFormat
+$Nodes
+7
+10 0 0 0
+11 1 0 0
+12 2 0 0
+13 0 1 0
+14 1 1 0
+15 2 1 0
+99 7 7 0
+$EndNodes
+$Elements
+4
+1 15 2 0 1 99
+2 1 2 0 1 10 11
+3 3 2 1 1 10 11 14 13
+4 3 2 1 1 11 14 15 12
+$EndElements
+";
+
+fn msh(text: &str) -> Result<ReadMesh, MeshError> {
+    read_msh_str(text, Path::new("crafted.msh"))
+}
+
+#[test]
+fn reads_gmsh_41_and_22() {
+    for text in [MSH41, MSH22] {
+        let read = msh(text).unwrap();
+        let m = &read.mesh;
+        assert_eq!(
+            (m.num_cells(), m.num_vertices(), m.num_boundary_edges()),
+            (2, 6, 6)
+        );
+        assert!((m.area() - 2.0).abs() < 1e-15);
+        assert_eq!(m.vertices()[..], TWO.map(|p| Point2::new(p[0], p[1]))[..]);
+        assert_eq!(read.reoriented, [1]);
+        assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+        assert!(
+            read.warnings.iter().any(|w| w.contains("element 4 (line")),
+            "{:?}",
+            read.warnings
+        );
+        assert!(read.point_fields.is_empty());
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("two.msh");
+    std::fs::write(&path, MSH22).unwrap();
+    assert_eq!(read_msh(&path).unwrap().mesh.num_cells(), 2);
+    assert_eq!(read_mesh(&path).unwrap().mesh.num_cells(), 2);
+    let err = read_mesh(dir.path().join("two.obj")).unwrap_err();
+    assert!(matches!(err, MeshError::InvalidParameter { .. }));
+    let err = read_msh(dir.path().join("missing.msh")).unwrap_err();
+    assert!(matches!(err, MeshError::Io { .. }));
+}
+
+fn msh_message(text: &str) -> String {
+    parse_message(&msh(text).unwrap_err())
+}
+
+#[test]
+fn gmsh_errors() {
+    // Truncated at every line boundary of both formats: always a parse error naming a line.
+    for text in [MSH41, MSH22] {
+        let ends: Vec<usize> = text.match_indices('\n').map(|(i, _)| i).collect();
+        for &e in &ends[..ends.len() - 1] {
+            let m = msh_message(&text[..e]);
+            assert!(m.starts_with("line "), "{m}");
+        }
+    }
+    assert!(
+        msh_message(&MSH41[..MSH41.rfind("$EndNodes").unwrap()]).contains("ends inside $Nodes")
+    );
+    assert!(
+        msh_message(&MSH22.replace("4 3 2 1 1 11 14 15 12", "4 3 2 1 1 11 14 15"))
+            .contains("line 19: element 4 is a quadrangle (type 3) but lists 3 nodes")
+    );
+
+    // Garbage and unsupported files.
+    assert!(msh_message("").contains("not a Gmsh file"));
+    assert!(msh_message("hello\n").contains("line 1: unexpected"));
+    assert!(msh_message(&MSH22.replace("2.2 0 8", "2.2 1 8")).contains("binary"));
+    assert!(
+        msh_message(&MSH22.replace("2.2 0 8", "4 0 8")).contains("MSH format 4 is not supported")
+    );
+    assert!(msh_message(&MSH22.replace("12 2 0 0", "12 2 zero 0")).contains("line 8:"));
+    assert!(
+        msh_message(&MSH22.replace("11 1 0 0", "10 1 0 0")).contains("node 10 is defined twice")
+    );
+    assert!(msh_message(&MSH41.replace("3 7 10 99", "3 8 10 99")).contains("announces 8 nodes"));
+
+    // Node references out of range.
+    let m = msh_message(&MSH22.replace("11 14 15 12", "11 14 15 77"));
+    assert!(
+        m.contains("line 19: element 4 refers to node 77, which is not in $Nodes"),
+        "{m}"
+    );
+    let m = msh_message(&MSH41.replace("4 11 14 15 12", "4 11 14 15 0"));
+    assert!(m.contains("element 4 refers to node 0"), "{m}");
+
+    // Non-quad elements name the element.
+    let m = msh_message(&MSH22.replace("4 3 2 1 1 11 14 15 12", "4 2 2 1 1 11 15 12"));
+    assert!(
+        m.contains("line 19: element 4 is a 3-node triangle (Gmsh type 2)"),
+        "{m}"
+    );
+    let m = msh_message(&MSH41.replace("2 1 3 2", "2 1 10 2"));
+    assert!(
+        m.contains("element 3 is a 9-node quadrangle (Gmsh type 10)"),
+        "{m}"
+    );
+
+    // Duplicate, degenerate, disconnected.
+    let err = msh(&MSH22.replace("11 14 15 12", "14 13 10 11")).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "element 3 (line 18) and element 4 (line 19)");
+    assert!(matches!(inner, MeshError::DuplicateCell { .. }), "{inner}");
+    let err = msh(&MSH22.replace("15 2 1 0", "15 1.5 0.5 0")).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert_eq!(place, "element 4 (line 19)");
+    assert!(matches!(inner, MeshError::DegenerateCell { .. }), "{inner}");
+    let far = MSH22
+        .replace("12 2 0 0", "12 9 0 0")
+        .replace("15 2 1 0", "15 9 1 0")
+        .replace("4 3 2 1 1 11 14 15 12", "4 3 2 1 1 16 12 15 17");
+    let far = far.replace("7\n10 0 0 0", "9\n16 8 0 0\n17 8 1 0\n10 0 0 0");
+    let err = msh(&far).unwrap_err();
+    let (place, inner) = invalid(&err);
+    assert!(place.starts_with("element 4 (line"), "{place}");
+    assert!(matches!(inner, MeshError::Disconnected { .. }), "{inner}");
+    assert!(err.to_string().contains("disconnected"), "{err}");
+
+    // Non-planar.
+    assert!(msh_message(&MSH22.replace("14 1 1 0", "14 1 1 1")).contains("planar"));
+}
+
+/// The meshio check of `.ci/run` on files this crate writes, when `MOTILE_MESHIO_PYTHON` names
+/// a Python with meshio (`.ci/run` sets it); otherwise the files are only written.
+#[test]
+fn files_for_the_meshio_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let (vtu, pvd) = write_sample(dir.path());
+    if let Ok(python) = std::env::var("MOTILE_MESHIO_PYTHON") {
+        let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../.ci/check_meshio.py");
+        let status = std::process::Command::new(python)
+            .arg(script)
+            .arg(&vtu)
+            .arg(&pvd)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+}
+
+/// A binary `.vtu` of the refined disk with fields and a 3-step `.pvd` (ASCII and binary steps).
+fn write_sample(dir: &Path) -> (PathBuf, PathBuf) {
+    let d = refined_disk();
+    let vtu = dir.join("disk.vtu");
+    write_vtu(&vtu, &d.mesh, &fields(&d), VtuFormat::Binary).unwrap();
+    let pvd_path = dir.join("series.pvd");
+    let mut pvd = PvdWriter::create(&pvd_path).unwrap();
+    for (k, format) in [VtuFormat::Ascii, VtuFormat::Binary, VtuFormat::Binary]
+        .into_iter()
+        .enumerate()
+    {
+        let mut w = VtuWriter::new(format);
+        pvd.write_step(
+            k as f64 * 0.5,
+            &format!("series_{k}.vtu"),
+            &mut w,
+            &d.mesh,
+            &fields(&d),
+        )
+        .unwrap();
+    }
+    (vtu, pvd_path)
+}
