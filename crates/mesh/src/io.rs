@@ -49,11 +49,12 @@
 //! or `mshio`. `vtkio` 0.7 is still a release candidate; it brings a second copy of `quick-xml`
 //! (0.36) and `base64` (0.22) plus `serde`, `nom` and `byteorder`, converts our fields through
 //! its own data model, and its errors carry no line or cell, which the reader must name. `mshio`
-//! (0.4, on `nom` 5 and `thiserror` 1) reads only MSH 4.1, so MSH 2.2 would need a second parser
-//! anyway, and it reports neither line numbers nor element tags. Both formats are small and line-
-//! or element-structured, and owning the ~1000 lines lets every error name its place, the writer
-//! reuse its buffers, and the round trip be exact; the output is checked against meshio by
-//! `.ci/check_meshio.py`.
+//! (0.4, on `nom` 5, `num` 0.3 and `thiserror` 1) reads only MSH 4.1 (ASCII and binary), so MSH
+//! 2.2 would need a second parser anyway, and its errors name neither line nor element; the one
+//! thing we give up is binary MSH 4.1, which is refused with a message to save as ASCII. Both
+//! formats are small and line- or element-structured, and owning these ~2000 lines lets every
+//! error name its place, the writer reuse its buffers, and the round trip be exact; the output is
+//! checked against meshio by `.ci/check_meshio.py`.
 //!
 //! # Example
 //! ```

@@ -680,12 +680,16 @@ impl<'a> Document<'a> {
         match a.encoding {
             Encoding::Ascii => Err("not binary".into()),
             Encoding::Binary => {
-                let text: Vec<u8> = a
-                    .text
-                    .iter()
-                    .copied()
-                    .filter(|b| !b.is_ascii_whitespace())
-                    .collect();
+                // Base64 may be wrapped over lines; usually it is one run, used as it is.
+                let text = a.text.trim_ascii();
+                let text: Cow<'_, [u8]> = if text.iter().any(u8::is_ascii_whitespace) {
+                    text.iter()
+                        .copied()
+                        .filter(|b| !b.is_ascii_whitespace())
+                        .collect()
+                } else {
+                    Cow::Borrowed(text)
+                };
                 decode_base64_block(&text, self.layout, expected)
             }
             Encoding::Appended(offset) => {
