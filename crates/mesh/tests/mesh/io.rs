@@ -1040,3 +1040,53 @@ fn write_sample(dir: &Path) -> (PathBuf, PathBuf) {
     }
     (vtu, pvd_path)
 }
+
+// Files written by Gmsh 4.15 (`gmsh` from PyPI): a unit disk meshed with Frontal-Delaunay for
+// quads and full-quad blossom recombination, saved as MSH 4.1 and 2.2 (with physical groups
+// and boundary lines), and a transfinite 2×1 rectangle saved as MSH 4.1 with parametric
+// coordinates.
+
+const GMSH_DISK_41: &str = include_str!("data/gmsh_disk_41.msh.txt");
+const GMSH_DISK_22: &str = include_str!("data/gmsh_disk_22.msh.txt");
+const GMSH_RECT_PARAMETRIC_41: &str = include_str!("data/gmsh_rect_parametric_41.msh.txt");
+
+#[test]
+fn reads_gmsh_written_files() {
+    let a = msh(GMSH_DISK_41).unwrap();
+    let b = msh(GMSH_DISK_22).unwrap();
+    for read in [&a, &b] {
+        let m = &read.mesh;
+        assert_eq!(m.num_cells(), 52);
+        // An inscribed polygon: a little less than π, and every boundary node on the circle.
+        assert!(
+            m.area() < std::f64::consts::PI && m.area() > 3.0,
+            "{}",
+            m.area()
+        );
+        for (v, p) in m.vertices().iter().enumerate() {
+            if m.is_boundary_vertex(v) {
+                assert!((p.coords.norm() - 1.0).abs() < 1e-12, "{p}");
+            }
+        }
+        assert!(m.quality().min_jacobian > 0.0);
+    }
+    // Both versions hold the same mesh.
+    assert_eq!(bits(a.mesh.vertices()), bits(b.mesh.vertices()));
+    assert_eq!(a.mesh.cells(), b.mesh.cells());
+    assert_eq!(a.reoriented, b.reoriented);
+
+    let r = msh(GMSH_RECT_PARAMETRIC_41).unwrap();
+    assert!(
+        r.reoriented.is_empty() && r.warnings.is_empty(),
+        "{:?}",
+        r.warnings
+    );
+    assert!((r.mesh.area() - 2.0).abs() < 1e-13);
+    assert!((r.mesh.perimeter() - 6.0).abs() < 1e-13);
+    // And a Gmsh mesh round-trips through our .vtu exactly.
+    let mut w = VtuWriter::new(VtuFormat::Ascii);
+    let bytes = w.render(&a.mesh, &[]).unwrap().to_vec();
+    let back = read_vtu_bytes(&bytes, Path::new("gmsh.vtu")).unwrap();
+    assert_eq!(bits(back.mesh.vertices()), bits(a.mesh.vertices()));
+    assert_eq!(back.mesh.cells(), a.mesh.cells());
+}
