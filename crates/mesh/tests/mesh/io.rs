@@ -789,8 +789,18 @@ proptest! {
         wy in 1e-3f64..1e3,
         seed_values in prop::collection::vec(any::<f64>().prop_filter("finite", |x| x.is_finite()), 36),
         ascii in any::<bool>(),
+        jitter in prop::collection::vec((-0.25f64..0.25, -0.25f64..0.25), 36),
     ) {
-        let mesh = rectangle([x0, y0], [x0 + wx, y0 + wy], nx, ny).unwrap();
+        // A rectangle with every vertex moved by up to a quarter cell: arbitrary coordinates.
+        let grid = rectangle([x0, y0], [x0 + wx, y0 + wy], nx, ny).unwrap();
+        let (hx, hy) = (wx / nx as f64, wy / ny as f64);
+        let moved = grid
+            .vertices()
+            .iter()
+            .zip(&jitter)
+            .map(|(p, (jx, jy))| Point2::new(p.x + jx * hx, p.y + jy * hy))
+            .collect();
+        let mesh = QuadMesh::new(moved, grid.cells().to_vec()).unwrap();
         let n = mesh.num_vertices();
         let u: Vec<f64> = (0..n).map(|i| seed_values[i % 36]).collect();
         let w: Vec<Vector2<f64>> = (0..n).map(|i| Vector2::new(seed_values[(i + 7) % 36], seed_values[(i + 3) % 36])).collect();
