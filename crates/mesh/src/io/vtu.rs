@@ -714,7 +714,7 @@ impl<'a> Document<'a> {
         let fail = |m: String| parse_error(path, a.line, format!("DataArray {:?}: {m}", a.name));
         let values = match a.encoding {
             Encoding::Ascii => {
-                let mut v = Vec::with_capacity(expected);
+                let mut v = Vec::with_capacity(expected.min(a.text.len() / 2 + 1));
                 for (i, t) in tokens(&a.text).enumerate() {
                     let x = std::str::from_utf8(t)
                         .ok()
@@ -752,7 +752,7 @@ impl<'a> Document<'a> {
         }
         let values = match a.encoding {
             Encoding::Ascii => {
-                let mut v = Vec::with_capacity(expected.unwrap_or(0));
+                let mut v = Vec::with_capacity(expected.unwrap_or(0).min(a.text.len() / 2 + 1));
                 for (i, t) in tokens(&a.text).enumerate() {
                     let x = std::str::from_utf8(t)
                         .ok()
@@ -991,9 +991,9 @@ fn decode_base64_block(
         let hchars = b64_len(hlen);
         let header = b64(&text[..hchars])?;
         let csizes = compressed_sizes(&header, layout, nblocks)?;
-        let total: usize = csizes.iter().sum();
+        let total = checked_total(&csizes)?;
         let data_text = text
-            .get(hchars..hchars + b64_len(total))
+            .get(hchars..hchars.saturating_add(b64_len(total)))
             .ok_or_else(|| truncated("compressed data"))?;
         let data = b64(data_text)?;
         inflate(&header, &data, &csizes, layout, expected)
@@ -1041,9 +1041,9 @@ fn decode_raw_block(
             .get(..hlen)
             .ok_or_else(|| truncated("compressed block header"))?;
         let csizes = compressed_sizes(header, layout, nblocks)?;
-        let total: usize = csizes.iter().sum();
+        let total = checked_total(&csizes)?;
         let body = data
-            .get(hlen..hlen + total)
+            .get(hlen..hlen.saturating_add(total))
             .ok_or_else(|| truncated("compressed data"))?;
         inflate(header, body, &csizes, layout, expected)
     } else {
@@ -1054,6 +1054,13 @@ fn decode_raw_block(
             .ok_or_else(|| truncated("data block"))?;
         Ok(body.to_vec())
     }
+}
+
+fn checked_total(sizes: &[usize]) -> std::result::Result<usize, String> {
+    sizes
+        .iter()
+        .try_fold(0usize, |t, &c| t.checked_add(c))
+        .ok_or_else(|| "bad compressed header".to_owned())
 }
 
 fn check_expected(n: usize, expected: Option<usize>) -> std::result::Result<(), String> {
@@ -1092,6 +1099,9 @@ fn inflate(
             .ok_or("bad compressed header")?,
     };
     check_expected(total, expected)?;
+    if checked_total(csizes)? > data.len() {
+        return Err(truncated("compressed data"));
+    }
     let mut out = Vec::with_capacity(total.min(data.len().saturating_mul(1032)));
     let mut at = 0;
     for (i, &c) in csizes.iter().enumerate() {

@@ -1100,3 +1100,61 @@ fn reads_gmsh_written_files() {
     assert_eq!(bits(back.mesh.vertices()), bits(a.mesh.vertices()));
     assert_eq!(back.mesh.cells(), a.mesh.cells());
 }
+
+/// Valid files of every kind the readers take, for mutation.
+fn sample_files() -> Vec<(bool, Vec<u8>)> {
+    let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
+    let u: Vec<f64> = mesh.vertices().iter().map(|p| p.x).collect();
+    let mut files = Vec::new();
+    for format in [VtuFormat::Ascii, VtuFormat::Binary] {
+        let mut w = VtuWriter::new(format);
+        files.push((
+            true,
+            w.render(&mesh, &[Field::point_scalar("u", &u)])
+                .unwrap()
+                .to_vec(),
+        ));
+    }
+    for (raw, compress) in [(true, false), (true, true), (false, false), (false, true)] {
+        files.push((true, appended(&mesh, &u, raw, compress)));
+    }
+    files.push((true, MESHIO_ZLIB.as_bytes().to_vec()));
+    for text in [MSH41, MSH22, GMSH_RECT_PARAMETRIC_41] {
+        files.push((false, text.as_bytes().to_vec()));
+    }
+    files
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+    /// Truncated, corrupted, spliced files: an error or a valid mesh, never a panic.
+    #[test]
+    fn readers_never_panic_on_mutated_files(
+        which in 0usize..10,
+        cut in 0.0f64..1.0,
+        edits in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..4),
+        splice in prop::option::of((0.0f64..1.0, 0.0f64..1.0)),
+    ) {
+        static FILES: std::sync::OnceLock<Vec<(bool, Vec<u8>)>> = std::sync::OnceLock::new();
+        let files = FILES.get_or_init(sample_files);
+        let (is_vtu, mut bytes) = files[which % files.len()].clone();
+        for (at, b) in edits {
+            let i = (at * bytes.len() as f64) as usize % bytes.len();
+            bytes[i] = b;
+        }
+        if let Some((a, b)) = splice {
+            let (a, b) = ((a * bytes.len() as f64) as usize, (b * bytes.len() as f64) as usize);
+            let (a, b) = (a.min(b), a.max(b));
+            bytes.drain(a..b);
+        }
+        bytes.truncate(((cut * 1.2) * bytes.len() as f64) as usize);
+        let result = if is_vtu {
+            read_vtu_bytes(&bytes, Path::new("mutated.vtu"))
+        } else {
+            read_msh_str(&String::from_utf8_lossy(&bytes), Path::new("mutated.msh"))
+        };
+        if let Ok(read) = result {
+            prop_assert!(read.mesh.num_cells() > 0);
+        }
+    }
+}
