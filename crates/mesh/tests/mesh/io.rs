@@ -675,6 +675,33 @@ fn crafted_binary_vtu_errors() {
 
 /// Rewrites one of our ASCII-free binary files into the appended layout ParaView writes.
 fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
+    appended_with(mesh, u, raw, compress, false)
+}
+
+/// As [`appended`]; `big` writes big-endian data with UInt64 headers instead of little-endian
+/// data with UInt32 headers.
+fn appended_with(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool, big: bool) -> Vec<u8> {
+    let word = |x: usize| {
+        if big {
+            (x as u64).to_be_bytes().to_vec()
+        } else {
+            (x as u32).to_le_bytes().to_vec()
+        }
+    };
+    let f = |x: f64| {
+        if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        }
+    };
+    let i = |x: i32| {
+        if big {
+            x.to_be_bytes()
+        } else {
+            x.to_le_bytes()
+        }
+    };
     use base64::Engine as _;
     use std::io::Write as _;
     let b64 = base64::engine::general_purpose::STANDARD;
@@ -682,19 +709,19 @@ fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
         .vertices()
         .iter()
         .flat_map(|p| [p.x, p.y, 0.0])
-        .flat_map(f64::to_le_bytes)
+        .flat_map(f)
         .collect();
     let conn: Vec<u8> = mesh
         .cells()
         .iter()
         .flatten()
-        .flat_map(|&v| (v as i32).to_le_bytes())
+        .flat_map(|&v| i(v as i32))
         .collect();
     let offs: Vec<u8> = (1..=mesh.num_cells())
-        .flat_map(|c| (4 * c as i32).to_le_bytes())
+        .flat_map(|c| i(4 * c as i32))
         .collect();
     let types: Vec<u8> = vec![9; mesh.num_cells()];
-    let uu: Vec<u8> = u.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let uu: Vec<u8> = u.iter().flat_map(|&x| f(x)).collect();
     let mut payload = Vec::new();
     let mut offsets = Vec::new();
     for data in [&uu, &pts, &conn, &offs, &types] {
@@ -712,9 +739,9 @@ fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
                 })
                 .collect();
             let last = data.len() % 64;
-            let mut header: Vec<u32> = vec![chunks.len() as u32, 64, last as u32];
-            header.extend(compressed.iter().map(|c| c.len() as u32));
-            let h: Vec<u8> = header.iter().flat_map(|x| x.to_le_bytes()).collect();
+            let mut header: Vec<usize> = vec![chunks.len(), 64, last];
+            header.extend(compressed.iter().map(Vec::len));
+            let h: Vec<u8> = header.iter().flat_map(|&x| word(x)).collect();
             let body: Vec<u8> = compressed.concat();
             if raw {
                 [h, body].concat()
@@ -722,7 +749,7 @@ fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
                 format!("{}{}", b64.encode(h), b64.encode(body)).into_bytes()
             }
         } else {
-            let h = (data.len() as u32).to_le_bytes().to_vec();
+            let h = word(data.len());
             // ParaView encodes header and data separately.
             if raw {
                 [h, data.clone()].concat()
@@ -738,8 +765,13 @@ fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
         ""
     };
     let enc = if raw { "raw" } else { "base64" };
+    let (order, header) = if big {
+        ("BigEndian", "UInt64")
+    } else {
+        ("LittleEndian", "UInt32")
+    };
     let mut s = format!(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\"{comp}>\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"{order}\" header_type=\"{header}\"{comp}>\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
         mesh.num_vertices(),
         mesh.num_cells()
     );
@@ -764,6 +796,10 @@ fn reads_appended_data_raw_and_base64_compressed_or_not() {
     for raw in [true, false] {
         for compress in [false, true] {
             let bytes = appended(&mesh, &u, raw, compress);
+            let big = appended_with(&mesh, &u, raw, compress, true);
+            let read_big = read_vtu_bytes(&big, Path::new("big.vtu")).unwrap();
+            assert_eq!(bits(read_big.mesh.vertices()), bits(mesh.vertices()));
+            assert_eq!(fbits(read_big.point_scalar("u").unwrap()), fbits(&u));
             let read = read_vtu_bytes(&bytes, Path::new("appended.vtu"))
                 .unwrap_or_else(|e| panic!("raw {raw} compress {compress}: {e}"));
             assert_eq!(bits(read.mesh.vertices()), bits(mesh.vertices()));
