@@ -350,7 +350,6 @@ enum Section {
     Cells,
     PointData,
     CellData,
-    Other,
 }
 
 #[derive(Debug)]
@@ -597,13 +596,14 @@ impl<'a> Document<'a> {
                     doc.num_points = count("NumberOfPoints")?;
                     doc.num_cells = count("NumberOfCells")?;
                 }
-                "DataArray" => {
+                "DataArray" => 'array: {
                     let section = match stack.last().map(|s| s.0.as_str()) {
                         Some("Points") => Section::Points,
                         Some("Cells") => Section::Cells,
                         Some("PointData") => Section::PointData,
                         Some("CellData") => Section::CellData,
-                        _ => Section::Other,
+                        // Field data (time values, names, ...) and faces of polyhedra: unused.
+                        _ => break 'array,
                     };
                     let array_name = attr(&e, "Name").unwrap_or_default();
                     let fail_array = |m: &str| fail(format!("DataArray {array_name:?}: {m}"));
@@ -912,7 +912,7 @@ impl<'a> Document<'a> {
             let (n, index, out) = match a.section {
                 Section::PointData => (np, &kept, &mut point_fields),
                 Section::CellData => (nc, &file_cell, &mut cell_fields),
-                _ => continue,
+                Section::Points | Section::Cells => continue,
             };
             let all = self.floats(a, n.saturating_mul(a.ncomp), path)?;
             let m = a.ncomp;

@@ -508,6 +508,14 @@ fn crafted_vtu_valid_with_lines_and_unused_points() {
         ],
         &[("u", &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0])],
     );
+    // Field data (as VTK writes for time values) is ignored, whatever its type.
+    let text = text.replace(
+        "<UnstructuredGrid>\n",
+        "<UnstructuredGrid>\n<FieldData>\n<DataArray type=\"Float64\" Name=\"TimeValue\" \
+         NumberOfTuples=\"1\" format=\"ascii\">0.5</DataArray>\n<DataArray type=\"String\" \
+         Name=\"s\" format=\"ascii\">104 105 0</DataArray>\n</FieldData>\n",
+    );
+    assert!(text.contains("TimeValue"));
     let read = read_str(&text).unwrap();
     assert_eq!(read.mesh.num_cells(), 2);
     assert_eq!(read.mesh.num_vertices(), 6);
