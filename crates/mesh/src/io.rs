@@ -21,8 +21,9 @@
 //!   (type 9) with `Int64` connectivity and offsets and `UInt8` types; fields are `Float64`, and a
 //!   2-vector is written with 3 components and z = 0, as ParaView expects for vectors.
 //! - [`VtuFormat::Ascii`] writes every `f64` in Rust's shortest round-trip form (`{:?}`), so an
-//!   ASCII file reads back bit for bit too (a NaN or infinity is written as `NaN`, `inf`,
-//!   `-inf`, which this reader accepts but VTK's ASCII parser may not).
+//!   ASCII file reads back bit for bit too, in VTK as well (subnormals included). A NaN or
+//!   infinity is written as `NaN`, `inf`, `-inf`, which this reader and meshio read back, but
+//!   VTK 9.7 reads `-inf` as `+inf`: write fields that may blow up in binary.
 //!   [`VtuFormat::Binary`] writes `format="binary"` arrays inline: base64 of a UInt64 byte
 //!   count followed by the little-endian values, uncompressed — the layout VTK, ParaView and
 //!   meshio all read.

@@ -1163,6 +1163,8 @@ fn sample_files() -> Vec<(bool, Vec<u8>)> {
         files.push((true, appended(&mesh, &u, raw, compress)));
     }
     files.push((true, MESHIO_ZLIB.as_bytes().to_vec()));
+    files.push((true, VTK_APPENDED_RAW_ZLIB.to_vec()));
+    files.push((true, VTK_APPENDED_BASE64.as_bytes().to_vec()));
     for text in [MSH41, MSH22, GMSH_RECT_PARAMETRIC_41] {
         files.push((false, text.as_bytes().to_vec()));
     }
@@ -1174,7 +1176,7 @@ proptest! {
     /// Truncated, corrupted, spliced files: an error or a valid mesh, never a panic.
     #[test]
     fn readers_never_panic_on_mutated_files(
-        which in 0usize..10,
+        which in 0usize..12,
         cut in 0.0f64..1.0,
         edits in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..4),
         splice in prop::option::of((0.0f64..1.0, 0.0f64..1.0)),
@@ -1201,4 +1203,44 @@ proptest! {
             prop_assert!(read.mesh.num_cells() > 0);
         }
     }
+}
+
+// Files written by VTK 9.7 (`vtk` from PyPI, the library ParaView is built on) from one of ours:
+// the r = 2 unit disk with point data u = x and w = (x, y) and cell data area. Appended raw data
+// with zlib (ParaView's default, a binary file), appended base64 with UInt64 headers, and inline
+// binary with zlib.
+
+const VTK_APPENDED_RAW_ZLIB: &[u8] = include_bytes!("data/vtk_appended_raw_zlib.vtu.bin");
+const VTK_APPENDED_BASE64: &str = include_str!("data/vtk_appended_base64.vtu.txt");
+const VTK_BINARY_ZLIB: &str = include_str!("data/vtk_binary_zlib.vtu.txt");
+
+#[test]
+fn reads_vtk_written_files() {
+    let mesh = disk(Point2::origin(), 1.0, 2).unwrap();
+    let u: Vec<f64> = mesh.vertices().iter().map(|p| p.x).collect();
+    let w: Vec<Vector2<f64>> = mesh.vertices().iter().map(|p| p.coords).collect();
+    let area = mesh.cell_areas();
+    for bytes in [
+        VTK_APPENDED_RAW_ZLIB,
+        VTK_APPENDED_BASE64.as_bytes(),
+        VTK_BINARY_ZLIB.as_bytes(),
+    ] {
+        let read = read_vtu_bytes(bytes, Path::new("vtk.vtu")).unwrap();
+        assert_eq!(bits(read.mesh.vertices()), bits(mesh.vertices()));
+        assert_eq!(read.mesh.cells(), mesh.cells());
+        assert!(read.warnings.is_empty(), "{:?}", read.warnings);
+        assert_eq!(fbits(read.point_scalar("u").unwrap()), fbits(&u));
+        assert_eq!(read.point_vector("w").unwrap(), w);
+        assert_eq!(
+            fbits(read.cell_field("area").unwrap().as_scalar().unwrap()),
+            fbits(&area)
+        );
+    }
+    // Compressors other than zlib are refused by name.
+    let lz4 = VTK_BINARY_ZLIB.replace("vtkZLibDataCompressor", "vtkLZ4DataCompressor");
+    let m = parse_message(&read_vtu_bytes(lz4.as_bytes(), Path::new("lz4.vtu")).unwrap_err());
+    assert!(
+        m.contains("unsupported compressor \"vtkLZ4DataCompressor\""),
+        "{m}"
+    );
 }
