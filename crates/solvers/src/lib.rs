@@ -1,1 +1,76 @@
-//! motile-solvers (under construction).
+//! Linear solvers, preconditioners and IMEX time stepping for motile.
+//!
+//! This crate knows neither meshes nor elements, only faer's sparse matrices
+//! ([`SparseMatrix`], column-compressed, `usize` indices, `f64` values). It provides
+//!
+//! - one [`LinearSolver`] interface, built by [`build_solver`] from a [`SolverConfig`]: set up
+//!   once for a sparsity pattern, [`update`](LinearSolver::update) with new values,
+//!   [`solve`](LinearSolver::solve) from an initial guess, returning [`SolveInfo`] or a typed
+//!   [`SolverError`];
+//! - Krylov methods ([`krylov`]): preconditioned CG and BiCGSTAB (faer's) and restarted
+//!   GMRES(m) (ours), with [`KrylovParams`] tolerances;
+//! - preconditioners ([`precond`]): Jacobi, SSOR(ω), ILU(0), IC(0);
+//! - sparse direct solvers ([`direct`]): faer's Cholesky and LU, symbolic analysis reused for
+//!   the pattern, numeric factorisation reused while the values are unchanged;
+//! - the IMEX multistep stepper ([`imex`]) for `d/dt(M U) = −K U + F(U, t)`: 1-SBDF, 2-SBDF and
+//!   CNAB, on fixed or moving meshes, with save/restore.
+//!
+//! # Example
+//! Solve a 1D Poisson problem by CG with IC(0), then by Cholesky:
+//! ```
+//! use faer::sparse::{SparseColMat, Triplet};
+//! use motile_solvers::{build_solver, LinearSolver, Preconditioner, SolverConfig};
+//!
+//! let n = 50;
+//! let mut t = Vec::new();
+//! for i in 0..n {
+//!     t.push(Triplet::new(i, i, 2.0));
+//!     if i > 0 { t.push(Triplet::new(i, i - 1, -1.0)); t.push(Triplet::new(i - 1, i, -1.0)); }
+//! }
+//! let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+//! let b = vec![1.0; n];
+//!
+//! let mut cg = build_solver(&SolverConfig::cg(Preconditioner::Ic0), &a)?;
+//! let mut x = vec![0.0; n];
+//! let info = cg.solve(&b, &mut x)?;
+//! assert!(info.rel_residual <= 1e-10);
+//!
+//! let mut chol = build_solver(&SolverConfig::cholesky(), &a)?;
+//! let mut y = vec![0.0; n];
+//! chol.solve(&b, &mut y)?;
+//! assert!(x.iter().zip(&y).all(|(p, q)| (p - q).abs() < 1e-6));
+//! # Ok::<(), motile_solvers::SolverError>(())
+//! ```
+//!
+//! # Conventions
+//! - A solver is bound to the **pattern** it was built for (dimensions, column pointers, row
+//!   indices); values may change at every `update`, the pattern may not
+//!   ([`SolverError::PatternChanged`]). All matrices of one finite-element assembler share a
+//!   pattern, so systems such as `3M + 2τK` are formed on value arrays.
+//! - Vectors are plain `&[f64]`/`&mut [f64]` of length `n`. In `solve(b, x)`, `x` is the
+//!   initial guess on entry (ignored by direct solvers) and the solution on exit.
+//! - Residuals are Euclidean: a Krylov method stops at `‖b − Ax‖₂ ≤ max(abs_tol, rel_tol·‖b‖₂)`.
+//! - Every input is checked for size and finiteness; failures are [`SolverError`] variants
+//!   carrying iterations, residuals, rows or pivots. Nothing here panics on bad data.
+//! - Results are deterministic: serial faer kernels (`Par::Seq`), and a row-parallel
+//!   matrix–vector product whose rows are serial dot products, so a run reproduces bit for bit.
+
+mod config;
+mod csr;
+pub mod direct;
+mod error;
+pub mod imex;
+pub mod krylov;
+pub mod precond;
+mod solver;
+
+pub use config::{KrylovParams, Method, SolverConfig};
+pub use direct::DirectSolver;
+pub use error::{Result, SolverError};
+pub use imex::{ImexScheme, ImexState, ImexStepper};
+pub use krylov::KrylovSolver;
+pub use precond::Preconditioner;
+pub use solver::{LinearSolver, SolveInfo, build_solver};
+
+/// The sparse matrix type of motile: faer's compressed-column matrix with `usize` indices.
+pub type SparseMatrix = faer::sparse::SparseColMat<usize, f64>;

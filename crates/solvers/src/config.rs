@@ -1,0 +1,173 @@
+//! Solver configuration: which method, which preconditioner, which tolerances.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Preconditioner, Result, SolverError};
+
+/// Tolerances and iteration cap of the Krylov methods.
+///
+/// An iteration stops when `‖b − A x‖₂ ≤ max(abs_tol, rel_tol · ‖b‖₂)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct KrylovParams {
+    /// Tolerance relative to `‖b‖₂`. Default `1e-10`.
+    pub rel_tol: f64,
+    /// Absolute tolerance on `‖r‖₂`. Default `0`.
+    pub abs_tol: f64,
+    /// Iteration cap (GMRES: Arnoldi steps over all cycles). Default `10 000`.
+    pub max_iters: usize,
+}
+
+impl Default for KrylovParams {
+    fn default() -> Self {
+        Self {
+            rel_tol: 1e-10,
+            abs_tol: 0.0,
+            max_iters: 10_000,
+        }
+    }
+}
+
+impl KrylovParams {
+    /// Checks that the tolerances are finite and non-negative and not both zero.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidConfig`] otherwise.
+    pub fn validate(&self) -> Result<()> {
+        let ok = |t: f64| t.is_finite() && t >= 0.0;
+        if !ok(self.rel_tol) || !ok(self.abs_tol) {
+            return Err(SolverError::InvalidConfig {
+                reason: "tolerances must be finite and non-negative",
+            });
+        }
+        if self.rel_tol == 0.0 && self.abs_tol == 0.0 {
+            return Err(SolverError::InvalidConfig {
+                reason: "rel_tol and abs_tol are both zero",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The linear solver method.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Preconditioned conjugate gradients (symmetric positive definite matrices), faer's.
+    #[default]
+    Cg,
+    /// Restarted GMRES(m) with right preconditioning (any non-singular matrix), ours.
+    Gmres {
+        /// Krylov vectors per cycle, m ≥ 1 (typically 30–50).
+        restart: usize,
+    },
+    /// BiCGSTAB with right preconditioning (non-symmetric matrices), ours.
+    Bicgstab,
+    /// Sparse Cholesky `LLᵀ` (symmetric positive definite), faer's; no preconditioner.
+    Cholesky,
+    /// Sparse LU with partial pivoting (any non-singular matrix), faer's; no preconditioner.
+    Lu,
+}
+
+impl Method {
+    /// Whether this is a direct (factorising) method.
+    pub fn is_direct(&self) -> bool {
+        matches!(self, Self::Cholesky | Self::Lu)
+    }
+}
+
+/// A complete linear-solver choice; [`build_solver`](crate::build_solver) turns it into a
+/// solver.
+///
+/// The default is CG with the Jacobi preconditioner, the thesis' choice for the symmetric
+/// systems `3M + 2τA`. `precond` and `params` are ignored by the direct methods.
+///
+/// ```
+/// use motile_solvers::{KrylovParams, Method, Preconditioner, SolverConfig};
+/// let cfg = SolverConfig {
+///     method: Method::Gmres { restart: 30 },
+///     precond: Preconditioner::Ilu0,
+///     params: KrylovParams { rel_tol: 1e-12, ..Default::default() },
+/// };
+/// assert!(cfg.validate().is_ok());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SolverConfig {
+    /// The method.
+    pub method: Method,
+    /// The preconditioner of a Krylov method.
+    pub precond: Preconditioner,
+    /// Tolerances of a Krylov method.
+    pub params: KrylovParams,
+}
+
+impl SolverConfig {
+    /// CG with `precond` and default tolerances.
+    pub fn cg(precond: Preconditioner) -> Self {
+        Self {
+            method: Method::Cg,
+            precond,
+            params: KrylovParams::default(),
+        }
+    }
+
+    /// GMRES(`restart`) with `precond` and default tolerances.
+    pub fn gmres(restart: usize, precond: Preconditioner) -> Self {
+        Self {
+            method: Method::Gmres { restart },
+            precond,
+            params: KrylovParams::default(),
+        }
+    }
+
+    /// BiCGSTAB with `precond` and default tolerances.
+    pub fn bicgstab(precond: Preconditioner) -> Self {
+        Self {
+            method: Method::Bicgstab,
+            precond,
+            params: KrylovParams::default(),
+        }
+    }
+
+    /// Sparse Cholesky.
+    pub fn cholesky() -> Self {
+        Self {
+            method: Method::Cholesky,
+            precond: Preconditioner::None,
+            ..Default::default()
+        }
+    }
+
+    /// Sparse LU.
+    pub fn lu() -> Self {
+        Self {
+            method: Method::Lu,
+            precond: Preconditioner::None,
+            ..Default::default()
+        }
+    }
+
+    /// The same configuration with other tolerances.
+    pub fn with_params(self, params: KrylovParams) -> Self {
+        Self { params, ..self }
+    }
+
+    /// Checks the parameters: GMRES restart ≥ 1, SSOR ω in (0, 2), valid tolerances (Krylov
+    /// methods only).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidConfig`] naming the offending parameter.
+    pub fn validate(&self) -> Result<()> {
+        if self.method.is_direct() {
+            return Ok(());
+        }
+        if let Method::Gmres { restart: 0 } = self.method {
+            return Err(SolverError::InvalidConfig {
+                reason: "gmres restart must be at least 1",
+            });
+        }
+        self.precond.validate()?;
+        self.params.validate()
+    }
+}

@@ -1,0 +1,209 @@
+//! Row-oriented copy of a matrix pattern (crate-internal).
+//!
+//! faer stores matrices by columns; the triangular sweeps of SSOR, ILU(0) and IC(0) and a
+//! deterministic parallel matrix–vector product want rows. [`Csr`] is built once per pattern and
+//! maps each row-ordered entry to its position in the column-ordered value array, so a numeric
+//! refresh is one gather.
+
+use rayon::prelude::*;
+
+use crate::{Result, SolverError, SparseMatrix};
+
+/// Rows per parallel task in [`Csr::spmv`]; below `PAR_MIN_ROWS` rows the product is serial.
+const CHUNK: usize = 2048;
+const PAR_MIN_ROWS: usize = 8192;
+
+/// A square sparsity pattern in compressed-row form, with the map back to faer's value array.
+#[derive(Debug, Clone)]
+pub(crate) struct Csr {
+    n: usize,
+    /// faer's column pointers, row indices and (for non-compact storage) column counts, kept to
+    /// recognise the pattern on `update`.
+    col_ptr: Vec<usize>,
+    row_idx_csc: Vec<usize>,
+    col_nnz: Option<Vec<usize>>,
+    /// Row pointers (`n + 1`) and column indices, ascending within each row.
+    pub(crate) row_ptr: Vec<usize>,
+    pub(crate) col_idx: Vec<usize>,
+    /// `src[k]`: index into faer's value array of the `k`-th row-ordered entry.
+    src: Vec<usize>,
+    /// Position of the diagonal entry of each row in `col_idx`, `usize::MAX` if absent.
+    pub(crate) diag: Vec<usize>,
+}
+
+impl Csr {
+    /// Builds the row-oriented pattern of the square matrix `a`.
+    pub(crate) fn new(a: &SparseMatrix) -> Result<Self> {
+        let n = a.nrows();
+        if a.ncols() != n {
+            return Err(SolverError::DimensionMismatch {
+                what: "matrix columns",
+                expected: n,
+                found: a.ncols(),
+            });
+        }
+        let sym = a.symbolic();
+        let mut counts = vec![0usize; n + 1];
+        for j in 0..n {
+            for &i in &sym.row_idx()[sym.col_range(j)] {
+                counts[i + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        let row_ptr = counts.clone();
+        let nnz = row_ptr[n];
+        let mut next = counts;
+        let mut col_idx = vec![0usize; nnz];
+        let mut src = vec![0usize; nnz];
+        for j in 0..n {
+            let range = sym.col_range(j);
+            for (p, &i) in range.clone().zip(&sym.row_idx()[range]) {
+                let k = next[i];
+                col_idx[k] = j;
+                src[k] = p;
+                next[i] += 1;
+            }
+        }
+        let mut diag = vec![usize::MAX; n];
+        for (i, d) in diag.iter_mut().enumerate() {
+            let row = &col_idx[row_ptr[i]..row_ptr[i + 1]];
+            if let Ok(p) = row.binary_search(&i) {
+                *d = row_ptr[i] + p;
+            }
+        }
+        Ok(Self {
+            n,
+            col_ptr: sym.col_ptr().to_vec(),
+            row_idx_csc: sym.row_idx().to_vec(),
+            col_nnz: sym.col_nnz().map(<[usize]>::to_vec),
+            row_ptr,
+            col_idx,
+            src,
+            diag,
+        })
+    }
+
+    /// The dimension.
+    pub(crate) fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The number of stored entries.
+    pub(crate) fn nnz(&self) -> usize {
+        self.col_idx.len()
+    }
+
+    /// Whether `a` has exactly the pattern this was built from.
+    pub(crate) fn same_pattern(&self, a: &SparseMatrix) -> bool {
+        let sym = a.symbolic();
+        a.nrows() == self.n
+            && a.ncols() == self.n
+            && sym.col_ptr() == self.col_ptr.as_slice()
+            && sym.row_idx() == self.row_idx_csc.as_slice()
+            && sym.col_nnz() == self.col_nnz.as_deref()
+    }
+
+    /// Checks the pattern and finiteness of `a` and copies its values in row order into `vals`.
+    pub(crate) fn gather(&self, a: &SparseMatrix, vals: &mut [f64]) -> Result<()> {
+        if !self.same_pattern(a) {
+            return Err(SolverError::PatternChanged { what: "system" });
+        }
+        let av = a.val();
+        for (v, &p) in vals.iter_mut().zip(&self.src) {
+            let x = av[p];
+            if !x.is_finite() {
+                return Err(SolverError::NonFinite {
+                    what: "matrix",
+                    index: p,
+                });
+            }
+            *v = x;
+        }
+        Ok(())
+    }
+
+    /// Entries of row `i`: column indices and the matching slice of `vals`.
+    #[inline]
+    pub(crate) fn row<'a>(&'a self, vals: &'a [f64], i: usize) -> (&'a [usize], &'a [f64]) {
+        let r = self.row_ptr[i]..self.row_ptr[i + 1];
+        (&self.col_idx[r.clone()], &vals[r])
+    }
+
+    /// `y = A x` with the row-ordered values `vals`. Each row is one serial dot product, so the
+    /// result is bitwise the same with any number of threads.
+    pub(crate) fn spmv(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
+        let row_dot = |i: usize| -> f64 {
+            let (cols, v) = self.row(vals, i);
+            cols.iter().zip(v).map(|(&j, &a)| a * x[j]).sum()
+        };
+        if self.n < PAR_MIN_ROWS {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = row_dot(i);
+            }
+        } else {
+            y.par_chunks_mut(CHUNK).enumerate().for_each(|(c, ys)| {
+                for (k, yi) in ys.iter_mut().enumerate() {
+                    *yi = row_dot(c * CHUNK + k);
+                }
+            });
+        }
+    }
+}
+
+/// Whether `a` and `b` have the same dimensions and stored pattern.
+pub(crate) fn same_pattern(a: &SparseMatrix, b: &SparseMatrix) -> bool {
+    let (s, o) = (a.symbolic(), b.symbolic());
+    a.nrows() == b.nrows()
+        && a.ncols() == b.ncols()
+        && s.col_ptr() == o.col_ptr()
+        && s.row_idx() == o.row_idx()
+        && s.col_nnz() == o.col_nnz()
+}
+
+/// `y = A x` for faer's column-oriented storage (serial, deterministic).
+pub(crate) fn csc_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
+    y.fill(0.0);
+    let sym = a.symbolic();
+    let val = a.val();
+    for (j, &xj) in x.iter().enumerate() {
+        let range = sym.col_range(j);
+        for (&i, &v) in sym.row_idx()[range.clone()].iter().zip(&val[range]) {
+            y[i] += v * xj;
+        }
+    }
+}
+
+/// Euclidean dot product, summed left to right (deterministic).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Euclidean norm.
+#[inline]
+pub(crate) fn norm2(a: &[f64]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// The first non-finite entry of `v`, as a [`SolverError::NonFinite`] naming `what`.
+pub(crate) fn check_finite(what: &'static str, v: &[f64]) -> Result<()> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(SolverError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+/// A [`SolverError::DimensionMismatch`] unless `found == expected`.
+pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Result<()> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(SolverError::DimensionMismatch {
+            what,
+            expected,
+            found,
+        })
+    }
+}

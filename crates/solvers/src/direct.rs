@@ -1,0 +1,262 @@
+//! Sparse direct solvers: faer's supernodal/simplicial Cholesky `LLᵀ` and LU with partial
+//! pivoting.
+//!
+//! The symbolic analysis (fill-reducing ordering — AMD for Cholesky, COLAMD for LU — elimination
+//! tree, supernodes) is computed once in [`DirectSolver::cholesky`]/[`DirectSolver::lu`] and
+//! reused for the lifetime of the solver, i.e. while the pattern is unchanged.
+//!
+//! **When is the numeric factorisation redone?** [`update`](LinearSolver::update) compares the
+//! new values bit for bit with the values last factorised (one pass over `nnz` doubles, far
+//! cheaper than a factorisation) and refactorises only if any differs. A fixed-domain model can
+//! therefore call `update` every step and pay for one factorisation per run;
+//! [`DirectSolver::factorizations`] counts them.
+//!
+//! Cholesky reads only the lower triangle (`Side::Lower`) and assumes `A` symmetric; a
+//! non-positive pivot is [`SolverError::NotPositiveDefinite`]. LU reports a structurally
+//! singular matrix when factorising and a numerically singular one (non-finite solution from
+//! finite data) when solving, both as [`SolverError::Singular`].
+//!
+//! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
+//! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
+//! (`Par::Seq`), so results are bitwise reproducible.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
+use faer::sparse::linalg::LuError;
+use faer::sparse::linalg::cholesky::{
+    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+};
+use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::{Conj, MatMut, Par, Side};
+
+use crate::csr::{check_finite, check_len, csc_mul, norm2, same_pattern};
+use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
+
+#[derive(Debug)]
+enum Factor {
+    Llt {
+        symbolic: SymbolicCholesky<usize>,
+        l: Vec<f64>,
+    },
+    Lu {
+        symbolic: SymbolicLu<usize>,
+        numeric: NumericLu<usize, f64>,
+    },
+}
+
+/// A sparse direct solver (Cholesky or LU) on a fixed pattern.
+pub struct DirectSolver {
+    /// Pattern and the values last factorised.
+    a: SparseMatrix,
+    factor: Factor,
+    factor_buf: MemBuffer,
+    solve_buf: MemBuffer,
+    factored: bool,
+    factorizations: usize,
+    r: Vec<f64>,
+}
+
+impl std::fmt::Debug for DirectSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DirectSolver")
+            .field("method", &self.context())
+            .field("n", &self.a.nrows())
+            .field("nnz", &self.a.val().len())
+            .field("factorizations", &self.factorizations)
+            .finish_non_exhaustive()
+    }
+}
+
+fn oom(context: &'static str) -> SolverError {
+    SolverError::OutOfMemory { context }
+}
+
+impl DirectSolver {
+    /// Sets up a sparse Cholesky solver for the pattern of the symmetric matrix `a` (lower
+    /// triangle read) and factorises it.
+    ///
+    /// # Errors
+    /// [`SolverError::DimensionMismatch`] for a non-square matrix, [`SolverError::NonFinite`],
+    /// [`SolverError::NotPositiveDefinite`], [`SolverError::OutOfMemory`].
+    pub fn cholesky(a: &SparseMatrix) -> Result<Self> {
+        check_len("matrix columns", a.nrows(), a.ncols())?;
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|_| oom("cholesky"))?;
+        let factor_req =
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+        let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        let l = vec![0.0; symbolic.len_val()];
+        Self::finish(
+            a,
+            Factor::Llt { symbolic, l },
+            factor_req,
+            solve_req,
+            "cholesky",
+        )
+    }
+
+    /// Sets up a sparse LU solver for the pattern of the square matrix `a` and factorises it.
+    ///
+    /// # Errors
+    /// [`SolverError::DimensionMismatch`] for a non-square matrix, [`SolverError::NonFinite`],
+    /// [`SolverError::Singular`], [`SolverError::OutOfMemory`].
+    pub fn lu(a: &SparseMatrix) -> Result<Self> {
+        check_len("matrix columns", a.nrows(), a.ncols())?;
+        let symbolic =
+            factorize_symbolic_lu(a.symbolic(), Default::default()).map_err(|_| oom("lu"))?;
+        let factor_req = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
+        let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        let numeric = NumericLu::new();
+        Self::finish(
+            a,
+            Factor::Lu { symbolic, numeric },
+            factor_req,
+            solve_req,
+            "lu",
+        )
+    }
+
+    fn finish(
+        a: &SparseMatrix,
+        factor: Factor,
+        factor_req: faer::dyn_stack::StackReq,
+        solve_req: faer::dyn_stack::StackReq,
+        context: &'static str,
+    ) -> Result<Self> {
+        let mut s = Self {
+            a: a.clone(),
+            factor,
+            factor_buf: MemBuffer::try_new(factor_req).map_err(|_| oom(context))?,
+            solve_buf: MemBuffer::try_new(solve_req).map_err(|_| oom(context))?,
+            factored: false,
+            factorizations: 0,
+            r: vec![0.0; a.nrows()],
+        };
+        check_finite("matrix", a.val())?;
+        s.factorize()?;
+        Ok(s)
+    }
+
+    /// How many numeric factorisations have been computed since construction.
+    pub fn factorizations(&self) -> usize {
+        self.factorizations
+    }
+
+    fn factorize(&mut self) -> Result<()> {
+        self.factored = false;
+        let stack = MemStack::new(&mut self.factor_buf);
+        match &mut self.factor {
+            Factor::Llt { symbolic, l } => {
+                symbolic
+                    .factorize_numeric_llt::<f64>(
+                        l,
+                        self.a.as_ref(),
+                        Side::Lower,
+                        Default::default(),
+                        Par::Seq,
+                        stack,
+                        Default::default(),
+                    )
+                    .map_err(|e| match e {
+                        DenseLltError::NonPositivePivot { index } => {
+                            SolverError::NotPositiveDefinite {
+                                context: "cholesky",
+                                index,
+                            }
+                        }
+                    })?;
+            }
+            Factor::Lu { symbolic, numeric } => {
+                symbolic
+                    .factorize_numeric_lu::<f64>(
+                        numeric,
+                        self.a.as_ref(),
+                        Par::Seq,
+                        stack,
+                        Default::default(),
+                    )
+                    .map_err(|e| match e {
+                        LuError::SymbolicSingular { .. } => SolverError::Singular { context: "lu" },
+                        LuError::Generic(_) => oom("lu"),
+                    })?;
+            }
+        }
+        self.factored = true;
+        self.factorizations += 1;
+        Ok(())
+    }
+
+    fn context(&self) -> &'static str {
+        match self.factor {
+            Factor::Llt { .. } => "cholesky",
+            Factor::Lu { .. } => "lu",
+        }
+    }
+}
+
+impl LinearSolver for DirectSolver {
+    fn dim(&self) -> usize {
+        self.a.nrows()
+    }
+
+    fn update(&mut self, a: &SparseMatrix) -> Result<()> {
+        if !same_pattern(&self.a, a) {
+            return Err(SolverError::PatternChanged { what: "system" });
+        }
+        check_finite("matrix", a.val())?;
+        let same = self
+            .a
+            .val()
+            .iter()
+            .zip(a.val())
+            .all(|(x, y)| x.to_bits() == y.to_bits());
+        if same && self.factored {
+            return Ok(());
+        }
+        self.a.val_mut().copy_from_slice(a.val());
+        self.factorize()
+    }
+
+    fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<SolveInfo> {
+        let n = self.a.nrows();
+        check_len("rhs", n, b.len())?;
+        check_len("solution", n, x.len())?;
+        check_finite("rhs", b)?;
+        if !self.factored {
+            self.factorize()?;
+        }
+        x.copy_from_slice(b);
+        let stack = MemStack::new(&mut self.solve_buf);
+        let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
+        match &self.factor {
+            Factor::Llt { symbolic, l } => {
+                LltRef::new(symbolic, l).solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+            }
+            Factor::Lu { symbolic, numeric } => {
+                faer::sparse::linalg::lu::LuRef::new_unchecked(symbolic, numeric)
+                    .solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
+            }
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(SolverError::Singular {
+                context: self.context(),
+            });
+        }
+        // True residual r = b − A x.
+        csc_mul(&self.a, x, &mut self.r);
+        for (ri, bi) in self.r.iter_mut().zip(b) {
+            *ri = bi - *ri;
+        }
+        let bn = norm2(b);
+        let rn = norm2(&self.r);
+        Ok(SolveInfo {
+            iterations: 0,
+            rel_residual: if bn == 0.0 { rn } else { rn / bn },
+        })
+    }
+}

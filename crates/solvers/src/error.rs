@@ -1,0 +1,97 @@
+//! The error type of `motile-solvers`.
+
+/// Why a linear solve, a factorisation, a preconditioner set-up or a time step failed.
+///
+/// Every variant carries what is needed to find the problem: the method, the iteration, the
+/// residual, the row or pivot. Callers match on it; messages are lower case.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolverError {
+    /// An iterative method reached its iteration cap before meeting the tolerance.
+    #[error(
+        "{method} did not converge in {iterations} iterations (relative residual {residual:e})"
+    )]
+    NotConverged {
+        /// The method: `"cg"`, `"gmres"` or `"bicgstab"`.
+        method: &'static str,
+        /// Iterations performed.
+        iterations: usize,
+        /// Final relative residual `‖b − A x‖ / ‖b‖` (the true residual, recomputed).
+        residual: f64,
+    },
+    /// An iterative method broke down: a division by (numerically) zero or a non-finite value
+    /// appeared inside the recurrence, typically because the matrix is singular or the method
+    /// does not suit it (BiCGSTAB with `r̃ · A p = 0`).
+    #[error("{method} broke down at iteration {iteration}")]
+    Breakdown {
+        /// The method: `"cg"`, `"gmres"` or `"bicgstab"`.
+        method: &'static str,
+        /// Iteration (counted from 1) at which the breakdown was detected.
+        iteration: usize,
+    },
+    /// A matrix or vector has the wrong size.
+    #[error("dimension mismatch for {what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        /// Which argument: `"rhs"`, `"solution"`, `"matrix columns"`, `"state u"`, …
+        what: &'static str,
+        /// The size the solver was set up for.
+        expected: usize,
+        /// The size it was given.
+        found: usize,
+    },
+    /// A factorisation that needs a symmetric positive definite matrix met a non-positive pivot,
+    /// or CG met a direction with `pᵀ A p ≤ 0`.
+    #[error("matrix is not positive definite ({context}, index {index})")]
+    NotPositiveDefinite {
+        /// Where: `"cholesky"`, `"ic(0)"` or `"cg"`.
+        context: &'static str,
+        /// The pivot (row) for factorisations, the iteration for CG.
+        index: usize,
+    },
+    /// The sparse LU factorisation found the matrix singular, structurally or numerically
+    /// (a solve produced non-finite values from finite input).
+    #[error("matrix is singular ({context})")]
+    Singular {
+        /// Where: `"lu"` (structural, or numerical zero pivot) or `"cholesky"`.
+        context: &'static str,
+    },
+    /// A preconditioner needs a non-zero pivot (diagonal entry) that is zero or missing.
+    #[error("zero or missing pivot in row {row} ({context})")]
+    ZeroPivot {
+        /// The preconditioner: `"jacobi"`, `"ssor"`, `"ilu(0)"` or `"ic(0)"`.
+        context: &'static str,
+        /// The row whose pivot vanished.
+        row: usize,
+    },
+    /// A matrix value or vector entry is NaN or infinite.
+    #[error("non-finite value in {what} at index {index}")]
+    NonFinite {
+        /// Which input: `"matrix"`, `"rhs"`, `"initial guess"`, `"load"`, …
+        what: &'static str,
+        /// Index into the value array or vector.
+        index: usize,
+    },
+    /// `update` was given a matrix whose sparsity pattern differs from the one the solver was
+    /// built for (or a stepper was given mass and stiffness matrices on different patterns).
+    #[error("sparsity pattern differs from the one the solver was set up for ({what})")]
+    PatternChanged {
+        /// Which matrix: `"system"`, `"mass"`, `"stiffness"`.
+        what: &'static str,
+    },
+    /// A parameter is out of range (GMRES restart 0, SSOR ω outside (0, 2), τ ≤ 0, a tolerance
+    /// that is negative or NaN, a restored state of another scheme).
+    #[error("invalid configuration: {reason}")]
+    InvalidConfig {
+        /// What is wrong, in words.
+        reason: &'static str,
+    },
+    /// Memory for a factorisation or workspace could not be allocated.
+    #[error("out of memory ({context})")]
+    OutOfMemory {
+        /// Where: `"cholesky"`, `"lu"`.
+        context: &'static str,
+    },
+}
+
+/// `Result` with [`SolverError`] as the default error.
+pub type Result<T, E = SolverError> = std::result::Result<T, E>;

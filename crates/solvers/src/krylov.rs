@@ -1,0 +1,310 @@
+//! Krylov solvers: preconditioned CG, restarted GMRES(m) and BiCGSTAB.
+//!
+//! - **CG** (symmetric positive definite `A` and `P`): faer's
+//!   [`faer::matrix_free::conjugate_gradient::conjugate_gradient`].
+//! - **BiCGSTAB** (non-symmetric): ours, van der Vorst's method on `A P y = b`, `x = P y`
+//!   (right preconditioning, so the monitored residual is the unpreconditioned `b − A x`);
+//!   convergence is also tested after the half-step.
+//! - **GMRES(m)** (non-symmetric): ours (faer has none). Each cycle minimises
+//!   `‖b − A(x₀ + P V y)‖₂` over the Krylov space of `A P` built by Arnoldi with modified
+//!   Gram–Schmidt, reduced by Givens rotations (Saad, *Iterative Methods for Sparse Linear
+//!   Systems*, Alg. 6.9, §9.3.2). A cycle ends after `m` steps, when the rotated estimate meets
+//!   the tolerance, or on a lucky breakdown; at **every restart the true residual** `b − A x` is
+//!   recomputed and only it decides convergence. Iterations count Arnoldi steps.
+//!
+//! **Which implementation, and why.** CG is faer's
+//! [`faer::matrix_free::conjugate_gradient::conjugate_gradient`], used as
+//! it is, with our matrix operator (a row-oriented, deterministic, rayon-parallel product) and
+//! our preconditioners plugged in through faer's [`LinOp`](faer::matrix_free::LinOp) /
+//! [`Precond`](faer::matrix_free::Precond) traits. It detects `pᵀAp ≤ 0` (reported as
+//! [`SolverError::NotPositiveDefinite`]); its per-iteration overhead for one right-hand side
+//! (block-CG bookkeeping with 1 × 1 "factorisations") is small next to the product and the
+//! preconditioner, which are ours either way — `motile bench solvers` times it.
+//! BiCGSTAB is **ours**, not faer's [`bicgstab`](faer::matrix_free::bicgstab::bicgstab): faer's
+//! has no breakdown test (on `r̂·A p = 0` it divides by zero and iterates on NaN up to the
+//! iteration cap) and its no-convergence error reports the *initial* residual. Ours stops with
+//! [`SolverError::Breakdown`] at the iteration where `ρ`, `r̂·v` or `ω` vanish, and has the same
+//! cost per iteration (two products, two preconditioner applications, no allocation).
+//!
+//! **Tolerances** (all methods): the iteration stops when `‖r‖₂ ≤ max(abs_tol, rel_tol·‖b‖₂)`.
+//! CG and BiCGSTAB test their recursively updated residual; GMRES tests the true residual. The
+//! returned [`SolveInfo::rel_residual`] is that tested residual divided by `‖b‖₂`. On
+//! [`SolverError::NotConverged`] the residual is recomputed as `‖b − A x‖₂/‖b‖₂`.
+//!
+//! A zero right-hand side returns `x = 0` after 0 iterations. Inputs are checked for size and
+//! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`].
+
+pub(crate) mod bicgstab;
+pub(crate) mod gmres;
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::matrix_free::InitialGuessStatus;
+use faer::matrix_free::conjugate_gradient::{
+    CgError, CgParams, conjugate_gradient, conjugate_gradient_scratch,
+};
+use faer::{MatMut, MatRef, Par};
+
+use crate::csr::{Csr, check_finite, check_len, norm2};
+use crate::precond::{MatOp, PrecondData, PrecondOp};
+use crate::{
+    KrylovParams, LinearSolver, Method, Preconditioner, Result, SolveInfo, SolverConfig,
+    SolverError, SparseMatrix,
+};
+use bicgstab::Bicgstab;
+use gmres::Gmres;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Kind {
+    Cg,
+    Gmres,
+    Bicgstab,
+}
+
+/// A preconditioned Krylov solver on a fixed sparsity pattern.
+///
+/// Built once for a pattern ([`KrylovSolver::new`]): the row-oriented copy of the pattern,
+/// the preconditioner's storage, faer's scratch and the GMRES basis are allocated there. Each
+/// [`update`](LinearSolver::update) copies the values and recomputes the preconditioner; each
+/// [`solve`](LinearSolver::solve) starts from the given `x` and allocates nothing.
+pub struct KrylovSolver {
+    kind: Kind,
+    precond_kind: Preconditioner,
+    params: KrylovParams,
+    csr: Csr,
+    vals: Vec<f64>,
+    precond: PrecondData,
+    stack: MemBuffer,
+    gmres: Option<Gmres>,
+    bicgstab: Option<Bicgstab>,
+    r: Vec<f64>,
+}
+
+impl std::fmt::Debug for KrylovSolver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("KrylovSolver")
+            .field("method", &self.method_name())
+            .field("precond", &self.precond_kind)
+            .field("params", &self.params)
+            .field("n", &self.csr.n())
+            .finish_non_exhaustive()
+    }
+}
+
+impl KrylovSolver {
+    /// Sets up the solver of `config` for the pattern of the square matrix `a` and computes the
+    /// preconditioner from its values.
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidConfig`] for a direct method, GMRES restart 0, SSOR ω outside
+    /// (0, 2) or a negative tolerance; [`SolverError::DimensionMismatch`] for a non-square
+    /// matrix; the errors of [`update`](LinearSolver::update).
+    pub fn new(config: &SolverConfig, a: &SparseMatrix) -> Result<Self> {
+        config.validate()?;
+        let (kind, restart) = match config.method {
+            Method::Cg => (Kind::Cg, 0),
+            Method::Gmres { restart } => (Kind::Gmres, restart),
+            Method::Bicgstab => (Kind::Bicgstab, 0),
+            Method::Cholesky | Method::Lu => {
+                return Err(SolverError::InvalidConfig {
+                    reason: "a direct method is not a krylov solver",
+                });
+            }
+        };
+        let csr = Csr::new(a)?;
+        let n = csr.n();
+        let precond = PrecondData::new(config.precond, &csr)?;
+        let vals = vec![0.0; csr.nnz()];
+        let req = {
+            let op = MatOp {
+                csr: &csr,
+                vals: &vals,
+            };
+            let pc = PrecondOp {
+                data: &precond,
+                csr: &csr,
+                vals: &vals,
+            };
+            match kind {
+                Kind::Cg => conjugate_gradient_scratch(pc, op, 1, Par::Seq),
+                Kind::Bicgstab | Kind::Gmres => StackReq::EMPTY,
+            }
+        };
+        let stack = MemBuffer::try_new(req).map_err(|_| SolverError::OutOfMemory {
+            context: "krylov workspace",
+        })?;
+        let gmres = (kind == Kind::Gmres).then(|| Gmres::new(n, restart));
+        let bicgstab = (kind == Kind::Bicgstab).then(|| Bicgstab::new(n));
+        let mut s = Self {
+            kind,
+            precond_kind: config.precond,
+            params: config.params,
+            csr,
+            vals,
+            precond,
+            stack,
+            gmres,
+            bicgstab,
+            r: vec![0.0; n],
+        };
+        s.update(a)?;
+        Ok(s)
+    }
+
+    /// The preconditioner in use.
+    pub fn preconditioner(&self) -> Preconditioner {
+        self.precond_kind
+    }
+
+    /// The tolerances and iteration cap.
+    pub fn params(&self) -> &KrylovParams {
+        &self.params
+    }
+
+    /// Replaces the tolerances and iteration cap.
+    pub fn set_params(&mut self, params: KrylovParams) {
+        self.params = params;
+    }
+
+    fn method_name(&self) -> &'static str {
+        match self.kind {
+            Kind::Cg => "cg",
+            Kind::Gmres => "gmres",
+            Kind::Bicgstab => "bicgstab",
+        }
+    }
+
+    /// `‖b − A x‖ / ‖b‖` into the scratch residual.
+    fn true_rel_residual(&mut self, b: &[f64], x: &[f64]) -> f64 {
+        self.csr.spmv(&self.vals, x, &mut self.r);
+        for (ri, bi) in self.r.iter_mut().zip(b) {
+            *ri = bi - *ri;
+        }
+        let bn = norm2(b);
+        if bn == 0.0 {
+            norm2(&self.r)
+        } else {
+            norm2(&self.r) / bn
+        }
+    }
+
+    fn not_converged(&mut self, b: &[f64], x: &[f64], iterations: usize) -> SolverError {
+        let residual = self.true_rel_residual(b, x);
+        SolverError::NotConverged {
+            method: self.method_name(),
+            iterations,
+            residual,
+        }
+    }
+}
+
+impl LinearSolver for KrylovSolver {
+    fn dim(&self) -> usize {
+        self.csr.n()
+    }
+
+    fn update(&mut self, a: &SparseMatrix) -> Result<()> {
+        self.csr.gather(a, &mut self.vals)?;
+        self.precond.refresh(&self.csr, &self.vals)
+    }
+
+    fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<SolveInfo> {
+        let n = self.csr.n();
+        check_len("rhs", n, b.len())?;
+        check_len("solution", n, x.len())?;
+        check_finite("rhs", b)?;
+        check_finite("initial guess", x)?;
+        let p = &self.params;
+        let method = self.method_name();
+        let op = MatOp {
+            csr: &self.csr,
+            vals: &self.vals,
+        };
+        let pc = PrecondOp {
+            data: &self.precond,
+            csr: &self.csr,
+            vals: &self.vals,
+        };
+        let mut iters = 0usize;
+        let outcome = match self.kind {
+            Kind::Gmres => {
+                let Some(g) = self.gmres.as_mut() else {
+                    return Err(SolverError::InvalidConfig {
+                        reason: "gmres workspace missing",
+                    });
+                };
+                return g.solve(
+                    |x, y| op.csr.spmv(op.vals, x, y),
+                    |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
+                    p,
+                    b,
+                    x,
+                );
+            }
+            Kind::Cg => {
+                let params = CgParams {
+                    initial_guess: InitialGuessStatus::MaybeNonZero,
+                    abs_tolerance: p.abs_tol,
+                    rel_tolerance: p.rel_tol,
+                    max_iters: p.max_iters,
+                    ..Default::default()
+                };
+                let res = conjugate_gradient(
+                    MatMut::from_column_major_slice_mut(x, n, 1),
+                    pc,
+                    op,
+                    MatRef::from_column_major_slice(b, n, 1),
+                    params,
+                    |_| iters += 1,
+                    Par::Seq,
+                    MemStack::new(&mut self.stack),
+                );
+                match res {
+                    Ok(info) => Ok((info.iter_count, info.rel_residual)),
+                    Err(CgError::NoConvergence { .. }) => Err(None),
+                    Err(_) => Err(Some(SolverError::NotPositiveDefinite {
+                        context: "cg",
+                        index: iters + 1,
+                    })),
+                }
+            }
+            Kind::Bicgstab => {
+                let Some(w) = self.bicgstab.as_mut() else {
+                    return Err(SolverError::InvalidConfig {
+                        reason: "bicgstab workspace missing",
+                    });
+                };
+                let res = w.solve(
+                    |x, y| op.csr.spmv(op.vals, x, y),
+                    |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
+                    p,
+                    b,
+                    x,
+                );
+                return match res {
+                    Err(SolverError::NotConverged { iterations, .. }) => {
+                        Err(self.not_converged(b, x, iterations))
+                    }
+                    other => other,
+                };
+            }
+        };
+        // faer propagates NaN/inf silently: a division by zero in the recurrence.
+        let broke = x.iter().any(|v| !v.is_finite());
+        match outcome {
+            _ if broke => Err(SolverError::Breakdown {
+                method,
+                iteration: iters.max(1),
+            }),
+            Ok((iterations, rel)) if rel.is_finite() => Ok(SolveInfo {
+                iterations,
+                rel_residual: rel,
+            }),
+            Ok(_) => Err(SolverError::Breakdown {
+                method,
+                iteration: iters.max(1),
+            }),
+            Err(Some(e)) => Err(e),
+            Err(None) => Err(self.not_converged(b, x, iters)),
+        }
+    }
+}

@@ -1,0 +1,403 @@
+//! Preconditioners: Jacobi, SSOR(ω), ILU(0) and IC(0).
+//!
+//! Each preconditioner approximates `A⁻¹`; the Krylov methods apply it as `z = P r`.
+//!
+//! - **Jacobi** (the thesis' diagonal preconditioner, §3.2.2): `P = D⁻¹`, `D = diag(A)`.
+//! - **SSOR(ω)**, `0 < ω < 2`, with `A = L + D + U` (strict lower, diagonal, strict upper):
+//!   `P⁻¹ = ω/(2−ω) · (D/ω + L) (D/ω)⁻¹ (D/ω + U)`, symmetric positive definite when `A` is.
+//!   It needs no storage beyond `A` itself: two triangular sweeps over the matrix values.
+//! - **ILU(0)**: `A ≈ L̃U` with `L̃` unit lower and `U` upper triangular on the pattern of `A`
+//!   (no fill), computed by the IKJ variant of Gaussian elimination (Saad, *Iterative Methods
+//!   for Sparse Linear Systems*, 2nd ed., Alg. 10.4). A zero pivot is [`SolverError::ZeroPivot`].
+//! - **IC(0)**: for symmetric `A` the ILU(0) factors satisfy `L̃ = Uᵀ D_U⁻¹` (`D_U = diag(U)`), so
+//!   the incomplete Cholesky factor is `Uᵀ D_U^{-1/2}` and `P⁻¹ = Uᵀ D_U⁻¹ U`. motile computes
+//!   the ILU(0) sweep and applies `P = U⁻¹ D_U U⁻ᵀ` from `U` alone, which is exactly symmetric
+//!   as an operator (CG needs that). A pivot `u_ii ≤ 0` means `A` is not (numerically) positive
+//!   definite: [`SolverError::NotPositiveDefinite`] with context `"ic(0)"`.
+//!
+//! Set-up on a pattern happens once (the row-oriented copy of the pattern, the diagonal
+//! positions, the work arrays); [`LinearSolver::update`](crate::LinearSolver::update) only
+//! redoes the numeric part. Applying a preconditioner never allocates.
+//!
+//! The preconditioners implement faer's [`Precond`] trait (through a borrowed view), so they plug
+//! into faer's conjugate gradient and BiCGSTAB unchanged; GMRES calls them directly.
+
+use faer::dyn_stack::{MemStack, StackReq};
+use faer::matrix_free::{LinOp, Precond};
+use faer::reborrow::ReborrowMut;
+use faer::{MatMut, MatRef, Par};
+use serde::{Deserialize, Serialize};
+
+use crate::csr::Csr;
+use crate::{Result, SolverError};
+
+/// Which preconditioner a Krylov solver uses.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preconditioner {
+    /// No preconditioning (`P = I`).
+    None,
+    /// Jacobi, `P = diag(A)⁻¹` (the thesis' choice).
+    #[default]
+    Jacobi,
+    /// Symmetric successive over-relaxation with relaxation factor `omega` in (0, 2).
+    Ssor {
+        /// The relaxation factor ω; 1 gives symmetric Gauss–Seidel.
+        omega: f64,
+    },
+    /// Incomplete LU factorisation without fill.
+    Ilu0,
+    /// Incomplete Cholesky factorisation without fill (symmetric positive definite `A`).
+    Ic0,
+}
+
+impl Preconditioner {
+    /// Checks the parameters (SSOR's ω in the open interval (0, 2)).
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidConfig`] when ω is out of range.
+    pub fn validate(&self) -> Result<()> {
+        match *self {
+            Self::Ssor { omega } if omega.is_nan() || omega <= 0.0 || omega >= 2.0 => {
+                Err(SolverError::InvalidConfig {
+                    reason: "ssor omega must lie in (0, 2)",
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The numeric data of a preconditioner on a fixed pattern (crate-internal).
+#[derive(Debug, Clone)]
+pub(crate) enum PrecondData {
+    Identity,
+    Jacobi {
+        inv_diag: Vec<f64>,
+    },
+    Ssor {
+        omega: f64,
+        diag: Vec<f64>,
+    },
+    /// ILU(0) or IC(0): factor values in the row order of [`Csr`], inverse pivots, a marker.
+    Ilu {
+        symmetric: bool,
+        lu: Vec<f64>,
+        inv_piv: Vec<f64>,
+        marker: Vec<usize>,
+    },
+}
+
+impl PrecondData {
+    /// Allocates the storage of `kind` on the pattern `csr` (no numeric work).
+    pub(crate) fn new(kind: Preconditioner, csr: &Csr) -> Result<Self> {
+        kind.validate()?;
+        let n = csr.n();
+        Ok(match kind {
+            Preconditioner::None => Self::Identity,
+            Preconditioner::Jacobi => Self::Jacobi {
+                inv_diag: vec![0.0; n],
+            },
+            Preconditioner::Ssor { omega } => Self::Ssor {
+                omega,
+                diag: vec![0.0; n],
+            },
+            Preconditioner::Ilu0 | Preconditioner::Ic0 => Self::Ilu {
+                symmetric: kind == Preconditioner::Ic0,
+                lu: vec![0.0; csr.nnz()],
+                inv_piv: vec![0.0; n],
+                marker: vec![usize::MAX; n],
+            },
+        })
+    }
+
+    /// Recomputes the numeric part from the row-ordered values `vals` of the matrix.
+    pub(crate) fn refresh(&mut self, csr: &Csr, vals: &[f64]) -> Result<()> {
+        match self {
+            Self::Identity => Ok(()),
+            Self::Jacobi { inv_diag } => {
+                for (i, d) in inv_diag.iter_mut().enumerate() {
+                    *d = 1.0 / pivot(csr, vals, i, "jacobi")?;
+                }
+                Ok(())
+            }
+            Self::Ssor { diag, .. } => {
+                for (i, d) in diag.iter_mut().enumerate() {
+                    *d = pivot(csr, vals, i, "ssor")?;
+                }
+                Ok(())
+            }
+            Self::Ilu {
+                symmetric,
+                lu,
+                inv_piv,
+                marker,
+            } => ilu0(csr, vals, *symmetric, lu, inv_piv, marker),
+        }
+    }
+
+    /// `x ← P x`.
+    pub(crate) fn apply_in_place(&self, csr: &Csr, vals: &[f64], x: &mut [f64]) {
+        match self {
+            Self::Identity => {}
+            Self::Jacobi { inv_diag } => {
+                for (xi, d) in x.iter_mut().zip(inv_diag) {
+                    *xi *= d;
+                }
+            }
+            Self::Ssor { omega, diag } => ssor_apply(csr, vals, *omega, diag, x),
+            Self::Ilu {
+                symmetric: false,
+                lu,
+                inv_piv,
+                ..
+            } => {
+                let n = csr.n();
+                for i in 0..n {
+                    let (lo, d) = (csr.row_ptr[i], csr.diag[i]);
+                    let mut s = x[i];
+                    for p in lo..d {
+                        s -= lu[p] * x[csr.col_idx[p]];
+                    }
+                    x[i] = s;
+                }
+                back_substitute(csr, lu, inv_piv, x);
+            }
+            Self::Ilu {
+                symmetric: true,
+                lu,
+                inv_piv,
+                ..
+            } => {
+                // y = D_U U⁻ᵀ x by a column sweep over the rows of U, then x = U⁻¹ y.
+                let n = csr.n();
+                for i in 0..n {
+                    let w = x[i] * inv_piv[i];
+                    for p in csr.diag[i] + 1..csr.row_ptr[i + 1] {
+                        x[csr.col_idx[p]] -= lu[p] * w;
+                    }
+                }
+                back_substitute(csr, lu, inv_piv, x);
+            }
+        }
+    }
+}
+
+/// The diagonal entry of row `i`, or [`SolverError::ZeroPivot`] if it is missing or zero.
+fn pivot(csr: &Csr, vals: &[f64], i: usize, context: &'static str) -> Result<f64> {
+    let d = csr.diag[i];
+    if d == usize::MAX || vals[d] == 0.0 {
+        return Err(SolverError::ZeroPivot { context, row: i });
+    }
+    Ok(vals[d])
+}
+
+/// Solves `U x = y` in place, `U` the upper part (diagonal included) of `lu`.
+fn back_substitute(csr: &Csr, lu: &[f64], inv_piv: &[f64], x: &mut [f64]) {
+    for i in (0..csr.n()).rev() {
+        let mut s = x[i];
+        for p in csr.diag[i] + 1..csr.row_ptr[i + 1] {
+            s -= lu[p] * x[csr.col_idx[p]];
+        }
+        x[i] = s * inv_piv[i];
+    }
+}
+
+/// The IKJ ILU(0) sweep (Saad, Alg. 10.4) into `lu`; for IC(0) the pivots must be positive.
+fn ilu0(
+    csr: &Csr,
+    vals: &[f64],
+    symmetric: bool,
+    lu: &mut [f64],
+    inv_piv: &mut [f64],
+    marker: &mut [usize],
+) -> Result<()> {
+    let context = if symmetric { "ic(0)" } else { "ilu(0)" };
+    lu.copy_from_slice(vals);
+    let n = csr.n();
+    for i in 0..n {
+        let d = csr.diag[i];
+        if d == usize::MAX {
+            return Err(SolverError::ZeroPivot { context, row: i });
+        }
+        let (lo, hi) = (csr.row_ptr[i], csr.row_ptr[i + 1]);
+        for p in lo..hi {
+            marker[csr.col_idx[p]] = p;
+        }
+        for p in lo..d {
+            let k = csr.col_idx[p];
+            // Row k < i is finished: its pivot is known and non-zero.
+            let lik = lu[p] * inv_piv[k];
+            lu[p] = lik;
+            for q in csr.diag[k] + 1..csr.row_ptr[k + 1] {
+                let t = marker[csr.col_idx[q]];
+                if t != usize::MAX {
+                    lu[t] -= lik * lu[q];
+                }
+            }
+        }
+        for p in lo..hi {
+            marker[csr.col_idx[p]] = usize::MAX;
+        }
+        let u = lu[d];
+        if symmetric && (u <= 0.0 || u.is_nan()) {
+            return Err(SolverError::NotPositiveDefinite { context, index: i });
+        }
+        if u == 0.0 || !u.is_finite() {
+            return Err(SolverError::ZeroPivot { context, row: i });
+        }
+        inv_piv[i] = 1.0 / u;
+    }
+    Ok(())
+}
+
+/// `x ← P x` for SSOR(ω): forward sweep, diagonal scaling, backward sweep.
+fn ssor_apply(csr: &Csr, vals: &[f64], omega: f64, diag: &[f64], x: &mut [f64]) {
+    let n = csr.n();
+    // (D/ω + L) y = x
+    for i in 0..n {
+        let (lo, d) = (csr.row_ptr[i], csr.diag[i]);
+        let mut s = x[i];
+        for p in lo..d {
+            s -= vals[p] * x[csr.col_idx[p]];
+        }
+        x[i] = s * omega / diag[i];
+    }
+    // y ← (D/ω) y · (2 − ω)/ω, the constant folded in here
+    let c = (2.0 - omega) / omega;
+    for (xi, &di) in x.iter_mut().zip(diag) {
+        *xi *= di / omega * c;
+    }
+    // (D/ω + U) x = y
+    for i in (0..n).rev() {
+        let (d, hi) = (csr.diag[i], csr.row_ptr[i + 1]);
+        let mut s = x[i];
+        for p in d + 1..hi {
+            s -= vals[p] * x[csr.col_idx[p]];
+        }
+        x[i] = s * omega / diag[i];
+    }
+}
+
+/// A preconditioner borrowed together with the matrix it was computed from, as a faer
+/// [`Precond`] (crate-internal).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PrecondOp<'a> {
+    pub(crate) data: &'a PrecondData,
+    pub(crate) csr: &'a Csr,
+    pub(crate) vals: &'a [f64],
+}
+
+/// The system matrix in row form as a faer [`LinOp`] (crate-internal).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct MatOp<'a> {
+    pub(crate) csr: &'a Csr,
+    pub(crate) vals: &'a [f64],
+}
+
+/// Runs `f(input, output)` on each column pair, through scratch when a column is strided.
+fn for_each_col(
+    n: usize,
+    mut out: MatMut<'_, f64>,
+    rhs: MatRef<'_, f64>,
+    stack: &mut MemStack,
+    f: impl Fn(&[f64], &mut [f64]),
+) {
+    for j in 0..rhs.ncols() {
+        let r = rhs.col(j);
+        let o = out.rb_mut().col_mut(j);
+        match (r.try_as_col_major(), o.try_as_col_major_mut()) {
+            (Some(r), Some(o)) => f(r.as_slice(), o.as_slice_mut()),
+            _ => {
+                let (mut a, stack) = stack.make_with::<f64>(n, |i| rhs[(i, j)]);
+                let (mut b, _) = stack.make_with::<f64>(n, |_| 0.0);
+                f(&a, &mut b);
+                a.copy_from_slice(&b);
+                for i in 0..n {
+                    out[(i, j)] = a[i];
+                }
+            }
+        }
+    }
+}
+
+fn col_scratch(n: usize) -> StackReq {
+    StackReq::new::<f64>(n).and(StackReq::new::<f64>(n))
+}
+
+impl LinOp<f64> for MatOp<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        col_scratch(self.csr.n())
+    }
+    fn nrows(&self) -> usize {
+        self.csr.n()
+    }
+    fn ncols(&self) -> usize {
+        self.csr.n()
+    }
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
+        for_each_col(self.csr.n(), out, rhs, stack, |x, y| {
+            self.csr.spmv(self.vals, x, y)
+        });
+    }
+    fn conj_apply(
+        &self,
+        out: MatMut<'_, f64>,
+        rhs: MatRef<'_, f64>,
+        par: Par,
+        stack: &mut MemStack,
+    ) {
+        self.apply(out, rhs, par, stack);
+    }
+}
+
+impl LinOp<f64> for PrecondOp<'_> {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        col_scratch(self.csr.n())
+    }
+    fn nrows(&self) -> usize {
+        self.csr.n()
+    }
+    fn ncols(&self) -> usize {
+        self.csr.n()
+    }
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, stack: &mut MemStack) {
+        for_each_col(self.csr.n(), out, rhs, stack, |x, y| {
+            y.copy_from_slice(x);
+            self.data.apply_in_place(self.csr, self.vals, y);
+        });
+    }
+    fn conj_apply(
+        &self,
+        out: MatMut<'_, f64>,
+        rhs: MatRef<'_, f64>,
+        par: Par,
+        stack: &mut MemStack,
+    ) {
+        self.apply(out, rhs, par, stack);
+    }
+}
+
+impl Precond<f64> for PrecondOp<'_> {
+    fn apply_in_place_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        col_scratch(self.csr.n())
+    }
+    fn apply_in_place(&self, mut rhs: MatMut<'_, f64>, _par: Par, stack: &mut MemStack) {
+        let n = self.csr.n();
+        for j in 0..rhs.ncols() {
+            if let Some(c) = rhs.rb_mut().col_mut(j).try_as_col_major_mut() {
+                self.data
+                    .apply_in_place(self.csr, self.vals, c.as_slice_mut());
+            } else {
+                let (mut a, _) = stack.make_with::<f64>(n, |i| rhs[(i, j)]);
+                self.data.apply_in_place(self.csr, self.vals, &mut a);
+                for i in 0..n {
+                    rhs[(i, j)] = a[i];
+                }
+            }
+        }
+    }
+    fn conj_apply_in_place(&self, rhs: MatMut<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply_in_place(rhs, par, stack);
+    }
+}

@@ -1,0 +1,364 @@
+//! Every `SolverError` variant, produced by a crafted input.
+//!
+//! Not crafted: `OutOfMemory` (a failed allocation inside faer) — it needs a matrix too large
+//! for the machine.
+
+use motile_solvers::{
+    DirectSolver, ImexScheme, ImexStepper, KrylovParams, LinearSolver, Method, Preconditioner,
+    SolverConfig, SolverError, build_solver,
+};
+
+use crate::common::{poisson2d, sparse};
+
+fn swap2() -> motile_solvers::SparseMatrix {
+    sparse(2, &[(0, 1, 1.0), (1, 0, 1.0)])
+}
+
+#[test]
+fn not_converged() {
+    let a = poisson2d(16, |_, _| 1.0);
+    let b = vec![1.0; 256];
+    let p = KrylovParams {
+        rel_tol: 1e-12,
+        abs_tol: 0.0,
+        max_iters: 3,
+    };
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(2, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg.with_params(p), &a).unwrap();
+        let mut x = vec![0.0; 256];
+        match s.solve(&b, &mut x) {
+            Err(SolverError::NotConverged {
+                iterations,
+                residual,
+                ..
+            }) => {
+                assert_eq!(iterations, 3, "{cfg:?}");
+                // CG residuals need not decrease monotonically; after 3 steps they are O(1).
+                assert!(residual > 1e-3 && residual < 10.0, "{cfg:?}: {residual}");
+            }
+            other => panic!("{cfg:?}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn breakdown() {
+    // BiCGSTAB: r̃ = r₀ = e₁ and A e₁ = e₂, so r̃ · A p = 0 at the first step.
+    let mut s = build_solver(&SolverConfig::bicgstab(Preconditioner::None), &swap2()).unwrap();
+    let mut x = vec![0.0; 2];
+    match s.solve(&[1.0, 0.0], &mut x) {
+        Err(SolverError::Breakdown {
+            method: "bicgstab",
+            iteration,
+        }) => assert_eq!(iteration, 1),
+        other => panic!("{other:?}"),
+    }
+    // GMRES on a singular matrix with b in its kernel's complement: A v₁ = 0.
+    let a = sparse(2, &[(0, 0, 1.0), (1, 1, 0.0)]);
+    let mut s = build_solver(&SolverConfig::gmres(5, Preconditioner::None), &a).unwrap();
+    let mut x = vec![0.0; 2];
+    match s.solve(&[0.0, 1.0], &mut x) {
+        Err(SolverError::Breakdown {
+            method: "gmres",
+            iteration,
+        }) => assert_eq!(iteration, 1),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn dimension_mismatch() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let mut s = build_solver(&SolverConfig::default(), &a).unwrap();
+    let mut x = vec![0.0; 9];
+    assert_eq!(
+        s.solve(&[1.0; 8], &mut x),
+        Err(SolverError::DimensionMismatch {
+            what: "rhs",
+            expected: 9,
+            found: 8
+        })
+    );
+    let mut y = vec![0.0; 10];
+    assert_eq!(
+        s.solve(&[1.0; 9], &mut y),
+        Err(SolverError::DimensionMismatch {
+            what: "solution",
+            expected: 9,
+            found: 10
+        })
+    );
+    let rect = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(
+        2,
+        3,
+        &[faer::sparse::Triplet::new(0, 0, 1.0)],
+    )
+    .unwrap();
+    for cfg in [
+        SolverConfig::default(),
+        SolverConfig::cholesky(),
+        SolverConfig::lu(),
+    ] {
+        assert!(
+            matches!(
+                build_solver(&cfg, &rect),
+                Err(SolverError::DimensionMismatch {
+                    expected: 2,
+                    found: 3,
+                    ..
+                })
+            ),
+            "{cfg:?}"
+        );
+    }
+}
+
+#[test]
+fn not_positive_definite() {
+    let indefinite = sparse(2, &[(0, 0, 1.0), (0, 1, 2.0), (1, 0, 2.0), (1, 1, 1.0)]);
+    assert!(matches!(
+        DirectSolver::cholesky(&indefinite),
+        Err(SolverError::NotPositiveDefinite {
+            context: "cholesky",
+            ..
+        })
+    ));
+    assert!(matches!(
+        build_solver(&SolverConfig::cg(Preconditioner::Ic0), &indefinite),
+        Err(SolverError::NotPositiveDefinite {
+            context: "ic(0)",
+            index: 1
+        })
+    ));
+    let negative = sparse(2, &[(0, 0, -1.0), (1, 1, -2.0)]);
+    let mut s = build_solver(&SolverConfig::cg(Preconditioner::None), &negative).unwrap();
+    let mut x = vec![0.0; 2];
+    assert!(matches!(
+        s.solve(&[1.0, 1.0], &mut x),
+        Err(SolverError::NotPositiveDefinite {
+            context: "cg",
+            index: 1
+        })
+    ));
+}
+
+#[test]
+fn singular() {
+    // Numerically singular: rank one.
+    let rank_one = sparse(2, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0)]);
+    let r = DirectSolver::lu(&rank_one).and_then(|mut s| {
+        let mut x = vec![0.0; 2];
+        s.solve(&[1.0, 2.0], &mut x)
+    });
+    assert_eq!(r, Err(SolverError::Singular { context: "lu" }));
+    // Structurally singular: an empty column.
+    let empty_col = sparse(2, &[(0, 0, 1.0), (1, 0, 1.0)]);
+    assert_eq!(
+        DirectSolver::lu(&empty_col).err(),
+        Some(SolverError::Singular { context: "lu" })
+    );
+}
+
+#[test]
+fn zero_pivot() {
+    for (pc, context) in [
+        (Preconditioner::Jacobi, "jacobi"),
+        (Preconditioner::Ssor { omega: 1.0 }, "ssor"),
+        (Preconditioner::Ilu0, "ilu(0)"),
+    ] {
+        assert_eq!(
+            build_solver(&SolverConfig::gmres(5, pc), &swap2()).err(),
+            Some(SolverError::ZeroPivot { context, row: 0 })
+        );
+    }
+    // ILU(0) pivot cancelling to zero: [[1, 1], [1, 1]].
+    let rank_one = sparse(2, &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0)]);
+    assert_eq!(
+        build_solver(&SolverConfig::gmres(5, Preconditioner::Ilu0), &rank_one).err(),
+        Some(SolverError::ZeroPivot {
+            context: "ilu(0)",
+            row: 1
+        })
+    );
+}
+
+#[test]
+fn non_finite() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let mut bad = a.clone();
+    bad.val_mut()[4] = f64::NAN;
+    for cfg in [
+        SolverConfig::default(),
+        SolverConfig::cholesky(),
+        SolverConfig::lu(),
+    ] {
+        assert_eq!(
+            build_solver(&cfg, &bad).err(),
+            Some(SolverError::NonFinite {
+                what: "matrix",
+                index: 4
+            }),
+            "{cfg:?}"
+        );
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut b = vec![1.0; 9];
+        b[7] = f64::INFINITY;
+        let mut x = vec![0.0; 9];
+        assert_eq!(
+            s.solve(&b, &mut x),
+            Err(SolverError::NonFinite {
+                what: "rhs",
+                index: 7
+            })
+        );
+        assert_eq!(
+            s.update(&bad),
+            Err(SolverError::NonFinite {
+                what: "matrix",
+                index: 4
+            })
+        );
+    }
+    let mut s = build_solver(&SolverConfig::default(), &a).unwrap();
+    let mut x = vec![0.0; 9];
+    x[2] = f64::NAN;
+    assert_eq!(
+        s.solve(&[1.0; 9], &mut x),
+        Err(SolverError::NonFinite {
+            what: "initial guess",
+            index: 2
+        })
+    );
+}
+
+#[test]
+fn pattern_changed() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let other = sparse(9, &(0..9).map(|i| (i, i, 1.0)).collect::<Vec<_>>());
+    for cfg in [
+        SolverConfig::default(),
+        SolverConfig::cholesky(),
+        SolverConfig::lu(),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        assert_eq!(
+            s.update(&other),
+            Err(SolverError::PatternChanged { what: "system" })
+        );
+    }
+    assert_eq!(
+        ImexStepper::new(
+            ImexScheme::Sbdf2,
+            0.1,
+            &SolverConfig::default(),
+            &a,
+            &other,
+            &[0.0; 9]
+        )
+        .err(),
+        Some(SolverError::PatternChanged { what: "stiffness" })
+    );
+    let mut st = ImexStepper::new(
+        ImexScheme::Sbdf2,
+        0.1,
+        &SolverConfig::default(),
+        &a,
+        &a,
+        &[0.0; 9],
+    )
+    .unwrap();
+    let mut u = vec![0.0; 9];
+    assert_eq!(
+        st.step(&other, &a, &mut u, &[0.0; 9]),
+        Err(SolverError::PatternChanged { what: "mass" })
+    );
+}
+
+#[test]
+fn invalid_config() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let bad = [
+        SolverConfig::gmres(0, Preconditioner::None),
+        SolverConfig::cg(Preconditioner::Ssor { omega: 2.0 }),
+        SolverConfig::cg(Preconditioner::Jacobi).with_params(KrylovParams {
+            rel_tol: -1.0,
+            ..Default::default()
+        }),
+        SolverConfig::cg(Preconditioner::Jacobi).with_params(KrylovParams {
+            rel_tol: 0.0,
+            abs_tol: 0.0,
+            max_iters: 10,
+        }),
+    ];
+    for cfg in bad {
+        assert!(
+            matches!(
+                build_solver(&cfg, &a),
+                Err(SolverError::InvalidConfig { .. })
+            ),
+            "{cfg:?}"
+        );
+    }
+    assert!(matches!(
+        motile_solvers::KrylovSolver::new(
+            &SolverConfig {
+                method: Method::Lu,
+                ..Default::default()
+            },
+            &a
+        ),
+        Err(SolverError::InvalidConfig { .. })
+    ));
+    assert!(matches!(
+        ImexStepper::new(
+            ImexScheme::Cnab,
+            0.0,
+            &SolverConfig::default(),
+            &a,
+            &a,
+            &[0.0; 9]
+        ),
+        Err(SolverError::InvalidConfig { .. })
+    ));
+    // A saved state of another scheme.
+    let s1 = ImexStepper::new(
+        ImexScheme::Sbdf1,
+        0.1,
+        &SolverConfig::lu(),
+        &a,
+        &a,
+        &[0.0; 9],
+    )
+    .unwrap();
+    let mut s2 = ImexStepper::new(
+        ImexScheme::Sbdf2,
+        0.1,
+        &SolverConfig::lu(),
+        &a,
+        &a,
+        &[0.0; 9],
+    )
+    .unwrap();
+    assert!(matches!(
+        s2.restore(&s1.state()),
+        Err(SolverError::InvalidConfig { .. })
+    ));
+}
+
+/// Messages are lower case, without a final full stop.
+#[test]
+fn messages() {
+    let e = SolverError::NotConverged {
+        method: "cg",
+        iterations: 7,
+        residual: 0.5,
+    };
+    assert_eq!(
+        e.to_string(),
+        "cg did not converge in 7 iterations (relative residual 5e-1)"
+    );
+}

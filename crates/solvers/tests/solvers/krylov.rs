@@ -1,0 +1,181 @@
+//! Krylov methods against dense solves on random systems (proptest).
+
+use motile_solvers::{
+    KrylovParams, LinearSolver, Preconditioner, SolverConfig, SparseMatrix, build_solver,
+};
+use proptest::prelude::*;
+
+use crate::common::{dense_solve, rel_err_inf, rel_residual, sparse};
+
+const TIGHT: KrylovParams = KrylovParams {
+    rel_tol: 1e-12,
+    abs_tol: 0.0,
+    max_iters: 5000,
+};
+
+/// A random sparse matrix of size `n` with off-diagonal density about `density`:
+/// symmetric with a dominant positive diagonal (SPD) if `symmetric`, otherwise non-symmetric
+/// and row diagonally dominant.
+fn random_matrix(
+    n: usize,
+    vals: &[f64],
+    mask: &[f64],
+    density: f64,
+    symmetric: bool,
+) -> SparseMatrix {
+    let mut t = Vec::new();
+    let mut rowsum = vec![0.0; n];
+    let mut k = 0;
+    for i in 0..n {
+        let lo = if symmetric { i + 1 } else { 0 };
+        for j in lo..n {
+            if i == j {
+                continue;
+            }
+            let (v, keep) = (vals[k % vals.len()], mask[k % mask.len()]);
+            k += 1;
+            if keep.abs() < density {
+                t.push((i, j, v));
+                rowsum[i] += v.abs();
+                if symmetric {
+                    t.push((j, i, v));
+                    rowsum[j] += v.abs();
+                }
+            }
+        }
+    }
+    for (i, s) in rowsum.iter().enumerate() {
+        t.push((i, i, s + 0.5 + vals[i % vals.len()].abs()));
+    }
+    sparse(n, &t)
+}
+
+fn strategy() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<f64>)> {
+    (5usize..60).prop_flat_map(|n| {
+        (
+            Just(n),
+            prop::collection::vec(-1.0f64..1.0, 97),
+            prop::collection::vec(-1.0f64..1.0, 89),
+            prop::collection::vec(-10.0f64..10.0, n),
+        )
+    })
+}
+
+fn check(cfg: SolverConfig, a: &SparseMatrix, b: &[f64], exact: &[f64]) {
+    let mut s = build_solver(&cfg, a).unwrap();
+    let mut x = vec![0.0; b.len()];
+    let info = s.solve(b, &mut x).unwrap();
+    let res = rel_residual(a, &x, b);
+    assert!(res < 1e-10, "{cfg:?}: residual {res:e}, info {info:?}");
+    let err = rel_err_inf(&x, exact);
+    assert!(err < 1e-9, "{cfg:?}: error vs dense {err:e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn spd_systems_match_dense((n, vals, mask, b) in strategy()) {
+        let a = random_matrix(n, &vals, &mask, 0.3, true);
+        let exact = dense_solve(&a, &b);
+        let pcs = [
+            Preconditioner::None,
+            Preconditioner::Jacobi,
+            Preconditioner::Ssor { omega: 1.2 },
+            Preconditioner::Ic0,
+            Preconditioner::Ilu0,
+        ];
+        for pc in pcs {
+            check(SolverConfig::cg(pc).with_params(TIGHT), &a, &b, &exact);
+            check(SolverConfig::gmres(20, pc).with_params(TIGHT), &a, &b, &exact);
+            check(SolverConfig::bicgstab(pc).with_params(TIGHT), &a, &b, &exact);
+        }
+        check(SolverConfig::cholesky(), &a, &b, &exact);
+        check(SolverConfig::lu(), &a, &b, &exact);
+    }
+
+    #[test]
+    fn nonsymmetric_systems_match_dense((n, vals, mask, b) in strategy()) {
+        let a = random_matrix(n, &vals, &mask, 0.3, false);
+        let exact = dense_solve(&a, &b);
+        for pc in [
+            Preconditioner::None,
+            Preconditioner::Jacobi,
+            Preconditioner::Ssor { omega: 1.0 },
+            Preconditioner::Ilu0,
+        ] {
+            check(SolverConfig::gmres(10, pc).with_params(TIGHT), &a, &b, &exact);
+            check(SolverConfig::bicgstab(pc).with_params(TIGHT), &a, &b, &exact);
+        }
+        check(SolverConfig::lu(), &a, &b, &exact);
+    }
+}
+
+/// The initial guess is used: starting from the solution takes 0 iterations, and a good guess
+/// takes fewer iterations than zero.
+#[test]
+fn initial_guess_is_used() {
+    let a = crate::common::poisson2d(16, |_, _| 1.0);
+    let b = vec![1.0; 256];
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(30, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut x = vec![0.0; 256];
+        let cold = s.solve(&b, &mut x).unwrap();
+        let again = s.solve(&b, &mut x).unwrap();
+        assert!(cold.iterations > 10, "{cfg:?}: {cold:?}");
+        assert_eq!(again.iterations, 0, "{cfg:?}: {again:?}");
+        let mut y: Vec<f64> = x.iter().map(|v| v * (1.0 + 1e-4)).collect();
+        let warm = s.solve(&b, &mut y).unwrap();
+        assert!(
+            warm.iterations < cold.iterations,
+            "{cfg:?}: warm {warm:?} cold {cold:?}"
+        );
+    }
+}
+
+/// GMRES with a restart shorter than the iteration count still converges (true-residual
+/// restarts), and the residual it reports is the true one.
+#[test]
+fn gmres_restarts_report_true_residual() {
+    let a = crate::common::poisson2d(20, |x, y| 1.0 + 10.0 * x * y);
+    let b: Vec<f64> = (0..400).map(|i| (i as f64 * 0.37).sin()).collect();
+    let mut s = build_solver(
+        &SolverConfig::gmres(5, Preconditioner::None).with_params(TIGHT),
+        &a,
+    )
+    .unwrap();
+    let mut x = vec![0.0; 400];
+    let info = s.solve(&b, &mut x).unwrap();
+    assert!(info.iterations > 5, "{info:?}");
+    let res = rel_residual(&a, &x, &b);
+    assert!(res <= 1e-12, "{res:e}");
+    approx::assert_relative_eq!(info.rel_residual, res, max_relative = 1e-6);
+}
+
+/// `update` with new values on the same pattern changes the solution accordingly.
+#[test]
+fn update_takes_new_values() {
+    let a = crate::common::poisson2d(10, |_, _| 1.0);
+    let mut a2 = a.clone();
+    for v in a2.val_mut() {
+        *v *= 2.0;
+    }
+    let b = vec![1.0; 100];
+    let mut s = build_solver(
+        &SolverConfig::cg(Preconditioner::Ic0).with_params(TIGHT),
+        &a,
+    )
+    .unwrap();
+    let mut x = vec![0.0; 100];
+    s.solve(&b, &mut x).unwrap();
+    s.update(&a2).unwrap();
+    let mut y = vec![0.0; 100];
+    s.solve(&b, &mut y).unwrap();
+    for (p, q) in x.iter().zip(&y) {
+        approx::assert_relative_eq!(*p, 2.0 * q, max_relative = 1e-9);
+    }
+}
