@@ -3,5 +3,8 @@
 //!
 //! This facade re-exports the workspace crates:
 //! - [`mesh`]: quadrilateral meshes, geometry, node motion and mesh files (`motile-mesh`).
+//! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
 
 pub use motile_mesh as mesh;
+/// Linear solvers (CG, GMRES, BiCGSTAB, sparse Cholesky/LU), preconditioners and IMEX stepping.
+pub use motile_solvers as solvers;
