@@ -1,0 +1,825 @@
+//! Generic assembly of bilinear and linear forms into a sparsity pattern built once.
+//!
+//! For a bilinear form `a(u, v) = ∫_Ω k(x; u, v) dx` the assembler computes
+//! `A[i][j] = Σ_cells Σ_q JxW_q · k(q; φ_j, φ_i)` — kernel arguments are **trial then test**, so
+//! row `i` is the test function. A linear form `ℓ(v) = ∫_Ω k(x; v) dx` gives `b[i] = ℓ(φ_i)`.
+//! Boundary forms integrate over the boundary edges of the mesh with an [`EdgePoint`].
+//!
+//! How it runs: element matrices are computed in parallel (rayon) into per-cell scratch owned by
+//! the [`Assembler`], then scattered serially, in cell order, through scatter slots found once
+//! (by `partition_point` on the row indices of the pattern). Every matrix entry is therefore the
+//! same sum in the same order whatever the number of threads: results are bit-identical with 1 or
+//! many threads and with the `parallel` feature on or off. Re-assembly overwrites the values of an
+//! existing matrix and allocates nothing.
+
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use motile_mesh::QuadMesh;
+use nalgebra::{Matrix2, Point2, Vector2};
+
+use crate::SparseMatrix;
+use crate::dofs::{DofMap, Space};
+use crate::element::{Q1Quad, Tabulation};
+use crate::error::{FemError, Result};
+use crate::quadrature::{EdgeRule, QuadratureRule};
+use crate::values::{
+    EdgePoint, EdgeTabulation, QPoint, ShapeFn, VecShapeFn, map_gradients, positive,
+};
+
+/// Cells per parallel task (small enough to balance, large enough to amortise scheduling).
+#[cfg(feature = "parallel")]
+const MIN_CELLS_PER_TASK: usize = 256;
+
+/// Shape functions of one space at a point: `L` local dofs per cell.
+pub(crate) trait Basis<const L: usize>: Copy + Send + Sync {
+    /// All `L` basis functions from the four scalar values and physical gradients.
+    fn basis(values: &[f64; 4], grads: &[Vector2<f64>; 4]) -> [Self; L];
+    /// The global dofs of a cell with these nodes.
+    fn dofs(nodes: &[usize; 4]) -> [usize; L];
+    /// The space.
+    const SPACE: Space;
+}
+
+impl Basis<4> for ShapeFn {
+    #[inline(always)]
+    fn basis(values: &[f64; 4], grads: &[Vector2<f64>; 4]) -> [Self; 4] {
+        std::array::from_fn(|k| ShapeFn {
+            value: values[k],
+            grad: grads[k],
+        })
+    }
+    #[inline(always)]
+    fn dofs(nodes: &[usize; 4]) -> [usize; 4] {
+        *nodes
+    }
+    const SPACE: Space = Space::Scalar;
+}
+
+impl Basis<8> for VecShapeFn {
+    #[inline(always)]
+    fn basis(values: &[f64; 4], grads: &[Vector2<f64>; 4]) -> [Self; 8] {
+        std::array::from_fn(|l| {
+            let (a, c) = (l / 2, l % 2);
+            let (v, g) = (values[a], grads[a]);
+            if c == 0 {
+                VecShapeFn {
+                    value: Vector2::new(v, 0.0),
+                    grad: Matrix2::new(g.x, g.y, 0.0, 0.0),
+                }
+            } else {
+                VecShapeFn {
+                    value: Vector2::new(0.0, v),
+                    grad: Matrix2::new(0.0, 0.0, g.x, g.y),
+                }
+            }
+        })
+    }
+    #[inline(always)]
+    fn dofs(nodes: &[usize; 4]) -> [usize; 8] {
+        std::array::from_fn(|l| 2 * nodes[l / 2] + l % 2)
+    }
+    const SPACE: Space = Space::Vector;
+}
+
+/// Current coordinates, reference coordinates and cells of a mesh.
+type Geometry<'a> = (&'a [Point2<f64>], &'a [Point2<f64>], &'a [[usize; 4]]);
+
+/// A degenerate point found while computing element matrices: `(cell or edge, point, det)`.
+type Bad = (usize, usize, f64);
+
+/// Assembles forms of one Q1 space ([`Space::Scalar`] or [`Space::Vector`]) on one mesh topology.
+///
+/// Owns everything derived from the topology, built once by [`Assembler::new`]: the sparsity
+/// pattern, the scatter slots and the per-cell scratch. It takes the mesh on every call because
+/// the coordinates may have moved since the last one; the mesh must keep the topology it was
+/// built with (this is checked by size only).
+///
+/// All matrices from [`Assembler::zero_matrix`] share the pattern, so combinations such as
+/// `3M + 2τK` are formed from the value arrays ([`crate::linear_combination_into`]).
+///
+/// # Examples
+/// ```
+/// use motile_fem::{Assembler, forms};
+/// let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 4, 4)?;
+/// let mut asm = Assembler::scalar(&mesh)?;
+/// let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
+/// asm.bilinear_into(&mesh, &mut m, forms::mass())?;
+/// asm.bilinear_into(&mesh, &mut k, |_, u, v| u.grad.dot(&v.grad))?;
+/// let area: f64 = m.val().iter().sum();
+/// assert!((area - 1.0).abs() < 1e-14);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Assembler {
+    dofs: DofMap,
+    num_vertices: usize,
+    num_cells: usize,
+    num_boundary_edges: usize,
+    tab: Tabulation<4>,
+    edge_tab: EdgeTabulation,
+    symbolic: SymbolicSparseColMat<usize>,
+    /// `slots[c·L² + j·L + i]`: index into the value array of entry (dof i, dof j) of cell c.
+    slots: Vec<u32>,
+    /// Per-cell element matrices, column-major like the slots.
+    local: Vec<f64>,
+    /// Per-cell element vectors.
+    local_vec: Vec<f64>,
+    /// Per-boundary-edge element matrices.
+    edge_local: Vec<f64>,
+    /// Per-boundary-edge element vectors.
+    edge_local_vec: Vec<f64>,
+}
+
+impl Assembler {
+    /// Builds the pattern and scatter slots of `dofs` on `mesh`, with `rule` on cells and
+    /// `edge_rule` on boundary edges.
+    ///
+    /// # Errors
+    /// [`FemError::MeshMismatch`] if `dofs` was made for another mesh, [`FemError::TooLarge`] if
+    /// the pattern has more than `u32::MAX` entries.
+    pub fn new(
+        mesh: &QuadMesh,
+        dofs: &DofMap,
+        rule: &QuadratureRule,
+        edge_rule: &EdgeRule,
+    ) -> Result<Self> {
+        if dofs.num_nodes() != mesh.num_vertices() || dofs.num_cells() != mesh.num_cells() {
+            return Err(FemError::MeshMismatch {
+                found_vertices: mesh.num_vertices(),
+                found_cells: mesh.num_cells(),
+                expected_vertices: dofs.num_nodes(),
+                expected_cells: dofs.num_cells(),
+            });
+        }
+        let (col_ptr, row_idx) = crate::pattern::build(mesh, dofs.space());
+        let nnz = row_idx.len();
+        if nnz > u32::MAX as usize {
+            return Err(FemError::TooLarge { nonzeros: nnz });
+        }
+        let l = 4 * dofs.space().components();
+        let slots = match dofs.space() {
+            Space::Scalar => crate::pattern::slots::<4, ShapeFn>(mesh, &col_ptr, &row_idx),
+            Space::Vector => crate::pattern::slots::<8, VecShapeFn>(mesh, &col_ptr, &row_idx),
+        };
+        let n = dofs.num_dofs();
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
+        Ok(Self {
+            dofs: *dofs,
+            num_vertices: mesh.num_vertices(),
+            num_cells: nc,
+            num_boundary_edges: ne,
+            tab: Tabulation::new(&Q1Quad, rule),
+            edge_tab: EdgeTabulation::new(edge_rule),
+            symbolic,
+            slots,
+            local: vec![0.0; nc * l * l],
+            local_vec: vec![0.0; nc * l],
+            edge_local: vec![0.0; ne * l * l],
+            edge_local_vec: vec![0.0; ne * l],
+        })
+    }
+
+    /// A scalar Q1 assembler with the default rules: 2×2 Gauss on cells, 2-point Gauss on edges.
+    ///
+    /// # Errors
+    /// As [`Assembler::new`].
+    pub fn scalar(mesh: &QuadMesh) -> Result<Self> {
+        Self::new(
+            mesh,
+            &DofMap::scalar(mesh),
+            &QuadratureRule::gauss(2)?,
+            &EdgeRule::gauss(2)?,
+        )
+    }
+
+    /// A vector Q1 assembler (dofs `2·node + c`) with the default rules.
+    ///
+    /// # Errors
+    /// As [`Assembler::new`].
+    pub fn vector(mesh: &QuadMesh) -> Result<Self> {
+        Self::new(
+            mesh,
+            &DofMap::vector(mesh),
+            &QuadratureRule::gauss(2)?,
+            &EdgeRule::gauss(2)?,
+        )
+    }
+
+    /// The dof map.
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+    /// Number of dofs (rows and columns of the matrices).
+    pub fn num_dofs(&self) -> usize {
+        self.dofs.num_dofs()
+    }
+    /// Number of stored entries of the pattern.
+    pub fn num_nonzeros(&self) -> usize {
+        self.symbolic.row_idx().len()
+    }
+    /// The sparsity pattern shared by all matrices of this assembler.
+    pub fn pattern(&self) -> &SymbolicSparseColMat<usize> {
+        &self.symbolic
+    }
+    /// A matrix with this assembler's pattern and zero values.
+    pub fn zero_matrix(&self) -> SparseMatrix {
+        SparseColMat::new(self.symbolic.clone(), vec![0.0; self.num_nonzeros()])
+    }
+    /// A zero vector with one entry per dof.
+    pub fn zero_vector(&self) -> Vec<f64> {
+        vec![0.0; self.num_dofs()]
+    }
+
+    /// Overwrites the values of `a` with `A[i][j] = ∫ kernel(q, φ_j, φ_i) dx` on the current
+    /// coordinates of `mesh` (scalar space; kernel arguments trial, then test).
+    ///
+    /// # Errors
+    /// [`FemError::WrongSpace`] for a vector assembler, [`FemError::MeshMismatch`],
+    /// [`FemError::PatternMismatch`] if `a` is not from [`Assembler::zero_matrix`], and
+    /// [`FemError::DegenerateCell`] naming the lowest cell with `det J ≤ 0` at a quadrature point
+    /// (the values of `a` are then unchanged).
+    pub fn bilinear_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync,
+    {
+        self.cells_bilinear::<4, 16, ShapeFn, K>(mesh, a, &kernel)
+    }
+
+    /// A new matrix `∫ kernel(q, φ_j, φ_i) dx`: [`Assembler::zero_matrix`] then
+    /// [`Assembler::bilinear_into`].
+    ///
+    /// # Errors
+    /// As [`Assembler::bilinear_into`].
+    pub fn bilinear<K>(&mut self, mesh: &QuadMesh, kernel: K) -> Result<SparseMatrix>
+    where
+        K: Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync,
+    {
+        let mut a = self.zero_matrix();
+        self.bilinear_into(mesh, &mut a, kernel)?;
+        Ok(a)
+    }
+
+    /// Vector-space twin of [`Assembler::bilinear_into`]: the kernel takes [`VecShapeFn`]s.
+    ///
+    /// # Errors
+    /// As [`Assembler::bilinear_into`], with [`FemError::WrongSpace`] for a scalar assembler.
+    pub fn bilinear_vector_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&QPoint<'_>, VecShapeFn, VecShapeFn) -> f64 + Sync,
+    {
+        self.cells_bilinear::<8, 64, VecShapeFn, K>(mesh, a, &kernel)
+    }
+
+    /// Overwrites `b` with `b[i] = ∫ kernel(q, φ_i) dx` (scalar space).
+    ///
+    /// # Errors
+    /// [`FemError::WrongSpace`], [`FemError::MeshMismatch`], [`FemError::LengthMismatch`] if
+    /// `b.len() != num_dofs()`, [`FemError::DegenerateCell`] (then `b` is unchanged).
+    pub fn linear_into<K>(&mut self, mesh: &QuadMesh, b: &mut [f64], kernel: K) -> Result<()>
+    where
+        K: Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync,
+    {
+        self.cells_linear::<4, ShapeFn, K>(mesh, b, &kernel)
+    }
+
+    /// A new vector `b[i] = ∫ kernel(q, φ_i) dx`.
+    ///
+    /// # Errors
+    /// As [`Assembler::linear_into`].
+    pub fn linear<K>(&mut self, mesh: &QuadMesh, kernel: K) -> Result<Vec<f64>>
+    where
+        K: Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync,
+    {
+        let mut b = self.zero_vector();
+        self.linear_into(mesh, &mut b, kernel)?;
+        Ok(b)
+    }
+
+    /// Vector-space twin of [`Assembler::linear_into`].
+    ///
+    /// # Errors
+    /// As [`Assembler::linear_into`].
+    pub fn linear_vector_into<K>(&mut self, mesh: &QuadMesh, b: &mut [f64], kernel: K) -> Result<()>
+    where
+        K: Fn(&QPoint<'_>, VecShapeFn) -> f64 + Sync,
+    {
+        self.cells_linear::<8, VecShapeFn, K>(mesh, b, &kernel)
+    }
+
+    /// Overwrites `a` with the boundary integral `A[i][j] = ∮ kernel(e, φ_j, φ_i) ds` over all
+    /// boundary edges (e.g. a Robin term); add it to a cell matrix through the value arrays.
+    ///
+    /// # Errors
+    /// As [`Assembler::bilinear_into`], plus [`FemError::DegenerateEdge`].
+    pub fn boundary_bilinear_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&EdgePoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync,
+    {
+        self.edges_bilinear::<4, 16, ShapeFn, K>(mesh, a, &kernel)
+    }
+
+    /// Vector-space twin of [`Assembler::boundary_bilinear_into`].
+    ///
+    /// # Errors
+    /// As [`Assembler::boundary_bilinear_into`].
+    pub fn boundary_bilinear_vector_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&EdgePoint<'_>, VecShapeFn, VecShapeFn) -> f64 + Sync,
+    {
+        self.edges_bilinear::<8, 64, VecShapeFn, K>(mesh, a, &kernel)
+    }
+
+    /// Overwrites `b` with `b[i] = ∮ kernel(e, φ_i) ds` (e.g. Neumann data `∮ g φ_i`).
+    ///
+    /// # Errors
+    /// As [`Assembler::linear_into`], plus [`FemError::DegenerateEdge`].
+    pub fn boundary_linear_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        b: &mut [f64],
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&EdgePoint<'_>, ShapeFn) -> f64 + Sync,
+    {
+        self.edges_linear::<4, ShapeFn, K>(mesh, b, &kernel)
+    }
+
+    /// Vector-space twin of [`Assembler::boundary_linear_into`].
+    ///
+    /// # Errors
+    /// As [`Assembler::boundary_linear_into`].
+    pub fn boundary_linear_vector_into<K>(
+        &mut self,
+        mesh: &QuadMesh,
+        b: &mut [f64],
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&EdgePoint<'_>, VecShapeFn) -> f64 + Sync,
+    {
+        self.edges_linear::<8, VecShapeFn, K>(mesh, b, &kernel)
+    }
+
+    fn check<const L: usize, S: Basis<L>>(&self, mesh: &QuadMesh) -> Result<()> {
+        if S::SPACE != self.dofs.space() {
+            return Err(FemError::WrongSpace {
+                expected: S::SPACE.name(),
+                found: self.dofs.space().name(),
+            });
+        }
+        if mesh.num_vertices() != self.num_vertices
+            || mesh.num_cells() != self.num_cells
+            || mesh.num_boundary_edges() != self.num_boundary_edges
+        {
+            return Err(FemError::MeshMismatch {
+                found_vertices: mesh.num_vertices(),
+                found_cells: mesh.num_cells(),
+                expected_vertices: self.num_vertices,
+                expected_cells: self.num_cells,
+            });
+        }
+        Ok(())
+    }
+
+    fn check_matrix(&self, a: &SparseMatrix) -> Result<()> {
+        let n = self.num_dofs();
+        let ok = a.nrows() == n && a.ncols() == n && a.val().len() == self.num_nonzeros();
+        if !ok {
+            return Err(FemError::PatternMismatch {
+                rows: a.nrows(),
+                cols: a.ncols(),
+                nonzeros: a.val().len(),
+            });
+        }
+        debug_assert!(
+            a.symbolic().col_ptr() == self.symbolic.col_ptr()
+                && a.symbolic().row_idx() == self.symbolic.row_idx(),
+            "matrix has the size but not the pattern of this assembler"
+        );
+        Ok(())
+    }
+
+    fn check_vector(&self, b: &[f64]) -> Result<()> {
+        if b.len() != self.num_dofs() {
+            return Err(FemError::LengthMismatch {
+                what: "right-hand side",
+                found: b.len(),
+                expected: self.num_dofs(),
+            });
+        }
+        Ok(())
+    }
+
+    fn cells_bilinear<const L: usize, const LL: usize, S, K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: &K,
+    ) -> Result<()>
+    where
+        S: Basis<L>,
+        K: Fn(&QPoint<'_>, S, S) -> f64 + Sync,
+    {
+        debug_assert_eq!(L * L, LL);
+        self.check::<L, S>(mesh)?;
+        self.check_matrix(a)?;
+        let tab = &self.tab;
+        let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
+        let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
+            let out: &mut [f64; LL] = out.try_into().ok()?;
+            element_matrix::<L, LL, S, K>(geometry, tab, c, out, kernel)
+        };
+        if let Some((cell, point, jacobian)) = for_each_chunk(&mut self.local, LL, compute) {
+            return Err(FemError::DegenerateCell {
+                cell,
+                point,
+                jacobian,
+            });
+        }
+        scatter_matrix::<LL>(&self.slots, &self.local, a.val_mut());
+        Ok(())
+    }
+
+    fn cells_linear<const L: usize, S, K>(
+        &mut self,
+        mesh: &QuadMesh,
+        b: &mut [f64],
+        kernel: &K,
+    ) -> Result<()>
+    where
+        S: Basis<L>,
+        K: Fn(&QPoint<'_>, S) -> f64 + Sync,
+    {
+        self.check::<L, S>(mesh)?;
+        self.check_vector(b)?;
+        let tab = &self.tab;
+        let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
+        let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
+            out.fill(0.0);
+            let nodes = &cells[c];
+            let corners = nodes.map(|v| x[v]);
+            for q in 0..tab.len() {
+                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+                if !positive(det) {
+                    return Some((c, q, det));
+                }
+                let qp = QPoint {
+                    cell: c,
+                    index: q,
+                    xi: tab.points[q],
+                    jxw: tab.weights[q] * det,
+                    values: &tab.values[q],
+                    grads: &grads,
+                    corners: &corners,
+                    nodes,
+                    reference,
+                };
+                let sh = S::basis(&tab.values[q], &grads);
+                for (o, &s) in out.iter_mut().zip(&sh) {
+                    *o += qp.jxw * kernel(&qp, s);
+                }
+            }
+            None
+        };
+        if let Some((cell, point, jacobian)) = for_each_chunk(&mut self.local_vec, L, compute) {
+            return Err(FemError::DegenerateCell {
+                cell,
+                point,
+                jacobian,
+            });
+        }
+        b.fill(0.0);
+        for (nodes, l) in cells.iter().zip(self.local_vec.chunks_exact(L)) {
+            for (d, v) in S::dofs(nodes).into_iter().zip(l) {
+                b[d] += v;
+            }
+        }
+        Ok(())
+    }
+
+    fn edges_bilinear<const L: usize, const LL: usize, S, K>(
+        &mut self,
+        mesh: &QuadMesh,
+        a: &mut SparseMatrix,
+        kernel: &K,
+    ) -> Result<()>
+    where
+        S: Basis<L>,
+        K: Fn(&EdgePoint<'_>, S, S) -> f64 + Sync,
+    {
+        self.check::<L, S>(mesh)?;
+        self.check_matrix(a)?;
+        let tab = &self.edge_tab;
+        let compute = |e: usize, out: &mut [f64]| -> Option<Bad> {
+            out.fill(0.0);
+            edge_points::<L, S>(mesh, tab, e, |ep, sh| {
+                for j in 0..L {
+                    for i in 0..L {
+                        out[j * L + i] += ep.jxw * kernel(ep, sh[j], sh[i]);
+                    }
+                }
+            })
+        };
+        if let Some(bad) = for_each_chunk(&mut self.edge_local, LL, compute) {
+            return Err(edge_error(mesh, bad));
+        }
+        let val = a.val_mut();
+        val.fill(0.0);
+        for (be, l) in mesh
+            .boundary_edges()
+            .iter()
+            .zip(self.edge_local.chunks_exact(LL))
+        {
+            let s = &self.slots[be.cell * LL..(be.cell + 1) * LL];
+            for (&k, &v) in s.iter().zip(l) {
+                val[k as usize] += v;
+            }
+        }
+        Ok(())
+    }
+
+    fn edges_linear<const L: usize, S, K>(
+        &mut self,
+        mesh: &QuadMesh,
+        b: &mut [f64],
+        kernel: &K,
+    ) -> Result<()>
+    where
+        S: Basis<L>,
+        K: Fn(&EdgePoint<'_>, S) -> f64 + Sync,
+    {
+        self.check::<L, S>(mesh)?;
+        self.check_vector(b)?;
+        let tab = &self.edge_tab;
+        let compute = |e: usize, out: &mut [f64]| -> Option<Bad> {
+            out.fill(0.0);
+            edge_points::<L, S>(mesh, tab, e, |ep, sh| {
+                for (o, &s) in out.iter_mut().zip(sh) {
+                    *o += ep.jxw * kernel(ep, s);
+                }
+            })
+        };
+        if let Some(bad) = for_each_chunk(&mut self.edge_local_vec, L, compute) {
+            return Err(edge_error(mesh, bad));
+        }
+        b.fill(0.0);
+        let cells = mesh.cells();
+        for (be, l) in mesh
+            .boundary_edges()
+            .iter()
+            .zip(self.edge_local_vec.chunks_exact(L))
+        {
+            for (d, v) in S::dofs(&cells[be.cell]).into_iter().zip(l) {
+                b[d] += v;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The element matrix of cell `c` into `out` (column-major, `out[j·L + i] = a(φ_j, φ_i)`).
+#[inline(always)]
+fn element_matrix<const L: usize, const LL: usize, S, K>(
+    (x, reference, cells): Geometry<'_>,
+    tab: &Tabulation<4>,
+    c: usize,
+    out: &mut [f64; LL],
+    kernel: &K,
+) -> Option<Bad>
+where
+    S: Basis<L>,
+    K: Fn(&QPoint<'_>, S, S) -> f64,
+{
+    let nodes = &cells[c];
+    let corners = nodes.map(|v| x[v]);
+    let mut acc = [0.0; LL];
+    for q in 0..tab.len() {
+        let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+        if !positive(det) {
+            return Some((c, q, det));
+        }
+        let qp = QPoint {
+            cell: c,
+            index: q,
+            xi: tab.points[q],
+            jxw: tab.weights[q] * det,
+            values: &tab.values[q],
+            grads: &grads,
+            corners: &corners,
+            nodes,
+            reference,
+        };
+        let sh = S::basis(&tab.values[q], &grads);
+        for j in 0..L {
+            for i in 0..L {
+                acc[j * L + i] += qp.jxw * kernel(&qp, sh[j], sh[i]);
+            }
+        }
+    }
+    *out = acc;
+    None
+}
+
+/// Runs `f` on every point of boundary edge `e`; returns a degenerate point if there is one.
+#[inline]
+fn edge_points<const L: usize, S: Basis<L>>(
+    mesh: &QuadMesh,
+    tab: &EdgeTabulation,
+    e: usize,
+    mut f: impl FnMut(&EdgePoint<'_>, &[S; L]),
+) -> Option<Bad> {
+    let be = mesh.boundary_edges()[e];
+    let len = mesh.boundary_edge_length(e);
+    if !positive(len) {
+        return Some((e, usize::MAX, len));
+    }
+    let normal = mesh.boundary_edge_normal(e);
+    let x = mesh.vertices();
+    let nodes = &mesh.cells()[be.cell];
+    let corners: [Point2<f64>; 4] = nodes.map(|v| x[v]);
+    let et = &tab.edges[be.local];
+    for q in 0..et.len() {
+        let (det, grads) = map_gradients(&corners, &et.ref_grads[q]);
+        if !positive(det) {
+            return Some((e, q, det));
+        }
+        let ep = EdgePoint {
+            edge: e,
+            cell: be.cell,
+            local: be.local,
+            index: q,
+            t: tab.t[q],
+            xi: et.points[q],
+            jxw: tab.weights[q] * len,
+            normal,
+            values: &et.values[q],
+            grads: &grads,
+            corners: &corners,
+            nodes,
+            reference: mesh.reference_vertices(),
+        };
+        f(&ep, &S::basis(&et.values[q], &grads));
+    }
+    None
+}
+
+fn edge_error(mesh: &QuadMesh, (e, point, jacobian): Bad) -> FemError {
+    let cell = mesh.boundary_edges()[e].cell;
+    if point == usize::MAX {
+        FemError::DegenerateEdge { edge: e, cell }
+    } else {
+        FemError::DegenerateCell {
+            cell,
+            point,
+            jacobian,
+        }
+    }
+}
+
+/// Runs `f(i, chunk_i)` on the consecutive chunks of `data` (in parallel with the `parallel`
+/// feature) and returns the failure with the lowest index, if any.
+fn for_each_chunk<F>(data: &mut [f64], chunk: usize, f: F) -> Option<Bad>
+where
+    F: Fn(usize, &mut [f64]) -> Option<Bad> + Sync,
+{
+    #[cfg(feature = "parallel")]
+    {
+        data.par_chunks_mut(chunk)
+            .enumerate()
+            .with_min_len(MIN_CELLS_PER_TASK)
+            .filter_map(|(i, d)| f(i, d))
+            .min_by_key(|b| b.0)
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        data.chunks_mut(chunk)
+            .enumerate()
+            .find_map(|(i, d)| f(i, d))
+    }
+}
+
+/// `val ← Σ_cells scatter(local)`, serially in cell order (the order that makes results
+/// independent of the thread count).
+fn scatter_matrix<const LL: usize>(slots: &[u32], local: &[f64], val: &mut [f64]) {
+    val.fill(0.0);
+    for (s, l) in slots.chunks_exact(LL).zip(local.chunks_exact(LL)) {
+        for k in 0..LL {
+            val[s[k] as usize] += l[k];
+        }
+    }
+}
+
+/// Overwrites `out` with `Σ_k c_k A_k` for matrices sharing `out`'s pattern (e.g. `3M + 2τK`).
+///
+/// # Errors
+/// [`FemError::PatternMismatch`] if a term's shape or number of entries differs from `out`'s
+/// (in debug builds the patterns are compared entry by entry).
+///
+/// # Examples
+/// ```
+/// use motile_fem::{Assembler, forms, linear_combination_into};
+/// let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 2)?;
+/// let mut asm = Assembler::scalar(&mesh)?;
+/// let m = asm.bilinear(&mesh, forms::mass())?;
+/// let k = asm.bilinear(&mesh, forms::laplace())?;
+/// let mut sys = asm.zero_matrix();
+/// linear_combination_into(&mut sys, &[(3.0, &m), (0.02, &k)])?;
+/// assert_eq!(sys.val()[0], 3.0 * m.val()[0] + 0.02 * k.val()[0]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn linear_combination_into(
+    out: &mut SparseMatrix,
+    terms: &[(f64, &SparseMatrix)],
+) -> Result<()> {
+    for (_, t) in terms {
+        let ok = t.nrows() == out.nrows()
+            && t.ncols() == out.ncols()
+            && t.val().len() == out.val().len();
+        if !ok {
+            return Err(FemError::PatternMismatch {
+                rows: t.nrows(),
+                cols: t.ncols(),
+                nonzeros: t.val().len(),
+            });
+        }
+        debug_assert!(
+            t.symbolic().col_ptr() == out.symbolic().col_ptr()
+                && t.symbolic().row_idx() == out.symbolic().row_idx(),
+            "terms of a linear combination must share the pattern"
+        );
+    }
+    let val = out.val_mut();
+    val.fill(0.0);
+    for (c, t) in terms {
+        for (o, v) in val.iter_mut().zip(t.val()) {
+            *o += c * v;
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverted_cell_is_reported_with_its_point() {
+        // Two cells; the second is clockwise (inverted). The mesh type refuses such cells, so
+        // the element routine is tested on raw coordinates.
+        let x = [
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0),
+            (2.0, 0.0),
+            (2.0, 1.0),
+        ]
+        .map(|(a, b)| Point2::new(a, b));
+        let cells = [[0, 1, 2, 3], [1, 2, 5, 4]];
+        let tab = Tabulation::new(
+            &Q1Quad,
+            &QuadratureRule::gauss(2).unwrap_or_else(|_| unreachable!()),
+        );
+        let mut out = [0.0; 16];
+        let k = |_: &QPoint<'_>, u: ShapeFn, v: ShapeFn| u.value * v.value;
+        assert_eq!(
+            element_matrix::<4, 16, ShapeFn, _>((&x, &x, &cells), &tab, 0, &mut out, &k),
+            None
+        );
+        let sum: f64 = out.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-15);
+        let bad = element_matrix::<4, 16, ShapeFn, _>((&x, &x, &cells), &tab, 1, &mut out, &k);
+        assert!(
+            matches!(bad, Some((1, 0, d)) if (d + 1.0).abs() < 1e-15),
+            "{bad:?}"
+        );
+        // The lowest failing index wins.
+        let mut data = vec![0.0; 8];
+        let low = for_each_chunk(&mut data, 1, |i, _| (i % 3 == 2).then_some((i, 0, -1.0)));
+        assert_eq!(low.map(|b| b.0), Some(2));
+    }
+}

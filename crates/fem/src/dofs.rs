@@ -1,0 +1,96 @@
+//! Degrees of freedom of Q1 on a mesh.
+//!
+//! - [`Space::Scalar`]: one dof per mesh node, `dof = node`. Species are separate scalar fields,
+//!   so a nodal field `Vec<f64>` indexed by node *is* its dof vector.
+//! - [`Space::Vector`]: two dofs per node, **interleaved node-major**: `dof = 2·node + c` for
+//!   component `c ∈ {0, 1}` (x, y). On a cell, local dof `2a + c` is component `c` at local vertex
+//!   `a`. The sparsity pattern is the scalar one with every entry expanded into a 2×2 block.
+
+use motile_mesh::QuadMesh;
+
+/// The function space of a dof map: scalar Q1 or 2-component vector Q1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Space {
+    /// One dof per node.
+    Scalar,
+    /// Two dofs per node, interleaved `2·node + c`.
+    Vector,
+}
+
+impl Space {
+    /// Components per node: 1 or 2.
+    pub fn components(self) -> usize {
+        match self {
+            Self::Scalar => 1,
+            Self::Vector => 2,
+        }
+    }
+    /// `"scalar"` or `"vector"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::Vector => "vector",
+        }
+    }
+}
+
+/// The dofs of a Q1 space on a mesh (see the module docs for the ordering).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DofMap {
+    space: Space,
+    num_nodes: usize,
+    num_cells: usize,
+}
+
+impl DofMap {
+    /// The dof map of `space` on `mesh`.
+    pub fn new(mesh: &QuadMesh, space: Space) -> Self {
+        Self {
+            space,
+            num_nodes: mesh.num_vertices(),
+            num_cells: mesh.num_cells(),
+        }
+    }
+    /// Scalar Q1: one dof per node.
+    pub fn scalar(mesh: &QuadMesh) -> Self {
+        Self::new(mesh, Space::Scalar)
+    }
+    /// Vector Q1: dofs `2·node + c`.
+    pub fn vector(mesh: &QuadMesh) -> Self {
+        Self::new(mesh, Space::Vector)
+    }
+    /// The space.
+    pub fn space(&self) -> Space {
+        self.space
+    }
+    /// Number of dofs: nodes times components.
+    pub fn num_dofs(&self) -> usize {
+        self.num_nodes * self.space.components()
+    }
+    /// Number of mesh nodes.
+    pub fn num_nodes(&self) -> usize {
+        self.num_nodes
+    }
+    /// Number of mesh cells.
+    pub fn num_cells(&self) -> usize {
+        self.num_cells
+    }
+    /// The dof of component `c` at `node` (`node` for scalar spaces, where `c` must be 0).
+    #[inline]
+    pub fn dof(&self, node: usize, c: usize) -> usize {
+        debug_assert!(c < self.space.components());
+        node * self.space.components() + c
+    }
+    /// The dofs of `cell` in local order (local vertex `a`, component `c` at position
+    /// `a·components + c`).
+    ///
+    /// # Panics
+    /// If `cell >= mesh.num_cells()`.
+    pub fn cell_dofs(&self, mesh: &QuadMesh, cell: usize) -> Vec<usize> {
+        let nc = self.space.components();
+        mesh.cells()[cell]
+            .iter()
+            .flat_map(|&v| (0..nc).map(move |c| v * nc + c))
+            .collect()
+    }
+}

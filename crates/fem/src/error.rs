@@ -1,0 +1,88 @@
+//! The error type of `motile-fem`.
+
+/// Result alias of this crate.
+pub type Result<T, E = FemError> = std::result::Result<T, E>;
+
+/// Everything that can go wrong when building rules, dof maps or assemblers, or when assembling.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FemError {
+    /// The isoparametric map of a cell has a non-positive (or NaN) Jacobian determinant at a
+    /// quadrature point: the cell is degenerate or inverted. The lowest such cell is named.
+    #[error(
+        "cell {cell} is degenerate or inverted: det J = {jacobian:e} at quadrature point {point}"
+    )]
+    DegenerateCell {
+        /// Index of the cell.
+        cell: usize,
+        /// Index of the quadrature point in the rule.
+        point: usize,
+        /// The determinant found there.
+        jacobian: f64,
+    },
+    /// A boundary edge has zero (or NaN) length.
+    #[error("boundary edge {edge} (of cell {cell}) has zero length")]
+    DegenerateEdge {
+        /// Index of the boundary edge (into `QuadMesh::boundary_edges`).
+        edge: usize,
+        /// The cell that owns it.
+        cell: usize,
+    },
+    /// A quadrature order below 1 was asked for.
+    #[error("invalid quadrature order {order}: need at least 1 point per direction")]
+    InvalidOrder {
+        /// The order asked for.
+        order: usize,
+    },
+    /// A slice does not have the length the operation needs.
+    #[error("{what} has length {found}, expected {expected}")]
+    LengthMismatch {
+        /// What the slice is.
+        what: &'static str,
+        /// Its length.
+        found: usize,
+        /// The length needed.
+        expected: usize,
+    },
+    /// The mesh is not (in size) the one the dof map or assembler was built for.
+    #[error(
+        "the mesh has {found_vertices} vertices and {found_cells} cells, \
+         but this was built for {expected_vertices} vertices and {expected_cells} cells"
+    )]
+    MeshMismatch {
+        /// Vertices of the mesh passed.
+        found_vertices: usize,
+        /// Cells of the mesh passed.
+        found_cells: usize,
+        /// Vertices of the mesh this was built for.
+        expected_vertices: usize,
+        /// Cells of the mesh this was built for.
+        expected_cells: usize,
+    },
+    /// A matrix does not have the sparsity pattern of the assembler it is given to.
+    #[error(
+        "the matrix ({rows}x{cols}, {nonzeros} nonzeros) does not have this assembler's sparsity pattern"
+    )]
+    PatternMismatch {
+        /// Rows of the matrix passed.
+        rows: usize,
+        /// Columns of the matrix passed.
+        cols: usize,
+        /// Stored entries of the matrix passed.
+        nonzeros: usize,
+    },
+    /// A scalar operation was asked of a vector assembler, or the reverse.
+    #[error("this operation needs a {expected} space, but the assembler's space is {found}")]
+    WrongSpace {
+        /// The space the operation needs.
+        expected: &'static str,
+        /// The assembler's space.
+        found: &'static str,
+    },
+    /// The pattern has more entries than the 32-bit scatter slots can address.
+    #[error("{nonzeros} nonzeros exceed the 32-bit range of the scatter slots")]
+    TooLarge {
+        /// Number of stored entries the pattern would have.
+        nonzeros: usize,
+    },
+}

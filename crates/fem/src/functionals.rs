@@ -1,0 +1,212 @@
+//! Integrals, norms and errors of finite-element fields.
+//!
+//! All of them are quadrature sums `Σ_cells Σ_q JxW_q g(x_q)` with the given rule on the current
+//! coordinates. Cells are summed in fixed blocks whose partial sums are added in order, so the
+//! result does not depend on the number of threads. Errors against exact solutions use the exact
+//! function at the mapped quadrature points: pick a rule of higher order than the one used to
+//! assemble (e.g. `gauss(4)` for Q1) so that the quadrature error is negligible.
+
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+
+use motile_mesh::QuadMesh;
+use nalgebra::{Point2, Vector2};
+
+use crate::element::{Q1Quad, Tabulation};
+use crate::error::{FemError, Result};
+use crate::quadrature::{EdgeRule, QuadratureRule};
+use crate::values::{EdgePoint, EdgeTabulation, QPoint, map_gradients, positive};
+
+/// Cells per block of the deterministic sum.
+const BLOCK: usize = 1024;
+
+/// `∫_Ω g dx`, with `g` evaluated at every quadrature point of every cell.
+///
+/// # Errors
+/// [`FemError::DegenerateCell`] naming the lowest cell with `det J ≤ 0` at a point.
+///
+/// # Examples
+/// ```
+/// use motile_fem::{QuadratureRule, integrate};
+/// let mesh = motile_mesh::rectangle([0.0, 0.0], [2.0, 1.0], 3, 3)?;
+/// let m = integrate(&mesh, &QuadratureRule::gauss(2)?, |q| q.x().x)?;
+/// assert!((m - 2.0).abs() < 1e-14); // ∫ x over [0,2]×[0,1]
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn integrate<G>(mesh: &QuadMesh, rule: &QuadratureRule, g: G) -> Result<f64>
+where
+    G: Fn(&QPoint<'_>) -> f64 + Sync,
+{
+    let tab = Tabulation::new(&Q1Quad, rule);
+    let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
+    let block = |b: usize| -> Result<f64> {
+        let mut s = 0.0;
+        for (c, nodes) in cells.iter().enumerate().skip(b * BLOCK).take(BLOCK) {
+            let corners = nodes.map(|v| x[v]);
+            for q in 0..tab.len() {
+                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+                if !positive(det) {
+                    return Err(FemError::DegenerateCell {
+                        cell: c,
+                        point: q,
+                        jacobian: det,
+                    });
+                }
+                let qp = QPoint {
+                    cell: c,
+                    index: q,
+                    xi: tab.points[q],
+                    jxw: tab.weights[q] * det,
+                    values: &tab.values[q],
+                    grads: &grads,
+                    corners: &corners,
+                    nodes,
+                    reference,
+                };
+                s += qp.jxw * g(&qp);
+            }
+        }
+        Ok(s)
+    };
+    let nb = cells.len().div_ceil(BLOCK);
+    #[cfg(feature = "parallel")]
+    let parts: Vec<Result<f64>> = (0..nb).into_par_iter().map(block).collect();
+    #[cfg(not(feature = "parallel"))]
+    let parts: Vec<Result<f64>> = (0..nb).map(block).collect();
+    // The first error in cell order is the lowest failing cell.
+    let mut s = 0.0;
+    for p in parts {
+        s += p?;
+    }
+    Ok(s)
+}
+
+/// `∮_∂Ω g ds` over the boundary edges, with `g` evaluated at every point of `rule`.
+///
+/// # Errors
+/// [`FemError::DegenerateEdge`] for an edge of zero length, [`FemError::DegenerateCell`] for a
+/// degenerate owning cell.
+pub fn integrate_boundary<G>(mesh: &QuadMesh, rule: &EdgeRule, g: G) -> Result<f64>
+where
+    G: Fn(&EdgePoint<'_>) -> f64,
+{
+    let tab = EdgeTabulation::new(rule);
+    let x = mesh.vertices();
+    let mut s = 0.0;
+    for (e, be) in mesh.boundary_edges().iter().enumerate() {
+        let len = mesh.boundary_edge_length(e);
+        if !positive(len) {
+            return Err(FemError::DegenerateEdge {
+                edge: e,
+                cell: be.cell,
+            });
+        }
+        let normal = mesh.boundary_edge_normal(e);
+        let nodes = &mesh.cells()[be.cell];
+        let corners: [Point2<f64>; 4] = nodes.map(|v| x[v]);
+        let et = &tab.edges[be.local];
+        for q in 0..et.len() {
+            let (det, grads) = map_gradients(&corners, &et.ref_grads[q]);
+            if !positive(det) {
+                return Err(FemError::DegenerateCell {
+                    cell: be.cell,
+                    point: q,
+                    jacobian: det,
+                });
+            }
+            let ep = EdgePoint {
+                edge: e,
+                cell: be.cell,
+                local: be.local,
+                index: q,
+                t: tab.t[q],
+                xi: et.points[q],
+                jxw: tab.weights[q] * len,
+                normal,
+                values: &et.values[q],
+                grads: &grads,
+                corners: &corners,
+                nodes,
+                reference: mesh.reference_vertices(),
+            };
+            s += ep.jxw * g(&ep);
+        }
+    }
+    Ok(s)
+}
+
+fn check_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
+    if u.len() != mesh.num_vertices() {
+        return Err(FemError::LengthMismatch {
+            what: "nodal field",
+            found: u.len(),
+            expected: mesh.num_vertices(),
+        });
+    }
+    Ok(())
+}
+
+/// `∫_Ω u_h dx` of a nodal field.
+///
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `u` has one entry per node; [`FemError::DegenerateCell`].
+pub fn integral_of_field(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<f64> {
+    check_field(mesh, u)?;
+    integrate(mesh, rule, |q| q.value_of(u))
+}
+
+/// `∫_Ω f(x) dx` of a function of the physical point.
+///
+/// # Errors
+/// [`FemError::DegenerateCell`].
+pub fn integral_of_fn<F>(mesh: &QuadMesh, rule: &QuadratureRule, f: F) -> Result<f64>
+where
+    F: Fn(Point2<f64>) -> f64 + Sync,
+{
+    integrate(mesh, rule, |q| f(q.x()))
+}
+
+/// `‖u_h‖_{L²}`.
+///
+/// # Errors
+/// As [`integral_of_field`].
+pub fn l2_norm(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<f64> {
+    check_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| q.value_of(u).powi(2))?.sqrt())
+}
+
+/// `|u_h|_{H¹} = ‖∇u_h‖_{L²}`.
+///
+/// # Errors
+/// As [`integral_of_field`].
+pub fn h1_seminorm(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<f64> {
+    check_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| q.grad_of(u).norm_squared())?.sqrt())
+}
+
+/// `‖u_h − u‖_{L²}` against an exact solution `u(x)`.
+///
+/// # Errors
+/// As [`integral_of_field`].
+pub fn l2_error<F>(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64], exact: F) -> Result<f64>
+where
+    F: Fn(Point2<f64>) -> f64 + Sync,
+{
+    check_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| (q.value_of(u) - exact(q.x())).powi(2))?.sqrt())
+}
+
+/// `|u_h − u|_{H¹} = ‖∇u_h − ∇u‖_{L²}` against the exact gradient `∇u(x)`.
+///
+/// # Errors
+/// As [`integral_of_field`].
+pub fn h1_error<F>(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64], exact_grad: F) -> Result<f64>
+where
+    F: Fn(Point2<f64>) -> Vector2<f64> + Sync,
+{
+    check_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| {
+        (q.grad_of(u) - exact_grad(q.x())).norm_squared()
+    })?
+    .sqrt())
+}

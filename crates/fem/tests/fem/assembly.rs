@@ -1,0 +1,343 @@
+//! Assembly: patterns, standard forms, patch tests, invariances, re-assembly and determinism.
+
+use approx::assert_relative_eq;
+use motile_fem::{Assembler, FemError, SparseMatrix, forms, linear_combination_into};
+use motile_mesh::{Point2, QuadMesh, Vector2, disk, rectangle};
+use proptest::prelude::*;
+
+use crate::common::{bits, dense, distorted_square, matvec, nodal};
+
+fn mk(mesh: &QuadMesh) -> (Assembler, SparseMatrix, SparseMatrix) {
+    let mut asm = Assembler::scalar(mesh).unwrap();
+    let m = asm.bilinear(mesh, forms::mass()).unwrap();
+    let k = asm.bilinear(mesh, forms::laplace()).unwrap();
+    (asm, m, k)
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a, b| a.max(b.abs()))
+}
+
+/// K u for a linear u equals the boundary flux ∮ (∇u·n) φ_i: the patch test. Returns the largest
+/// residual and the largest entry of K u.
+fn patch_residual(mesh: &QuadMesh, asm: &mut Assembler, k: &SparseMatrix) -> (f64, f64) {
+    let g = Vector2::new(0.7, -1.3);
+    let u = nodal(mesh, |p| 0.4 + g.dot(&p.coords));
+    let ku = matvec(k, &u);
+    let mut b = asm.zero_vector();
+    asm.boundary_linear_into(mesh, &mut b, forms::neumann(|e| g.dot(&e.normal)))
+        .unwrap();
+    let r: Vec<f64> = ku.iter().zip(&b).map(|(a, b)| a - b).collect();
+    (max_abs(&r), max_abs(&ku))
+}
+
+#[test]
+fn mass_sums_to_area() {
+    for mesh in [
+        disk(Point2::new(0.3, -0.2), 1.7, 3).unwrap(),
+        distorted_square(7),
+    ] {
+        let (mut asm, m, _) = mk(&mesh);
+        let area = mesh.area();
+        assert_relative_eq!(m.val().iter().sum::<f64>(), area, epsilon = 1e-13 * area);
+        let lumped = asm.linear(&mesh, forms::lumped_mass()).unwrap();
+        assert_relative_eq!(lumped.iter().sum::<f64>(), area, epsilon = 1e-13 * area);
+        // Lumped mass = row sums of M.
+        let rows = matvec(&m, &vec![1.0; mesh.num_vertices()]);
+        for (a, b) in rows.iter().zip(&lumped) {
+            assert_relative_eq!(a, b, epsilon = 1e-15, max_relative = 1e-13);
+        }
+        // Symmetric.
+        let d = dense(&m);
+        assert!((&d - d.transpose()).amax() < 1e-16);
+    }
+}
+
+#[test]
+fn stiffness_kills_constants_and_passes_patch_test() {
+    for mesh in [disk(Point2::origin(), 1.0, 3).unwrap(), distorted_square(6)] {
+        let (mut asm, _, k) = mk(&mesh);
+        let k1 = matvec(&k, &vec![1.0; mesh.num_vertices()]);
+        assert!(max_abs(&k1) < 1e-13, "K·1 = {}", max_abs(&k1));
+        let (r, scale) = patch_residual(&mesh, &mut asm, &k);
+        assert!(r < 1e-13 * scale.max(1.0), "patch test residual {r}");
+        // Interior rows of K u vanish for linear u.
+        let d = dense(&k);
+        assert!((&d - d.transpose()).amax() < 1e-14);
+    }
+}
+
+#[test]
+fn pattern_is_the_q1_adjacency() {
+    // 2×2 cells: 9 nodes; centre couples to all 9, corners to 4, edge midpoints to 6.
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let asm = Assembler::scalar(&mesh).unwrap();
+    assert_eq!(asm.num_nonzeros(), 4 * 4 + 4 * 6 + 9);
+    let vasm = Assembler::vector(&mesh).unwrap();
+    assert_eq!(vasm.num_nonzeros(), 4 * asm.num_nonzeros());
+    assert_eq!(vasm.num_dofs(), 18);
+    // r = 3 disk: 320 cells, 337 nodes.
+    let mesh = disk(Point2::origin(), 1.0, 3).unwrap();
+    let asm = Assembler::scalar(&mesh).unwrap();
+    let p = asm.pattern();
+    for j in 0..mesh.num_vertices() {
+        let rows = &p.row_idx()[p.col_ptr()[j]..p.col_ptr()[j + 1]];
+        assert!(rows.windows(2).all(|w| w[0] < w[1]) && rows.contains(&j));
+    }
+}
+
+#[test]
+fn weighted_and_advection_forms() {
+    let mesh = distorted_square(5);
+    let (mut asm, _, k) = mk(&mesh);
+    // Constant actin: D(ρ) = 1/(1 + aρ) is the constant 1/(1 + 2·0.5) = 1/2.
+    let rho = vec![0.5; mesh.num_vertices()];
+    let mut s = asm.zero_matrix();
+    asm.bilinear_into(
+        &mesh,
+        &mut s,
+        forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + 2.0 * r)),
+    )
+    .unwrap();
+    for (a, b) in s.val().iter().zip(k.val()) {
+        assert_relative_eq!(*a, 0.5 * b, epsilon = 1e-15);
+    }
+    // A non-constant weight: ∫ x ∇u·∇v applied to u = y is ∮-consistent: 1ᵀ S u = 0.
+    let w = nodal(&mesh, |p| 1.0 + p.x);
+    asm.bilinear_into(&mesh, &mut s, forms::weighted_laplace_field(&w, |r| r))
+        .unwrap();
+    assert!(max_abs(&matvec(&s, &vec![1.0; mesh.num_vertices()])) < 1e-13);
+    // Constant velocity and linear u: (A u)_i = (w·∇u) ∫ φ_i.
+    let vel = vec![Vector2::new(0.3, -2.0); mesh.num_vertices()];
+    let a = asm.bilinear(&mesh, forms::advection(&vel)).unwrap();
+    let u = nodal(&mesh, |p| 2.0 * p.x + p.y);
+    let au = matvec(&a, &u);
+    let lumped = asm.linear(&mesh, forms::lumped_mass()).unwrap();
+    let wg = 0.3 * 2.0 - 2.0;
+    for (x, l) in au.iter().zip(&lumped) {
+        assert_relative_eq!(*x, wg * l, epsilon = 1e-14);
+    }
+    // 3M + 2τK from value arrays.
+    let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+    let mut sys = asm.zero_matrix();
+    linear_combination_into(&mut sys, &[(3.0, &m), (2.0 * 0.01, &k)]).unwrap();
+    for i in 0..sys.val().len() {
+        assert_eq!(sys.val()[i], 0.0 + 3.0 * m.val()[i] + 0.02 * k.val()[i]);
+    }
+}
+
+#[test]
+fn loads_and_boundary_forms() {
+    let mesh = disk(Point2::origin(), 1.0, 3).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    // ∫ f φ_i summed over i is ∫ f (partition of unity); f = x² + 1.
+    let b = asm.linear(&mesh, forms::load(|p| p.x * p.x + 1.0)).unwrap();
+    let exact =
+        motile_fem::integral_of_fn(&mesh, &motile_fem::QuadratureRule::gauss(2).unwrap(), |p| {
+            p.x * p.x + 1.0
+        })
+        .unwrap();
+    assert_relative_eq!(b.iter().sum::<f64>(), exact, epsilon = 1e-13);
+    // Load from a nodal field equals M f.
+    let f = nodal(&mesh, |p| p.y.sin());
+    let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+    let bf = asm.linear(&mesh, forms::load_field(&f)).unwrap();
+    for (a, b) in bf.iter().zip(matvec(&m, &f)) {
+        assert_relative_eq!(*a, b, epsilon = 1e-15, max_relative = 1e-12);
+    }
+    // Boundary mass ∮ u v: entries sum to the perimeter.
+    let mut r = asm.zero_matrix();
+    asm.boundary_bilinear_into(&mesh, &mut r, |_, u, v| u.value * v.value)
+        .unwrap();
+    assert_relative_eq!(
+        r.val().iter().sum::<f64>(),
+        mesh.perimeter(),
+        epsilon = 1e-13
+    );
+}
+
+#[test]
+fn errors_name_the_problem() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let other = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let mut vasm = Assembler::vector(&mesh).unwrap();
+    let mut m = asm.zero_matrix();
+    assert!(matches!(
+        asm.bilinear_into(&other, &mut m, forms::mass()),
+        Err(FemError::MeshMismatch {
+            found_cells: 9,
+            expected_cells: 4,
+            ..
+        })
+    ));
+    let mut vm = vasm.zero_matrix();
+    assert!(matches!(
+        asm.bilinear_into(&mesh, &mut vm, forms::mass()),
+        Err(FemError::PatternMismatch { rows: 18, .. })
+    ));
+    assert!(matches!(
+        vasm.bilinear_into(&mesh, &mut vm, forms::mass()),
+        Err(FemError::WrongSpace {
+            expected: "scalar",
+            found: "vector"
+        })
+    ));
+    let mut short = vec![0.0; 3];
+    assert!(matches!(
+        asm.linear_into(&mesh, &mut short, forms::lumped_mass()),
+        Err(FemError::LengthMismatch {
+            found: 3,
+            expected: 9,
+            ..
+        })
+    ));
+    // The messages are lower case and carry the numbers.
+    let e = FemError::DegenerateCell {
+        cell: 7,
+        point: 2,
+        jacobian: -1.0,
+    };
+    assert_eq!(
+        e.to_string(),
+        "cell 7 is degenerate or inverted: det J = -1e0 at quadrature point 2"
+    );
+}
+
+#[test]
+fn parallel_and_serial_are_bit_identical() {
+    // r = 4: 1280 cells, enough for the parallel loop to split.
+    let mesh = disk(Point2::origin(), 1.0, 4).unwrap();
+    let rho = nodal(&mesh, |p| (3.0 * p.x).sin() + p.y * p.y);
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut asm = Assembler::scalar(&mesh).unwrap();
+            let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+            let k = asm
+                .bilinear(
+                    &mesh,
+                    forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + 2.0 * r * r)),
+                )
+                .unwrap();
+            let b = asm
+                .linear(&mesh, |q, v| q.value_of(&rho).powi(2) * v.value)
+                .unwrap();
+            let mut vasm = Assembler::vector(&mesh).unwrap();
+            let mut a = vasm.zero_matrix();
+            vasm.bilinear_vector_into(&mesh, &mut a, forms::viscous_stress(2.0))
+                .unwrap();
+            let i =
+                motile_fem::l2_norm(&mesh, &motile_fem::QuadratureRule::gauss(3).unwrap(), &rho)
+                    .unwrap();
+            (
+                bits(m.val()),
+                bits(k.val()),
+                bits(&b),
+                bits(a.val()),
+                i.to_bits(),
+            )
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one == two, "1 and 2 threads differ");
+}
+
+/// A 3×3 patch of the unit square with every node moved by up to 0.2 h per coordinate (stays convex).
+fn random_patch(d: &[(f64, f64)]) -> QuadMesh {
+    let mut mesh = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    let h = 1.0 / 3.0;
+    let disp: Vec<Vector2<f64>> = d
+        .iter()
+        .map(|&(a, b)| Vector2::new(a, b) * (0.2 * h))
+        .collect();
+    mesh.displace(&disp).unwrap();
+    mesh
+}
+
+fn rotate(mesh: &QuadMesh, theta: f64, shift: Vector2<f64>, scale: f64) -> QuadMesh {
+    let (c, s) = (theta.cos(), theta.sin());
+    let v = mesh
+        .vertices()
+        .iter()
+        .map(|p| Point2::new(c * p.x - s * p.y, s * p.x + c * p.y) * scale + shift)
+        .collect();
+    QuadMesh::new(v, mesh.cells().to_vec()).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Affine cells: M = det A · M_ref exactly (the reference Q1 mass matrix), K·1 = 0.
+    #[test]
+    fn affine_cell_maps(a11 in 0.5f64..2.0, a22 in 0.5f64..2.0, a12 in -0.4f64..0.4,
+                        a21 in -0.4f64..0.4, bx in -5.0f64..5.0, by in -5.0f64..5.0) {
+        let map = |x: f64, y: f64| Point2::new(a11 * x + a12 * y + bx, a21 * x + a22 * y + by);
+        let det = a11 * a22 - a12 * a21;
+        let mesh = QuadMesh::new(
+            vec![map(0.0, 0.0), map(1.0, 0.0), map(1.0, 1.0), map(0.0, 1.0)], vec![[0, 1, 2, 3]],
+        ).unwrap();
+        let (mut asm, m, k) = mk(&mesh);
+        let d = dense(&m);
+        for i in 0..4 {
+            for j in 0..4 {
+                let r = match (i + 4 - j) % 4 { 0 => 4.0, 2 => 1.0, _ => 2.0 } / 36.0;
+                prop_assert!((d[(i, j)] - det * r).abs() < 1e-14 * det);
+            }
+        }
+        prop_assert!(max_abs(&matvec(&k, &[1.0; 4])) < 1e-13);
+        let (r, scale) = patch_residual(&mesh, &mut asm, &k);
+        prop_assert!(r < 1e-13 * scale.max(1.0));
+    }
+
+    /// Bilinear (non-affine) cells: M sums to the area, K·1 = 0, the patch test holds.
+    #[test]
+    fn bilinear_cell_maps(d in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 16)) {
+        let mesh = random_patch(&d);
+        let (mut asm, m, k) = mk(&mesh);
+        prop_assert!((m.val().iter().sum::<f64>() - mesh.area()).abs() < 1e-14);
+        prop_assert!(max_abs(&matvec(&k, &[1.0; 16])) < 1e-12);
+        let (r, scale) = patch_residual(&mesh, &mut asm, &k);
+        prop_assert!(r < 1e-12 * scale.max(1.0), "patch residual {}", r);
+    }
+
+    /// Re-assembly into the old pattern after a motion equals a fresh assembly, bit for bit.
+    #[test]
+    fn reassembly_after_motion_equals_fresh(d in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 16),
+                                            w in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 16)) {
+        let mut mesh = random_patch(&d);
+        let rho = nodal(&mesh, |p| p.x * p.y);
+        let (mut asm, mut m, mut k) = mk(&mesh);
+        let vel: Vec<Vector2<f64>> = w.iter().map(|&(a, b)| Vector2::new(a, b)).collect();
+        mesh.advance(&vel, 0.01).unwrap();
+        asm.bilinear_into(&mesh, &mut m, forms::mass()).unwrap();
+        asm.bilinear_into(&mesh, &mut k, forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r))).unwrap();
+        let mut fresh = Assembler::scalar(&mesh).unwrap();
+        let m2 = fresh.bilinear(&mesh, forms::mass()).unwrap();
+        let k2 = fresh.bilinear(&mesh, forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r))).unwrap();
+        prop_assert_eq!(bits(m.val()), bits(m2.val()));
+        prop_assert_eq!(bits(k.val()), bits(k2.val()));
+        prop_assert!((m.val().iter().sum::<f64>() - mesh.area()).abs() < 1e-14);
+    }
+
+    /// A rigid motion leaves M and K unchanged; scaling by s multiplies M by s², leaves K alone.
+    #[test]
+    fn rigid_motion_and_scaling(theta in -3.2f64..3.2, sx in -10.0f64..10.0, sy in -10.0f64..10.0,
+                                s in 0.2f64..5.0,
+                                d in proptest::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 16)) {
+        let mesh = random_patch(&d);
+        let (_, m, k) = mk(&mesh);
+        let (_, m2, k2) = mk(&rotate(&mesh, theta, Vector2::new(sx, sy), 1.0));
+        let (_, m3, k3) = mk(&rotate(&mesh, 0.0, Vector2::zeros(), s));
+        let (mm, km) = (max_abs(m.val()), max_abs(k.val()));
+        for i in 0..m.val().len() {
+            prop_assert!((m.val()[i] - m2.val()[i]).abs() < 1e-13 * mm);
+            prop_assert!((k.val()[i] - k2.val()[i]).abs() < 1e-12 * km);
+            prop_assert!((s * s * m.val()[i] - m3.val()[i]).abs() < 1e-13 * mm * s * s);
+            prop_assert!((k.val()[i] - k3.val()[i]).abs() < 1e-12 * km);
+        }
+    }
+}

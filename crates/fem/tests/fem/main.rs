@@ -1,0 +1,11 @@
+//! Integration tests of motile-fem: quadrature, the Q1 element, assembly (patterns, re-assembly,
+//! invariances, determinism), standard forms, functionals and manufactured-solution convergence.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod assembly;
+mod common;
+mod convergence;
+mod element;
+mod functionals;
+mod quadrature;
+mod viscous;

@@ -1,0 +1,78 @@
+//! Gauss–Legendre rules: exactness to degree 2n − 1, tensor and edge rules.
+
+use approx::assert_relative_eq;
+use motile_fem::{EdgeRule, QuadratureRule, gauss_legendre};
+use proptest::prelude::*;
+
+proptest! {
+    /// `∫₀¹ x^d = 1/(d+1)` exactly for every d ≤ 2n − 1, and the rule is symmetric.
+    #[test]
+    fn gauss_exact_to_degree_2n_minus_1(n in 1usize..40, frac in 0.0f64..1.0) {
+        let rule = EdgeRule::gauss(n).unwrap();
+        let d = ((2 * n - 1) as f64 * frac).round() as i32;
+        let s: f64 = rule.points().iter().zip(rule.weights()).map(|(t, w)| w * t.powi(d)).sum();
+        prop_assert!((s - 1.0 / f64::from(d + 1)).abs() < 1e-14, "n {} d {}: {}", n, d, s);
+        for (t, u) in rule.points().iter().zip(rule.points().iter().rev()) {
+            prop_assert!((t + u - 1.0).abs() < 1e-15);
+        }
+    }
+
+    /// The tensor rule integrates `x^a y^b` exactly for a, b ≤ 2n − 1.
+    #[test]
+    fn tensor_rule_exact(n in 1usize..8, fa in 0.0f64..1.0, fb in 0.0f64..1.0) {
+        let rule = QuadratureRule::gauss(n).unwrap();
+        let (a, b) = (((2 * n - 1) as f64 * fa) as i32, ((2 * n - 1) as f64 * fb) as i32);
+        let s: f64 = rule.points().iter().zip(rule.weights())
+            .map(|(p, w)| w * p.x.powi(a) * p.y.powi(b)).sum();
+        prop_assert!((s - 1.0 / f64::from((a + 1) * (b + 1))).abs() < 1e-14);
+    }
+}
+
+#[test]
+fn degree_2n_error_is_the_gauss_remainder() {
+    // The n-point rule misses x^{2n} by exactly ∫₀¹ ω_n² = (n!)⁴ / ((2n+1) ((2n)!)²): the
+    // exactness degree 2n − 1 is sharp.
+    let mut fact = vec![1.0f64];
+    for k in 1..=24 {
+        fact.push(fact[k - 1] * k as f64);
+    }
+    for n in 1..=12 {
+        let rule = EdgeRule::gauss(n).unwrap();
+        let d = 2 * n as i32;
+        let s: f64 = rule
+            .points()
+            .iter()
+            .zip(rule.weights())
+            .map(|(t, w)| w * t.powi(d))
+            .sum();
+        let remainder = fact[n].powi(4) / ((2 * n + 1) as f64 * fact[2 * n].powi(2));
+        let miss = 1.0 / f64::from(d + 1) - s;
+        assert!(
+            (miss - remainder).abs() < 1e-14 + 1e-6 * remainder,
+            "n = {n}: {miss} vs {remainder}"
+        );
+    }
+}
+
+#[test]
+fn nodes_are_roots_to_round_off() {
+    // 20-point rule: the largest node is 0.9931285991850949 (Abramowitz & Stegun, Table 25.4).
+    let (x, w) = gauss_legendre(20).unwrap();
+    assert_relative_eq!(x[19], 0.993_128_599_185_094_9, epsilon = 4e-16);
+    assert_relative_eq!(w[19], 0.017_614_007_139_152_12, max_relative = 2e-15);
+    assert_relative_eq!(w.iter().sum::<f64>(), 2.0, epsilon = 1e-14);
+    // High order: the weights still sum to 2 and ∫ x² is exact.
+    let (x, w) = gauss_legendre(150).unwrap();
+    let s: f64 = x.iter().zip(&w).map(|(x, w)| w * x * x).sum();
+    assert_relative_eq!(s, 2.0 / 3.0, epsilon = 1e-13);
+}
+
+#[test]
+fn order_zero_is_refused() {
+    assert!(matches!(
+        QuadratureRule::gauss(0),
+        Err(motile_fem::FemError::InvalidOrder { order: 0 })
+    ));
+    assert!(EdgeRule::gauss(0).is_err());
+    assert_eq!(QuadratureRule::gauss(3).unwrap().len(), 9);
+}
