@@ -3,8 +3,11 @@
 //!
 //! This facade re-exports the workspace crates:
 //! - [`mesh`]: quadrilateral meshes, geometry, node motion and mesh files (`motile-mesh`).
+//! - [`fem`]: Q1 elements, quadrature, assembly and norms (`motile-fem`).
 //! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
 
+/// Q1 finite elements: quadrature, dof maps, assembly, standard forms, norms.
+pub use motile_fem as fem;
 pub use motile_mesh as mesh;
 /// Linear solvers (CG, GMRES, BiCGSTAB, sparse Cholesky/LU), preconditioners and IMEX stepping.
 pub use motile_solvers as solvers;
