@@ -148,6 +148,18 @@ pub enum MeshError {
         /// The vertex (0 for the time step).
         vertex: usize,
     },
+    /// A vertex has no point within the tolerance when matching nodal data by position.
+    #[error("vertex {vertex} at ({x}, {y}) has no matching point within {tolerance}")]
+    UnmatchedVertex {
+        /// The vertex of the mesh.
+        vertex: usize,
+        /// Its x coordinate.
+        x: f64,
+        /// Its y coordinate.
+        y: f64,
+        /// The tolerance.
+        tolerance: f64,
+    },
     /// An I/O error while reading or writing a file.
     #[error("cannot access {path}")]
     Io {

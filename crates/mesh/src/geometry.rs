@@ -6,6 +6,7 @@ use nalgebra::{Point2, Vector2};
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
+use crate::error::{MeshError, Result};
 use crate::mesh::{QuadMesh, corner_jacobians};
 use crate::shape::BoundaryShape;
 
@@ -202,6 +203,46 @@ impl QuadMesh {
             }
         }
         Some((sum / count as f64).sqrt())
+    }
+
+    /// Matches the vertices of this mesh to `points` by position: returns `map` with
+    /// `points[map[i]]` within `tolerance` of vertex `i`, each point used once. Use it to read
+    /// nodal data written on the same mesh in another vertex order.
+    ///
+    /// # Errors
+    /// [`MeshError::UnmatchedVertex`] naming the first vertex with no (unused) point within
+    /// `tolerance`.
+    pub fn match_vertices(&self, points: &[Point2<f64>], tolerance: f64) -> Result<Vec<usize>> {
+        let mut order: Vec<usize> = (0..points.len()).collect();
+        order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
+        let xs: Vec<f64> = order.iter().map(|&j| points[j].x).collect();
+        let mut used = vec![false; points.len()];
+        let mut map = Vec::with_capacity(self.num_vertices());
+        for (i, p) in self.vertices.iter().enumerate() {
+            let start = xs.partition_point(|&x| x < p.x - tolerance);
+            let mut best: Option<(f64, usize)> = None;
+            for (k, &x) in xs.iter().enumerate().skip(start) {
+                if x > p.x + tolerance {
+                    break;
+                }
+                let j = order[k];
+                let d = (points[j] - p).norm();
+                if !used[j] && d <= tolerance && best.is_none_or(|(bd, _)| d < bd) {
+                    best = Some((d, j));
+                }
+            }
+            let Some((_, j)) = best else {
+                return Err(MeshError::UnmatchedVertex {
+                    vertex: i,
+                    x: p.x,
+                    y: p.y,
+                    tolerance,
+                });
+            };
+            used[j] = true;
+            map.push(j);
+        }
+        Ok(map)
     }
 
     fn map_cells<T: Send>(&self, f: impl Fn(&Self, usize) -> T + Sync) -> Vec<T> {

@@ -271,7 +271,10 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<ReadMesh> {
 static TEMP_COUNTER: AtomicUsize = AtomicUsize::new(0);
 
 /// Writes `bytes` to `path` atomically: to a temporary file in the same directory, then renamed.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+///
+/// # Errors
+/// [`MeshError::Io`] if the file cannot be written; the previous file, if any, is then intact.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let io = |source| MeshError::Io {
         path: path.to_path_buf(),
         source,

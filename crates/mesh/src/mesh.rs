@@ -94,7 +94,9 @@ pub(crate) fn check_cell(p: &[Point2<f64>; 4]) -> Option<(usize, f64)> {
         }
     }
     // `is_gt` is false for NaN too, so NaN coordinates count as degenerate.
-    let ok = jac[worst].partial_cmp(&(DEGENERACY_TOLERANCE * d2)).is_some_and(|o| o.is_gt());
+    let ok = jac[worst]
+        .partial_cmp(&(DEGENERACY_TOLERANCE * d2))
+        .is_some_and(|o| o.is_gt());
     if ok { None } else { Some((worst, jac[worst])) }
 }
 

@@ -127,3 +127,21 @@ proptest! {
         prop_assert!(r.quality().min_jacobian > 0.0);
     }
 }
+
+#[test]
+fn match_vertices_by_position() {
+    let m = disk(Point2::origin(), 1.0, 2).unwrap();
+    let mut points: Vec<Point2<f64>> = m.vertices().iter().rev().copied().collect();
+    points[3].x += 1e-12;
+    let map = m.match_vertices(&points, 1e-9).unwrap();
+    let n = m.num_vertices();
+    for (i, &j) in map.iter().enumerate() {
+        assert_eq!(j, n - 1 - i);
+    }
+    points[5].y += 1e-3;
+    let err = m.match_vertices(&points, 1e-9).unwrap_err();
+    assert!(
+        matches!(err, motile_mesh::MeshError::UnmatchedVertex { vertex, .. } if vertex == n - 1 - 5),
+        "{err}"
+    );
+}
