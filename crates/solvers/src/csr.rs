@@ -207,3 +207,55 @@ pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Re
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    fn m() -> SparseMatrix {
+        let t = [
+            (0, 0, 4.0),
+            (1, 0, -1.0),
+            (0, 2, 2.0),
+            (1, 1, 3.0),
+            (2, 1, 5.0),
+            (2, 2, 6.0),
+        ];
+        let t: Vec<_> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
+        SparseColMat::try_new_from_triplets(3, 3, &t).unwrap()
+    }
+
+    #[test]
+    fn rows_sorted_diagonal_found_and_products_agree() {
+        let a = m();
+        let csr = Csr::new(&a).unwrap();
+        assert_eq!(csr.row_ptr, vec![0, 2, 4, 6]);
+        assert_eq!(csr.col_idx, vec![0, 2, 0, 1, 1, 2]);
+        assert_eq!(csr.diag, vec![0, 3, 5]);
+        let mut vals = vec![0.0; csr.nnz()];
+        csr.gather(&a, &mut vals).unwrap();
+        assert_eq!(vals, vec![4.0, 2.0, -1.0, 3.0, 5.0, 6.0]);
+        let x = [1.0, 2.0, 3.0];
+        let (mut y, mut z) = ([0.0; 3], [0.0; 3]);
+        csr.spmv(&vals, &x, &mut y);
+        csc_mul(&a, &x, &mut z);
+        assert_eq!(y, [10.0, 5.0, 28.0]);
+        assert_eq!(y, z);
+    }
+
+    #[test]
+    fn other_pattern_is_refused() {
+        let a = m();
+        let csr = Csr::new(&a).unwrap();
+        let id: Vec<_> = (0..3).map(|i| Triplet::new(i, i, 1.0)).collect();
+        let b = SparseColMat::try_new_from_triplets(3, 3, &id).unwrap();
+        assert!(!csr.same_pattern(&b));
+        assert!(!same_pattern(&a, &b));
+        let mut vals = vec![0.0; csr.nnz()];
+        assert_eq!(
+            csr.gather(&b, &mut vals),
+            Err(SolverError::PatternChanged { what: "system" })
+        );
+    }
+}

@@ -416,3 +416,16 @@ impl<S: LinearSolver> ImexStepper<S> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn system_coefficients() {
+        assert_eq!(ImexScheme::Sbdf1.system_coeffs(5), (1.0, 1.0));
+        assert_eq!(ImexScheme::Sbdf2.system_coeffs(0), (1.0, 1.0));
+        assert_eq!(ImexScheme::Sbdf2.system_coeffs(1), (3.0, 2.0));
+        assert_eq!(ImexScheme::Cnab.system_coeffs(0), (1.0, 0.5));
+    }
+}

@@ -401,3 +401,73 @@ impl Precond<f64> for PrecondOp<'_> {
         self.apply_in_place(rhs, par, stack);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::sparse::{SparseColMat, Triplet};
+
+    /// tridiag(−1, 3, −1) of size n.
+    fn tridiag(n: usize) -> (Csr, Vec<f64>, crate::SparseMatrix) {
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 3.0));
+            if i > 0 {
+                t.push(Triplet::new(i, i - 1, -1.0));
+                t.push(Triplet::new(i - 1, i, -1.0));
+            }
+        }
+        let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let csr = Csr::new(&a).unwrap();
+        let mut vals = vec![0.0; csr.nnz()];
+        csr.gather(&a, &mut vals).unwrap();
+        (csr, vals, a)
+    }
+
+    /// For a tridiagonal matrix ILU(0) and IC(0) have no dropped fill: `P A x = x`.
+    #[test]
+    fn incomplete_factorisations_are_exact_without_fill() {
+        let (csr, vals, _) = tridiag(12);
+        for kind in [Preconditioner::Ilu0, Preconditioner::Ic0] {
+            let mut p = PrecondData::new(kind, &csr).unwrap();
+            p.refresh(&csr, &vals).unwrap();
+            let x: Vec<f64> = (0..12).map(|i| (i as f64).sin() + 2.0).collect();
+            let mut y = vec![0.0; 12];
+            csr.spmv(&vals, &x, &mut y);
+            p.apply_in_place(&csr, &vals, &mut y);
+            for (a, b) in x.iter().zip(&y) {
+                approx::assert_relative_eq!(*a, *b, max_relative = 1e-13);
+            }
+        }
+    }
+
+    /// SSOR and IC(0) are symmetric operators (`uᵀ P v = vᵀ P u`), as CG needs.
+    #[test]
+    fn symmetric_preconditioners_are_symmetric() {
+        let (csr, vals, _) = tridiag(9);
+        for kind in [
+            Preconditioner::Ssor { omega: 1.3 },
+            Preconditioner::Ic0,
+            Preconditioner::Jacobi,
+        ] {
+            let mut p = PrecondData::new(kind, &csr).unwrap();
+            p.refresh(&csr, &vals).unwrap();
+            let u: Vec<f64> = (0..9).map(|i| (i as f64 * 0.7).cos()).collect();
+            let v: Vec<f64> = (0..9).map(|i| (i as f64 * 1.3).sin()).collect();
+            let (mut pu, mut pv) = (u.clone(), v.clone());
+            p.apply_in_place(&csr, &vals, &mut pu);
+            p.apply_in_place(&csr, &vals, &mut pv);
+            let a: f64 = v.iter().zip(&pu).map(|(x, y)| x * y).sum();
+            let b: f64 = u.iter().zip(&pv).map(|(x, y)| x * y).sum();
+            approx::assert_relative_eq!(a, b, max_relative = 1e-13);
+        }
+    }
+
+    #[test]
+    fn ssor_omega_is_checked() {
+        for omega in [0.0, 2.0, -1.0, f64::NAN] {
+            assert!(Preconditioner::Ssor { omega }.validate().is_err());
+        }
+        assert!(Preconditioner::Ssor { omega: 1.0 }.validate().is_ok());
+    }
+}

@@ -182,3 +182,40 @@ impl Gmres {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Without restarts GMRES terminates in at most n steps (here a 4×4 non-symmetric matrix).
+    #[test]
+    fn full_gmres_terminates_in_n_steps() {
+        let a = [
+            [4.0, 1.0, 0.0, 2.0],
+            [0.5, 3.0, 1.0, 0.0],
+            [0.0, -1.0, 5.0, 1.0],
+            [1.0, 0.0, 0.0, 2.0],
+        ];
+        let matvec = |x: &[f64], y: &mut [f64]| {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi = (0..4).map(|j| a[i][j] * x[j]).sum();
+            }
+        };
+        let b = [1.0, 2.0, 3.0, 4.0];
+        let mut x = [0.0; 4];
+        let params = KrylovParams {
+            rel_tol: 1e-13,
+            abs_tol: 0.0,
+            max_iters: 100,
+        };
+        let info = Gmres::new(4, 10)
+            .solve(matvec, |_| {}, &params, &b, &mut x)
+            .unwrap();
+        assert!(info.iterations <= 4, "{info:?}");
+        let mut r = [0.0; 4];
+        matvec(&x, &mut r);
+        for (ri, bi) in r.iter().zip(&b) {
+            approx::assert_relative_eq!(*ri, *bi, epsilon = 1e-12);
+        }
+    }
+}
