@@ -35,6 +35,7 @@
 //! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`].
 
 pub(crate) mod bicgstab;
+pub(crate) mod cg;
 pub(crate) mod gmres;
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
@@ -51,6 +52,7 @@ use crate::{
     SolverError, SparseMatrix,
 };
 use bicgstab::Bicgstab;
+use cg::Cg;
 use gmres::Gmres;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,6 +78,8 @@ pub struct KrylovSolver {
     stack: MemBuffer,
     gmres: Option<Gmres>,
     bicgstab: Option<Bicgstab>,
+    /// motile's own CG loop, used instead of faer's when set (benchmarking).
+    native_cg: Option<Cg>,
     r: Vec<f64>,
 }
 
@@ -144,6 +148,7 @@ impl KrylovSolver {
             stack,
             gmres,
             bicgstab,
+            native_cg: None,
             r: vec![0.0; n],
         };
         s.update(a)?;
@@ -163,6 +168,14 @@ impl KrylovSolver {
     /// Replaces the tolerances and iteration cap.
     pub fn set_params(&mut self, params: KrylovParams) {
         self.params = params;
+    }
+
+    /// Switches CG between faer's loop (`false`, the default) and motile's own fused loop
+    /// (`true`). Both use the same operator and preconditioner and agree to round-off; the
+    /// switch exists so `motile bench solvers` can time one against the other. No effect on
+    /// GMRES or BiCGSTAB.
+    pub fn set_native_cg(&mut self, native: bool) {
+        self.native_cg = native.then(|| Cg::new(self.csr.n()));
     }
 
     fn method_name(&self) -> &'static str {
@@ -239,6 +252,26 @@ impl LinearSolver for KrylovSolver {
                     b,
                     x,
                 );
+            }
+            Kind::Cg if self.native_cg.is_some() => {
+                let Some(w) = self.native_cg.as_mut() else {
+                    return Err(SolverError::InvalidConfig {
+                        reason: "cg workspace missing",
+                    });
+                };
+                let res = w.solve(
+                    |x, y| op.csr.spmv(op.vals, x, y),
+                    |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
+                    p,
+                    b,
+                    x,
+                );
+                return match res {
+                    Err(SolverError::NotConverged { iterations, .. }) => {
+                        Err(self.not_converged(b, x, iterations))
+                    }
+                    other => other,
+                };
             }
             Kind::Cg => {
                 let params = CgParams {

@@ -62,7 +62,21 @@ fn strategy() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<f64>)> {
 }
 
 fn check(cfg: SolverConfig, a: &SparseMatrix, b: &[f64], exact: &[f64]) {
-    let mut s = build_solver(&cfg, a).unwrap();
+    check_solver(cfg, build_solver(&cfg, a).unwrap(), a, b, exact);
+    if cfg.method == motile_solvers::Method::Cg {
+        let mut native = motile_solvers::KrylovSolver::new(&cfg, a).unwrap();
+        native.set_native_cg(true);
+        check_solver(cfg, Box::new(native), a, b, exact);
+    }
+}
+
+fn check_solver(
+    cfg: SolverConfig,
+    mut s: Box<dyn LinearSolver + Send>,
+    a: &SparseMatrix,
+    b: &[f64],
+    exact: &[f64],
+) {
     let mut x = vec![0.0; b.len()];
     let info = s.solve(b, &mut x).unwrap();
     let res = rel_residual(a, &x, b);
@@ -177,5 +191,24 @@ fn update_takes_new_values() {
     s.solve(&b, &mut y).unwrap();
     for (p, q) in x.iter().zip(&y) {
         approx::assert_relative_eq!(*p, 2.0 * q, max_relative = 1e-9);
+    }
+}
+
+/// motile's own CG loop and faer's take the same number of iterations (to ±1, round-off) and
+/// agree on the solution.
+#[test]
+fn native_cg_matches_faer_cg() {
+    let a = crate::common::poisson2d(32, |x, y| 1.0 + 5.0 * x * y);
+    let b: Vec<f64> = (0..1024).map(|i| (i as f64 * 0.3).sin()).collect();
+    for pc in [Preconditioner::None, Preconditioner::Jacobi, Preconditioner::Ic0] {
+        let cfg = SolverConfig::cg(pc).with_params(TIGHT);
+        let mut faer_cg = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
+        let mut ours = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
+        ours.set_native_cg(true);
+        let (mut x, mut y) = (vec![0.0; 1024], vec![0.0; 1024]);
+        let i1 = faer_cg.solve(&b, &mut x).unwrap();
+        let i2 = ours.solve(&b, &mut y).unwrap();
+        assert!(i1.iterations.abs_diff(i2.iterations) <= 1, "{pc:?}: {i1:?} vs {i2:?}");
+        assert!(rel_err_inf(&x, &y) < 1e-9, "{pc:?}");
     }
 }
