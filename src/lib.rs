@@ -5,9 +5,12 @@
 //! - [`mesh`]: quadrilateral meshes, geometry, node motion and mesh files (`motile-mesh`).
 //! - [`fem`]: Q1 elements, quadrature, assembly and norms (`motile-fem`).
 //! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
+//! - [`models`]: reaction kinetics, Turing analysis and dispersion validation (`motile-models`).
 
 /// Q1 finite elements: quadrature, dof maps, assembly, standard forms, norms.
 pub use motile_fem as fem;
 pub use motile_mesh as mesh;
+/// Models: reaction kinetics, Turing analysis, the discrete dispersion test.
+pub use motile_models as models;
 /// Linear solvers (CG, GMRES, BiCGSTAB, sparse Cholesky/LU), preconditioners and IMEX stepping.
 pub use motile_solvers as solvers;

@@ -1,0 +1,83 @@
+//! The error type of `motile-models`.
+
+/// Result alias of this crate.
+pub type Result<T, E = ModelError> = std::result::Result<T, E>;
+
+/// Everything that can go wrong in a model, its parameters or its analysis.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// A parameter is out of its admissible range or not finite.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Name of the parameter, as in the parameter struct.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// What the value must satisfy.
+        reason: &'static str,
+    },
+    /// Newton's method for a homogeneous steady state `F(u) = 0` did not converge.
+    #[error(
+        "newton iteration for the homogeneous steady state did not converge after {iterations} \
+         iterations (residual {residual:e})"
+    )]
+    SteadyStateNotFound {
+        /// Iterations done.
+        iterations: usize,
+        /// Max-norm of `F` at the last iterate.
+        residual: f64,
+    },
+    /// The Jacobian of the kinetics is singular (or not finite) at a Newton iterate.
+    #[error("singular jacobian of the kinetics at newton iteration {iteration}")]
+    SingularJacobian {
+        /// The Newton iteration at which the linear solve failed.
+        iteration: usize,
+    },
+    /// Two matrices or vectors that must match in size do not.
+    #[error("{what}: expected size {expected}, found {found}")]
+    DimensionMismatch {
+        /// What was being compared.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        found: usize,
+    },
+    /// A sparse or dense factorisation failed (the matrix is not symmetric positive definite).
+    #[error("factorisation of {matrix} failed (not symmetric positive definite?)")]
+    Factorisation {
+        /// Which matrix.
+        matrix: &'static str,
+    },
+    /// The dense symmetric eigensolver failed to converge.
+    #[error("eigensolver failed on the {size}x{size} transformed problem")]
+    Eigensolver {
+        /// Order of the dense problem.
+        size: usize,
+    },
+    /// More eigenpairs were requested than the problem has.
+    #[error("requested {requested} modes but only {available} are available")]
+    TooManyModes {
+        /// Number requested.
+        requested: usize,
+        /// Number available.
+        available: usize,
+    },
+    /// A computed quantity became NaN or infinite.
+    #[error("non-finite value in {what} at step {step}")]
+    NonFinite {
+        /// What became non-finite.
+        what: &'static str,
+        /// Step (0 for quantities that are not time-stepped).
+        step: usize,
+    },
+    /// A root of a special function could not be bracketed or refined.
+    #[error("could not locate zero {index} of J'_{order}")]
+    BesselZero {
+        /// Order m of the Bessel function.
+        order: u32,
+        /// Index n of the zero (1-based).
+        index: u32,
+    },
+}

@@ -1,0 +1,618 @@
+//! The discrete dispersion test (SPEC §5.2): Neumann eigenpairs of the discrete Laplacian, runs
+//! of 2-SBDF on the linearised system started from one of them, and the measured growth rate.
+//!
+//! # Eigenpairs
+//! `A x = k_h² M x` with the consistent mass `M` and stiffness `A` of a conforming space (no
+//! boundary conditions imposed: zero flux is natural). [`neumann_eigenpairs`] solves it densely:
+//! `M = L Lᵀ` (Cholesky), `C = L⁻¹ A L⁻ᵀ` (symmetrised), `C y = k_h² y` by faer's self-adjoint
+//! eigensolver, `x = L⁻ᵀ y`, so that `xᵢᵀ M xⱼ = δᵢⱼ`. This costs `O(n³)` time and `3n²` doubles of
+//! memory and is meant for the validation meshes (a few thousand nodes at most).
+//!
+//! # Runs
+//! [`LinearisedSbdf2`] factors `M + τ d_s A` and `3M + 2τ d_s A` for both species once (faer's
+//! sparse Cholesky) and steps the linearised scheme of the [parent module](super), one 1-SBDF
+//! step then 2-SBDF, from `ζ⁰ = ε (e_u x, e_v x)` where `e` is the (real part of the) eigenvector
+//! of `J − k_h² D` for the dominant `λ`. The amplitudes `cⁿ = (xᵀMζ_uⁿ, xᵀMζ_vⁿ)` are recorded;
+//! the state is rescaled every step (the scheme is linear) so nothing over- or underflows.
+//!
+//! # Measuring the rate
+//! Once the parasitic BDF2 roots (`≈ 1/3` per step) have died out, the state lies in the
+//! two-dimensional invariant subspace of the two physical roots, so the amplitudes obey
+//! `c^{n+1} = T cⁿ` for a 2×2 matrix `T` whose eigenvalues are those roots. [`measure_growth`]
+//! works on the last quarter `[3N/4, N]` of the run:
+//! - if the amplitudes there have numerical rank two (`σ₂/σ₁ ≥ 10⁻³` for the SVD of the
+//!   normalised `cⁿ`: complex roots, or real roots whose subdominant part is still visible) it
+//!   fits `T` by least squares and returns `ln ρ/τ` for the eigenvalue `ρ` of largest modulus
+//!   (real part: growth rate; imaginary part: angular frequency);
+//! - otherwise (one dominant real root) the rate is the growth of the amplitude,
+//!   `(ln|c^N| − ln|c^{3N/4}|)/((N/4)τ)`. (Fitting `T` to rank-deficient data would not do: its
+//!   error along the weak direction leaks into `ρ_max`.)
+//!
+//! The same estimate on `[N/2, 3N/4]` gives the `spread`, an error indicator; [`dispersion_table`]
+//! doubles the run length until the spread is below `10⁻¹⁰ (1 + |rate|)`.
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::linalg::matmul::sparse_dense_matmul;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Accum, ColMut, ColRef, Mat, Par, Side};
+use serde::Serialize;
+
+use super::{Complex, TuringAnalysis};
+use crate::error::{ModelError, Result};
+
+/// The sparse matrix type of the workspace (as in `motile-fem` and `motile-solvers`).
+pub type SparseMatrix = SparseColMat<usize, f64>;
+
+/// One discrete Neumann eigenpair `A x = k_h² M x`, normalised by `xᵀ M x = 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DiscreteMode {
+    /// The discrete eigenvalue `k_h²`.
+    pub k2: f64,
+    /// The nodal eigenvector `x` (`xᵀ M x = 1`, largest-magnitude entry positive).
+    pub vector: Vec<f64>,
+}
+
+fn check_square(what: &'static str, mat: &SparseMatrix, n: usize) -> Result<()> {
+    for found in [mat.nrows(), mat.ncols()] {
+        if found != n {
+            return Err(ModelError::DimensionMismatch {
+                what,
+                expected: n,
+                found,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The `count` smallest eigenpairs of `A x = k_h² M x` (dense method, see the module docs),
+/// ascending.
+///
+/// # Errors
+/// [`ModelError::DimensionMismatch`] if the matrices are not square of the same size,
+/// [`ModelError::TooManyModes`] if `count > n`, [`ModelError::Factorisation`] if `M` is not
+/// positive definite, [`ModelError::Eigensolver`] if the eigensolver fails.
+pub fn neumann_eigenpairs(
+    m: &SparseMatrix,
+    a: &SparseMatrix,
+    count: usize,
+) -> Result<Vec<DiscreteMode>> {
+    let n = m.nrows();
+    check_square("mass matrix", m, n)?;
+    check_square("stiffness matrix", a, n)?;
+    if count > n {
+        return Err(ModelError::TooManyModes {
+            requested: count,
+            available: n,
+        });
+    }
+    let par = faer::get_global_parallelism();
+    let md = m.to_dense();
+    let llt = md
+        .llt(Side::Lower)
+        .map_err(|_| ModelError::Factorisation { matrix: "M" })?;
+    let l = llt.L();
+    // C = L⁻¹ A L⁻ᵀ = L⁻¹ (L⁻¹ A)ᵀ since A is symmetric.
+    let mut x = a.to_dense();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), par);
+    let mut c = x.transpose().to_owned();
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, c.as_mut(), par);
+    drop(x);
+    for j in 0..n {
+        for i in 0..j {
+            let s = 0.5 * (c[(i, j)] + c[(j, i)]);
+            c[(i, j)] = s;
+            c[(j, i)] = s;
+        }
+    }
+    let evd = c
+        .self_adjoint_eigen(Side::Lower)
+        .map_err(|_| ModelError::Eigensolver { size: n })?;
+    let (s, u) = (evd.S(), evd.U());
+    let mut y = Mat::<f64>::zeros(n, count);
+    for k in 0..count {
+        for i in 0..n {
+            y[(i, k)] = u[(i, k)];
+        }
+    }
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(l.transpose(), y.as_mut(), par);
+    let mut modes = Vec::with_capacity(count);
+    for k in 0..count {
+        let mut vector: Vec<f64> = (0..n).map(|i| y[(i, k)]).collect();
+        let big = vector
+            .iter()
+            .fold(0.0_f64, |b, v| if v.abs() > b.abs() { *v } else { b });
+        if big < 0.0 {
+            vector.iter_mut().for_each(|v| *v = -*v);
+        }
+        let k2 = s[k];
+        if !k2.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: "discrete eigenvalue",
+                step: 0,
+            });
+        }
+        modes.push(DiscreteMode { k2, vector });
+    }
+    Ok(modes)
+}
+
+/// `alpha M + beta A` on the union of the two patterns.
+fn combine(m: &SparseMatrix, alpha: f64, a: &SparseMatrix, beta: f64) -> Result<SparseMatrix> {
+    let mut trip = Vec::with_capacity(m.compute_nnz() + a.compute_nnz());
+    for t in m.triplet_iter() {
+        trip.push(Triplet::new(t.row, t.col, alpha * *t.val));
+    }
+    for t in a.triplet_iter() {
+        trip.push(Triplet::new(t.row, t.col, beta * *t.val));
+    }
+    SparseColMat::try_new_from_triplets(m.nrows(), m.ncols(), &trip).map_err(|_| {
+        ModelError::Factorisation {
+            matrix: "system matrix (pattern)",
+        }
+    })
+}
+
+fn factor(
+    mat: &SparseMatrix,
+    name: &'static str,
+) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>> {
+    mat.sp_cholesky(Side::Lower)
+        .map_err(|_| ModelError::Factorisation { matrix: name })
+}
+
+/// `out = mat · x`.
+fn spmv(mat: &SparseMatrix, x: &[f64], out: &mut [f64]) {
+    sparse_dense_matmul(
+        ColMut::from_slice_mut(out).as_mat_mut(),
+        Accum::Replace,
+        mat.as_ref(),
+        ColRef::from_slice(x).as_mat(),
+        1.0,
+        Par::Seq,
+    );
+}
+
+/// Parameters of one mode run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunParams {
+    /// Time step τ.
+    pub tau: f64,
+    /// Number of steps `N` (at least 40; the rate is measured on `[N/4, N]`).
+    pub steps: usize,
+    /// Amplitude ε of the initial perturbation (irrelevant for the linearised scheme except
+    /// for scaling; kept for the record).
+    pub amplitude: f64,
+}
+
+impl Default for RunParams {
+    fn default() -> Self {
+        Self {
+            tau: 1e-3,
+            steps: 400,
+            amplitude: 1e-6,
+        }
+    }
+}
+
+impl RunParams {
+    /// Checks `τ > 0` finite, `steps ≥ 40`, `ε > 0` finite.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] naming the offending parameter.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.tau.is_finite() && self.tau > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "tau",
+                value: self.tau,
+                reason: "must be positive and finite",
+            });
+        }
+        if self.steps < 40 {
+            return Err(ModelError::InvalidParameter {
+                name: "steps",
+                value: self.steps as f64,
+                reason: "must be at least 40",
+            });
+        }
+        if !(self.amplitude.is_finite() && self.amplitude > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "amplitude",
+                value: self.amplitude,
+                reason: "must be positive and finite",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The recorded mode amplitudes of a run: `cⁿ = e^{ℓₙ} ĉⁿ` with `|ĉⁿ| = 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeTrajectory {
+    /// Time step of the run.
+    pub tau: f64,
+    /// Unit directions `ĉⁿ` of the amplitudes, `n = 0..=N`.
+    pub directions: Vec<[f64; 2]>,
+    /// `ℓₙ = ln|cⁿ|`, `n = 0..=N`.
+    pub log_norms: Vec<f64>,
+}
+
+/// How a growth rate was measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FitKind {
+    /// The 2×2 amplification matrix `T` was fitted (amplitude data of rank two: complex roots,
+    /// or real roots whose subdominant part is still visible).
+    Matrix,
+    /// The amplitude data were of rank one (a single dominant real root): the rate is the
+    /// growth of `ln|cⁿ|` over the window.
+    Amplitude,
+}
+
+/// A measured growth rate `ln ρ/τ` of the dominant root.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Measured {
+    /// Growth rate `ln|ρ|/τ`.
+    pub rate: f64,
+    /// Angular frequency `|arg ρ|/τ` (0 for a real root).
+    pub frequency: f64,
+    /// Which estimator was used on the last window.
+    pub fit: FitKind,
+    /// `σ₂/σ₁` of the amplitude data on the last window (the rank indicator).
+    pub rank_ratio: f64,
+    /// `|rate(last window) − rate(previous window)|`: the estimate's own error indicator.
+    pub spread: f64,
+    /// Number of steps of the run.
+    pub steps: usize,
+}
+
+/// Rank ratio below which the amplitude data count as rank one.
+const RANK_ONE: f64 = 1e-3;
+
+/// `(rate, frequency, fit, rank_ratio)` from the steps `from..to` of a trajectory.
+fn estimate(traj: &ModeTrajectory, from: usize, to: usize) -> Result<(f64, f64, FitKind, f64)> {
+    // Least squares for c^{n+1} = T c^n, each pair scaled by 1/|c^n|: X Tᵀ = Y.
+    let rows = to - from;
+    let mut x = nalgebra::DMatrix::<f64>::zeros(rows, 2);
+    let mut y = nalgebra::DMatrix::<f64>::zeros(rows, 2);
+    for (r, n) in (from..to).enumerate() {
+        let ratio = (traj.log_norms[n + 1] - traj.log_norms[n]).exp();
+        for comp in 0..2 {
+            x[(r, comp)] = traj.directions[n][comp];
+            y[(r, comp)] = ratio * traj.directions[n + 1][comp];
+        }
+    }
+    let svd = x.svd(true, true);
+    let (s_max, s_min) = (svd.singular_values.max(), svd.singular_values.min());
+    let rank_ratio = if s_max > 0.0 { s_min / s_max } else { 0.0 };
+    let tau = traj.tau;
+    if rank_ratio < RANK_ONE {
+        let rate = (traj.log_norms[to] - traj.log_norms[from]) / ((to - from) as f64 * tau);
+        return Ok((rate, 0.0, FitKind::Amplitude, rank_ratio));
+    }
+    let tt = svd.solve(&y, 0.0).map_err(|_| ModelError::NonFinite {
+        what: "amplification fit",
+        step: to,
+    })?;
+    let (tr, det) = (
+        tt[(0, 0)] + tt[(1, 1)],
+        tt[(0, 0)] * tt[(1, 1)] - tt[(0, 1)] * tt[(1, 0)],
+    );
+    let roots = super::quadratic_roots(-tr, det);
+    let z = if roots[0].abs() >= roots[1].abs() {
+        roots[0]
+    } else {
+        roots[1]
+    };
+    let lz = z.ln();
+    Ok((lz.re / tau, lz.im.abs() / tau, FitKind::Matrix, rank_ratio))
+}
+
+/// Measures the dominant growth rate of a trajectory (module docs) on its last quarter, and
+/// its spread against the quarter before.
+///
+/// # Errors
+/// [`ModelError::InvalidParameter`] if the trajectory has fewer than 40 steps,
+/// [`ModelError::NonFinite`] if the fit produces a non-finite rate.
+pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
+    let steps = traj.log_norms.len().saturating_sub(1);
+    if steps < 40 || traj.directions.len() != traj.log_norms.len() {
+        return Err(ModelError::InvalidParameter {
+            name: "steps",
+            value: steps as f64,
+            reason: "need at least 40 recorded steps",
+        });
+    }
+    let (q2, q3) = (steps / 2, 3 * steps / 4);
+    let (r_prev, f_prev, _, _) = estimate(traj, q2, q3)?;
+    let (rate, frequency, fit, rank_ratio) = estimate(traj, q3, steps)?;
+    let spread = (rate - r_prev).abs() + (frequency - f_prev).abs();
+    if !(rate.is_finite() && frequency.is_finite()) {
+        return Err(ModelError::NonFinite {
+            what: "measured growth rate",
+            step: steps,
+        });
+    }
+    Ok(Measured {
+        rate,
+        frequency,
+        fit,
+        rank_ratio,
+        spread,
+        steps,
+    })
+}
+
+/// The linearised 2-SBDF scheme about a homogeneous steady state on a fixed mesh, with its four
+/// sparse Cholesky factors (built once per τ).
+pub struct LinearisedSbdf2 {
+    analysis: TuringAnalysis,
+    mass: SparseMatrix,
+    tau: f64,
+    start: [faer::sparse::linalg::solvers::Llt<usize, f64>; 2],
+    bdf2: [faer::sparse::linalg::solvers::Llt<usize, f64>; 2],
+}
+
+impl std::fmt::Debug for LinearisedSbdf2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LinearisedSbdf2")
+            .field("n", &self.mass.nrows())
+            .field("tau", &self.tau)
+            .finish_non_exhaustive()
+    }
+}
+
+impl LinearisedSbdf2 {
+    /// Factors `M + τ d_s A` and `3M + 2τ d_s A` for `s = u, v`.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite,
+    /// [`ModelError::DimensionMismatch`] for matrices of different sizes,
+    /// [`ModelError::Factorisation`] if a system matrix is not positive definite.
+    pub fn new(
+        analysis: &TuringAnalysis,
+        m: &SparseMatrix,
+        a: &SparseMatrix,
+        tau: f64,
+    ) -> Result<Self> {
+        if !(tau.is_finite() && tau > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                name: "tau",
+                value: tau,
+                reason: "must be positive and finite",
+            });
+        }
+        let n = m.nrows();
+        check_square("mass matrix", m, n)?;
+        check_square("stiffness matrix", a, n)?;
+        let [du, dv] = analysis.diffusivity;
+        let start = [
+            factor(&combine(m, 1.0, a, tau * du)?, "M + tau d_u A")?,
+            factor(&combine(m, 1.0, a, tau * dv)?, "M + tau d_v A")?,
+        ];
+        let bdf2 = [
+            factor(&combine(m, 3.0, a, 2.0 * tau * du)?, "3M + 2 tau d_u A")?,
+            factor(&combine(m, 3.0, a, 2.0 * tau * dv)?, "3M + 2 tau d_v A")?,
+        ];
+        Ok(Self {
+            analysis: *analysis,
+            mass: m.clone(),
+            tau,
+            start,
+            bdf2,
+        })
+    }
+
+    /// Time step τ of the factorisations.
+    pub fn tau(&self) -> f64 {
+        self.tau
+    }
+
+    /// Runs `steps` steps (one 1-SBDF, then 2-SBDF) from `amplitude · (e_u x, e_v x)` and
+    /// records the mode amplitudes.
+    ///
+    /// `k2` is the mode's eigenvalue (used only to choose `e`, the dominant eigenvector of
+    /// `J − k² D`).
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] if `mode` has the wrong length,
+    /// [`ModelError::InvalidParameter`] for `steps < 40` or a bad amplitude,
+    /// [`ModelError::NonFinite`] if the state becomes non-finite.
+    pub fn run(&self, mode: &DiscreteMode, steps: usize, amplitude: f64) -> Result<ModeTrajectory> {
+        RunParams {
+            tau: self.tau,
+            steps,
+            amplitude,
+        }
+        .validate()?;
+        let n = self.mass.nrows();
+        if mode.vector.len() != n {
+            return Err(ModelError::DimensionMismatch {
+                what: "mode vector",
+                expected: n,
+                found: mode.vector.len(),
+            });
+        }
+        let x = &mode.vector;
+        let mut mx = vec![0.0; n];
+        spmv(&self.mass, x, &mut mx);
+        let j = self.analysis.jacobian;
+        let e = dominant_direction(&self.analysis, mode.k2);
+        let tau = self.tau;
+
+        let mut cur: [Vec<f64>; 2] =
+            [0, 1].map(|s| x.iter().map(|xi| amplitude * e[s] * xi).collect());
+        let mut traj = ModeTrajectory {
+            tau,
+            directions: Vec::with_capacity(steps + 1),
+            log_norms: Vec::with_capacity(steps + 1),
+        };
+        let mut log_scale = 0.0;
+        let mut record = |state: &[Vec<f64>; 2], log_scale: f64, step: usize| -> Result<f64> {
+            let c = [dot(&mx, &state[0]), dot(&mx, &state[1])];
+            let norm = c[0].hypot(c[1]);
+            if !(norm.is_finite() && norm > 0.0) {
+                return Err(ModelError::NonFinite {
+                    what: "mode amplitude",
+                    step,
+                });
+            }
+            traj.directions.push([c[0] / norm, c[1] / norm]);
+            traj.log_norms.push(log_scale + norm.ln());
+            Ok(norm)
+        };
+        record(&cur, log_scale, 0)?;
+
+        let mut rhs = vec![0.0; n];
+        let mut tmp = vec![0.0; n];
+        // 1-SBDF: (M + τ d_s A) ζ¹ = M (ζ⁰ + τ Σ_r J_sr ζ_r⁰).
+        let mut next: [Vec<f64>; 2] = [vec![0.0; n], vec![0.0; n]];
+        for s in 0..2 {
+            for i in 0..n {
+                tmp[i] = cur[s][i] + tau * (j[s][0] * cur[0][i] + j[s][1] * cur[1][i]);
+            }
+            spmv(&self.mass, &tmp, &mut rhs);
+            next[s].copy_from_slice(&rhs);
+            self.start[s].solve_in_place(ColMut::from_slice_mut(&mut next[s]).as_mat_mut());
+        }
+        let mut prev = std::mem::replace(&mut cur, next);
+        let mut norm = record(&cur, log_scale, 1)?;
+        for step in 2..=steps {
+            // Rescale both levels by the same factor: the scheme is linear.
+            let inv = 1.0 / norm;
+            log_scale += norm.ln();
+            for v in cur.iter_mut().chain(prev.iter_mut()) {
+                v.iter_mut().for_each(|z| *z *= inv);
+            }
+            // (3M + 2τ d_s A) ζ^{n+1} = M(4ζ^n − ζ^{n−1} + 2τ Σ_r J_sr (2ζ_r^n − ζ_r^{n−1})).
+            let mut new: [Vec<f64>; 2] = [vec![0.0; n], vec![0.0; n]];
+            for s in 0..2 {
+                for i in 0..n {
+                    let ex0 = 2.0 * cur[0][i] - prev[0][i];
+                    let ex1 = 2.0 * cur[1][i] - prev[1][i];
+                    tmp[i] =
+                        4.0 * cur[s][i] - prev[s][i] + 2.0 * tau * (j[s][0] * ex0 + j[s][1] * ex1);
+                }
+                spmv(&self.mass, &tmp, &mut rhs);
+                new[s].copy_from_slice(&rhs);
+                self.bdf2[s].solve_in_place(ColMut::from_slice_mut(&mut new[s]).as_mat_mut());
+            }
+            prev = std::mem::replace(&mut cur, new);
+            norm = record(&cur, log_scale, step)?;
+        }
+        Ok(traj)
+    }
+}
+
+impl LinearisedSbdf2 {
+    /// Runs the mode for `min_steps` steps and measures its rate ([`measure_growth`]); while the
+    /// spread exceeds `1e-10 (1 + |rate|)` the run length is doubled, up to `16 min_steps`.
+    ///
+    /// # Errors
+    /// Those of [`LinearisedSbdf2::run`] and [`measure_growth`].
+    pub fn measure(
+        &self,
+        mode: &DiscreteMode,
+        min_steps: usize,
+        amplitude: f64,
+    ) -> Result<Measured> {
+        let mut steps = min_steps;
+        loop {
+            let measured = measure_growth(&self.run(mode, steps, amplitude)?)?;
+            if measured.spread <= 1e-10 * (1.0 + measured.rate.abs()) || steps >= 16 * min_steps {
+                return Ok(measured);
+            }
+            steps *= 2;
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Unit real direction `e` of the dominant eigenvector of `J − k² D` (its real part if complex).
+fn dominant_direction(analysis: &TuringAnalysis, k2: f64) -> [f64; 2] {
+    let l = analysis.dispersion(k2)[0];
+    let m = analysis.mode_matrix(k2);
+    // (J − K − λ) v = 0 from the row with the larger entries.
+    let cands = [[m[0][1], l.re - m[0][0]], [l.re - m[1][1], m[1][0]]];
+    let v = if cands[0][0].hypot(cands[0][1]) >= cands[1][0].hypot(cands[1][1]) {
+        cands[0]
+    } else {
+        cands[1]
+    };
+    let norm = v[0].hypot(v[1]);
+    if norm > 0.0 && norm.is_finite() {
+        [v[0] / norm, v[1] / norm]
+    } else {
+        [std::f64::consts::FRAC_1_SQRT_2; 2]
+    }
+}
+
+/// One row of the dispersion table.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ModeRow {
+    /// Index of the discrete mode (0 = constant).
+    pub index: usize,
+    /// The exact eigenvalue `k²` of the continuous domain, when known.
+    pub k2_exact: Option<f64>,
+    /// The discrete eigenvalue `k_h²`.
+    pub k2_h: f64,
+    /// Both roots `λ(k_h²)` of the continuous dispersion relation.
+    pub lambda: [Complex; 2],
+    /// The theory's growth rate `Re λ₊(k_h²)`.
+    pub rate_theory: f64,
+    /// The exact 2-SBDF rate `ln|ρ_max|/τ` for this mode.
+    pub rate_sbdf2: f64,
+    /// The rate measured from the run.
+    pub measured: Measured,
+    /// `|measured − theory| / |theory|`.
+    pub rel_diff_theory: f64,
+    /// `|measured − sbdf2| / |sbdf2|`.
+    pub rel_diff_sbdf2: f64,
+    /// `Re λ₊(k_h²) > 0`.
+    pub unstable: bool,
+}
+
+/// Runs every mode with the scheme `scheme` ([`LinearisedSbdf2::measure`], at least `steps`
+/// steps) and tabulates theory against measurement.
+///
+/// `exact`, if given, lists the exact eigenvalues in the same order as `modes`
+/// (missing entries give `None`).
+///
+/// # Errors
+/// Those of [`LinearisedSbdf2::run`] and [`measure_growth`].
+pub fn dispersion_table(
+    scheme: &LinearisedSbdf2,
+    modes: &[DiscreteMode],
+    exact: Option<&[f64]>,
+    steps: usize,
+    amplitude: f64,
+) -> Result<Vec<ModeRow>> {
+    let analysis = &scheme.analysis;
+    let tau = scheme.tau;
+    modes
+        .iter()
+        .enumerate()
+        .map(|(index, mode)| {
+            let measured = scheme.measure(mode, steps, amplitude)?;
+            let lambda = analysis.dispersion(mode.k2);
+            let rate_theory = lambda[0].re;
+            let rate_sbdf2 = analysis.sbdf2_growth_rate(mode.k2, tau);
+            let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+            Ok(ModeRow {
+                index,
+                k2_exact: exact.and_then(|e| e.get(index).copied()),
+                k2_h: mode.k2,
+                lambda,
+                rate_theory,
+                rate_sbdf2,
+                measured,
+                rel_diff_theory: rel(measured.rate, rate_theory),
+                rel_diff_sbdf2: rel(measured.rate, rate_sbdf2),
+                unstable: rate_theory > 0.0,
+            })
+        })
+        .collect()
+}

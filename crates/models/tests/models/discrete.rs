@@ -1,0 +1,262 @@
+//! The discrete dispersion test on Q1 meshes of the unit square and the unit disk.
+//!
+//! Tolerances. The measured rate is compared with two references:
+//! - the exact per-step amplification `ln|ρ_max|/τ` of 2-SBDF for the mode: the run *is* that
+//!   recurrence (the mode is an exact discrete eigenvector up to the eigensolver's ~1e-13), so
+//!   they agree to round-off amplified by `1/τ` in the rate; the tolerance is `1e-8 (1 + |λ|)`;
+//! - `λ(k_h²)` of the continuous dispersion relation: they differ by the scheme's consistency
+//!   error, `−τ²λ²(2λ/3 + wᵀKv/wᵀv) + O(τ³)` (module docs of `turing`), so the tolerance is 1.25×
+//!   that leading term plus the round-off allowance above. That it is second order is asserted
+//!   separately (observed order ≥ 1.8 over τ halvings).
+
+use motile_models::Schnakenberg;
+use motile_models::turing::TuringAnalysis;
+use motile_models::turing::discrete::{
+    DiscreteMode, FitKind, LinearisedSbdf2, ModeRow, dispersion_table, measure_growth,
+    neumann_eigenpairs,
+};
+use motile_models::turing::spectrum::{disk_neumann, unit_square_neumann};
+
+use crate::common::{q1_mass_stiffness, unit_disk, unit_square};
+
+fn schnakenberg(gamma: f64) -> TuringAnalysis {
+    let k = Schnakenberg::with_gamma(gamma);
+    TuringAnalysis::of(&k, k.diffusivities(), [1.0, 1.0]).unwrap()
+}
+
+fn roundoff_tol(rate: f64) -> f64 {
+    1e-8 * (1.0 + rate.abs())
+}
+
+fn check_rows(an: &TuringAnalysis, rows: &[ModeRow], tau: f64) {
+    for r in rows {
+        let lead = an
+            .sbdf2_leading_error(r.k2_h, tau)
+            .map_or(0.0, |c| c.re.abs());
+        let d_scheme = (r.measured.rate - r.rate_sbdf2).abs();
+        let d_theory = (r.measured.rate - r.rate_theory).abs();
+        assert!(
+            d_scheme <= roundoff_tol(r.rate_sbdf2),
+            "mode {}: measured {} vs 2-SBDF {}",
+            r.index,
+            r.measured.rate,
+            r.rate_sbdf2
+        );
+        assert!(
+            d_theory <= 1.25 * lead + roundoff_tol(r.rate_theory),
+            "mode {}: measured {} vs theory {} (lead {lead})",
+            r.index,
+            r.measured.rate,
+            r.rate_theory
+        );
+    }
+}
+
+#[test]
+fn square_eigenvalues_converge_at_second_order() {
+    let exact = unit_square_neumann(8);
+    let mut prev: Option<Vec<f64>> = None;
+    for nx in [8, 16, 32] {
+        let (m, a) = q1_mass_stiffness(&unit_square(nx));
+        let modes = neumann_eigenpairs(&m, &a, 8).unwrap();
+        assert!(modes[0].k2.abs() < 1e-10);
+        // M-orthonormal.
+        let mx: Vec<f64> = {
+            let mut out = vec![0.0; m.nrows()];
+            for t in m.triplet_iter() {
+                out[t.row] += t.val * modes[1].vector[t.col];
+            }
+            out
+        };
+        for (k, md) in modes.iter().enumerate() {
+            let d: f64 = mx.iter().zip(&md.vector).map(|(x, y)| x * y).sum();
+            assert!(
+                (d - f64::from(u8::from(k == 1))).abs() < 1e-10,
+                "x_{k}ᵀ M x_1 = {d}"
+            );
+        }
+        let errs: Vec<f64> = modes
+            .iter()
+            .zip(&exact)
+            .skip(1)
+            .map(|(h, e)| h.k2 - e.k2)
+            .collect();
+        // Conforming Rayleigh–Ritz on the exact domain: upper bounds.
+        assert!(errs.iter().all(|e| *e > 0.0), "{errs:?}");
+        if let Some(p) = prev {
+            for (e, pe) in errs.iter().zip(&p) {
+                let order = (pe / e).log2();
+                assert!(order > 1.9, "nx = {nx}: order {order}");
+            }
+        }
+        prev = Some(errs);
+    }
+}
+
+#[test]
+fn disk_eigenvalues_converge_to_bessel_zeros() {
+    let exact = disk_neumann(1.0, 8).unwrap();
+    let mut prev: Option<Vec<f64>> = None;
+    for r in [2, 3, 4] {
+        let (m, a) = q1_mass_stiffness(&unit_disk(r));
+        let modes = neumann_eigenpairs(&m, &a, 8).unwrap();
+        let errs: Vec<f64> = modes
+            .iter()
+            .zip(&exact)
+            .skip(1)
+            .map(|(h, e)| (h.k2 - e.k2).abs() / e.k2)
+            .collect();
+        if let Some(p) = prev {
+            for (k, (e, pe)) in errs.iter().zip(&p).enumerate() {
+                let order = (pe / e).log2();
+                assert!(
+                    order > 1.8,
+                    "r = {r}, mode {}: order {order} ({pe} -> {e})",
+                    k + 1
+                );
+            }
+        }
+        if r == 4 {
+            assert!(errs.iter().all(|e| *e < 1e-2), "{errs:?}");
+        }
+        prev = Some(errs);
+    }
+}
+
+#[test]
+fn square_dispersion_agreement() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_square(16));
+    let modes = neumann_eigenpairs(&m, &a, 10).unwrap();
+    let exact: Vec<f64> = unit_square_neumann(10).iter().map(|e| e.k2).collect();
+    let tau = 1e-3;
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
+    let rows = dispersion_table(&scheme, &modes, Some(&exact), 400, 1e-6).unwrap();
+    check_rows(&an, &rows, tau);
+    // Only the (1,0) and (0,1) modes, k² = π² ∈ (5.8, 14.5), grow; 2π² = 19.7 does not.
+    let unstable: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.measured.rate > 0.0)
+        .map(|r| r.index)
+        .collect();
+    assert_eq!(unstable, [1, 2]);
+    assert!(rows.iter().all(|r| r.unstable == (r.measured.rate > 0.0)));
+    // The homogeneous mode is a stable focus: λ = −2.9 ± 28.85i, measured by the two-term fit.
+    assert_eq!(rows[0].measured.fit, FitKind::Matrix);
+    assert!(
+        rows.iter()
+            .all(|r| r.measured.spread <= 1e-10 * (1.0 + r.measured.rate.abs()))
+    );
+    let rho = an.sbdf2_roots(rows[0].k2_h, tau)[0];
+    assert!(
+        (rows[0].measured.frequency - rho.arg().abs() / tau).abs() < 1e-7,
+        "{:?}",
+        rows[0].measured
+    );
+    assert!(
+        (rows[0].measured.frequency - 28.854).abs() < 0.05,
+        "{:?}",
+        rows[0].measured
+    );
+    // At τ = 1e-3 the unstable modes agree with λ(k_h²) to 4e-6 relative.
+    assert!(
+        rows[1].rel_diff_theory < 1e-5 && rows[2].rel_diff_theory < 1e-5,
+        "{rows:#?}"
+    );
+}
+
+#[test]
+fn disk_dispersion_agreement_and_the_unstable_m2_pair() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_disk(3));
+    let count = 12;
+    let modes = neumann_eigenpairs(&m, &a, count).unwrap();
+    let exact = disk_neumann(1.0, count).unwrap();
+    let k2: Vec<f64> = exact.iter().map(|e| e.k2).collect();
+    let tau = 1e-3;
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
+    let rows = dispersion_table(&scheme, &modes, Some(&k2), 400, 1e-6).unwrap();
+    check_rows(&an, &rows, tau);
+    // Exactly the m = 2 pair (indices 3, 4) is unstable, with the exact j'_{m,n} ...
+    let by_exact: Vec<usize> = (0..count)
+        .filter(|&i| an.growth_rate(k2[i]) > 0.0)
+        .collect();
+    assert_eq!(by_exact, [3, 4]);
+    assert!(exact[3].first == 2 && exact[4].first == 2);
+    // ... with k_h² on the mesh, and in the measured runs.
+    let by_mesh: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.unstable)
+        .map(|r| r.index)
+        .collect();
+    assert_eq!(by_mesh, [3, 4]);
+    let by_run: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.measured.rate > 0.0)
+        .map(|r| r.index)
+        .collect();
+    assert_eq!(by_run, [3, 4]);
+    // The radial mode j'_{0,1}² = 14.68 stays outside the band edge 14.5 on the mesh too.
+    assert!(modes[5].k2 > 14.5 && modes[5].k2 < 15.0, "{}", modes[5].k2);
+}
+
+/// Measured rate of `mode` at step `tau` over the time `t_run`.
+fn measured(
+    an: &TuringAnalysis,
+    m: &faer::sparse::SparseColMat<usize, f64>,
+    a: &faer::sparse::SparseColMat<usize, f64>,
+    mode: &DiscreteMode,
+    tau: f64,
+    t_run: f64,
+) -> f64 {
+    let scheme = LinearisedSbdf2::new(an, m, a, tau).unwrap();
+    let steps = (t_run / tau).round() as usize;
+    let rate = scheme.measure(mode, steps, 1e-6).unwrap().rate;
+    let exact = an.sbdf2_growth_rate(mode.k2, tau);
+    assert!(
+        (rate - exact).abs() <= roundoff_tol(exact),
+        "τ = {tau}: {rate} vs {exact}"
+    );
+    rate
+}
+
+#[test]
+fn measured_error_shrinks_at_second_order_in_tau() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_square(16));
+    let modes = neumann_eigenpairs(&m, &a, 4).unwrap();
+    // Modes 0 (stable focus), 1 (unstable) and 3 (stable node, k² ≈ 2π²).
+    for k in [0, 1, 3] {
+        let theory = an.growth_rate(modes[k].k2);
+        let errs: Vec<f64> = [2e-3, 1e-3, 5e-4, 2.5e-4]
+            .iter()
+            .map(|&tau| (measured(&an, &m, &a, &modes[k], tau, 0.4) - theory).abs())
+            .collect();
+        for w in errs.windows(2) {
+            let order = (w[0] / w[1]).log2();
+            assert!(order >= 1.8, "mode {k}: errors {errs:?}, order {order}");
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_square(4));
+    let (m2, _) = q1_mass_stiffness(&unit_square(3));
+    assert!(neumann_eigenpairs(&m, &a, 26).is_err());
+    assert!(neumann_eigenpairs(&m2, &a, 3).is_err());
+    assert!(LinearisedSbdf2::new(&an, &m, &a, 0.0).is_err());
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, 1e-3).unwrap();
+    let short = DiscreteMode {
+        k2: 0.0,
+        vector: vec![1.0; 3],
+    };
+    assert!(scheme.run(&short, 100, 1e-6).is_err());
+    let modes = neumann_eigenpairs(&m, &a, 2).unwrap();
+    assert!(scheme.run(&modes[1], 10, 1e-6).is_err());
+    let mut traj = scheme.run(&modes[1], 40, 1e-6).unwrap();
+    assert!(measure_growth(&traj).is_ok());
+    traj.log_norms.truncate(30);
+    assert!(measure_growth(&traj).is_err());
+}

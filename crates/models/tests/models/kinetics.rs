@@ -1,0 +1,89 @@
+//! Schnakenberg kinetics, steady states by closed form and by Newton.
+
+use approx::assert_relative_eq;
+use motile_models::turing::{newton_steady_state, steady_state};
+use motile_models::{ModelError, Reaction, Schnakenberg};
+
+/// Schnakenberg without its closed-form steady state, so that Newton has to find it.
+struct NoClosedForm(Schnakenberg);
+
+impl Reaction<2> for NoClosedForm {
+    const SPECIES: [&'static str; 2] = ["u", "v"];
+    fn react(&self, u: [f64; 2]) -> [f64; 2] {
+        self.0.react(u)
+    }
+}
+
+#[test]
+fn schnakenberg_steady_state_is_thesis_3_2_9() {
+    for gamma in [29.0, 100.0] {
+        let k = Schnakenberg::with_gamma(gamma);
+        let [u, v] = k.homogeneous_steady_state().unwrap();
+        assert_relative_eq!(u, 1.0, epsilon = 1e-15);
+        assert_relative_eq!(v, 0.9, epsilon = 1e-15);
+        let f = k.react([u, v]);
+        assert!(f[0].abs() < 1e-13 && f[1].abs() < 1e-13);
+        // γ J with J = (f_u f_v; g_u g_v) = (−1 + 2uv, u²; −2uv, −u²) = (0.8, 1; −1.8, −1).
+        let j = k.jacobian([u, v]);
+        let expect = [[0.8, 1.0], [-1.8, -1.0]];
+        for r in 0..2 {
+            for c in 0..2 {
+                assert_relative_eq!(j[r][c], gamma * expect[r][c], epsilon = 1e-13);
+            }
+        }
+    }
+}
+
+#[test]
+fn newton_finds_the_closed_form_state() {
+    let k = Schnakenberg::with_gamma(29.0);
+    for guess in [[0.5, 0.5], [2.0, 0.2], [1.1, 1.5]] {
+        let [u, v] = newton_steady_state(&NoClosedForm(k), guess).unwrap();
+        assert_relative_eq!(u, 1.0, epsilon = 1e-12);
+        assert_relative_eq!(v, 0.9, epsilon = 1e-12);
+    }
+    // The closed form takes precedence when present.
+    assert_eq!(steady_state(&k, [7.0, 7.0]).unwrap(), [1.0, 0.9]);
+}
+
+/// `F(u, v) = (u² + 1, v)` has no real zero.
+struct NoRoot;
+
+impl Reaction<2> for NoRoot {
+    const SPECIES: [&'static str; 2] = ["u", "v"];
+    fn react(&self, [u, v]: [f64; 2]) -> [f64; 2] {
+        [u * u + 1.0, v]
+    }
+}
+
+#[test]
+fn newton_without_a_root_is_a_clear_error() {
+    let err = steady_state(&NoRoot, [0.3, 0.0]).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            ModelError::SteadyStateNotFound { .. } | ModelError::SingularJacobian { .. }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("steady state") || err.to_string().contains("jacobian"));
+}
+
+#[test]
+fn bad_parameters_are_rejected() {
+    let e = Schnakenberg {
+        d: -10.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap_err();
+    assert!(e.to_string().contains("d = -10"), "{e}");
+    assert!(
+        Schnakenberg {
+            gamma: f64::INFINITY,
+            ..Default::default()
+        }
+        .validate()
+        .is_err()
+    );
+}

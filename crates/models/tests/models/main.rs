@@ -1,0 +1,10 @@
+//! Integration tests of `motile-models`: the Turing analysis against closed forms, the exact
+//! Neumann spectra against tabulated values, and the discrete dispersion test (2-SBDF runs on Q1
+//! meshes of the unit square and the unit disk) against the dispersion relation.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod common;
+mod discrete;
+mod kinetics;
+mod spectrum;
+mod turing;

@@ -1,0 +1,120 @@
+//! Exact Neumann spectra: zeros of J_m' against tabulated values, square and disk lists.
+
+use motile_models::turing::spectrum::{
+    bessel_j_prime, bessel_jp_zero, bessel_jp_zeros, disk_neumann, unit_square_neumann,
+};
+
+/// j'_{m,n} from Abramowitz & Stegun, Table 9.5 (10 significant digits).
+const TABLE: [(u32, u32, f64); 14] = [
+    (0, 1, 3.831705970),
+    (0, 2, 7.015586670),
+    (0, 3, 10.173468135),
+    (1, 1, 1.841183781),
+    (1, 2, 5.331442774),
+    (1, 3, 8.536316366),
+    (2, 1, 3.054236928),
+    (2, 2, 6.706133194),
+    (3, 1, 4.201188941),
+    (3, 2, 8.015236598),
+    (4, 1, 5.317553126),
+    (5, 1, 6.415616376),
+    (6, 1, 7.501266145),
+    (10, 1, 11.770876674),
+];
+
+#[test]
+fn bessel_prime_zeros_match_the_tables() {
+    for (m, n, x) in TABLE {
+        let z = bessel_jp_zero(m, n).unwrap();
+        assert!((z - x).abs() < 2e-9, "j'_({m},{n}) = {z}, table {x}");
+        assert!(
+            bessel_j_prime(m, z).abs() < 1e-14,
+            "J'_{m}({z}) = {}",
+            bessel_j_prime(m, z)
+        );
+    }
+    // McMahon's asymptotics for large n: j'_{m,n} ≈ (n + m/2 − 3/4)π − (μ + 3)/(8β), μ = 4m².
+    let zs = bessel_jp_zeros(1, 40).unwrap();
+    let beta = (40.0 + 0.5 - 0.75) * std::f64::consts::PI;
+    assert!(
+        (zs[39] - (beta - 7.0 / (8.0 * beta))).abs() < 1e-4,
+        "{}",
+        zs[39]
+    );
+    assert!(zs.windows(2).all(|w| w[1] - w[0] > 3.0));
+}
+
+#[test]
+fn square_and_disk_lists() {
+    let pi2 = std::f64::consts::PI.powi(2);
+    let sq: Vec<_> = unit_square_neumann(6).iter().map(|m| m.k2 / pi2).collect();
+    assert_eq!(sq, [0.0, 1.0, 1.0, 2.0, 4.0, 4.0]);
+    let d = disk_neumann(1.0, 8).unwrap();
+    let labels: Vec<_> = d.iter().map(|m| (m.first, m.second)).collect();
+    assert_eq!(
+        labels,
+        [
+            (0, 0),
+            (1, 1),
+            (1, 1),
+            (2, 1),
+            (2, 1),
+            (0, 1),
+            (3, 1),
+            (3, 1)
+        ]
+    );
+    let expect = [
+        0.0,
+        1.841183781,
+        1.841183781,
+        3.054236928,
+        3.054236928,
+        3.831705970,
+        4.201188941,
+    ];
+    for (m, x) in d.iter().zip(expect) {
+        assert!((m.k2 - x * x).abs() < 1e-8);
+    }
+    // Radius 2 divides every k² by 4.
+    let d2 = disk_neumann(2.0, 8).unwrap();
+    assert!(
+        d2.iter()
+            .zip(&d)
+            .all(|(a, b)| (4.0 * a.k2 - b.k2).abs() < 1e-12 * (1.0 + b.k2))
+    );
+    assert!(disk_neumann(-1.0, 3).is_err());
+}
+
+#[test]
+fn disk_unstable_modes_at_gamma_29_are_exactly_the_m2_pair() {
+    // Band (5.8, 14.5): j'_{1,1}² = 3.39 below it, j'_{2,1}² = 9.33 inside, j'_{0,1}² = 14.68
+    // (just) above it.
+    let modes = disk_neumann(1.0, 40).unwrap();
+    let inside: Vec<_> = modes
+        .iter()
+        .filter(|m| m.k2 > 5.8 && m.k2 < 14.5)
+        .map(|m| (m.first, m.second))
+        .collect();
+    assert_eq!(inside, [(2, 1), (2, 1)]);
+    // γ = 100, band (20, 50): the pairs m = 4, (1,2), 5, (2,2) and the radial (0,2).
+    let inside: Vec<_> = modes
+        .iter()
+        .filter(|m| m.k2 > 20.0 && m.k2 < 50.0)
+        .map(|m| (m.first, m.second))
+        .collect();
+    assert_eq!(
+        inside,
+        [
+            (4, 1),
+            (4, 1),
+            (1, 2),
+            (1, 2),
+            (5, 1),
+            (5, 1),
+            (2, 2),
+            (2, 2),
+            (0, 2)
+        ]
+    );
+}
