@@ -6,11 +6,13 @@
 //! Boundary forms integrate over the boundary edges of the mesh with an [`EdgePoint`].
 //!
 //! How it runs: element matrices are computed in parallel (rayon) into per-cell scratch owned by
-//! the [`Assembler`], then scattered serially, in cell order, through scatter slots found once
-//! (by `partition_point` on the row indices of the pattern). Every matrix entry is therefore the
-//! same sum in the same order whatever the number of threads: results are bit-identical with 1 or
-//! many threads and with the `parallel` feature on or off. Re-assembly overwrites the values of an
-//! existing matrix and allocates nothing.
+//! the [`Assembler`]; then the columns of the matrix are filled in parallel, each column summing
+//! the contributions of the cells around its node **in increasing cell order** through a scatter
+//! plan built once with the pattern (the node's local index in each cell and the positions of the
+//! cell's nodes in the column). That is the order of a serial cell-by-cell scatter, so every entry
+//! is the same sum in the same order whatever the number of threads: results are bit-identical
+//! with 1 or many threads and with the `parallel` feature on or off. Re-assembly overwrites the
+//! values of an existing matrix and allocates nothing.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -23,6 +25,7 @@ use crate::SparseMatrix;
 use crate::dofs::{DofMap, Space};
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
+use crate::pattern::{Incidence, Pattern};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{
     EdgePoint, EdgeTabulation, QPoint, ShapeFn, VecShapeFn, map_gradients, positive,
@@ -120,9 +123,14 @@ pub struct Assembler {
     tab: Tabulation<4>,
     edge_tab: EdgeTabulation,
     symbolic: SymbolicSparseColMat<usize>,
-    /// `slots[c·L² + j·L + i]`: index into the value array of entry (dof i, dof j) of cell c.
-    slots: Vec<u32>,
-    /// Per-cell element matrices, column-major like the slots.
+    /// Per node: offsets into `incidences`.
+    inc_ptr: Vec<usize>,
+    /// Per node and cell around it: local index and row positions (the scatter plan).
+    incidences: Vec<Incidence>,
+    /// `edge_slots[e·L² + j·L + i]`: value index of entry (dof i, dof j) of the cell of boundary
+    /// edge `e`.
+    edge_slots: Vec<usize>,
+    /// Per-cell element matrices, column-major: `local[c·L² + j·L + i] = a(φ_j, φ_i)`.
     local: Vec<f64>,
     /// Per-cell element vectors.
     local_vec: Vec<f64>,
@@ -153,16 +161,26 @@ impl Assembler {
                 expected_cells: dofs.num_cells(),
             });
         }
-        let (col_ptr, row_idx) = crate::pattern::build(mesh, dofs.space());
-        let nnz = row_idx.len();
-        if nnz > u32::MAX as usize {
-            return Err(FemError::TooLarge { nonzeros: nnz });
-        }
+        let Pattern {
+            col_ptr,
+            row_idx,
+            inc_ptr,
+            incidences,
+        } = crate::pattern::build(mesh, dofs.space())?;
         let l = 4 * dofs.space().components();
-        let slots = match dofs.space() {
-            Space::Scalar => crate::pattern::slots::<4, ShapeFn>(mesh, &col_ptr, &row_idx),
-            Space::Vector => crate::pattern::slots::<8, VecShapeFn>(mesh, &col_ptr, &row_idx),
-        };
+        let cells = mesh.cells();
+        let mut edge_slots = Vec::with_capacity(mesh.num_boundary_edges() * l * l);
+        for be in mesh.boundary_edges() {
+            let nodes = &cells[be.cell];
+            let dofs_of = |k: usize| nodes[k / (l / 4)] * (l / 4) + k % (l / 4);
+            for j in 0..l {
+                let gj = dofs_of(j);
+                let rows = &row_idx[col_ptr[gj]..col_ptr[gj + 1]];
+                for i in 0..l {
+                    edge_slots.push(col_ptr[gj] + rows.partition_point(|&r| r < dofs_of(i)));
+                }
+            }
+        }
         let n = dofs.num_dofs();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
@@ -174,7 +192,9 @@ impl Assembler {
             tab: Tabulation::new(&Q1Quad, rule),
             edge_tab: EdgeTabulation::new(edge_rule),
             symbolic,
-            slots,
+            inc_ptr,
+            incidences,
+            edge_slots,
             local: vec![0.0; nc * l * l],
             local_vec: vec![0.0; nc * l],
             edge_local: vec![0.0; ne * l * l],
@@ -460,7 +480,12 @@ impl Assembler {
                 jacobian,
             });
         }
-        scatter_matrix::<LL>(&self.slots, &self.local, a.val_mut());
+        let plan = Plan {
+            mesh,
+            inc_ptr: &self.inc_ptr,
+            incidences: &self.incidences,
+        };
+        plan.scatter_matrix::<L, LL>(self.symbolic.col_ptr(), &self.local, a.val_mut());
         Ok(())
     }
 
@@ -512,12 +537,12 @@ impl Assembler {
                 jacobian,
             });
         }
-        b.fill(0.0);
-        for (nodes, l) in cells.iter().zip(self.local_vec.chunks_exact(L)) {
-            for (d, v) in S::dofs(nodes).into_iter().zip(l) {
-                b[d] += v;
-            }
-        }
+        let plan = Plan {
+            mesh,
+            inc_ptr: &self.inc_ptr,
+            incidences: &self.incidences,
+        };
+        plan.scatter_vector::<L>(&self.local_vec, b);
         Ok(())
     }
 
@@ -549,14 +574,13 @@ impl Assembler {
         }
         let val = a.val_mut();
         val.fill(0.0);
-        for (be, l) in mesh
-            .boundary_edges()
-            .iter()
+        for (s, l) in self
+            .edge_slots
+            .chunks_exact(LL)
             .zip(self.edge_local.chunks_exact(LL))
         {
-            let s = &self.slots[be.cell * LL..(be.cell + 1) * LL];
             for (&k, &v) in s.iter().zip(l) {
-                val[k as usize] += v;
+                val[k] += v;
             }
         }
         Ok(())
@@ -722,14 +746,76 @@ where
     }
 }
 
-/// `val ← Σ_cells scatter(local)`, serially in cell order (the order that makes results
-/// independent of the thread count).
-fn scatter_matrix<const LL: usize>(slots: &[u32], local: &[f64], val: &mut [f64]) {
-    val.fill(0.0);
-    for (s, l) in slots.chunks_exact(LL).zip(local.chunks_exact(LL)) {
-        for k in 0..LL {
-            val[s[k] as usize] += l[k];
-        }
+/// The scatter plan with the mesh whose `vertex_cells` it follows.
+struct Plan<'a> {
+    mesh: &'a QuadMesh,
+    inc_ptr: &'a [usize],
+    incidences: &'a [Incidence],
+}
+
+/// Columns per parallel task of the scatter.
+const COLUMNS_PER_TASK: usize = 2048;
+
+impl Plan<'_> {
+    /// `val ← Σ_cells scatter(local)`, column by column in parallel, each column summing its
+    /// cells in increasing cell order (the serial order, so independent of the thread count).
+    fn scatter_matrix<const L: usize, const LL: usize>(
+        &self,
+        col_ptr: &[usize],
+        local: &[f64],
+        val: &mut [f64],
+    ) {
+        let nc = L / 4;
+        let ncols = col_ptr.len() - 1;
+        let fill = |cols: std::ops::Range<usize>, data: &mut [f64]| {
+            let base = col_ptr[cols.start];
+            for g in cols {
+                let dst = &mut data[col_ptr[g] - base..col_ptr[g + 1] - base];
+                dst.fill(0.0);
+                let (v, e) = (g / nc, g % nc);
+                let around = self.mesh.vertex_cells(v);
+                let incs = &self.incidences[self.inc_ptr[v]..self.inc_ptr[v + 1]];
+                for (&c, inc) in around.iter().zip(incs) {
+                    let jl = usize::from(inc.local) * nc + e;
+                    let src = &local[c * LL + jl * L..c * LL + jl * L + L];
+                    if nc == 1 {
+                        for b in 0..4 {
+                            dst[usize::from(inc.rows[b])] += src[b];
+                        }
+                    } else {
+                        for b in 0..4 {
+                            let r = 2 * usize::from(inc.rows[b]);
+                            dst[r] += src[2 * b];
+                            dst[r + 1] += src[2 * b + 1];
+                        }
+                    }
+                }
+            }
+        };
+        crate::pattern::split_ranges(col_ptr, val, 0..ncols, COLUMNS_PER_TASK, &fill);
+    }
+
+    /// `b ← Σ_cells scatter(local_vec)`, node by node, cells in increasing order.
+    fn scatter_vector<const L: usize>(&self, local_vec: &[f64], b: &mut [f64]) {
+        let nc = L / 4;
+        let fill = |v: usize, out: &mut [f64]| {
+            let around = self.mesh.vertex_cells(v);
+            let incs = &self.incidences[self.inc_ptr[v]..self.inc_ptr[v + 1]];
+            for (e, o) in out.iter_mut().enumerate() {
+                let mut s = 0.0;
+                for (&c, inc) in around.iter().zip(incs) {
+                    s += local_vec[c * L + usize::from(inc.local) * nc + e];
+                }
+                *o = s;
+            }
+        };
+        #[cfg(feature = "parallel")]
+        b.par_chunks_mut(nc)
+            .enumerate()
+            .with_min_len(COLUMNS_PER_TASK)
+            .for_each(|(v, o)| fill(v, o));
+        #[cfg(not(feature = "parallel"))]
+        b.chunks_mut(nc).enumerate().for_each(|(v, o)| fill(v, o));
     }
 }
 

@@ -79,10 +79,12 @@ pub enum FemError {
         /// The assembler's space.
         found: &'static str,
     },
-    /// The pattern has more entries than the 32-bit scatter slots can address.
-    #[error("{nonzeros} nonzeros exceed the 32-bit range of the scatter slots")]
+    /// A node has too many neighbours for the 16-bit offsets of the scatter plan.
+    #[error("node {node} has {neighbours} neighbours, too many for the 16-bit scatter offsets")]
     TooLarge {
-        /// Number of stored entries the pattern would have.
-        nonzeros: usize,
+        /// The node.
+        node: usize,
+        /// Its number of neighbours (nodes sharing a cell with it, itself included).
+        neighbours: usize,
     },
 }
