@@ -4,6 +4,7 @@ use clap::{Args, Subcommand};
 
 use crate::report::CliResult;
 
+mod assembly;
 mod mesh;
 
 /// Arguments of `motile bench`.
@@ -15,6 +16,8 @@ pub struct BenchArgs {
 
 #[derive(Subcommand, Debug)]
 enum Which {
+    /// Q1 mass and stiffness assembly: pattern + first assembly, and re-assembly after a move.
+    Assembly(assembly::AssemblyBench),
     /// Disk generation and a Lagrangian move with the quality check.
     Mesh(mesh::MeshBench),
 }
@@ -22,6 +25,7 @@ enum Which {
 /// Runs a benchmark.
 pub fn run(args: BenchArgs) -> CliResult {
     match args.which {
+        Which::Assembly(a) => assembly::run(a),
         Which::Mesh(a) => mesh::run(a),
     }
 }

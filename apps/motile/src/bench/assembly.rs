@@ -1,0 +1,111 @@
+//! `motile bench assembly`: Q1 mass and stiffness matrices on the unit disk of refinement R
+//! (default 9: 1,310,720 cells, about 11.8 million nonzeros each), 2×2 Gauss.
+//!
+//! - (a) `pattern_and_assembly_s`: a new [`Assembler`] (sparsity pattern, scatter slots,
+//!   scratch), two matrices on its pattern and the first assembly of M and K;
+//! - (b) `reassembly_s`: after moving the nodes (a rotation with a mild stretch, not timed),
+//!   re-assembly of both M and K into the existing matrices.
+//!
+//! Each is repeated; the minimum is reported (and the median). The run checks that M sums to
+//! the area of the (moved) disk.
+
+use std::time::Instant;
+
+use clap::Args;
+use motile::fem::{Assembler, forms};
+use motile::mesh::{self, Point2, Vector2};
+use serde_json::json;
+
+use crate::report::{CliResult, print_json};
+
+/// Arguments of `motile bench assembly`.
+#[derive(Args, Debug)]
+pub struct AssemblyBench {
+    /// Refinement of the unit disk (5: 5120 cells, 9: 1,310,720).
+    #[arg(long, default_value_t = 9)]
+    refine: u32,
+    /// Repetitions of each timed operation; the minimum and median are reported.
+    #[arg(long, default_value_t = 5)]
+    repeats: usize,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+fn min_median(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    (
+        t.first().copied().unwrap_or(f64::NAN),
+        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
+    )
+}
+
+/// Runs the assembly benchmark.
+pub fn run(args: AssemblyBench) -> CliResult {
+    let repeats = args.repeats.max(1);
+    let mut mesh = mesh::disk(Point2::origin(), 1.0, args.refine)?;
+    // (a) pattern + first assembly of M and K.
+    let mut first = Vec::with_capacity(repeats);
+    let mut kept = None;
+    for _ in 0..repeats {
+        drop(kept.take());
+        let t = Instant::now();
+        let mut asm = Assembler::scalar(&mesh)?;
+        let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
+        asm.bilinear_into(&mesh, &mut m, forms::mass())?;
+        asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
+        first.push(t.elapsed().as_secs_f64());
+        kept = Some((asm, m, k));
+    }
+    let Some((mut asm, mut m, mut k)) = kept else {
+        return Err("no repetition ran".into());
+    };
+    // (b) move the nodes (untimed), then re-assemble both into the existing pattern.
+    let w: Vec<Vector2<f64>> = mesh
+        .vertices()
+        .iter()
+        .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
+        .collect();
+    let mut again = Vec::with_capacity(repeats);
+    for _ in 0..repeats {
+        mesh.advance(&w, 1e-3)?;
+        let t = Instant::now();
+        asm.bilinear_into(&mesh, &mut m, forms::mass())?;
+        asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
+        again.push(t.elapsed().as_secs_f64());
+    }
+    let total: f64 = m.val().iter().sum();
+    let area = mesh.area();
+    if (total - area).abs() > 1e-10 * area {
+        return Err(format!("sanity check failed: M sums to {total}, the area is {area}").into());
+    }
+    let (a_min, a_med) = min_median(first);
+    let (b_min, b_med) = min_median(again);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let v = json!({
+        "refine": args.refine,
+        "cells": mesh.num_cells(),
+        "nodes": mesh.num_vertices(),
+        "nonzeros": asm.num_nonzeros(),
+        "pattern_and_assembly_s": a_min,
+        "pattern_and_assembly_median_s": a_med,
+        "reassembly_s": b_min,
+        "reassembly_median_s": b_med,
+        "repeats": repeats,
+        "threads": threads,
+    });
+    if args.json {
+        return print_json(&v);
+    }
+    println!(
+        "disk r = {}: {} cells, {} nodes, {} nonzeros per matrix (M and K)",
+        args.refine,
+        mesh.num_cells(),
+        mesh.num_vertices(),
+        asm.num_nonzeros()
+    );
+    println!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)");
+    println!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)");
+    println!("threads: {threads}, repeats: {repeats} (times are minima)");
+    Ok(())
+}
