@@ -1,7 +1,9 @@
 //! Krylov solvers: preconditioned CG, restarted GMRES(m) and BiCGSTAB.
 //!
-//! - **CG** (symmetric positive definite `A` and `P`): faer's
-//!   [`faer::matrix_free::conjugate_gradient::conjugate_gradient`].
+//! - **CG** (symmetric positive definite `A` and `P`): ours by default (Hestenes–Stiefel
+//!   PCG, Saad Alg. 9.1, with the `x`, `r`, `‖r‖²` updates fused into one pass); faer's
+//!   [`faer::matrix_free::conjugate_gradient::conjugate_gradient`] on request
+//!   ([`KrylovSolver::set_faer_cg`]).
 //! - **BiCGSTAB** (non-symmetric): ours, van der Vorst's method on `A P y = b`, `x = P y`
 //!   (right preconditioning, so the monitored residual is the unpreconditioned `b − A x`);
 //!   convergence is also tested after the half-step.
@@ -12,14 +14,17 @@
 //!   the tolerance, or on a lucky breakdown; at **every restart the true residual** `b − A x` is
 //!   recomputed and only it decides convergence. Iterations count Arnoldi steps.
 //!
-//! **Which implementation, and why.** CG is faer's
-//! [`faer::matrix_free::conjugate_gradient::conjugate_gradient`], used as
-//! it is, with our matrix operator (a row-oriented, deterministic, rayon-parallel product) and
-//! our preconditioners plugged in through faer's [`LinOp`](faer::matrix_free::LinOp) /
-//! [`Precond`](faer::matrix_free::Precond) traits. It detects `pᵀAp ≤ 0` (reported as
-//! [`SolverError::NotPositiveDefinite`]); its per-iteration overhead for one right-hand side
-//! (block-CG bookkeeping with 1 × 1 "factorisations") is small next to the product and the
-//! preconditioner, which are ours either way — `motile bench solvers` times it.
+//! **Which implementation, and why.** The issue asked for faer's CG and BiCGSTAB unless a
+//! benchmark shows ours faster. faer's CG plugs in through its
+//! [`LinOp`](faer::matrix_free::LinOp) / [`Precond`](faer::matrix_free::Precond) traits with our
+//! operator (a row-oriented, deterministic, rayon-parallel product) and our preconditioners, and
+//! it is kept behind [`KrylovSolver::set_faer_cg`]. But it is a *block* CG: for one right-hand
+//! side each iteration still runs small triangular products, a pivoted 1 × 1 Cholesky and
+//! permutations, and separate passes for `x`, `r` and `‖r‖`. `motile bench solvers` (same
+//! operator, preconditioner, iteration counts) measured on the thesis mesh (r = 5, 5185 dofs,
+//! `3M + 2τA`): CG+Jacobi 8.9 ms (faer) vs 3.8 ms (ours) per cold solve, 9.6 vs 2.5 ms warm;
+//! CG+IC(0) 4.8 vs 2.8 ms cold; on r = 7 (82 177 dofs) 0.40 vs 0.38 s (the product dominates).
+//! So CG is ours by default.
 //! BiCGSTAB is **ours**, not faer's [`bicgstab`](faer::matrix_free::bicgstab::bicgstab): faer's
 //! has no breakdown test (on `r̂·A p = 0` it divides by zero and iterates on NaN up to the
 //! iteration cap) and its no-convergence error reports the *initial* residual. Ours stops with
@@ -78,8 +83,10 @@ pub struct KrylovSolver {
     stack: MemBuffer,
     gmres: Option<Gmres>,
     bicgstab: Option<Bicgstab>,
-    /// motile's own CG loop, used instead of faer's when set (benchmarking).
-    native_cg: Option<Cg>,
+    /// motile's CG loop (the default for CG).
+    cg: Option<Cg>,
+    /// Use faer's CG loop instead of ours.
+    faer_cg: bool,
     r: Vec<f64>,
 }
 
@@ -138,6 +145,7 @@ impl KrylovSolver {
         })?;
         let gmres = (kind == Kind::Gmres).then(|| Gmres::new(n, restart));
         let bicgstab = (kind == Kind::Bicgstab).then(|| Bicgstab::new(n));
+        let cg = (kind == Kind::Cg).then(|| Cg::new(n));
         let mut s = Self {
             kind,
             precond_kind: config.precond,
@@ -148,7 +156,8 @@ impl KrylovSolver {
             stack,
             gmres,
             bicgstab,
-            native_cg: None,
+            cg,
+            faer_cg: false,
             r: vec![0.0; n],
         };
         s.update(a)?;
@@ -170,12 +179,13 @@ impl KrylovSolver {
         self.params = params;
     }
 
-    /// Switches CG between faer's loop (`false`, the default) and motile's own fused loop
-    /// (`true`). Both use the same operator and preconditioner and agree to round-off; the
-    /// switch exists so `motile bench solvers` can time one against the other. No effect on
-    /// GMRES or BiCGSTAB.
-    pub fn set_native_cg(&mut self, native: bool) {
-        self.native_cg = native.then(|| Cg::new(self.csr.n()));
+    /// Runs CG through faer's loop
+    /// ([`faer::matrix_free::conjugate_gradient::conjugate_gradient`]) instead of motile's
+    /// own (`false`, the default). Both use the same operator and preconditioner and agree to
+    /// round-off; the switch exists so `motile bench solvers` can time one against the other
+    /// (see the module docs). No effect on GMRES or BiCGSTAB.
+    pub fn set_faer_cg(&mut self, faer: bool) {
+        self.faer_cg = faer;
     }
 
     fn method_name(&self) -> &'static str {
@@ -253,8 +263,8 @@ impl LinearSolver for KrylovSolver {
                     x,
                 );
             }
-            Kind::Cg if self.native_cg.is_some() => {
-                let Some(w) = self.native_cg.as_mut() else {
+            Kind::Cg if !self.faer_cg => {
+                let Some(w) = self.cg.as_mut() else {
                     return Err(SolverError::InvalidConfig {
                         reason: "cg workspace missing",
                     });

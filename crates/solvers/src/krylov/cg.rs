@@ -1,4 +1,5 @@
-//! motile's own preconditioned CG loop, kept to benchmark against faer's (crate-internal).
+//! motile's own preconditioned CG loop, the default (crate-internal; the parent module's docs
+//! say why not faer's).
 //!
 //! Hestenes–Stiefel PCG (Saad, Alg. 9.1) with the updates of `x`, `r` and `‖r‖²` fused into one
 //! pass over memory.

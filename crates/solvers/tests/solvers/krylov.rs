@@ -64,9 +64,10 @@ fn strategy() -> impl Strategy<Value = (usize, Vec<f64>, Vec<f64>, Vec<f64>)> {
 fn check(cfg: SolverConfig, a: &SparseMatrix, b: &[f64], exact: &[f64]) {
     check_solver(cfg, build_solver(&cfg, a).unwrap(), a, b, exact);
     if cfg.method == motile_solvers::Method::Cg {
-        let mut native = motile_solvers::KrylovSolver::new(&cfg, a).unwrap();
-        native.set_native_cg(true);
-        check_solver(cfg, Box::new(native), a, b, exact);
+        // faer's CG loop as well as ours (the default).
+        let mut faer_cg = motile_solvers::KrylovSolver::new(&cfg, a).unwrap();
+        faer_cg.set_faer_cg(true);
+        check_solver(cfg, Box::new(faer_cg), a, b, exact);
     }
 }
 
@@ -200,15 +201,22 @@ fn update_takes_new_values() {
 fn native_cg_matches_faer_cg() {
     let a = crate::common::poisson2d(32, |x, y| 1.0 + 5.0 * x * y);
     let b: Vec<f64> = (0..1024).map(|i| (i as f64 * 0.3).sin()).collect();
-    for pc in [Preconditioner::None, Preconditioner::Jacobi, Preconditioner::Ic0] {
+    for pc in [
+        Preconditioner::None,
+        Preconditioner::Jacobi,
+        Preconditioner::Ic0,
+    ] {
         let cfg = SolverConfig::cg(pc).with_params(TIGHT);
         let mut faer_cg = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
+        faer_cg.set_faer_cg(true);
         let mut ours = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
-        ours.set_native_cg(true);
         let (mut x, mut y) = (vec![0.0; 1024], vec![0.0; 1024]);
         let i1 = faer_cg.solve(&b, &mut x).unwrap();
         let i2 = ours.solve(&b, &mut y).unwrap();
-        assert!(i1.iterations.abs_diff(i2.iterations) <= 1, "{pc:?}: {i1:?} vs {i2:?}");
+        assert!(
+            i1.iterations.abs_diff(i2.iterations) <= 1,
+            "{pc:?}: {i1:?} vs {i2:?}"
+        );
         assert!(rel_err_inf(&x, &y) < 1e-9, "{pc:?}");
     }
 }
