@@ -102,6 +102,10 @@ type Bad = (usize, usize, f64);
 /// All matrices from [`Assembler::zero_matrix`] share the pattern, so combinations such as
 /// `3M + 2τK` are formed from the value arrays ([`crate::linear_combination_into`]).
 ///
+/// Re-assembly writes into the existing value arrays and allocates nothing; the per-cell scratch
+/// (one `L²` block per cell and matrix assembled together, `L` = 4 scalar or 8 vector dofs) is
+/// allocated by the first assembly that needs it and kept.
+///
 /// # Examples
 /// ```
 /// use motile_fem::{Assembler, forms};
@@ -195,8 +199,9 @@ impl Assembler {
             inc_ptr,
             incidences,
             edge_slots,
-            local: vec![0.0; nc * l * l],
-            local_vec: vec![0.0; nc * l],
+            // Cell scratch is allocated by the first assembly that needs it.
+            local: Vec::new(),
+            local_vec: Vec::new(),
             edge_local: vec![0.0; ne * l * l],
             edge_local_vec: vec![0.0; ne * l],
         })
@@ -270,7 +275,7 @@ impl Assembler {
     where
         K: Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync,
     {
-        self.cells_bilinear::<4, 16, ShapeFn, K>(mesh, a, &kernel)
+        self.cells_bilinear::<4, 16, 1, ShapeFn, _>(mesh, [a], &|q, u, v| [kernel(q, u, v)])
     }
 
     /// A new matrix `∫ kernel(q, φ_j, φ_i) dx`: [`Assembler::zero_matrix`] then
@@ -287,6 +292,42 @@ impl Assembler {
         Ok(a)
     }
 
+    /// Assembles `P` matrices in one pass: `mats[p][i][j] = ∫ kernel(q, φ_j, φ_i)[p] dx`.
+    ///
+    /// The geometry is evaluated once per quadrature point and the scatter plan is read once,
+    /// so assembling M and K together (`|_, u, v| [u.value * v.value, u.grad.dot(&v.grad)]`)
+    /// costs much less than two calls. Each result is bit-identical to what
+    /// [`Assembler::bilinear_into`] gives for the same component. The first call with a larger
+    /// `P` than before grows the per-cell scratch once; later calls allocate nothing.
+    ///
+    /// # Errors
+    /// As [`Assembler::bilinear_into`], for every matrix.
+    ///
+    /// # Examples
+    /// ```
+    /// use motile_fem::Assembler;
+    /// let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 4, 4)?;
+    /// let mut asm = Assembler::scalar(&mesh)?;
+    /// let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
+    /// asm.bilinear_many_into(&mesh, [&mut m, &mut k], |_, u, v| {
+    ///     [u.value * v.value, u.grad.dot(&v.grad)]
+    /// })?;
+    /// assert!((m.val().iter().sum::<f64>() - 1.0).abs() < 1e-14);
+    /// assert!(k.val().iter().sum::<f64>().abs() < 1e-13);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn bilinear_many_into<const P: usize, K>(
+        &mut self,
+        mesh: &QuadMesh,
+        mats: [&mut SparseMatrix; P],
+        kernel: K,
+    ) -> Result<()>
+    where
+        K: Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> [f64; P] + Sync,
+    {
+        self.cells_bilinear::<4, 16, P, ShapeFn, K>(mesh, mats, &kernel)
+    }
+
     /// Vector-space twin of [`Assembler::bilinear_into`]: the kernel takes [`VecShapeFn`]s.
     ///
     /// # Errors
@@ -300,7 +341,7 @@ impl Assembler {
     where
         K: Fn(&QPoint<'_>, VecShapeFn, VecShapeFn) -> f64 + Sync,
     {
-        self.cells_bilinear::<8, 64, VecShapeFn, K>(mesh, a, &kernel)
+        self.cells_bilinear::<8, 64, 1, VecShapeFn, _>(mesh, [a], &|q, u, v| [kernel(q, u, v)])
     }
 
     /// Overwrites `b` with `b[i] = ∫ kernel(q, φ_i) dx` (scalar space).
@@ -454,26 +495,34 @@ impl Assembler {
         Ok(())
     }
 
-    fn cells_bilinear<const L: usize, const LL: usize, S, K>(
+    fn cells_bilinear<const L: usize, const LL: usize, const P: usize, S, K>(
         &mut self,
         mesh: &QuadMesh,
-        a: &mut SparseMatrix,
+        mats: [&mut SparseMatrix; P],
         kernel: &K,
     ) -> Result<()>
     where
         S: Basis<L>,
-        K: Fn(&QPoint<'_>, S, S) -> f64 + Sync,
+        K: Fn(&QPoint<'_>, S, S) -> [f64; P] + Sync,
     {
         debug_assert_eq!(L * L, LL);
         self.check::<L, S>(mesh)?;
-        self.check_matrix(a)?;
+        for a in &mats {
+            self.check_matrix(a)?;
+        }
+        let stride = P * LL;
+        let need = self.num_cells * stride;
+        if self.local.len() < need {
+            // Only the first call, and a call with more matrices than before, grow the scratch.
+            self.local.resize(need, 0.0);
+        }
+        let local = &mut self.local[..need];
         let tab = &self.tab;
         let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
         let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
-            let out: &mut [f64; LL] = out.try_into().ok()?;
-            element_matrix::<L, LL, S, K>(geometry, tab, c, out, kernel)
+            element_matrices::<L, LL, P, S, K>(geometry, tab, c, out, kernel)
         };
-        if let Some((cell, point, jacobian)) = for_each_chunk(&mut self.local, LL, compute) {
+        if let Some((cell, point, jacobian)) = for_each_chunk(local, stride, compute) {
             return Err(FemError::DegenerateCell {
                 cell,
                 point,
@@ -485,7 +534,8 @@ impl Assembler {
             inc_ptr: &self.inc_ptr,
             incidences: &self.incidences,
         };
-        plan.scatter_matrix::<L, LL>(self.symbolic.col_ptr(), &self.local, a.val_mut());
+        let vals = mats.map(|a| a.val_mut());
+        plan.scatter_matrices::<L, LL, P>(self.symbolic.col_ptr(), &self.local[..need], vals);
         Ok(())
     }
 
@@ -501,6 +551,9 @@ impl Assembler {
     {
         self.check::<L, S>(mesh)?;
         self.check_vector(b)?;
+        if self.local_vec.len() != self.num_cells * L {
+            self.local_vec.resize(self.num_cells * L, 0.0);
+        }
         let tab = &self.tab;
         let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
         let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
@@ -625,22 +678,23 @@ impl Assembler {
     }
 }
 
-/// The element matrix of cell `c` into `out` (column-major, `out[j·L + i] = a(φ_j, φ_i)`).
+/// The `P` element matrices of cell `c` into `out`, column-major and interleaved:
+/// `out[(j·L + i)·P + p] = a_p(φ_j, φ_i)`.
 #[inline(always)]
-fn element_matrix<const L: usize, const LL: usize, S, K>(
+fn element_matrices<const L: usize, const LL: usize, const P: usize, S, K>(
     (x, reference, cells): Geometry<'_>,
     tab: &Tabulation<4>,
     c: usize,
-    out: &mut [f64; LL],
+    out: &mut [f64],
     kernel: &K,
 ) -> Option<Bad>
 where
     S: Basis<L>,
-    K: Fn(&QPoint<'_>, S, S) -> f64,
+    K: Fn(&QPoint<'_>, S, S) -> [f64; P],
 {
     let nodes = &cells[c];
     let corners = nodes.map(|v| x[v]);
-    let mut acc = [0.0; LL];
+    let mut acc = [[0.0; LL]; P];
     for q in 0..tab.len() {
         let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
         if !positive(det) {
@@ -660,11 +714,20 @@ where
         let sh = S::basis(&tab.values[q], &grads);
         for j in 0..L {
             for i in 0..L {
-                acc[j * L + i] += qp.jxw * kernel(&qp, sh[j], sh[i]);
+                let k = kernel(&qp, sh[j], sh[i]);
+                for p in 0..P {
+                    acc[p][j * L + i] += qp.jxw * k[p];
+                }
             }
         }
     }
-    *out = acc;
+    // Interleaved: entry (j, i) of all P matrices side by side, so that the scatter reads one
+    // contiguous run per cell column for all matrices.
+    for (k, o) in out.chunks_exact_mut(P).enumerate() {
+        for (p, o) in o.iter_mut().enumerate() {
+            *o = acc[p][k];
+        }
+    }
     None
 }
 
@@ -756,43 +819,78 @@ struct Plan<'a> {
 /// Columns per parallel task of the scatter.
 const COLUMNS_PER_TASK: usize = 2048;
 
+/// Calls `f(cols, data[·][cols])` on disjoint column ranges of `P` value arrays with the same
+/// pattern, recursively split in parallel (no allocation).
+fn split_columns_many<const P: usize, F>(
+    col_ptr: &[usize],
+    mut data: [&mut [f64]; P],
+    cols: std::ops::Range<usize>,
+    f: &F,
+) where
+    F: Fn(std::ops::Range<usize>, &mut [&mut [f64]; P]) + Sync,
+{
+    if cols.len() <= COLUMNS_PER_TASK {
+        f(cols, &mut data);
+        return;
+    }
+    let mid = cols.start + cols.len() / 2;
+    let at = col_ptr[mid] - col_ptr[cols.start];
+    let mut lo: [&mut [f64]; P] = std::array::from_fn(|_| <&mut [f64]>::default());
+    let mut hi: [&mut [f64]; P] = std::array::from_fn(|_| <&mut [f64]>::default());
+    for (k, d) in data.into_iter().enumerate() {
+        let (a, b) = d.split_at_mut(at);
+        lo[k] = a;
+        hi[k] = b;
+    }
+    #[cfg(feature = "parallel")]
+    rayon::join(
+        || split_columns_many(col_ptr, lo, cols.start..mid, f),
+        || split_columns_many(col_ptr, hi, mid..cols.end, f),
+    );
+    #[cfg(not(feature = "parallel"))]
+    {
+        split_columns_many(col_ptr, lo, cols.start..mid, f);
+        split_columns_many(col_ptr, hi, mid..cols.end, f);
+    }
+}
+
 impl Plan<'_> {
-    /// `val ← Σ_cells scatter(local)`, column by column in parallel, each column summing its
-    /// cells in increasing cell order (the serial order, so independent of the thread count).
-    fn scatter_matrix<const L: usize, const LL: usize>(
+    /// `vals[p] ← Σ_cells scatter(local[p])`, column by column in parallel, each column summing
+    /// its cells in increasing cell order (the serial order, so independent of the thread
+    /// count). `local` holds `P` interleaved matrices of `L²` entries per cell.
+    fn scatter_matrices<const L: usize, const LL: usize, const P: usize>(
         &self,
         col_ptr: &[usize],
         local: &[f64],
-        val: &mut [f64],
+        vals: [&mut [f64]; P],
     ) {
         let nc = L / 4;
         let ncols = col_ptr.len() - 1;
-        let fill = |cols: std::ops::Range<usize>, data: &mut [f64]| {
+        let fill = |cols: std::ops::Range<usize>, data: &mut [&mut [f64]; P]| {
             let base = col_ptr[cols.start];
             for g in cols {
-                let dst = &mut data[col_ptr[g] - base..col_ptr[g + 1] - base];
-                dst.fill(0.0);
+                let (start, end) = (col_ptr[g] - base, col_ptr[g + 1] - base);
+                for d in data.iter_mut() {
+                    d[start..end].fill(0.0);
+                }
                 let (v, e) = (g / nc, g % nc);
                 let around = self.mesh.vertex_cells(v);
                 let incs = &self.incidences[self.inc_ptr[v]..self.inc_ptr[v + 1]];
                 for (&c, inc) in around.iter().zip(incs) {
-                    let jl = usize::from(inc.local) * nc + e;
-                    let src = &local[c * LL + jl * L..c * LL + jl * L + L];
-                    if nc == 1 {
-                        for b in 0..4 {
-                            dst[usize::from(inc.rows[b])] += src[b];
-                        }
-                    } else {
-                        for b in 0..4 {
-                            let r = 2 * usize::from(inc.rows[b]);
-                            dst[r] += src[2 * b];
-                            dst[r + 1] += src[2 * b + 1];
+                    let at = c * P * LL + (usize::from(inc.local) * nc + e) * L * P;
+                    let src = &local[at..at + L * P];
+                    for b in 0..4 {
+                        let r = start + nc * usize::from(inc.rows[b]);
+                        for d in 0..nc {
+                            for (p, dst) in data.iter_mut().enumerate() {
+                                dst[r + d] += src[(nc * b + d) * P + p];
+                            }
                         }
                     }
                 }
             }
         };
-        crate::pattern::split_ranges(col_ptr, val, 0..ncols, COLUMNS_PER_TASK, &fill);
+        split_columns_many(col_ptr, vals, 0..ncols, &fill);
     }
 
     /// `b ← Σ_cells scatter(local_vec)`, node by node, cells in increasing order.
@@ -891,14 +989,14 @@ mod tests {
             &QuadratureRule::gauss(2).unwrap_or_else(|_| unreachable!()),
         );
         let mut out = [0.0; 16];
-        let k = |_: &QPoint<'_>, u: ShapeFn, v: ShapeFn| u.value * v.value;
+        let k = |_: &QPoint<'_>, u: ShapeFn, v: ShapeFn| [u.value * v.value];
         assert_eq!(
-            element_matrix::<4, 16, ShapeFn, _>((&x, &x, &cells), &tab, 0, &mut out, &k),
+            element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 0, &mut out, &k),
             None
         );
         let sum: f64 = out.iter().sum();
         assert!((sum - 1.0).abs() < 1e-15);
-        let bad = element_matrix::<4, 16, ShapeFn, _>((&x, &x, &cells), &tab, 1, &mut out, &k);
+        let bad = element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 1, &mut out, &k);
         assert!(
             matches!(bad, Some((1, 0, d)) if (d + 1.0).abs() < 1e-15),
             "{bad:?}"

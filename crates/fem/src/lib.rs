@@ -10,7 +10,8 @@
 //! - [`Q1Quad`] and [`Tabulation`]; [`CellValues`] and [`EdgeValues`], the per-cell and
 //!   per-edge evaluation contexts (deal.II's `FEValues`);
 //! - [`DofMap`] for [`Space::Scalar`] and [`Space::Vector`];
-//! - [`Assembler`]: cell and boundary, bilinear and linear, scalar and vector forms;
+//! - [`Assembler`]: cell and boundary, bilinear and linear, scalar and vector forms, several
+//!   matrices in one pass ([`Assembler::bilinear_many_into`], e.g. M and K after every motion);
 //!   [`linear_combination_into`] for `3M + 2τK` on the shared pattern;
 //! - [`forms`]: mass, lumped mass, stiffness, weighted stiffness, loads, advection, the viscous
 //!   operator of the force balance;
@@ -28,8 +29,11 @@
 //!   function, so `A[i][j] = a(φ_j, φ_i)`; linear kernels take `(q, v)`. The assembler multiplies
 //!   by `JxW`. Coefficients come in through `q` (`q.value_of(&rho)`, `q.grad_of(&rho)`, `q.x()`,
 //!   `q.x_ref()`). For vectors, `(∇β)_{rd} = ∂β_r/∂x_d`.
-//! - **Determinism**: element matrices are computed in parallel and scattered serially in cell
-//!   order, so results are bit-identical for any number of threads.
+//! - **Determinism**: element matrices are computed in parallel; each matrix column then sums
+//!   its cells' contributions in increasing cell order (columns in parallel), the order of a
+//!   serial cell-by-cell scatter, so results are bit-identical for any number of threads.
+//! - **No allocation on re-assembly**: the pattern and scatter plan are built by
+//!   [`Assembler::new`]; the per-cell scratch by the first assembly that needs it.
 //! - Matrices are faer's [`SparseMatrix`] (CSC, sorted row indices).
 //!
 //! # Example

@@ -1,10 +1,13 @@
 //! `motile bench assembly`: Q1 mass and stiffness matrices on the unit disk of refinement R
 //! (default 9: 1,310,720 cells, about 11.8 million nonzeros each), 2×2 Gauss.
 //!
-//! - (a) `pattern_and_assembly_s`: a new [`Assembler`] (sparsity pattern, scatter slots,
+//! - (a) `pattern_and_assembly_s`: a new [`Assembler`] (sparsity pattern, scatter plan,
 //!   scratch), two matrices on its pattern and the first assembly of M and K;
 //! - (b) `reassembly_s`: after moving the nodes (a rotation with a mild stretch, not timed),
 //!   re-assembly of both M and K into the existing matrices.
+//!
+//! Both assemble M and K in one pass ([`Assembler::bilinear_many_into`], what a moving-mesh
+//! model does every step); `reassembly_separate_s` times two separate `bilinear_into` calls.
 //!
 //! Each is repeated; the minimum is reported (and the median). The run checks that M sums to
 //! the area of the (moved) disk.
@@ -12,7 +15,7 @@
 use std::time::Instant;
 
 use clap::Args;
-use motile::fem::{Assembler, forms};
+use motile::fem::{Assembler, QPoint, ShapeFn, forms};
 use motile::mesh::{self, Point2, Vector2};
 use serde_json::json;
 
@@ -30,6 +33,11 @@ pub struct AssemblyBench {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// The integrands of M and K together, for one-pass assembly.
+fn mass_and_stiffness(_: &QPoint<'_>, u: ShapeFn, v: ShapeFn) -> [f64; 2] {
+    [u.value * v.value, u.grad.dot(&v.grad)]
 }
 
 fn min_median(mut t: Vec<f64>) -> (f64, f64) {
@@ -52,8 +60,7 @@ pub fn run(args: AssemblyBench) -> CliResult {
         let t = Instant::now();
         let mut asm = Assembler::scalar(&mesh)?;
         let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
-        asm.bilinear_into(&mesh, &mut m, forms::mass())?;
-        asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
+        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
         first.push(t.elapsed().as_secs_f64());
         kept = Some((asm, m, k));
     }
@@ -67,12 +74,16 @@ pub fn run(args: AssemblyBench) -> CliResult {
         .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
         .collect();
     let mut again = Vec::with_capacity(repeats);
+    let mut separate = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         mesh.advance(&w, 1e-3)?;
         let t = Instant::now();
+        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
+        again.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
         asm.bilinear_into(&mesh, &mut m, forms::mass())?;
         asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
-        again.push(t.elapsed().as_secs_f64());
+        separate.push(t.elapsed().as_secs_f64());
     }
     let total: f64 = m.val().iter().sum();
     let area = mesh.area();
@@ -81,6 +92,7 @@ pub fn run(args: AssemblyBench) -> CliResult {
     }
     let (a_min, a_med) = min_median(first);
     let (b_min, b_med) = min_median(again);
+    let (s_min, s_med) = min_median(separate);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let v = json!({
         "refine": args.refine,
@@ -91,6 +103,8 @@ pub fn run(args: AssemblyBench) -> CliResult {
         "pattern_and_assembly_median_s": a_med,
         "reassembly_s": b_min,
         "reassembly_median_s": b_med,
+        "reassembly_separate_s": s_min,
+        "reassembly_separate_median_s": s_med,
         "repeats": repeats,
         "threads": threads,
     });
@@ -106,6 +120,7 @@ pub fn run(args: AssemblyBench) -> CliResult {
     );
     println!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)");
     println!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)");
+    println!("    (two separate bilinear_into calls:   {s_min:.4} s (median {s_med:.4} s))");
     println!("threads: {threads}, repeats: {repeats} (times are minima)");
     Ok(())
 }

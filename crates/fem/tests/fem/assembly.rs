@@ -341,3 +341,31 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn many_matrices_in_one_pass_equal_separate_assembly() {
+    let mesh = disk(Point2::origin(), 1.0, 4).unwrap();
+    let rho = nodal(&mesh, |p| 1.0 + p.x * p.y);
+    let (mut asm, m, k) = mk(&mesh);
+    let s = asm
+        .bilinear(
+            &mesh,
+            forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r)),
+        )
+        .unwrap();
+    let (mut m2, mut k2, mut s2) = (asm.zero_matrix(), asm.zero_matrix(), asm.zero_matrix());
+    asm.bilinear_many_into(&mesh, [&mut m2, &mut k2, &mut s2], |q, u, v| {
+        let g = u.grad.dot(&v.grad);
+        [u.value * v.value, g, 1.0 / (1.0 + q.value_of(&rho)) * g]
+    })
+    .unwrap();
+    assert!(bits(m.val()) == bits(m2.val()), "M differs");
+    assert!(bits(k.val()) == bits(k2.val()), "K differs");
+    assert!(bits(s.val()) == bits(s2.val()), "S differs");
+    // Single-matrix assembly still works after the scratch grew.
+    let m3 = asm.bilinear(&mesh, forms::mass()).unwrap();
+    assert!(
+        bits(m.val()) == bits(m3.val()),
+        "M differs after the scratch grew"
+    );
+}
