@@ -80,4 +80,85 @@ pub enum ModelError {
         /// Index n of the zero (1-based).
         index: u32,
     },
+    /// A configuration error (malformed TOML, unknown key, value out of range).
+    #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    /// Building, reading or writing a mesh failed.
+    #[error(transparent)]
+    Mesh(#[from] motile_mesh::MeshError),
+    /// Assembly failed (for example a degenerate cell) at a step (0 during set-up).
+    #[error("assembly failed at step {step} (t = {time})")]
+    Fem {
+        /// The step being computed.
+        step: usize,
+        /// Its time.
+        time: f64,
+        /// The cause.
+        #[source]
+        source: motile_fem::FemError,
+    },
+    /// A linear solve or factorisation failed at a step (0 during set-up).
+    #[error("linear solve failed at step {step} (t = {time})")]
+    Solver {
+        /// The step being computed.
+        step: usize,
+        /// Its time.
+        time: f64,
+        /// The cause.
+        #[source]
+        source: motile_solvers::SolverError,
+    },
+    /// A field became NaN or infinite.
+    #[error("non-finite value in field {field} at step {step} (t = {time})")]
+    NonFiniteField {
+        /// The step.
+        step: usize,
+        /// Its time.
+        time: f64,
+        /// The field.
+        field: String,
+    },
+    /// Initial data cannot be used.
+    #[error("invalid initial data: {reason}")]
+    InitialData {
+        /// What is wrong.
+        reason: String,
+    },
+    /// A checkpoint cannot be written, read or applied.
+    #[error("checkpoint: {reason}")]
+    Checkpoint {
+        /// What is wrong.
+        reason: String,
+    },
+    /// An output file cannot be written.
+    #[error("cannot write {path}")]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl ModelError {
+    /// A configuration value out of range.
+    pub fn invalid(key: &str, reason: impl Into<String>) -> Self {
+        Self::Config(crate::config::ConfigError::Invalid {
+            key: key.into(),
+            reason: reason.into(),
+        })
+    }
+}
+
+/// An error and its `source()` chain on one line: `outer: cause: root cause`.
+pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut s = e.to_string();
+    let mut cur = e.source();
+    while let Some(c) = cur {
+        s.push_str(": ");
+        s.push_str(&c.to_string());
+        cur = c.source();
+    }
+    s
 }

@@ -24,9 +24,18 @@
 //! # Ok::<(), motile_models::ModelError>(())
 //! ```
 
+pub mod config;
+pub mod driver;
 mod error;
+pub mod initial;
 pub mod kinetics;
+pub mod model;
+pub mod presets;
+pub mod random;
+pub mod run;
+pub mod schnakenberg;
 pub mod turing;
 
-pub use error::{ModelError, Result};
+pub use error::{ModelError, Result, chain};
 pub use kinetics::{Reaction, Schnakenberg};
+pub use model::{Model, ModelState};

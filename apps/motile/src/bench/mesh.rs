@@ -1,18 +1,111 @@
-//! `motile bench mesh`.
+//! `motile bench mesh`: disk generation at refinement R (default 9: 1,310,720 cells) and a
+//! Lagrangian move with the quality check at refinement M (default 8).
+
+use std::time::Instant;
 
 use clap::Args;
+use motile::mesh::{self, Point2, Vector2};
+use serde_json::json;
 
-use crate::report::CliResult;
+use crate::report::{CliResult, print_json};
 
 /// Arguments of `motile bench mesh`.
 #[derive(Args, Debug)]
 pub struct MeshBench {
+    /// Refinement of the generated disk.
+    #[arg(long, default_value_t = 9)]
+    refine: u32,
+    /// Refinement of the disk that is moved.
+    #[arg(long, default_value_t = 8)]
+    move_refine: u32,
+    /// Repetitions; the minimum and median are reported.
+    #[arg(long, default_value_t = 5)]
+    repeats: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
 }
 
+/// Minimum and median of a sample.
+pub fn min_median(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    (
+        t.first().copied().unwrap_or(f64::NAN),
+        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
+    )
+}
+
 /// Runs the mesh benchmark.
-pub fn run(_args: MeshBench) -> CliResult {
-    Ok(())
+pub fn run(args: MeshBench) -> CliResult {
+    let repeats = args.repeats.max(1);
+    let limit = crate::mesh_cmd::memory_limit();
+    let mut gen_times = Vec::with_capacity(repeats);
+    let mut cells = 0;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        let m = mesh::disk_with_limit(Point2::origin(), 1.0, args.refine, limit)?;
+        gen_times.push(t.elapsed().as_secs_f64());
+        cells = m.num_cells();
+    }
+    let mut moving = mesh::disk_with_limit(Point2::origin(), 1.0, args.move_refine, limit)?;
+    // A smooth, valid velocity: rotation plus a mild radial stretch.
+    let w: Vec<Vector2<f64>> = moving
+        .vertices()
+        .iter()
+        .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
+        .collect();
+    let tau = 1e-3;
+    let mut move_times = Vec::with_capacity(repeats);
+    let mut quality_times = Vec::with_capacity(repeats);
+    let mut min_jacobian = f64::NAN;
+    for _ in 0..repeats {
+        let t = Instant::now();
+        moving.advance(&w, tau)?;
+        move_times.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        min_jacobian = moving.quality().min_jacobian;
+        quality_times.push(t.elapsed().as_secs_f64());
+    }
+    let (gen_min, gen_med) = min_median(gen_times);
+    let (mv_min, mv_med) = min_median(move_times);
+    let (q_min, q_med) = min_median(quality_times);
+    let threads = rayon_threads();
+    let v = json!({
+        "refine": args.refine,
+        "cells": cells,
+        "disk_generation_s": gen_min,
+        "disk_generation_median_s": gen_med,
+        "move_refine": args.move_refine,
+        "move_cells": moving.num_cells(),
+        "lagrangian_move_s": mv_min,
+        "lagrangian_move_median_s": mv_med,
+        "quality_s": q_min,
+        "quality_median_s": q_med,
+        "min_jacobian_after_moves": min_jacobian,
+        "repeats": repeats,
+        "threads": threads,
+    });
+    if args.json {
+        print_json(&v)
+    } else {
+        println!(
+            "disk r = {} ({cells} cells): {gen_min:.4} s (median {gen_med:.4} s)",
+            args.refine
+        );
+        println!(
+            "move r = {} ({} cells), advance with inversion check: {mv_min:.4} s (median {mv_med:.4} s)",
+            args.move_refine,
+            moving.num_cells()
+        );
+        println!(
+            "quality r = {}: {q_min:.4} s (median {q_med:.4} s)",
+            args.move_refine
+        );
+        println!("threads: {threads}, repeats: {repeats}");
+        Ok(())
+    }
+}
+
+fn rayon_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
 }

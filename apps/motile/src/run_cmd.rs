@@ -1,0 +1,312 @@
+//! `motile run MODEL`: build a model from its defaults, a preset, a TOML file and overrides;
+//! run it with a progress bar; write config, diagnostics, fields, plots and summary.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use motile::models::config::{self, apply_override, merge};
+use motile::models::driver::{self, Progress, RunReport};
+use motile::models::presets::{self, PRESETS, Preset};
+use motile::models::run::{MODELS, Prepared, prepare};
+use serde_json::{Value, json};
+
+use crate::plot::{Series, line_plot};
+use crate::report::{CliResult, print_json};
+
+/// Arguments of `motile run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    /// The model: schnakenberg.
+    model: String,
+    /// A thesis scenario (see `motile presets`), applied before the config file and --set.
+    #[arg(long)]
+    preset: Option<String>,
+    /// A TOML configuration (e.g. the config.toml of an earlier run).
+    #[arg(long, value_name = "FILE.toml")]
+    config: Option<PathBuf>,
+    /// Override one configuration value, e.g. --set params.gamma=100 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Use this mesh file (.vtu or .msh) instead of the configured mesh.
+    #[arg(long, value_name = "FILE")]
+    mesh: Option<PathBuf>,
+    /// Read the initial fields from this .vtu (on the same mesh).
+    #[arg(long, value_name = "FILE.vtu")]
+    initial: Option<PathBuf>,
+    /// Output directory (default runs/<preset or model>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Continue the run in --out (or the default directory) from its last checkpoint.
+    #[arg(long)]
+    resume: bool,
+    /// Print the summary as one JSON object.
+    #[arg(long)]
+    json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// Runs `motile run`.
+pub fn run(args: RunArgs) -> CliResult {
+    if !MODELS.contains(&args.model.as_str()) {
+        return Err(format!(
+            "unknown model '{}' (known: {})",
+            args.model,
+            MODELS.join(", ")
+        )
+        .into());
+    }
+    let preset = match &args.preset {
+        Some(name) => {
+            let p = presets::find(name)
+                .ok_or_else(|| format!("unknown preset '{name}' (see `motile presets`)"))?;
+            if p.model != args.model {
+                return Err(format!(
+                    "preset '{name}' is for model '{}', not '{}'",
+                    p.model, args.model
+                )
+                .into());
+            }
+            Some(p)
+        }
+        None => None,
+    };
+    let out = args.out.clone().unwrap_or_else(|| {
+        PathBuf::from("runs").join(preset.map_or(args.model.as_str(), |p| p.name))
+    });
+    if let Some(p) = preset.filter(|p| !p.sweep.is_empty()) {
+        return study(&args, p, &out);
+    }
+    let doc = if args.resume {
+        let path = out.join("config.toml");
+        let mut doc = config::read_document(&path)?;
+        for s in &args.sets {
+            apply_override(&mut doc, s)?;
+        }
+        doc
+    } else {
+        document(&args, preset, &[])?
+    };
+    let report = execute(&args.model, doc, &out, args.resume, !args.quiet)?;
+    let summary = &report.summary;
+    if args.json {
+        print_json(summary)
+    } else {
+        print_summary(summary, &out);
+        Ok(())
+    }
+}
+
+/// The configuration document: preset, then file, then --set, --mesh and --initial.
+fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResult<toml::Table> {
+    let mut doc = toml::Table::new();
+    if let Some(p) = preset {
+        for o in p.overrides {
+            apply_override(&mut doc, o)?;
+        }
+    }
+    for o in extra {
+        apply_override(&mut doc, o)?;
+    }
+    if let Some(path) = &args.config {
+        let file = config::read_document(path)?;
+        let mut file = file;
+        // Relative paths inside the file are relative to the file.
+        if let Some(base) = path.parent().filter(|b| !b.as_os_str().is_empty()) {
+            rebase_paths(&mut file, base);
+        }
+        merge(&mut doc, file);
+    }
+    for s in &args.sets {
+        apply_override(&mut doc, s)?;
+    }
+    if let Some(mesh) = &args.mesh {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), "file".into());
+        t.insert("path".into(), path_value(mesh)?);
+        doc.insert("mesh".into(), toml::Value::Table(t));
+    }
+    if let Some(initial) = &args.initial {
+        let mut t = toml::Table::new();
+        t.insert("kind".into(), "file".into());
+        t.insert("path".into(), path_value(initial)?);
+        doc.insert("initial".into(), toml::Value::Table(t));
+    }
+    Ok(doc)
+}
+
+fn path_value(p: &Path) -> CliResult<toml::Value> {
+    let s = p
+        .to_str()
+        .ok_or_else(|| format!("{} is not valid UTF-8", p.display()))?;
+    Ok(toml::Value::String(s.into()))
+}
+
+fn rebase_paths(doc: &mut toml::Table, base: &Path) {
+    for section in ["mesh", "initial"] {
+        if let Some(toml::Value::Table(t)) = doc.get_mut(section) {
+            if let Some(toml::Value::String(p)) = t.get_mut("path") {
+                if Path::new(p.as_str()).is_relative() {
+                    *p = base.join(p.as_str()).to_string_lossy().into_owned();
+                }
+            }
+        }
+    }
+}
+
+/// Builds, writes config.toml, runs (or resumes), draws the plots.
+fn execute(
+    model: &str,
+    doc: toml::Table,
+    out: &Path,
+    resume: bool,
+    progress: bool,
+) -> CliResult<RunReport> {
+    let Prepared {
+        mut model,
+        mut options,
+        resolved,
+        plots,
+        plot,
+        warnings,
+    } = prepare(model, doc, None)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    if !resume {
+        motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
+    }
+    options.out_dir = Some(out.to_path_buf());
+    let bar = (progress && std::io::stderr().is_terminal()).then(|| {
+        let bar =
+            ProgressBar::new(driver::num_steps(options.t_end, model.tau()).unwrap_or(0) as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} t = {msg} [{elapsed_precise} < {eta_precise}]")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        bar
+    });
+    let mut on_progress = |p: &Progress| {
+        if let Some(bar) = &bar {
+            if p.step % 10 == 0 || p.step == p.total_steps {
+                bar.set_position(p.step as u64);
+                bar.set_message(format!(
+                    "{:.4} / {} ({:.0} steps/s)",
+                    p.time,
+                    p.t_end,
+                    p.steps_per_second()
+                ));
+            }
+        }
+    };
+    let report = if resume {
+        driver::resume(model.as_mut(), &options, &mut on_progress)
+    } else {
+        driver::run(model.as_mut(), &options, &mut on_progress)
+    };
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    let report = report?;
+    if plot {
+        for spec in &plots {
+            let data: Vec<(String, Vec<(f64, f64)>)> = spec
+                .series
+                .iter()
+                .filter_map(|name| report.series(name).map(|s| ((*name).to_string(), s)))
+                .collect();
+            let series: Vec<Series<'_>> = data
+                .iter()
+                .map(|(label, points)| Series { label, points })
+                .collect();
+            line_plot(
+                &out.join(spec.file),
+                spec.title,
+                "t",
+                spec.y_label,
+                &series,
+                spec.log_y,
+            )?;
+        }
+    }
+    Ok(report)
+}
+
+/// A study preset: one run per sweep entry, then the table.
+fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
+    let mut rows = Vec::new();
+    for (i, extra) in preset.sweep.iter().enumerate() {
+        let doc = document(args, Some(preset), extra)?;
+        let dir = out.join(format!("run_{i:02}"));
+        let report = execute(&args.model, doc, &dir, false, !args.quiet)?;
+        let s = &report.summary;
+        rows.push(json!({
+            "tau": s["tau"],
+            "steps": s["steps"],
+            "time": s["time"],
+            "relative_change": s["relative_change"],
+            "rate_u_l2": s["rate_u_l2"],
+            "dir": dir.display().to_string(),
+        }));
+    }
+    let table = json!({ "preset": preset.name, "runs": rows });
+    motile::mesh::io::write_atomic(
+        &out.join("study.json"),
+        serde_json::to_string_pretty(&table)?.as_bytes(),
+    )?;
+    if args.json {
+        return print_json(&table);
+    }
+    println!("{}", preset.description);
+    println!(
+        "{:>10}  {:>8}  {:>9}  {:>15}  {:>18}",
+        "tau", "steps", "t", "relative change", "||(u^{n+1}-u^n)/tau||"
+    );
+    for r in &rows {
+        println!(
+            "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>18.6e}",
+            r["tau"].as_f64().unwrap_or(f64::NAN),
+            r["steps"],
+            r["time"].as_f64().unwrap_or(f64::NAN),
+            r["relative_change"].as_f64().unwrap_or(f64::NAN),
+            r["rate_u_l2"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    println!("written: {}", out.join("study.json").display());
+    Ok(())
+}
+
+fn print_summary(summary: &Value, out: &Path) {
+    if let Some(obj) = summary.as_object() {
+        let width = obj.keys().map(String::len).max().unwrap_or(0);
+        for (k, v) in obj {
+            let shown = match v {
+                Value::Number(n) if n.is_f64() => format!("{:.6e}", n.as_f64().unwrap_or(f64::NAN)),
+                Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            println!("{k:<width$}  {shown}");
+        }
+    }
+    println!("results in {}", out.display());
+}
+
+/// `motile presets`: the thesis scenarios.
+pub fn list_presets(json_out: bool) -> CliResult {
+    if json_out {
+        let v: Vec<Value> = PRESETS
+            .iter()
+            .map(|p| json!({ "name": p.name, "model": p.model, "description": p.description, "overrides": p.overrides, "runs": p.sweep.len().max(1) }))
+            .collect();
+        return print_json(&Value::Array(v));
+    }
+    let width = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
+    for p in PRESETS {
+        println!("{:<width$}  {:<13} {}", p.name, p.model, p.description);
+    }
+    Ok(())
+}

@@ -1,0 +1,457 @@
+//! Run configurations: TOML files, `--set key=value` overrides, validation.
+//!
+//! A run is described by one TOML document with the sections
+//!
+//! ```toml
+//! model = "schnakenberg"
+//! [mesh]      # kind = "disk" (refine, radius, center) | "rectangle" (lower, upper, cells, refine) | "file" (path)
+//! [time]      # tau, t_end, scheme = "sbdf2" | "sbdf1" | "cnab"
+//! [numerics]  # quadrature (Gauss points per direction), solver
+//! [output]    # every, vtu, format, checkpoint_every, plot
+//! [params]    # the model's parameters (thesis defaults)
+//! [initial]   # the model's initial data
+//! ```
+//!
+//! Every section has defaults, so an empty document (or only `model = "…"`) is a valid thesis
+//! run. Unknown keys are errors, as are non-finite numbers and values out of range. Overrides
+//! `key.path=value` are applied to the document *before* it is interpreted, so they are checked
+//! exactly like the file; the value is read as a TOML literal (`1e-3`, `true`, `[1, 2]`,
+//! `"text"`), and a bare word that is not one is taken as a string (`mesh.kind=rectangle`).
+//! The resolved configuration (defaults filled in) is written next to the results as
+//! `config.toml`, and running that file again reproduces the run.
+
+use std::path::{Path, PathBuf};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+/// Errors in a configuration.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// The configuration file cannot be read.
+    #[error("cannot read configuration {path}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The TOML is malformed, has an unknown key or a value of the wrong type.
+    #[error("invalid configuration{}: {message}", origin.as_ref().map(|p| format!(" {}", p.display())).unwrap_or_default())]
+    Toml {
+        /// The file, if the document came from one.
+        origin: Option<PathBuf>,
+        /// The parser's message (names the key and, for files, the line).
+        message: String,
+    },
+    /// An override is not of the form `key.path=value`, or its path runs through a value.
+    #[error("invalid override '{text}': {reason}")]
+    Override {
+        /// The override as given.
+        text: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A value is out of range.
+    #[error("invalid value for {key}: {reason}")]
+    Invalid {
+        /// The dotted key.
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+}
+
+/// Result of configuration handling.
+pub type ConfigResult<T> = Result<T, ConfigError>;
+
+/// Parses a TOML document (from `origin`, for messages).
+///
+/// # Errors
+/// [`ConfigError::Toml`] for malformed TOML.
+pub fn parse_document(text: &str, origin: Option<&Path>) -> ConfigResult<toml::Table> {
+    text.parse::<toml::Table>().map_err(|e| ConfigError::Toml {
+        origin: origin.map(Path::to_path_buf),
+        message: one_line(&e.to_string()),
+    })
+}
+
+/// Reads a TOML document from a file.
+///
+/// # Errors
+/// [`ConfigError::Read`] or [`ConfigError::Toml`].
+pub fn read_document(path: &Path) -> ConfigResult<toml::Table> {
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    parse_document(&text, Some(path))
+}
+
+/// Applies one override `a.b.c=value` to a document, creating tables on the way.
+///
+/// # Errors
+/// [`ConfigError::Override`] if there is no `=`, the key is empty, or the path runs through a
+/// value that is not a table.
+pub fn apply_override(doc: &mut toml::Table, text: &str) -> ConfigResult<()> {
+    let bad = |reason: &str| ConfigError::Override {
+        text: text.into(),
+        reason: reason.into(),
+    };
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| bad("expected key=value"))?;
+    let key = key.trim();
+    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
+    if key.is_empty() || parts.iter().any(|p| p.is_empty()) {
+        return Err(bad("empty key"));
+    }
+    let value = parse_value(value.trim());
+    let (last, path) = parts.split_last().ok_or_else(|| bad("empty key"))?;
+    let mut table = doc;
+    for p in path {
+        let entry = table
+            .entry((*p).to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = entry
+            .as_table_mut()
+            .ok_or_else(|| bad(&format!("'{p}' is a value, not a section")))?;
+    }
+    table.insert((*last).to_string(), value);
+    Ok(())
+}
+
+/// A TOML literal, or a string if the text is not one.
+fn parse_value(text: &str) -> toml::Value {
+    let doc = format!("v = {text}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or_else(|| toml::Value::String(text.into())),
+        Err(_) => toml::Value::String(text.into()),
+    }
+}
+
+/// Merges `over` into `base`: tables are merged key by key (recursively), other values of
+/// `over` replace those of `base`. A table whose `kind` differs from the base's (a mesh
+/// `kind = "rectangle"` over the default disk) replaces it whole, since its keys differ.
+pub fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o))
+                if o.get("kind").is_none_or(|kind| b.get("kind") == Some(kind)) =>
+            {
+                merge(b, o)
+            }
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// Interprets `doc` as `T` on top of `defaults`: the document is merged over the defaults
+/// (see [`merge`]), so it may leave out any key, and the result is validated by type (unknown
+/// keys are errors when `T` denies them).
+///
+/// # Errors
+/// [`ConfigError::Toml`] naming the offending key.
+pub fn interpret_over<T: Serialize + DeserializeOwned>(
+    defaults: &T,
+    doc: toml::Table,
+    origin: Option<&Path>,
+) -> ConfigResult<T> {
+    let mut base = toml::Table::try_from(defaults).map_err(|e| ConfigError::Toml {
+        origin: None,
+        message: one_line(&e.to_string()),
+    })?;
+    merge(&mut base, doc);
+    interpret(base, origin)
+}
+
+/// Interprets a document as `T` (unknown keys are errors when `T` denies them).
+///
+/// # Errors
+/// [`ConfigError::Toml`] naming the offending key.
+pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -> ConfigResult<T> {
+    T::deserialize(toml::Value::Table(doc)).map_err(|e| ConfigError::Toml {
+        origin: origin.map(Path::to_path_buf),
+        message: one_line(&e.to_string()),
+    })
+}
+
+/// Serialises a configuration as TOML.
+///
+/// # Errors
+/// [`ConfigError::Toml`] if the value cannot be represented (never for motile's configs).
+pub fn to_toml<T: Serialize>(value: &T) -> ConfigResult<String> {
+    toml::to_string_pretty(value).map_err(|e| ConfigError::Toml {
+        origin: None,
+        message: one_line(&e.to_string()),
+    })
+}
+
+fn one_line(s: &str) -> String {
+    s.split('\n')
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// Checks that a number is finite (and optionally positive / non-negative).
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming `key`.
+pub fn check(key: &str, value: f64, rule: Rule) -> ConfigResult<()> {
+    let reason = if !value.is_finite() {
+        Some(format!("must be finite, got {value}"))
+    } else {
+        match rule {
+            Rule::Finite => None,
+            Rule::Positive if value <= 0.0 => Some(format!("must be positive, got {value}")),
+            Rule::NonNegative if value < 0.0 => Some(format!("must not be negative, got {value}")),
+            _ => None,
+        }
+    };
+    match reason {
+        Some(reason) => Err(ConfigError::Invalid {
+            key: key.into(),
+            reason,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// What [`check`] requires of a number.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// Finite.
+    Finite,
+    /// Finite and > 0.
+    Positive,
+    /// Finite and ≥ 0.
+    NonNegative,
+}
+
+/// The mesh of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum MeshConfig {
+    /// The disk: deal.II `hyper_ball` refined `refine` times.
+    Disk {
+        /// Global refinements (5 = the thesis mesh, 5120 cells).
+        #[serde(default = "default_refine")]
+        refine: u32,
+        /// Radius.
+        #[serde(default = "one")]
+        radius: f64,
+        /// Centre.
+        #[serde(default)]
+        center: [f64; 2],
+    },
+    /// A rectangle of `cells[0] × cells[1]` cells, refined `refine` times.
+    Rectangle {
+        /// Lower-left corner.
+        #[serde(default)]
+        lower: [f64; 2],
+        /// Upper-right corner.
+        #[serde(default = "unit_corner")]
+        upper: [f64; 2],
+        /// Cells in x and y.
+        #[serde(default = "default_cells")]
+        cells: [usize; 2],
+        /// Uniform refinements applied afterwards.
+        #[serde(default)]
+        refine: u32,
+    },
+    /// A mesh file (`.vtu` with quads, Gmsh `.msh`).
+    File {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+fn default_refine() -> u32 {
+    5
+}
+fn one() -> f64 {
+    1.0
+}
+fn unit_corner() -> [f64; 2] {
+    [1.0, 1.0]
+}
+fn default_cells() -> [usize; 2] {
+    [16, 16]
+}
+
+impl Default for MeshConfig {
+    fn default() -> Self {
+        Self::Disk {
+            refine: 5,
+            radius: 1.0,
+            center: [0.0, 0.0],
+        }
+    }
+}
+
+impl MeshConfig {
+    /// Builds the mesh (refusing one that would not fit in `bytes_limit`).
+    ///
+    /// # Errors
+    /// The mesh crate's errors (invalid sizes, unreadable or invalid files, too large).
+    pub fn build(&self) -> Result<(motile_mesh::QuadMesh, Vec<String>), motile_mesh::MeshError> {
+        use motile_mesh::{Point2, Polygonal};
+        match self {
+            Self::Disk {
+                refine,
+                radius,
+                center,
+            } => {
+                let m = motile_mesh::disk(Point2::new(center[0], center[1]), *radius, *refine)?;
+                Ok((m, Vec::new()))
+            }
+            Self::Rectangle {
+                lower,
+                upper,
+                cells,
+                refine,
+            } => {
+                let m = motile_mesh::rectangle(*lower, *upper, cells[0], cells[1])?;
+                let m = m.refined_times(&Polygonal, *refine, motile_mesh::DEFAULT_MEMORY_LIMIT)?;
+                Ok((m, Vec::new()))
+            }
+            Self::File { path } => {
+                let read = motile_mesh::io::read_mesh(path)?;
+                Ok((read.mesh, read.warnings))
+            }
+        }
+    }
+}
+
+/// Time stepping of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeConfig {
+    /// The time step τ.
+    pub tau: f64,
+    /// The final time.
+    pub t_end: f64,
+    /// Number of steps; when given it overrides `t_end` (the run ends at `steps · τ`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steps: Option<usize>,
+    /// The IMEX scheme (`sbdf2`, `sbdf1` or `cnab`).
+    #[serde(default)]
+    pub scheme: motile_solvers::ImexScheme,
+}
+
+impl TimeConfig {
+    /// Checks τ > 0, t_end ≥ 0, both finite.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming the key.
+    pub fn validate(&self) -> ConfigResult<()> {
+        check("time.tau", self.tau, Rule::Positive)?;
+        check("time.t_end", self.t_end, Rule::NonNegative)
+    }
+
+    /// The final time: `steps · τ` if `steps` is given, else `t_end`.
+    pub fn end(&self) -> f64 {
+        self.steps.map_or(self.t_end, |n| n as f64 * self.tau)
+    }
+}
+
+/// Discretisation choices: quadrature and linear solver.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsConfig {
+    /// Gauss points per direction on cells (2 = deal.II's `QGauss(2)`, exact for Q1 mass
+    /// matrices).
+    #[serde(default = "default_quadrature")]
+    pub quadrature: usize,
+    /// The linear solver of the implicit systems.
+    pub solver: motile_solvers::SolverConfig,
+}
+
+fn default_quadrature() -> usize {
+    2
+}
+
+impl NumericsConfig {
+    /// Numerics with 2×2 Gauss and the given solver.
+    pub fn with_solver(solver: motile_solvers::SolverConfig) -> Self {
+        Self {
+            quadrature: 2,
+            solver,
+        }
+    }
+
+    /// Checks the quadrature order (1..=10) and the solver configuration.
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming the key.
+    pub fn validate(&self) -> ConfigResult<()> {
+        if !(1..=10).contains(&self.quadrature) {
+            return Err(ConfigError::Invalid {
+                key: "numerics.quadrature".into(),
+                reason: format!("must be between 1 and 10 points, got {}", self.quadrature),
+            });
+        }
+        self.solver.validate().map_err(|e| ConfigError::Invalid {
+            key: "numerics.solver".into(),
+            reason: e.to_string(),
+        })
+    }
+}
+
+/// Encoding of `.vtu` output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VtuEncoding {
+    /// Base64 binary (smaller, exact).
+    #[default]
+    Binary,
+    /// ASCII (readable, exact too).
+    Ascii,
+}
+
+/// What a run writes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Steps between `.vtu` field outputs (0: none).
+    #[serde(default = "default_every")]
+    pub every: usize,
+    /// Steps between checkpoints (0: only at the end).
+    #[serde(default = "default_checkpoint")]
+    pub checkpoint_every: usize,
+    /// Encoding of the `.vtu` files.
+    #[serde(default)]
+    pub format: VtuEncoding,
+    /// Whether to draw the PNG plots at the end.
+    #[serde(default = "yes")]
+    pub plot: bool,
+}
+
+fn default_every() -> usize {
+    500
+}
+fn default_checkpoint() -> usize {
+    1000
+}
+fn yes() -> bool {
+    true
+}
+
+impl Default for OutputConfig {
+    fn default() -> Self {
+        Self {
+            every: default_every(),
+            checkpoint_every: default_checkpoint(),
+            format: VtuEncoding::Binary,
+            plot: true,
+        }
+    }
+}

@@ -1,0 +1,518 @@
+//! One driver for every model: the time loop, output cadence, progress reporting, checkpoints,
+//! restart, and a clean stop on error.
+//!
+//! # Files written into the output directory
+//! - `diagnostics.csv`: a header `step,time,<diagnostics…>`, then one row per step. Rows are
+//!   written whole (buffered, flushed at every field output, checkpoint, error and at the end),
+//!   so the file always ends with a complete row.
+//! - `<model>_<step>.vtu` every `output_every` steps (and at step 0 and the last step), listed in
+//!   `<model>.pvd` for ParaView.
+//! - `checkpoint.json` every `checkpoint_every` steps and at the end: the model's full state,
+//!   from which [`resume`] continues the run bit for bit.
+//! - `summary.json`: the run's size, final diagnostics and wall time, with `"status": "ok"` or
+//!   `"status": "failed"` and the error.
+//!
+//! Every file but the CSV is written to a temporary name and renamed, so whatever is on disk is
+//! complete even when a run stops on an error or is killed.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use motile_mesh::io::{FieldData, PvdWriter, VtuFormat, VtuWriter};
+use serde_json::{Value, json};
+
+use crate::error::ModelError;
+use crate::model::{Model, ModelState};
+
+/// How to run a model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// Final time; the run takes `round(t_end / τ)` steps.
+    pub t_end: f64,
+    /// Steps between field outputs (`.vtu`); 0 writes none.
+    pub output_every: usize,
+    /// Steps between checkpoints; 0 writes one only at the end.
+    pub checkpoint_every: usize,
+    /// Encoding of the `.vtu` files.
+    pub vtu_format: VtuFormat,
+    /// Output directory; `None` writes nothing (benchmarks).
+    pub out_dir: Option<PathBuf>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            t_end: 1.0,
+            output_every: 0,
+            checkpoint_every: 0,
+            vtu_format: VtuFormat::Binary,
+            out_dir: None,
+        }
+    }
+}
+
+/// Progress of a run, passed to the callback after every step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Steps taken.
+    pub step: usize,
+    /// Steps the run will take in all.
+    pub total_steps: usize,
+    /// Model time.
+    pub time: f64,
+    /// Final time.
+    pub t_end: f64,
+    /// Wall-clock seconds since this (possibly resumed) run started.
+    pub elapsed_s: f64,
+    /// Steps taken by this process (fewer than `step` after a restart).
+    pub steps_this_run: usize,
+}
+
+impl Progress {
+    /// Steps per wall-clock second so far.
+    pub fn steps_per_second(&self) -> f64 {
+        if self.elapsed_s > 0.0 {
+            self.steps_this_run as f64 / self.elapsed_s
+        } else {
+            0.0
+        }
+    }
+    /// Estimated wall-clock seconds left.
+    pub fn seconds_left(&self) -> f64 {
+        let rate = self.steps_per_second();
+        if rate > 0.0 {
+            (self.total_steps - self.step) as f64 / rate
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunReport {
+    /// Steps taken in all.
+    pub steps: usize,
+    /// Wall-clock seconds of this process's part of the run.
+    pub wall_s: f64,
+    /// Names of the diagnostics columns.
+    pub names: Vec<&'static str>,
+    /// `(step, time, values)` of every step (including steps before a restart).
+    pub history: Vec<(usize, f64, Vec<f64>)>,
+    /// The summary written to `summary.json`.
+    pub summary: Value,
+}
+
+impl RunReport {
+    /// The time series of one diagnostic, as `(time, value)` pairs.
+    pub fn series(&self, name: &str) -> Option<Vec<(f64, f64)>> {
+        let col = self.names.iter().position(|n| *n == name)?;
+        Some(self.history.iter().map(|(_, t, v)| (*t, v[col])).collect())
+    }
+    /// The final value of one diagnostic.
+    pub fn last(&self, name: &str) -> Option<f64> {
+        let col = self.names.iter().position(|n| *n == name)?;
+        self.history.last().map(|(_, _, v)| v[col])
+    }
+}
+
+/// Number of steps to reach `t_end` with steps of `tau`.
+///
+/// # Errors
+/// [`ModelError::InvalidParameter`] if τ is not positive or `t_end` is negative or not finite.
+pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
+    if !(tau > 0.0 && tau.is_finite()) {
+        return Err(ModelError::invalid(
+            "time.tau",
+            format!("must be positive, got {tau}"),
+        ));
+    }
+    if !(t_end >= 0.0 && t_end.is_finite()) {
+        return Err(ModelError::invalid(
+            "time.t_end",
+            format!("must not be negative, got {t_end}"),
+        ));
+    }
+    let n = (t_end / tau).round();
+    if n > 1e12 {
+        return Err(ModelError::invalid(
+            "time.t_end",
+            format!("t_end / tau = {n} steps is too many"),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// Runs `model` from its current state to `options.t_end`.
+///
+/// # Errors
+/// The model's errors (with step and time), non-finite fields ([`ModelError::NonFinite`]), and
+/// output errors. On error, `summary.json` records the failure; all files written before stay
+/// valid.
+pub fn run(
+    model: &mut dyn Model,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunReport, ModelError> {
+    let mut out = Output::create(model, options)?;
+    drive(model, options, &mut out, Vec::new(), progress)
+}
+
+/// Continues a run from `checkpoint.json` in `options.out_dir`: restores the model, trims
+/// `diagnostics.csv` and the `.pvd` to the checkpoint, and runs on to `options.t_end`. The
+/// files then equal those of an uninterrupted run.
+///
+/// # Errors
+/// [`ModelError::Checkpoint`] if there is no output directory or no valid checkpoint, and those
+/// of [`run`].
+pub fn resume(
+    model: &mut dyn Model,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunReport, ModelError> {
+    let dir = options
+        .out_dir
+        .as_deref()
+        .ok_or_else(|| ModelError::Checkpoint {
+            reason: "resuming needs the output directory of the run".into(),
+        })?;
+    let state = read_checkpoint(dir)?;
+    model.restore_state(&state)?;
+    let (out, history) = Output::reopen(model, options, state.step)?;
+    let mut out = out;
+    drive(model, options, &mut out, history, progress)
+}
+
+/// Reads `checkpoint.json` from a run directory.
+///
+/// # Errors
+/// [`ModelError::Checkpoint`] if it is missing or malformed.
+pub fn read_checkpoint(dir: &Path) -> Result<ModelState, ModelError> {
+    let path = dir.join("checkpoint.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| ModelError::Checkpoint {
+        reason: format!("cannot read {}: {e}", path.display()),
+    })?;
+    serde_json::from_str(&text).map_err(|e| ModelError::Checkpoint {
+        reason: format!("{} is not a valid checkpoint: {e}", path.display()),
+    })
+}
+
+fn drive(
+    model: &mut dyn Model,
+    options: &RunOptions,
+    out: &mut Output,
+    mut history: Vec<(usize, f64, Vec<f64>)>,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunReport, ModelError> {
+    let total = num_steps(options.t_end, model.tau())?;
+    let start = Instant::now();
+    let first = model.steps_taken();
+    let mut names: Vec<&'static str> = Vec::new();
+    let result = (|| -> Result<(), ModelError> {
+        if first == 0 && options.output_every > 0 {
+            out.fields(model)?;
+        }
+        while model.steps_taken() < total {
+            model.step()?;
+            let step = model.steps_taken();
+            let time = model.time();
+            check_finite(model, step, time)?;
+            let diag = model.diagnostics();
+            if names.is_empty() {
+                names = diag.iter().map(|d| d.0).collect();
+            }
+            let values: Vec<f64> = diag.iter().map(|d| d.1).collect();
+            out.row(&names, step, time, &values)?;
+            history.push((step, time, values));
+            let last = step == total;
+            if options.output_every > 0 && (step.is_multiple_of(options.output_every) || last) {
+                out.fields(model)?;
+            }
+            if last
+                || (options.checkpoint_every > 0 && step.is_multiple_of(options.checkpoint_every))
+            {
+                out.checkpoint(model)?;
+            }
+            progress(&Progress {
+                step,
+                total_steps: total,
+                time,
+                t_end: options.t_end,
+                elapsed_s: start.elapsed().as_secs_f64(),
+                steps_this_run: step - first,
+            });
+        }
+        Ok(())
+    })();
+    if names.is_empty() {
+        names = model.diagnostics().iter().map(|d| d.0).collect();
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let mut summary = json!({
+        "model": model.name(),
+        "status": if result.is_ok() { "ok" } else { "failed" },
+        "cells": model.mesh().num_cells(),
+        "nodes": model.mesh().num_vertices(),
+        "dofs": model.num_dofs(),
+        "steps": model.steps_taken(),
+        "t_end": options.t_end,
+        "time": model.time(),
+        "tau": model.tau(),
+        "wall_s": wall_s,
+    });
+    if let Some(obj) = summary.as_object_mut() {
+        if let Some((_, _, v)) = history.last() {
+            for (n, x) in names.iter().zip(v) {
+                obj.insert((*n).to_string(), json_number(*x));
+            }
+        }
+        for (k, v) in model.summary() {
+            obj.insert(k, v);
+        }
+        if let Err(e) = &result {
+            obj.insert("error".into(), Value::String(crate::error::chain(e)));
+        }
+    }
+    let written = out.finish(&summary);
+    result?;
+    written?;
+    Ok(RunReport {
+        steps: model.steps_taken(),
+        wall_s,
+        names,
+        history,
+        summary,
+    })
+}
+
+/// A JSON number, or `null` for NaN and infinities (JSON has none).
+fn json_number(x: f64) -> Value {
+    serde_json::Number::from_f64(x).map_or(Value::Null, Value::Number)
+}
+
+fn check_finite(model: &dyn Model, step: usize, time: f64) -> Result<(), ModelError> {
+    for f in model.fields() {
+        let finite = match f.data {
+            FieldData::PointScalar(v) | FieldData::CellScalar(v) => v.iter().all(|x| x.is_finite()),
+            FieldData::PointVector(v) | FieldData::CellVector(v) => {
+                v.iter().all(|x| x.x.is_finite() && x.y.is_finite())
+            }
+        };
+        if !finite {
+            return Err(ModelError::NonFiniteField {
+                step,
+                time,
+                field: f.name.to_string(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `(step, time, values)` of the steps of a run.
+type History = Vec<(usize, f64, Vec<f64>)>;
+
+/// The output side of a run: nothing if there is no directory.
+struct Output {
+    dir: Option<PathBuf>,
+    csv: Option<File>,
+    csv_buffer: String,
+    header_written: bool,
+    pvd: Option<PvdWriter>,
+    vtu: VtuWriter,
+}
+
+impl Output {
+    fn io(path: &Path, source: std::io::Error) -> ModelError {
+        ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    fn create(model: &dyn Model, options: &RunOptions) -> Result<Self, ModelError> {
+        let Some(dir) = options.out_dir.clone() else {
+            return Ok(Self::none(options));
+        };
+        std::fs::create_dir_all(&dir).map_err(|e| Self::io(&dir, e))?;
+        let csv_path = dir.join("diagnostics.csv");
+        let csv = File::create(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
+        let pvd = if options.output_every > 0 {
+            Some(PvdWriter::create(
+                dir.join(format!("{}.pvd", model.name())),
+            )?)
+        } else {
+            None
+        };
+        Ok(Self {
+            dir: Some(dir),
+            csv: Some(csv),
+            csv_buffer: String::new(),
+            header_written: false,
+            pvd,
+            vtu: VtuWriter::new(options.vtu_format),
+        })
+    }
+
+    fn none(options: &RunOptions) -> Self {
+        Self {
+            dir: None,
+            csv: None,
+            csv_buffer: String::new(),
+            header_written: true,
+            pvd: None,
+            vtu: VtuWriter::new(options.vtu_format),
+        }
+    }
+
+    /// Reopens the files of a run at checkpoint `step`: keeps the CSV rows and `.pvd` entries up
+    /// to it and returns the kept history.
+    fn reopen(
+        model: &dyn Model,
+        options: &RunOptions,
+        step: usize,
+    ) -> Result<(Self, History), ModelError> {
+        let Some(dir) = options.out_dir.clone() else {
+            return Ok((Self::none(options), Vec::new()));
+        };
+        let csv_path = dir.join("diagnostics.csv");
+        let text = std::fs::read_to_string(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
+        let mut kept = String::new();
+        let mut history = Vec::new();
+        let mut header_written = false;
+        for (i, line) in text.lines().enumerate() {
+            if i == 0 {
+                kept.push_str(line);
+                kept.push('\n');
+                header_written = true;
+                continue;
+            }
+            let cols: Vec<&str> = line.split(',').collect();
+            let parsed: Option<(usize, f64, Vec<f64>)> = (|| {
+                let s: usize = cols.first()?.parse().ok()?;
+                let t: f64 = cols.get(1)?.parse().ok()?;
+                let v: Option<Vec<f64>> = cols[2..].iter().map(|c| c.parse().ok()).collect();
+                Some((s, t, v?))
+            })();
+            let Some(row) = parsed else {
+                return Err(ModelError::Checkpoint {
+                    reason: format!(
+                        "{} line {}: not a diagnostics row",
+                        csv_path.display(),
+                        i + 1
+                    ),
+                });
+            };
+            if row.0 > step {
+                break;
+            }
+            kept.push_str(line);
+            kept.push('\n');
+            history.push(row);
+        }
+        motile_mesh::io::write_atomic(&csv_path, kept.as_bytes())?;
+        let csv = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&csv_path)
+            .map_err(|e| Self::io(&csv_path, e))?;
+        let pvd = if options.output_every > 0 {
+            let t = step as f64 * model.tau();
+            Some(PvdWriter::resume(
+                dir.join(format!("{}.pvd", model.name())),
+                t,
+            )?)
+        } else {
+            None
+        };
+        let out = Self {
+            dir: Some(dir),
+            csv: Some(csv),
+            csv_buffer: String::new(),
+            header_written,
+            pvd,
+            vtu: VtuWriter::new(options.vtu_format),
+        };
+        Ok((out, history))
+    }
+
+    fn row(
+        &mut self,
+        names: &[&str],
+        step: usize,
+        time: f64,
+        values: &[f64],
+    ) -> Result<(), ModelError> {
+        use std::fmt::Write as _;
+        if self.csv.is_none() {
+            return Ok(());
+        }
+        if !self.header_written {
+            self.csv_buffer.push_str("step,time");
+            for n in names {
+                self.csv_buffer.push(',');
+                self.csv_buffer.push_str(n);
+            }
+            self.csv_buffer.push('\n');
+            self.header_written = true;
+        }
+        // `{}` prints the shortest representation that reads back to the same f64.
+        let _ = write!(self.csv_buffer, "{step},{time}");
+        for v in values {
+            let _ = write!(self.csv_buffer, ",{v}");
+        }
+        self.csv_buffer.push('\n');
+        if self.csv_buffer.len() > 1 << 16 {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> Result<(), ModelError> {
+        if let (Some(csv), Some(dir)) = (self.csv.as_mut(), self.dir.as_ref()) {
+            csv.write_all(self.csv_buffer.as_bytes())
+                .and_then(|()| csv.flush())
+                .map_err(|e| Self::io(&dir.join("diagnostics.csv"), e))?;
+        }
+        self.csv_buffer.clear();
+        Ok(())
+    }
+
+    fn fields(&mut self, model: &dyn Model) -> Result<(), ModelError> {
+        self.flush()?;
+        let (Some(dir), Some(pvd)) = (self.dir.as_ref(), self.pvd.as_mut()) else {
+            return Ok(());
+        };
+        let name = format!("{}_{:06}.vtu", model.name(), model.steps_taken());
+        self.vtu
+            .write(dir.join(&name), model.mesh(), &model.fields())?;
+        pvd.add(model.time(), &name)?;
+        Ok(())
+    }
+
+    fn checkpoint(&mut self, model: &dyn Model) -> Result<(), ModelError> {
+        self.flush()?;
+        let Some(dir) = self.dir.as_ref() else {
+            return Ok(());
+        };
+        let state = model.save_state();
+        let text = serde_json::to_string(&state).map_err(|e| ModelError::Checkpoint {
+            reason: format!("cannot encode the state: {e}"),
+        })?;
+        motile_mesh::io::write_atomic(&dir.join("checkpoint.json"), text.as_bytes())?;
+        Ok(())
+    }
+
+    fn finish(&mut self, summary: &Value) -> Result<(), ModelError> {
+        self.flush()?;
+        let Some(dir) = self.dir.as_ref() else {
+            return Ok(());
+        };
+        let text = serde_json::to_string_pretty(summary).map_err(|e| ModelError::Checkpoint {
+            reason: format!("cannot encode the summary: {e}"),
+        })?;
+        motile_mesh::io::write_atomic(&dir.join("summary.json"), text.as_bytes())?;
+        Ok(())
+    }
+}

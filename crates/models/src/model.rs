@@ -1,0 +1,100 @@
+//! The model interface every model implements, so one driver runs any of them.
+
+use std::collections::BTreeMap;
+
+use motile_mesh::QuadMesh;
+use motile_mesh::io::Field;
+use serde::{Deserialize, Serialize};
+
+use crate::error::ModelError;
+
+/// A time-dependent model on a mesh, advanced one step at a time by the [`crate::driver`].
+///
+/// Time is `steps_taken() · tau()`, computed from the integer step count so that it does not
+/// drift and a restarted run sees exactly the same times.
+pub trait Model {
+    /// Short name, as on the command line (`"schnakenberg"`).
+    fn name(&self) -> &'static str;
+    /// The mesh (current coordinates for moving-domain models).
+    fn mesh(&self) -> &QuadMesh;
+    /// The time step τ.
+    fn tau(&self) -> f64;
+    /// Steps taken since the initial data.
+    fn steps_taken(&self) -> usize;
+    /// The model time `steps_taken() · tau()`.
+    fn time(&self) -> f64 {
+        self.steps_taken() as f64 * self.tau()
+    }
+    /// Number of scalar unknowns per step (all species and components).
+    fn num_dofs(&self) -> usize;
+    /// Advances one step.
+    ///
+    /// # Errors
+    /// A [`ModelError`] with the step and time; the model's state is then unspecified, but
+    /// nothing on disk is touched by the model.
+    fn step(&mut self) -> Result<(), ModelError>;
+    /// Named nodal fields for output (`u`, `v`, …).
+    fn fields(&self) -> Vec<Field<'_>>;
+    /// Diagnostics of the last step, one CSV row: `(name, value)` in a fixed order.
+    fn diagnostics(&self) -> Vec<(&'static str, f64)>;
+    /// Model-specific entries of `summary.json` (for example the homogeneous steady states).
+    fn summary(&self) -> serde_json::Map<String, serde_json::Value> {
+        serde_json::Map::new()
+    }
+    /// Everything needed to continue the run exactly (bit for bit) from this step.
+    fn save_state(&self) -> ModelState;
+    /// Restores a state saved by [`Model::save_state`] of a model built from the same
+    /// configuration.
+    ///
+    /// # Errors
+    /// [`ModelError::Checkpoint`] if the state does not belong to this model or mesh.
+    fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError>;
+}
+
+/// A model's state as named vectors: what a checkpoint stores.
+///
+/// `f64` values are written by `serde_json` in their shortest round-trip form, so a checkpoint
+/// read back is bit-for-bit the state that was saved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelState {
+    /// [`Model::name`] of the model that saved it.
+    pub model: String,
+    /// Steps taken.
+    pub step: usize,
+    /// Named vectors (fields, history of the time stepper, mesh coordinates, …).
+    pub vectors: BTreeMap<String, Vec<f64>>,
+}
+
+impl ModelState {
+    /// A named vector that must be there, with the expected length.
+    ///
+    /// # Errors
+    /// [`ModelError::Checkpoint`] if it is missing or has another length.
+    pub fn vector(&self, name: &str, len: usize) -> Result<&[f64], ModelError> {
+        let v = self
+            .vectors
+            .get(name)
+            .ok_or_else(|| ModelError::Checkpoint {
+                reason: format!("the checkpoint has no vector '{name}'"),
+            })?;
+        if v.len() != len {
+            return Err(ModelError::Checkpoint {
+                reason: format!("vector '{name}' has {} entries, expected {len}", v.len()),
+            });
+        }
+        Ok(v)
+    }
+    /// Checks that the state was saved by `model`.
+    ///
+    /// # Errors
+    /// [`ModelError::Checkpoint`] otherwise.
+    pub fn expect_model(&self, model: &str) -> Result<(), ModelError> {
+        if self.model == model {
+            Ok(())
+        } else {
+            Err(ModelError::Checkpoint {
+                reason: format!("the checkpoint is of model '{}', not '{model}'", self.model),
+            })
+        }
+    }
+}

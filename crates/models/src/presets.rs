@@ -1,0 +1,64 @@
+//! Named thesis scenarios: a model, a short description, and configuration overrides.
+//!
+//! A preset is applied first; a configuration file and `--set` overrides then change it. A
+//! *study* preset runs several configurations (one per value of a swept key) and tabulates them.
+
+/// A named scenario.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Preset {
+    /// Name, as given to `--preset`.
+    pub name: &'static str,
+    /// The model it runs.
+    pub model: &'static str,
+    /// What it reproduces.
+    pub description: &'static str,
+    /// `key=value` overrides applied to the model's defaults.
+    pub overrides: &'static [&'static str],
+    /// For a study: one run per entry, each entry a list of further overrides.
+    pub sweep: &'static [&'static [&'static str]],
+}
+
+/// All presets.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "schnakenberg-gamma29",
+        model: "schnakenberg",
+        description: "Figs 3.4, 3.5, 3.6a: gamma = 29, tau = 2e-3, t = 10 on the r = 5 disk (the defaults)",
+        overrides: &["params.gamma=29", "time.tau=2e-3", "time.t_end=10"],
+        sweep: &[],
+    },
+    Preset {
+        name: "schnakenberg-gamma100",
+        model: "schnakenberg",
+        description: "Fig 3.6b: gamma = 100, tau = 2e-3, t = 10 on the r = 5 disk",
+        overrides: &["params.gamma=100", "time.tau=2e-3", "time.t_end=10"],
+        sweep: &[],
+    },
+    Preset {
+        name: "schnakenberg-table3.1",
+        model: "schnakenberg",
+        description: "Table 3.1: one run per tau in {2e-2, 1.85e-2, 1.82e-2, 1.33e-2, 1e-2, 2e-3, 1e-3} with the thesis' step counts (t ~ 10); \
+                      prints steps, relative change (3.2.46) and ||(u^{n+1}-u^n)/tau|| at t = 10",
+        overrides: &[
+            "params.gamma=29",
+            "time.t_end=10",
+            "output.every=0",
+            "output.plot=false",
+        ],
+        // The thesis' step counts: N·τ is 10 to within 0.3 %.
+        sweep: &[
+            &["time.tau=2e-2", "time.steps=500"],
+            &["time.tau=1.85e-2", "time.steps=540"],
+            &["time.tau=1.82e-2", "time.steps=550"],
+            &["time.tau=1.33e-2", "time.steps=750"],
+            &["time.tau=1e-2", "time.steps=1000"],
+            &["time.tau=2e-3", "time.steps=5000"],
+            &["time.tau=1e-3", "time.steps=10000"],
+        ],
+    },
+];
+
+/// The preset called `name`.
+pub fn find(name: &str) -> Option<&'static Preset> {
+    PRESETS.iter().find(|p| p.name == name)
+}

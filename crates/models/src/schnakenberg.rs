@@ -1,0 +1,521 @@
+//! The Schnakenberg model on a fixed domain (thesis §3.2.2, SPEC 5.1): the validation model.
+//!
+//! # Equations
+//! `u_t = Δu + γ(a − u + u²v)`, `v_t = dΔv + γ(b − u²v)` in Ω, zero flux on ∂Ω, with the thesis
+//! defaults a = 0.1, b = 0.9, d = 10, γ = 29 ([`Schnakenberg`]).
+//!
+//! # Discretisation
+//! Q1 finite elements: mass `M`, stiffness `A`, and the reaction loads assembled **by
+//! quadrature from the finite-element fields** every step (3.2.45),
+//! `F_u[i] = ∫ γ(a − u_h + u_h² v_h) φ_i`, `F_v[i] = ∫ γ(b − u_h² v_h) φ_i`, with the configured
+//! Gauss rule (default 2×2). In time, 2-SBDF (3.2.39)–(3.2.40) after one 1-SBDF step:
+//! `(3M + 2τA) U^{n+1} = 4MUⁿ − MU^{n−1} + 2τ(2F_uⁿ − F_u^{n−1})`, and the same for `v` with
+//! `dA`; 1-SBDF and CNAB are available (`time.scheme`). The matrices are constant, so with the
+//! default Cholesky solver each system is factorised once per scheme phase (twice per run).
+//!
+//! # Diagnostics (every step)
+//! `rate_u_l2 = ‖(u^{n+1} − uⁿ)/τ‖_{L²}` (exact L² norm of the finite-element function,
+//! `√(δᵀMδ)/τ`), the same for v, the relative change (3.2.46)
+//! `√(Σ|U^{n+1} − Uⁿ|² / Σ|U^{n+1}|²)` of the nodal vector of u (and of v), and the minima and
+//! maxima of u and v.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use motile_fem::{Assembler, DofMap, EdgeRule, QuadratureRule, SparseMatrix, forms};
+use motile_mesh::QuadMesh;
+use motile_mesh::io::Field;
+use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{
+    ConfigError, MeshConfig, NumericsConfig, OutputConfig, Rule, TimeConfig, check,
+};
+use crate::error::ModelError;
+use crate::kinetics::{Reaction, Schnakenberg};
+use crate::model::{Model, ModelState};
+use crate::random::UniformNoise;
+
+/// Configuration of a Schnakenberg run (`motile run schnakenberg`); every section defaults to
+/// the thesis run (r = 5 disk, τ = 2·10⁻³, t = 10, 2-SBDF, Cholesky).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SchnakenbergConfig {
+    /// Always `"schnakenberg"`.
+    #[serde(default = "model_name")]
+    pub model: String,
+    /// The mesh.
+    #[serde(default)]
+    pub mesh: MeshConfig,
+    /// Time step, final time, scheme.
+    #[serde(default = "default_time")]
+    pub time: TimeConfig,
+    /// Quadrature and linear solver.
+    #[serde(default = "default_numerics")]
+    pub numerics: NumericsConfig,
+    /// Output cadence and format.
+    #[serde(default)]
+    pub output: OutputConfig,
+    /// The kinetics (a, b, d, γ).
+    #[serde(default)]
+    pub params: Schnakenberg,
+    /// The initial data.
+    #[serde(default)]
+    pub initial: SchnakenbergInitial,
+}
+
+fn model_name() -> String {
+    "schnakenberg".into()
+}
+fn default_time() -> TimeConfig {
+    TimeConfig {
+        tau: 2e-3,
+        t_end: 10.0,
+        steps: None,
+        scheme: ImexScheme::Sbdf2,
+    }
+}
+fn default_numerics() -> NumericsConfig {
+    NumericsConfig::with_solver(SolverConfig::cholesky())
+}
+
+impl Default for SchnakenbergConfig {
+    fn default() -> Self {
+        Self {
+            model: model_name(),
+            mesh: MeshConfig::default(),
+            time: default_time(),
+            numerics: default_numerics(),
+            output: OutputConfig::default(),
+            params: Schnakenberg::default(),
+            initial: SchnakenbergInitial::default(),
+        }
+    }
+}
+
+/// Initial data of the Schnakenberg model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum SchnakenbergInitial {
+    /// The homogeneous steady state `(a + b, b/(a + b)²)` plus independent uniform noise in
+    /// `[−amplitude, amplitude]` at every node, from a seeded generator (ChaCha8).
+    Random {
+        /// Seed of the generator.
+        #[serde(default = "default_seed")]
+        seed: u64,
+        /// Half-width of the noise.
+        #[serde(default = "default_amplitude")]
+        amplitude: f64,
+    },
+    /// Nodal fields `u` and `v` read from a `.vtu` on the same mesh; nodes are matched by
+    /// position within `tolerance`.
+    File {
+        /// The `.vtu` file.
+        path: PathBuf,
+        /// Largest distance between matched nodes.
+        #[serde(default = "default_match_tolerance")]
+        tolerance: f64,
+    },
+}
+
+fn default_seed() -> u64 {
+    1
+}
+fn default_amplitude() -> f64 {
+    0.01
+}
+fn default_match_tolerance() -> f64 {
+    1e-8
+}
+
+impl Default for SchnakenbergInitial {
+    fn default() -> Self {
+        Self::Random {
+            seed: default_seed(),
+            amplitude: default_amplitude(),
+        }
+    }
+}
+
+impl SchnakenbergConfig {
+    /// Checks every section.
+    ///
+    /// # Errors
+    /// [`ModelError::Config`] naming the offending key, or the kinetics' own
+    /// [`ModelError::InvalidParameter`].
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if self.model != "schnakenberg" {
+            return Err(ConfigError::Invalid {
+                key: "model".into(),
+                reason: format!("expected \"schnakenberg\", got \"{}\"", self.model),
+            }
+            .into());
+        }
+        self.time.validate()?;
+        self.numerics.validate()?;
+        self.params.validate()?;
+        match &self.initial {
+            SchnakenbergInitial::Random { amplitude, .. } => {
+                check("initial.amplitude", *amplitude, Rule::NonNegative)?;
+            }
+            SchnakenbergInitial::File { tolerance, .. } => {
+                check("initial.tolerance", *tolerance, Rule::Positive)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Wall time spent in the parts of the steps so far (for benchmarks).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StepTiming {
+    /// Assembling the reaction loads.
+    pub reaction_s: f64,
+    /// The two linear solves (and the stepper's history update).
+    pub solve_s: f64,
+    /// Diagnostics.
+    pub diagnostics_s: f64,
+}
+
+/// The Schnakenberg model, ready to step.
+pub struct SchnakenbergModel {
+    kinetics: Schnakenberg,
+    mesh: QuadMesh,
+    asm: Assembler,
+    mass: SparseMatrix,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    /// `Uⁿ` during a step, then `U^{n+1} − Uⁿ`.
+    du: Vec<f64>,
+    dv: Vec<f64>,
+    fu: Vec<f64>,
+    fv: Vec<f64>,
+    stepper_u: ImexStepper,
+    stepper_v: ImexStepper,
+    tau: f64,
+    steps: usize,
+    diagnostics: [f64; DIAGNOSTICS.len()],
+    timing: StepTiming,
+}
+
+/// Names of the diagnostics, in CSV order.
+pub const DIAGNOSTICS: [&str; 8] = [
+    "rate_u_l2",
+    "rate_v_l2",
+    "relative_change",
+    "relative_change_v",
+    "u_min",
+    "u_max",
+    "v_min",
+    "v_max",
+];
+
+impl SchnakenbergModel {
+    /// Builds the model from a validated configuration: the mesh, the matrices, the initial
+    /// data and the two time steppers.
+    ///
+    /// # Errors
+    /// Invalid configurations, mesh errors, unreadable or mismatched initial data
+    /// ([`ModelError::InitialData`]), and assembly or factorisation failures.
+    pub fn new(config: &SchnakenbergConfig) -> Result<Self, ModelError> {
+        config.validate()?;
+        let (mesh, _warnings) = config.mesh.build()?;
+        Self::on_mesh(config, mesh)
+    }
+
+    /// Builds the model on a given mesh (the configuration's mesh section is ignored).
+    ///
+    /// # Errors
+    /// As [`SchnakenbergModel::new`].
+    pub fn on_mesh(config: &SchnakenbergConfig, mesh: QuadMesh) -> Result<Self, ModelError> {
+        config.validate()?;
+        let setup = |source| ModelError::Fem {
+            step: 0,
+            time: 0.0,
+            source,
+        };
+        let rule = QuadratureRule::gauss(config.numerics.quadrature).map_err(setup)?;
+        let edge_rule = EdgeRule::gauss(2).map_err(setup)?;
+        let mut asm =
+            Assembler::new(&mesh, &DofMap::scalar(&mesh), &rule, &edge_rule).map_err(setup)?;
+        let mass = asm.bilinear(&mesh, forms::mass()).map_err(setup)?;
+        let stiffness = asm.bilinear(&mesh, forms::laplace()).map_err(setup)?;
+        let mut stiffness_v = stiffness.clone();
+        let d = config.params.d;
+        for x in stiffness_v.val_mut() {
+            *x *= d;
+        }
+        let (u, v) = initial_data(config, &mesh)?;
+        let solver_err = |source| ModelError::Solver {
+            step: 0,
+            time: 0.0,
+            source,
+        };
+        let tau = config.time.tau;
+        let scheme = config.time.scheme;
+        let solver = &config.numerics.solver;
+        let stepper_u =
+            ImexStepper::new(scheme, tau, solver, &mass, &stiffness, &u).map_err(solver_err)?;
+        let stepper_v =
+            ImexStepper::new(scheme, tau, solver, &mass, &stiffness_v, &v).map_err(solver_err)?;
+        let n = mesh.num_vertices();
+        let mut model = Self {
+            kinetics: config.params,
+            mesh,
+            asm,
+            mass,
+            u,
+            v,
+            du: vec![0.0; n],
+            dv: vec![0.0; n],
+            fu: vec![0.0; n],
+            fv: vec![0.0; n],
+            stepper_u,
+            stepper_v,
+            tau,
+            steps: 0,
+            diagnostics: [f64::NAN; DIAGNOSTICS.len()],
+            timing: StepTiming::default(),
+        };
+        model.update_extrema();
+        Ok(model)
+    }
+
+    /// The field u.
+    pub fn u(&self) -> &[f64] {
+        &self.u
+    }
+    /// The field v.
+    pub fn v(&self) -> &[f64] {
+        &self.v
+    }
+    /// The kinetics.
+    pub fn kinetics(&self) -> &Schnakenberg {
+        &self.kinetics
+    }
+    /// The mass matrix.
+    pub fn mass(&self) -> &SparseMatrix {
+        &self.mass
+    }
+    /// Accumulated wall time of the parts of the steps.
+    pub fn timing(&self) -> StepTiming {
+        self.timing
+    }
+    /// The value of the diagnostic `name` after the last step.
+    pub fn diagnostic(&self, name: &str) -> Option<f64> {
+        DIAGNOSTICS
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| self.diagnostics[i])
+    }
+
+    /// The reaction loads `F(Uⁿ)` by quadrature from the finite-element fields (3.2.45).
+    fn assemble_reaction(&mut self) -> Result<(), ModelError> {
+        let (kin, u, v) = (self.kinetics, &self.u, &self.v);
+        let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
+        let err = |source| ModelError::Fem { step, time, source };
+        self.asm
+            .linear_into(&self.mesh, &mut self.fu, |q, phi| {
+                let (uq, vq) = (q.value_of(u), q.value_of(v));
+                kin.react([uq, vq])[0] * phi.value
+            })
+            .map_err(err)?;
+        self.asm
+            .linear_into(&self.mesh, &mut self.fv, |q, phi| {
+                let (uq, vq) = (q.value_of(u), q.value_of(v));
+                kin.react([uq, vq])[1] * phi.value
+            })
+            .map_err(err)?;
+        Ok(())
+    }
+
+    fn update_extrema(&mut self) {
+        let (umin, umax) = extrema(&self.u);
+        let (vmin, vmax) = extrema(&self.v);
+        self.diagnostics[4..8].copy_from_slice(&[umin, umax, vmin, vmax]);
+    }
+}
+
+/// The homogeneous steady state `(a + b, b/(a + b)²)` (3.2.9).
+pub fn steady_state(k: &Schnakenberg) -> [f64; 2] {
+    let u = k.a + k.b;
+    [u, k.b / (u * u)]
+}
+
+fn extrema(x: &[f64]) -> (f64, f64) {
+    x.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+            (lo.min(v), hi.max(v))
+        })
+}
+
+/// `xᵀ M x` for a symmetric CSC matrix, without scratch: `Σ_j x_j Σ_{k ∈ col j} M_kj x_k`.
+pub(crate) fn quadratic_form(m: &SparseMatrix, x: &[f64]) -> f64 {
+    let (col_ptr, rows, vals) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let mut sum = 0.0;
+    for (j, &xj) in x.iter().enumerate() {
+        let mut col = 0.0;
+        for k in col_ptr[j]..col_ptr[j + 1] {
+            col += vals[k] * x[rows[k]];
+        }
+        sum += xj * col;
+    }
+    sum
+}
+
+/// Initial data from the configuration.
+fn initial_data(
+    config: &SchnakenbergConfig,
+    mesh: &QuadMesh,
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let n = mesh.num_vertices();
+    match &config.initial {
+        SchnakenbergInitial::Random { seed, amplitude } => {
+            let [us, vs] = steady_state(&config.params);
+            let mut noise = UniformNoise::new(*seed, *amplitude);
+            let u: Vec<f64> = (0..n).map(|_| us + noise.sample()).collect();
+            let v: Vec<f64> = (0..n).map(|_| vs + noise.sample()).collect();
+            Ok((u, v))
+        }
+        SchnakenbergInitial::File { path, tolerance } => {
+            let fields = crate::initial::read_nodal_fields(path, mesh, &["u", "v"], *tolerance)?;
+            let mut it = fields.into_iter();
+            match (it.next(), it.next()) {
+                (Some(u), Some(v)) => Ok((u, v)),
+                _ => Err(ModelError::InitialData {
+                    reason: "expected fields u and v".into(),
+                }),
+            }
+        }
+    }
+}
+
+impl Model for SchnakenbergModel {
+    fn name(&self) -> &'static str {
+        "schnakenberg"
+    }
+    fn mesh(&self) -> &QuadMesh {
+        &self.mesh
+    }
+    fn tau(&self) -> f64 {
+        self.tau
+    }
+    fn steps_taken(&self) -> usize {
+        self.steps
+    }
+    fn num_dofs(&self) -> usize {
+        2 * self.mesh.num_vertices()
+    }
+
+    fn step(&mut self) -> Result<(), ModelError> {
+        let t0 = Instant::now();
+        self.assemble_reaction()?;
+        let t1 = Instant::now();
+        self.du.copy_from_slice(&self.u);
+        self.dv.copy_from_slice(&self.v);
+        let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
+        let err = |source| ModelError::Solver { step, time, source };
+        self.stepper_u
+            .step_fixed(&mut self.u, &self.fu)
+            .map_err(err)?;
+        self.stepper_v
+            .step_fixed(&mut self.v, &self.fv)
+            .map_err(err)?;
+        let t2 = Instant::now();
+        self.steps += 1;
+        // du ← U^{n+1} − Uⁿ.
+        for (d, &x) in self.du.iter_mut().zip(&self.u) {
+            *d = x - *d;
+        }
+        for (d, &x) in self.dv.iter_mut().zip(&self.v) {
+            *d = x - *d;
+        }
+        let inv_tau = 1.0 / self.tau;
+        let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
+        self.diagnostics[0] = quadratic_form(&self.mass, &self.du).max(0.0).sqrt() * inv_tau;
+        self.diagnostics[1] = quadratic_form(&self.mass, &self.dv).max(0.0).sqrt() * inv_tau;
+        self.diagnostics[2] = (sq(&self.du) / sq(&self.u)).sqrt();
+        self.diagnostics[3] = (sq(&self.dv) / sq(&self.v)).sqrt();
+        self.update_extrema();
+        let t3 = Instant::now();
+        self.timing.reaction_s += (t1 - t0).as_secs_f64();
+        self.timing.solve_s += (t2 - t1).as_secs_f64();
+        self.timing.diagnostics_s += (t3 - t2).as_secs_f64();
+        Ok(())
+    }
+
+    fn fields(&self) -> Vec<Field<'_>> {
+        vec![
+            Field::point_scalar("u", &self.u),
+            Field::point_scalar("v", &self.v),
+        ]
+    }
+
+    fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+        DIAGNOSTICS
+            .iter()
+            .copied()
+            .zip(self.diagnostics.iter().copied())
+            .collect()
+    }
+
+    fn summary(&self) -> serde_json::Map<String, serde_json::Value> {
+        let [us, vs] = steady_state(&self.kinetics);
+        let mut m = serde_json::Map::new();
+        m.insert(
+            "steady_state".into(),
+            serde_json::json!({ "u": us, "v": vs }),
+        );
+        m
+    }
+
+    fn save_state(&self) -> ModelState {
+        let mut s = ModelState {
+            model: self.name().into(),
+            step: self.steps,
+            vectors: Default::default(),
+        };
+        s.vectors.insert("u".into(), self.u.clone());
+        s.vectors.insert("v".into(), self.v.clone());
+        s.vectors
+            .insert("diagnostics".into(), self.diagnostics.to_vec());
+        for (prefix, st) in [
+            ("stepper_u", &self.stepper_u),
+            ("stepper_v", &self.stepper_v),
+        ] {
+            let state = st.state();
+            s.vectors.insert(format!("{prefix}.mu"), state.mu);
+            s.vectors.insert(format!("{prefix}.mu_old"), state.mu_old);
+            s.vectors.insert(format!("{prefix}.ku"), state.ku);
+            s.vectors.insert(format!("{prefix}.f_old"), state.f_old);
+        }
+        s
+    }
+
+    fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
+        state.expect_model(self.name())?;
+        let n = self.mesh.num_vertices();
+        self.u.copy_from_slice(state.vector("u", n)?);
+        self.v.copy_from_slice(state.vector("v", n)?);
+        self.diagnostics
+            .copy_from_slice(state.vector("diagnostics", DIAGNOSTICS.len())?);
+        for (prefix, st) in [
+            ("stepper_u", &mut self.stepper_u),
+            ("stepper_v", &mut self.stepper_v),
+        ] {
+            let mut saved = st.state();
+            saved.steps = state.step;
+            saved.mu = state.vector(&format!("{prefix}.mu"), n)?.to_vec();
+            saved.mu_old = state.vector(&format!("{prefix}.mu_old"), n)?.to_vec();
+            saved.ku = state.vector(&format!("{prefix}.ku"), n)?.to_vec();
+            saved.f_old = state.vector(&format!("{prefix}.f_old"), n)?.to_vec();
+            st.restore(&saved).map_err(|source| ModelError::Solver {
+                step: state.step,
+                time: state.step as f64 * self.tau,
+                source,
+            })?;
+        }
+        self.steps = state.step;
+        Ok(())
+    }
+}
