@@ -9,11 +9,11 @@
 //! memory and is meant for the validation meshes (a few thousand nodes at most).
 //!
 //! # Runs
-//! [`LinearisedSbdf2`] factors `M + τ d_s A` and `3M + 2τ d_s A` for both species once (faer's
-//! sparse Cholesky) and steps the linearised scheme of the [parent module](super), one 1-SBDF
-//! step then 2-SBDF, from `ζ⁰ = ε (e_u x, e_v x)` where `e` is the (real part of the) eigenvector
-//! of `J − k_h² D` for the dominant `λ`. The amplitudes `cⁿ = (xᵀMζ_uⁿ, xᵀMζ_vⁿ)` are recorded;
-//! the state is rescaled every step (the scheme is linear) so nothing over- or underflows.
+//! [`LinearisedSbdf2`] steps the linearised scheme of the [parent module](super), one 1-SBDF
+//! step then 2-SBDF, with `motile-solvers`' [`ImexStepper`] (one per species, sparse Cholesky
+//! factored once per run and coefficient pair), from `ζ⁰ = ε (e_u x, e_v x)` where `e` is the
+//! (real part of the) eigenvector of `J − k_h² D` for the dominant `λ`. The amplitudes
+//! `cⁿ = (xᵀMζ_uⁿ, xᵀMζ_vⁿ)` are recorded.
 //!
 //! # Measuring the rate
 //! Once the parasitic BDF2 roots (`≈ 1/3` per step) have died out, the state lies in the
@@ -31,10 +31,10 @@
 //! The same estimate on `[N/2, 3N/4]` gives the `spread`, an error indicator; [`dispersion_table`]
 //! doubles the run length until the spread is below `10⁻¹⁰ (1 + |rate|)`.
 
-use faer::linalg::solvers::Solve;
+use faer::sparse::SparseColMat;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
-use faer::sparse::{SparseColMat, Triplet};
 use faer::{Accum, ColMut, ColRef, Mat, Par, Side};
+use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
 use serde::Serialize;
 
 use super::{Complex, TuringAnalysis};
@@ -137,28 +137,24 @@ pub fn neumann_eigenpairs(
     Ok(modes)
 }
 
-/// `alpha M + beta A` on the union of the two patterns.
-fn combine(m: &SparseMatrix, alpha: f64, a: &SparseMatrix, beta: f64) -> Result<SparseMatrix> {
-    let mut trip = Vec::with_capacity(m.compute_nnz() + a.compute_nnz());
-    for t in m.triplet_iter() {
-        trip.push(Triplet::new(t.row, t.col, alpha * *t.val));
-    }
-    for t in a.triplet_iter() {
-        trip.push(Triplet::new(t.row, t.col, beta * *t.val));
-    }
-    SparseColMat::try_new_from_triplets(m.nrows(), m.ncols(), &trip).map_err(|_| {
-        ModelError::Factorisation {
-            matrix: "system matrix (pattern)",
-        }
-    })
-}
-
-fn factor(
-    mat: &SparseMatrix,
-    name: &'static str,
-) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>> {
-    mat.sp_cholesky(Side::Lower)
-        .map_err(|_| ModelError::Factorisation { matrix: name })
+/// The consistent Q1 mass matrix `M` and stiffness matrix `A` (`∫∇φ_j·∇φ_i`) of `mesh`, with
+/// `motile-fem`'s default 2×2 Gauss rule, on one shared pattern.
+///
+/// # Errors
+/// [`ModelError::Fem`] if assembly fails (a degenerate cell).
+pub fn mass_and_stiffness(mesh: &motile_mesh::QuadMesh) -> Result<(SparseMatrix, SparseMatrix)> {
+    let fem = |source| ModelError::Fem {
+        step: 0,
+        time: 0.0,
+        source,
+    };
+    let mut asm = motile_fem::Assembler::scalar(mesh).map_err(fem)?;
+    let (mut m, mut a) = (asm.zero_matrix(), asm.zero_matrix());
+    asm.bilinear_into(mesh, &mut m, motile_fem::forms::mass())
+        .map_err(fem)?;
+    asm.bilinear_into(mesh, &mut a, motile_fem::forms::laplace())
+        .map_err(fem)?;
+    Ok((m, a))
 }
 
 /// `out = mat · x`.
@@ -343,32 +339,26 @@ pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
     })
 }
 
-/// The linearised 2-SBDF scheme about a homogeneous steady state on a fixed mesh, with its four
-/// sparse Cholesky factors (built once per τ).
+/// The linearised 2-SBDF scheme about a homogeneous steady state on a fixed mesh, run with
+/// `motile-solvers`' [`ImexStepper`] (one per species, sparse Cholesky) — the stepper every
+/// model uses, so the test validates it.
+#[derive(Debug, Clone)]
 pub struct LinearisedSbdf2 {
     analysis: TuringAnalysis,
     mass: SparseMatrix,
+    /// `d_s A` for `s = u, v`.
+    stiffness: [SparseMatrix; 2],
     tau: f64,
-    start: [faer::sparse::linalg::solvers::Llt<usize, f64>; 2],
-    bdf2: [faer::sparse::linalg::solvers::Llt<usize, f64>; 2],
-}
-
-impl std::fmt::Debug for LinearisedSbdf2 {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("LinearisedSbdf2")
-            .field("n", &self.mass.nrows())
-            .field("tau", &self.tau)
-            .finish_non_exhaustive()
-    }
 }
 
 impl LinearisedSbdf2 {
-    /// Factors `M + τ d_s A` and `3M + 2τ d_s A` for `s = u, v`.
+    /// The scheme for `analysis` on the matrices `m` (mass) and `a` (stiffness), which must
+    /// share one sparsity pattern (as all matrices of one `motile-fem` assembler do), with step
+    /// `tau`.
     ///
     /// # Errors
     /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite,
-    /// [`ModelError::DimensionMismatch`] for matrices of different sizes,
-    /// [`ModelError::Factorisation`] if a system matrix is not positive definite.
+    /// [`ModelError::DimensionMismatch`] for matrices of different sizes.
     pub fn new(
         analysis: &TuringAnalysis,
         m: &SparseMatrix,
@@ -385,39 +375,44 @@ impl LinearisedSbdf2 {
         let n = m.nrows();
         check_square("mass matrix", m, n)?;
         check_square("stiffness matrix", a, n)?;
+        let scaled = |d: f64| {
+            let mut k = a.clone();
+            k.val_mut().iter_mut().for_each(|x| *x *= d);
+            k
+        };
         let [du, dv] = analysis.diffusivity;
-        let start = [
-            factor(&combine(m, 1.0, a, tau * du)?, "M + tau d_u A")?,
-            factor(&combine(m, 1.0, a, tau * dv)?, "M + tau d_v A")?,
-        ];
-        let bdf2 = [
-            factor(&combine(m, 3.0, a, 2.0 * tau * du)?, "3M + 2 tau d_u A")?,
-            factor(&combine(m, 3.0, a, 2.0 * tau * dv)?, "3M + 2 tau d_v A")?,
-        ];
         Ok(Self {
             analysis: *analysis,
             mass: m.clone(),
+            stiffness: [scaled(du), scaled(dv)],
             tau,
-            start,
-            bdf2,
         })
     }
 
-    /// Time step τ of the factorisations.
+    /// Time step τ.
     pub fn tau(&self) -> f64 {
         self.tau
     }
 
+    /// The analysis (steady state, Jacobian, diffusivities) the scheme linearises about.
+    pub fn analysis(&self) -> &TuringAnalysis {
+        &self.analysis
+    }
+
     /// Runs `steps` steps (one 1-SBDF, then 2-SBDF) from `amplitude · (e_u x, e_v x)` and
-    /// records the mode amplitudes.
+    /// records the mode amplitudes `cⁿ = (xᵀMζ_uⁿ, xᵀMζ_vⁿ)`.
     ///
-    /// `k2` is the mode's eigenvalue (used only to choose `e`, the dominant eigenvector of
-    /// `J − k² D`).
+    /// Each species is advanced by its own [`ImexStepper`] for `M ζ_s' = −d_s A ζ_s + F_s` with
+    /// the explicit load `F_s = M Σ_r J_sr ζ_rⁿ` (the linearised reaction assembled with the
+    /// consistent mass, which is what quadrature of `J ζ_h` gives). When the amplitude leaves
+    /// `[10⁻¹⁵⁰, 10¹⁵⁰]` the state and the steppers' histories are rescaled together
+    /// ([`ImexStepper::state`] / [`ImexStepper::restore`]); the scheme is linear.
     ///
     /// # Errors
     /// [`ModelError::DimensionMismatch`] if `mode` has the wrong length,
     /// [`ModelError::InvalidParameter`] for `steps < 40` or a bad amplitude,
-    /// [`ModelError::NonFinite`] if the state becomes non-finite.
+    /// [`ModelError::Solver`] if a stepper fails (for example `M` and `A` on different
+    /// patterns), [`ModelError::NonFinite`] if the amplitude becomes non-finite.
     pub fn run(&self, mode: &DiscreteMode, steps: usize, amplitude: f64) -> Result<ModeTrajectory> {
         RunParams {
             tau: self.tau,
@@ -439,17 +434,31 @@ impl LinearisedSbdf2 {
         let j = self.analysis.jacobian;
         let e = dominant_direction(&self.analysis, mode.k2);
         let tau = self.tau;
+        let solver_err = |step: usize| {
+            move |source| ModelError::Solver {
+                step,
+                time: step as f64 * tau,
+                source,
+            }
+        };
 
-        let mut cur: [Vec<f64>; 2] =
+        let mut zeta: [Vec<f64>; 2] =
             [0, 1].map(|s| x.iter().map(|xi| amplitude * e[s] * xi).collect());
+        let mut steppers = Vec::with_capacity(2);
+        for (k, z0) in self.stiffness.iter().zip(&zeta) {
+            let config = SolverConfig::cholesky();
+            let st = ImexStepper::new(ImexScheme::Sbdf2, tau, &config, &self.mass, k, z0)
+                .map_err(solver_err(0))?;
+            steppers.push(st);
+        }
         let mut traj = ModeTrajectory {
             tau,
             directions: Vec::with_capacity(steps + 1),
             log_norms: Vec::with_capacity(steps + 1),
         };
         let mut log_scale = 0.0;
-        let mut record = |state: &[Vec<f64>; 2], log_scale: f64, step: usize| -> Result<f64> {
-            let c = [dot(&mx, &state[0]), dot(&mx, &state[1])];
+        let mut record = |zeta: &[Vec<f64>; 2], log_scale: f64, step: usize| -> Result<f64> {
+            let c = [dot(&mx, &zeta[0]), dot(&mx, &zeta[1])];
             let norm = c[0].hypot(c[1]);
             if !(norm.is_finite() && norm > 0.0) {
                 return Err(ModelError::NonFinite {
@@ -461,44 +470,40 @@ impl LinearisedSbdf2 {
             traj.log_norms.push(log_scale + norm.ln());
             Ok(norm)
         };
-        record(&cur, log_scale, 0)?;
-
-        let mut rhs = vec![0.0; n];
-        let mut tmp = vec![0.0; n];
-        // 1-SBDF: (M + τ d_s A) ζ¹ = M (ζ⁰ + τ Σ_r J_sr ζ_r⁰).
-        let mut next: [Vec<f64>; 2] = [vec![0.0; n], vec![0.0; n]];
-        for s in 0..2 {
-            for i in 0..n {
-                tmp[i] = cur[s][i] + tau * (j[s][0] * cur[0][i] + j[s][1] * cur[1][i]);
+        let mut norm = record(&zeta, log_scale, 0)?;
+        let mut react = [vec![0.0; n], vec![0.0; n]];
+        let mut load = [vec![0.0; n], vec![0.0; n]];
+        for step in 1..=steps {
+            if !(1e-150..=1e150).contains(&norm) {
+                let inv = 1.0 / norm;
+                log_scale += norm.ln();
+                for (z, st) in zeta.iter_mut().zip(steppers.iter_mut()) {
+                    z.iter_mut().for_each(|v| *v *= inv);
+                    let mut state = st.state();
+                    for v in [
+                        &mut state.mu,
+                        &mut state.mu_old,
+                        &mut state.ku,
+                        &mut state.f_old,
+                    ] {
+                        v.iter_mut().for_each(|w| *w *= inv);
+                    }
+                    st.restore(&state).map_err(solver_err(step))?;
+                }
             }
-            spmv(&self.mass, &tmp, &mut rhs);
-            next[s].copy_from_slice(&rhs);
-            self.start[s].solve_in_place(ColMut::from_slice_mut(&mut next[s]).as_mat_mut());
-        }
-        let mut prev = std::mem::replace(&mut cur, next);
-        let mut norm = record(&cur, log_scale, 1)?;
-        for step in 2..=steps {
-            // Rescale both levels by the same factor: the scheme is linear.
-            let inv = 1.0 / norm;
-            log_scale += norm.ln();
-            for v in cur.iter_mut().chain(prev.iter_mut()) {
-                v.iter_mut().for_each(|z| *z *= inv);
-            }
-            // (3M + 2τ d_s A) ζ^{n+1} = M(4ζ^n − ζ^{n−1} + 2τ Σ_r J_sr (2ζ_r^n − ζ_r^{n−1})).
-            let mut new: [Vec<f64>; 2] = [vec![0.0; n], vec![0.0; n]];
+            // Fⁿ from Uⁿ for both species before either is advanced.
             for s in 0..2 {
                 for i in 0..n {
-                    let ex0 = 2.0 * cur[0][i] - prev[0][i];
-                    let ex1 = 2.0 * cur[1][i] - prev[1][i];
-                    tmp[i] =
-                        4.0 * cur[s][i] - prev[s][i] + 2.0 * tau * (j[s][0] * ex0 + j[s][1] * ex1);
+                    react[s][i] = j[s][0] * zeta[0][i] + j[s][1] * zeta[1][i];
                 }
-                spmv(&self.mass, &tmp, &mut rhs);
-                new[s].copy_from_slice(&rhs);
-                self.bdf2[s].solve_in_place(ColMut::from_slice_mut(&mut new[s]).as_mat_mut());
+                spmv(&self.mass, &react[s], &mut load[s]);
             }
-            prev = std::mem::replace(&mut cur, new);
-            norm = record(&cur, log_scale, step)?;
+            for s in 0..2 {
+                steppers[s]
+                    .step_fixed(&mut zeta[s], &load[s])
+                    .map_err(solver_err(step))?;
+            }
+            norm = record(&zeta, log_scale, step)?;
         }
         Ok(traj)
     }

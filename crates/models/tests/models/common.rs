@@ -1,11 +1,13 @@
-//! Shared helpers: Q1 mass and stiffness matrices on a mesh.
+//! Shared helpers: meshes, and an independent Q1 assembly to cross-check `motile-fem`'s.
 
 use faer::sparse::{SparseColMat, Triplet};
 use motile_mesh::{Point2, QuadMesh};
 
 /// Consistent Q1 mass and stiffness matrices with 2×2 Gauss quadrature (isoparametric map),
-/// assembled directly here so that these tests do not depend on `motile-fem`.
-pub fn q1_mass_stiffness(mesh: &QuadMesh) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+/// assembled directly here, independently of `motile-fem`.
+pub fn local_q1_mass_stiffness(
+    mesh: &QuadMesh,
+) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
     let g = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
     let n = mesh.num_vertices();
     let (mut mt, mut at) = (Vec::new(), Vec::new());
@@ -64,4 +66,9 @@ pub fn unit_square(nx: usize) -> QuadMesh {
 /// The unit disk with `refine` global refinements.
 pub fn unit_disk(refine: u32) -> QuadMesh {
     motile_mesh::disk(Point2::origin(), 1.0, refine).unwrap()
+}
+
+/// `motile-fem`'s mass and stiffness matrices (what the models use).
+pub fn q1_mass_stiffness(mesh: &QuadMesh) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+    motile_models::turing::discrete::mass_and_stiffness(mesh).unwrap()
 }

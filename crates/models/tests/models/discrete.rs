@@ -17,7 +17,7 @@ use motile_models::turing::discrete::{
 };
 use motile_models::turing::spectrum::{disk_neumann, unit_square_neumann};
 
-use crate::common::{q1_mass_stiffness, unit_disk, unit_square};
+use crate::common::{local_q1_mass_stiffness, q1_mass_stiffness, unit_disk, unit_square};
 
 fn schnakenberg(gamma: f64) -> TuringAnalysis {
     let k = Schnakenberg::with_gamma(gamma);
@@ -49,6 +49,27 @@ fn check_rows(an: &TuringAnalysis, rows: &[ModeRow], tau: f64) {
             r.measured.rate,
             r.rate_theory
         );
+    }
+}
+
+#[test]
+fn fem_matrices_match_an_independent_assembly() {
+    for mesh in [unit_square(5), unit_disk(2)] {
+        let (m, a) = q1_mass_stiffness(&mesh);
+        let (ml, al) = local_q1_mass_stiffness(&mesh);
+        for (x, y) in [(&m, &ml), (&a, &al)] {
+            let (dx, dy) = (x.to_dense(), y.to_dense());
+            let mut diff = 0.0_f64;
+            for j in 0..dx.ncols() {
+                for i in 0..dx.nrows() {
+                    diff = diff.max((dx[(i, j)] - dy[(i, j)]).abs());
+                }
+            }
+            assert!(diff < 1e-13, "{diff}");
+        }
+        // M sums to the area, A annihilates constants.
+        let area: f64 = m.val().iter().sum();
+        assert!((area - mesh.area()).abs() < 1e-12);
     }
 }
 
