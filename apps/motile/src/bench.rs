@@ -6,6 +6,7 @@ use crate::report::CliResult;
 
 mod assembly;
 mod mesh;
+mod schnakenberg;
 mod solvers;
 
 /// Arguments of `motile bench`.
@@ -21,6 +22,8 @@ enum Which {
     Assembly(assembly::AssemblyBench),
     /// Disk generation and a Lagrangian move with the quality check.
     Mesh(mesh::MeshBench),
+    /// The thesis Schnakenberg run (r = 5, τ = 2·10⁻³, 5000 steps), output off.
+    Schnakenberg(schnakenberg::SchnakenbergBench),
     /// Linear solvers on the disk: CG (Jacobi, SSOR, IC(0)), Cholesky, GMRES/BiCGSTAB+ILU(0), LU.
     Solvers(solvers::SolversBench),
 }
@@ -30,6 +33,7 @@ pub fn run(args: BenchArgs) -> CliResult {
     match args.which {
         Which::Assembly(a) => assembly::run(a),
         Which::Mesh(a) => mesh::run(a),
+        Which::Schnakenberg(a) => schnakenberg::run(a),
         Which::Solvers(a) => solvers::run(a),
     }
 }

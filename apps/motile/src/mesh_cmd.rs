@@ -45,10 +45,10 @@ struct DiskArgs {
     #[arg(long, short, default_value_t = 5, allow_negative_numbers = true)]
     refine: i64,
     /// Radius of the disk.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     radius: f64,
     /// Centre of the disk as X,Y.
-    #[arg(long, value_name = "X,Y", default_value = "0,0", value_parser = parse_pair)]
+    #[arg(long, value_name = "X,Y", default_value = "0,0", value_parser = parse_pair, allow_hyphen_values = true)]
     center: (f64, f64),
     #[command(flatten)]
     output: Output,

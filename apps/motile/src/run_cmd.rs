@@ -147,12 +147,11 @@ fn path_value(p: &Path) -> CliResult<toml::Value> {
 
 fn rebase_paths(doc: &mut toml::Table, base: &Path) {
     for section in ["mesh", "initial"] {
-        if let Some(toml::Value::Table(t)) = doc.get_mut(section) {
-            if let Some(toml::Value::String(p)) = t.get_mut("path") {
-                if Path::new(p.as_str()).is_relative() {
-                    *p = base.join(p.as_str()).to_string_lossy().into_owned();
-                }
-            }
+        if let Some(toml::Value::Table(t)) = doc.get_mut(section)
+            && let Some(toml::Value::String(p)) = t.get_mut("path")
+            && Path::new(p.as_str()).is_relative()
+        {
+            *p = base.join(p.as_str()).to_string_lossy().into_owned();
         }
     }
 }
@@ -191,16 +190,16 @@ fn execute(
         bar
     });
     let mut on_progress = |p: &Progress| {
-        if let Some(bar) = &bar {
-            if p.step % 10 == 0 || p.step == p.total_steps {
-                bar.set_position(p.step as u64);
-                bar.set_message(format!(
-                    "{:.4} / {} ({:.0} steps/s)",
-                    p.time,
-                    p.t_end,
-                    p.steps_per_second()
-                ));
-            }
+        if let Some(bar) = &bar
+            && (p.step.is_multiple_of(10) || p.step == p.total_steps)
+        {
+            bar.set_position(p.step as u64);
+            bar.set_message(format!(
+                "{:.4} / {} ({:.0} steps/s)",
+                p.time,
+                p.t_end,
+                p.steps_per_second()
+            ));
         }
     };
     let report = if resume {

@@ -62,6 +62,7 @@ mod assembly;
 mod dofs;
 mod element;
 mod error;
+mod field_load;
 pub mod forms;
 mod functionals;
 mod pattern;
@@ -72,6 +73,7 @@ pub use assembly::{Assembler, linear_combination_into};
 pub use dofs::{DofMap, Space};
 pub use element::{Q1Quad, ReferenceElement, Tabulation};
 pub use error::{FemError, Result};
+pub use field_load::FieldLoad;
 pub use functionals::{
     h1_error, h1_seminorm, integral_of_field, integral_of_fn, integrate, integrate_boundary,
     l2_error, l2_norm,

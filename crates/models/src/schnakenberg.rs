@@ -22,7 +22,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use motile_fem::{Assembler, DofMap, EdgeRule, QuadratureRule, SparseMatrix, forms};
+use motile_fem::{Assembler, DofMap, EdgeRule, FieldLoad, QuadratureRule, SparseMatrix, forms};
 use motile_mesh::QuadMesh;
 use motile_mesh::io::Field;
 use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
@@ -181,7 +181,7 @@ pub struct StepTiming {
 pub struct SchnakenbergModel {
     kinetics: Schnakenberg,
     mesh: QuadMesh,
-    asm: Assembler,
+    load: FieldLoad,
     mass: SparseMatrix,
     u: Vec<f64>,
     v: Vec<f64>,
@@ -245,6 +245,7 @@ impl SchnakenbergModel {
         for x in stiffness_v.val_mut() {
             *x *= d;
         }
+        let load = FieldLoad::new(&mesh, &rule).map_err(setup)?;
         let (u, v) = initial_data(config, &mesh)?;
         let solver_err = |source| ModelError::Solver {
             step: 0,
@@ -262,7 +263,7 @@ impl SchnakenbergModel {
         let mut model = Self {
             kinetics: config.params,
             mesh,
-            asm,
+            load,
             mass,
             u,
             v,
@@ -311,22 +312,16 @@ impl SchnakenbergModel {
 
     /// The reaction loads `F(Uⁿ)` by quadrature from the finite-element fields (3.2.45).
     fn assemble_reaction(&mut self) -> Result<(), ModelError> {
-        let (kin, u, v) = (self.kinetics, &self.u, &self.v);
+        let kin = self.kinetics;
         let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
-        let err = |source| ModelError::Fem { step, time, source };
-        self.asm
-            .linear_into(&self.mesh, &mut self.fu, |q, phi| {
-                let (uq, vq) = (q.value_of(u), q.value_of(v));
-                kin.react([uq, vq])[0] * phi.value
-            })
-            .map_err(err)?;
-        self.asm
-            .linear_into(&self.mesh, &mut self.fv, |q, phi| {
-                let (uq, vq) = (q.value_of(u), q.value_of(v));
-                kin.react([uq, vq])[1] * phi.value
-            })
-            .map_err(err)?;
-        Ok(())
+        self.load
+            .assemble_into(
+                &self.mesh,
+                [&self.u, &self.v],
+                [&mut self.fu, &mut self.fv],
+                |w| kin.react(w),
+            )
+            .map_err(|source| ModelError::Fem { step, time, source })
     }
 
     fn update_extrema(&mut self) {

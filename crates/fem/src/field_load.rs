@@ -1,0 +1,287 @@
+//! Fast loads of pointwise functions of nodal fields: `b_s[i] = ∫ g_s(u_h(x), v_h(x), …) φ_i dx`
+//! for `S` outputs at once, the reaction terms of every model (thesis 3.2.45).
+//!
+//! With Q1 elements and an isoparametric map, the values of a nodal field at a quadrature point
+//! need only the reference shape values `φ_k(ξ_q)`, the same on every cell; the geometry enters
+//! only through `JxW_{c,q} = w_q det J_c(ξ_q)`. A [`FieldLoad`] therefore stores `JxW` per cell
+//! and point (refreshed by [`FieldLoad::update_geometry`] after the nodes move) and assembles in
+//! two passes that allocate nothing:
+//!
+//! 1. per cell and point: interpolate the fields, evaluate `g`, multiply by `JxW`;
+//! 2. per node: gather `Σ_{c ∋ i} Σ_q (JxW g_s)_{c,q} φ_{k(i,c)}(ξ_q)` over its cells in
+//!    increasing order.
+//!
+//! Both passes run in parallel (rayon) and write disjoint data, and each sum is taken in a fixed
+//! order, so the result is bit-identical for any number of threads and equal, up to the order
+//! of summation, to [`crate::Assembler::linear_into`] with the same kernel.
+
+#[cfg(feature = "parallel")]
+use rayon::prelude::*;
+
+use motile_mesh::QuadMesh;
+
+use crate::element::{Q1Quad, Tabulation};
+use crate::error::{FemError, Result};
+use crate::quadrature::QuadratureRule;
+use crate::values::map_gradients;
+
+/// Work items per rayon task (keeps small meshes from paying for scheduling).
+#[cfg(feature = "parallel")]
+const MIN_LEN: usize = 2048;
+
+/// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
+#[derive(Debug, Clone)]
+pub struct FieldLoad {
+    tab: Tabulation<4>,
+    num_vertices: usize,
+    /// `jxw[c·Q + q]`.
+    jxw: Vec<f64>,
+    /// Scratch: `(JxW g_s)` at `c·Q + q`, `S` values each (interleaved), grown on first use.
+    scratch: Vec<f64>,
+    /// CSR of (cell, local vertex) per node.
+    node_offsets: Vec<usize>,
+    node_cells: Vec<(usize, u8)>,
+}
+
+impl FieldLoad {
+    /// Prepares loads on `mesh` with the quadrature `rule`.
+    ///
+    /// # Errors
+    /// [`FemError::DegenerateCell`] if `det J ≤ 0` at a quadrature point.
+    pub fn new(mesh: &QuadMesh, rule: &QuadratureRule) -> Result<Self> {
+        let n = mesh.num_vertices();
+        let mut node_offsets = Vec::with_capacity(n + 1);
+        let mut node_cells = Vec::with_capacity(4 * mesh.num_cells());
+        node_offsets.push(0);
+        for v in 0..n {
+            for &c in mesh.vertex_cells(v) {
+                let local = mesh.cells()[c].iter().position(|&x| x == v).unwrap_or(0);
+                node_cells.push((c, local as u8));
+            }
+            node_offsets.push(node_cells.len());
+        }
+        let tab = Tabulation::new(&Q1Quad, rule);
+        let mut load = Self {
+            jxw: vec![0.0; mesh.num_cells() * tab.len()],
+            tab,
+            num_vertices: n,
+            scratch: Vec::new(),
+            node_offsets,
+            node_cells,
+        };
+        load.update_geometry(mesh)?;
+        Ok(load)
+    }
+
+    /// Recomputes `JxW` on the current coordinates of `mesh` (after the nodes moved).
+    ///
+    /// # Errors
+    /// [`FemError::MeshMismatch`] for a mesh of another size, [`FemError::DegenerateCell`] naming
+    /// the lowest cell with `det J ≤ 0` (the stored geometry is then partly updated; call again
+    /// with a valid mesh).
+    pub fn update_geometry(&mut self, mesh: &QuadMesh) -> Result<()> {
+        self.check_mesh(mesh)?;
+        let nq = self.tab.len();
+        let tab = &self.tab;
+        let fill = |(c, jxw): (usize, &mut [f64])| -> Option<(usize, usize, f64)> {
+            let p = mesh.cell_points(c);
+            for (q, out) in jxw.iter_mut().enumerate() {
+                let (det, _) = map_gradients(&p, &tab.ref_grads[q]);
+                if det.is_nan() || det <= 0.0 {
+                    return Some((c, q, det));
+                }
+                *out = tab.weights[q] * det;
+            }
+            None
+        };
+        #[cfg(feature = "parallel")]
+        let bad = self
+            .jxw
+            .par_chunks_mut(nq)
+            .enumerate()
+            .with_min_len(MIN_LEN / nq.max(1))
+            .find_map_first(fill);
+        #[cfg(not(feature = "parallel"))]
+        let bad = self.jxw.chunks_mut(nq).enumerate().find_map(fill);
+        match bad {
+            Some((cell, point, jacobian)) => Err(FemError::DegenerateCell {
+                cell,
+                point,
+                jacobian,
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Overwrites `out[s][i] = ∫ g(f(x))[s] φ_i dx`, where `f(x)` are the values at `x` of the
+    /// `F` nodal `fields`.
+    ///
+    /// # Errors
+    /// [`FemError::MeshMismatch`] and [`FemError::LengthMismatch`] for fields or outputs that do
+    /// not have one entry per vertex.
+    pub fn assemble_into<const F: usize, const S: usize, G>(
+        &mut self,
+        mesh: &QuadMesh,
+        fields: [&[f64]; F],
+        out: [&mut [f64]; S],
+        g: G,
+    ) -> Result<()>
+    where
+        G: Fn([f64; F]) -> [f64; S] + Sync,
+    {
+        self.check_mesh(mesh)?;
+        let n = self.num_vertices;
+        for f in &fields {
+            check_len("field", f.len(), n)?;
+        }
+        for o in &out {
+            check_len("load", o.len(), n)?;
+        }
+        let nq = self.tab.len();
+        let per_cell = nq * S;
+        self.scratch.resize(mesh.num_cells() * per_cell, 0.0);
+        let (tab, jxw, cells) = (&self.tab, &self.jxw, mesh.cells());
+        let pass1 = |(c, w): (usize, &mut [f64])| {
+            let nodes = cells[c];
+            let local: [[f64; 4]; F] = fields.map(|f| nodes.map(|v| f[v]));
+            for q in 0..nq {
+                let phi = &tab.values[q];
+                let at =
+                    local.map(|l| l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]);
+                let gq = g(at);
+                let wq = jxw[c * nq + q];
+                for s in 0..S {
+                    w[q * S + s] = wq * gq[s];
+                }
+            }
+        };
+        #[cfg(feature = "parallel")]
+        self.scratch
+            .par_chunks_mut(per_cell)
+            .enumerate()
+            .with_min_len(MIN_LEN / nq.max(1))
+            .for_each(pass1);
+        #[cfg(not(feature = "parallel"))]
+        self.scratch
+            .chunks_mut(per_cell)
+            .enumerate()
+            .for_each(pass1);
+
+        let (scratch, offsets, node_cells) = (&self.scratch, &self.node_offsets, &self.node_cells);
+        for (s, o) in out.into_iter().enumerate() {
+            let gather = |(i, b): (usize, &mut f64)| {
+                let mut sum = 0.0;
+                for &(c, k) in &node_cells[offsets[i]..offsets[i + 1]] {
+                    let base = c * per_cell;
+                    for q in 0..nq {
+                        sum += scratch[base + q * S + s] * tab.values[q][k as usize];
+                    }
+                }
+                *b = sum;
+            };
+            #[cfg(feature = "parallel")]
+            o.par_iter_mut()
+                .enumerate()
+                .with_min_len(MIN_LEN)
+                .for_each(gather);
+            #[cfg(not(feature = "parallel"))]
+            o.iter_mut().enumerate().for_each(gather);
+        }
+        Ok(())
+    }
+
+    fn check_mesh(&self, mesh: &QuadMesh) -> Result<()> {
+        let nq = self.tab.len().max(1);
+        if mesh.num_vertices() != self.num_vertices || mesh.num_cells() * nq != self.jxw.len() {
+            return Err(FemError::MeshMismatch {
+                found_vertices: mesh.num_vertices(),
+                found_cells: mesh.num_cells(),
+                expected_vertices: self.num_vertices,
+                expected_cells: self.jxw.len() / nq,
+            });
+        }
+        Ok(())
+    }
+}
+
+fn check_len(what: &'static str, found: usize, expected: usize) -> Result<()> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(FemError::LengthMismatch {
+            what,
+            found,
+            expected,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Assembler;
+    use motile_mesh::{Point2, disk};
+
+    #[test]
+    fn equals_generic_linear_form() {
+        let mesh = disk(Point2::origin(), 1.0, 3).unwrap();
+        let u: Vec<f64> = mesh.vertices().iter().map(|p| 1.0 + p.x * p.y).collect();
+        let v: Vec<f64> = mesh
+            .vertices()
+            .iter()
+            .map(|p| 0.5 - p.x + p.y * p.y)
+            .collect();
+        let g = |[a, b]: [f64; 2]| [0.1 - a + a * a * b, 0.9 - a * a * b];
+        for n in [1, 2, 3] {
+            let rule = QuadratureRule::gauss(n).unwrap();
+            let mut load = FieldLoad::new(&mesh, &rule).unwrap();
+            let (mut fu, mut fv) = (vec![0.0; u.len()], vec![0.0; u.len()]);
+            load.assemble_into(&mesh, [&u, &v], [&mut fu, &mut fv], g)
+                .unwrap();
+            let mut asm = Assembler::new(
+                &mesh,
+                &crate::DofMap::scalar(&mesh),
+                &rule,
+                &crate::EdgeRule::gauss(2).unwrap(),
+            )
+            .unwrap();
+            let ref_u = asm
+                .linear(&mesh, |q, phi| {
+                    g([q.value_of(&u), q.value_of(&v)])[0] * phi.value
+                })
+                .unwrap();
+            let ref_v = asm
+                .linear(&mesh, |q, phi| {
+                    g([q.value_of(&u), q.value_of(&v)])[1] * phi.value
+                })
+                .unwrap();
+            for i in 0..u.len() {
+                assert!(
+                    (fu[i] - ref_u[i]).abs() <= 1e-14 * (1.0 + ref_u[i].abs()),
+                    "{n} {i}"
+                );
+                assert!(
+                    (fv[i] - ref_v[i]).abs() <= 1e-14 * (1.0 + ref_v[i].abs()),
+                    "{n} {i}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn errors() {
+        let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
+        let mut load = FieldLoad::new(&mesh, &QuadratureRule::gauss(2).unwrap()).unwrap();
+        let short = vec![0.0; 3];
+        let mut out = vec![0.0; mesh.num_vertices()];
+        assert!(matches!(
+            load.assemble_into(&mesh, [&short], [&mut out], |[a]| [a]),
+            Err(FemError::LengthMismatch { .. })
+        ));
+        let other = disk(Point2::origin(), 1.0, 2).unwrap();
+        assert!(matches!(
+            load.update_geometry(&other),
+            Err(FemError::MeshMismatch { .. })
+        ));
+    }
+}
