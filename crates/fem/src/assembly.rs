@@ -86,6 +86,12 @@ impl Basis<8> for VecShapeFn {
     const SPACE: Space = Space::Vector;
 }
 
+/// The number of leading `f64`s to skip so that `v[offset..]` starts on a 64-byte boundary.
+fn cache_line_offset(v: &[f64]) -> usize {
+    let addr = v.as_ptr() as usize;
+    ((64 - addr % 64) % 64) / std::mem::size_of::<f64>()
+}
+
 /// Current coordinates, reference coordinates and cells of a mesh.
 type Geometry<'a> = (&'a [Point2<f64>], &'a [Point2<f64>], &'a [[usize; 4]]);
 
@@ -512,11 +518,14 @@ impl Assembler {
         }
         let stride = P * LL;
         let need = self.num_cells * stride;
-        if self.local.len() < need {
+        if self.local.len() < need + 8 {
             // Only the first call, and a call with more matrices than before, grow the scratch.
-            self.local.resize(need, 0.0);
+            self.local.resize(need + 8, 0.0);
         }
-        let local = &mut self.local[..need];
+        // Start the scratch on a 64-byte boundary, so that a cell column (4 or 8 values per
+        // matrix) never straddles two cache lines when the scatter reads it.
+        let off = cache_line_offset(&self.local);
+        let local = &mut self.local[off..off + need];
         let tab = &self.tab;
         let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
         let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
@@ -535,7 +544,8 @@ impl Assembler {
             incidences: &self.incidences,
         };
         let vals = mats.map(|a| a.val_mut());
-        plan.scatter_matrices::<L, LL, P>(self.symbolic.col_ptr(), &self.local[..need], vals);
+        let local = &self.local[off..off + need];
+        plan.scatter_matrices::<L, LL, P>(self.symbolic.col_ptr(), local, vals);
         Ok(())
     }
 
