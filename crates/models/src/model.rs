@@ -53,8 +53,9 @@ pub trait Model {
 
 /// A model's state as named vectors: what a checkpoint stores.
 ///
-/// `f64` values are written by `serde_json` in their shortest round-trip form, so a checkpoint
-/// read back is bit-for-bit the state that was saved.
+/// `f64` values are written by `serde_json` in their shortest round-trip form and read back
+/// with its exact parser (the workspace enables `float_roundtrip`; the default parser may be
+/// one unit in the last place off), so a checkpoint read back is bit-for-bit the state saved.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelState {
     /// [`Model::name`] of the model that saved it.

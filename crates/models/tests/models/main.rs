@@ -6,5 +6,6 @@
 mod common;
 mod discrete;
 mod kinetics;
+mod schnakenberg;
 mod spectrum;
 mod turing;

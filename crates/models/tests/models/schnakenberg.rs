@@ -1,0 +1,261 @@
+//! The Schnakenberg model under the driver: settling to a Turing pattern, temporal order,
+//! restart and reproducibility, configuration errors.
+
+use std::path::Path;
+
+use motile_fem::{Assembler, forms};
+use motile_models::config::{apply_override, interpret_over};
+use motile_models::driver::{RunOptions, resume, run};
+use motile_models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
+use motile_models::{Model, ModelError};
+
+/// A configuration from `key=value` overrides over the defaults.
+fn config(sets: &[&str]) -> SchnakenbergConfig {
+    let mut doc = toml::Table::new();
+    for s in sets {
+        apply_override(&mut doc, s).unwrap();
+    }
+    interpret_over(&SchnakenbergConfig::default(), doc, None).unwrap()
+}
+
+fn quiet(t_end: f64) -> RunOptions {
+    RunOptions {
+        t_end,
+        ..RunOptions::default()
+    }
+}
+
+/// From random data on the r = 4 disk (γ = 29, τ = 2·10⁻³) the pattern settles by t = 10:
+/// ‖(u^{n+1} − uⁿ)/τ‖ < 10⁻², and its wave number lies in the unstable band.
+#[test]
+fn pattern_settles_in_the_unstable_band() {
+    let cfg = config(&["mesh.refine=4"]);
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    let report = run(&mut model, &quiet(10.0), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 5000);
+    let rate = report.last("rate_u_l2").unwrap();
+    assert!(rate < 1e-2, "rate {rate}");
+    // A pattern, not the homogeneous state.
+    let (umin, umax) = (report.last("u_min").unwrap(), report.last("u_max").unwrap());
+    assert!(umax - umin > 0.5, "u in [{umin}, {umax}]");
+    // Rayleigh quotient k² = δᵀAδ / δᵀMδ of the pattern δ = u − ū: a weighted mean of the
+    // modal k² of the pattern, so it lies in the band only if the pattern's modes do.
+    let mesh = model.mesh();
+    let mut asm = Assembler::scalar(mesh).unwrap();
+    let a = asm.bilinear(mesh, forms::laplace()).unwrap();
+    let m = model.mass();
+    let mean = {
+        let ones = vec![1.0; model.u().len()];
+        mat_dot(m, &ones, model.u()) / mat_dot(m, &ones, &ones)
+    };
+    let d: Vec<f64> = model.u().iter().map(|x| x - mean).collect();
+    let k2 = mat_dot(&a, &d, &d) / mat_dot(m, &d, &d);
+    let (k1, k2_hi) = (29.0 / 5.0, 29.0 / 2.0); // band of γ = 29 (see the turing tests)
+    assert!(
+        k1 < k2 && k2 < k2_hi,
+        "pattern k² = {k2} outside ({k1}, {k2_hi})"
+    );
+}
+
+fn mat_dot(a: &motile_fem::SparseMatrix, x: &[f64], y: &[f64]) -> f64 {
+    let s = a.symbolic();
+    let mut sum = 0.0;
+    for (j, yj) in y.iter().enumerate() {
+        for k in s.col_ptr()[j]..s.col_ptr()[j + 1] {
+            sum += x[s.row_idx()[k]] * a.val()[k] * yj;
+        }
+    }
+    sum
+}
+
+/// 2-SBDF is second order in τ on the full nonlinear problem (fixed mesh, so the time error
+/// alone is measured against a run with τ/16).
+#[test]
+fn sbdf2_second_order_on_the_nonlinear_problem() {
+    let t_end = 0.5;
+    let solve = |tau: f64| {
+        let tau_s = format!("time.tau={tau:e}");
+        let cfg = config(&["mesh.refine=2", &tau_s, "initial.amplitude=0.2"]);
+        let mut model = SchnakenbergModel::new(&cfg).unwrap();
+        run(&mut model, &quiet(t_end), &mut |_| {}).unwrap();
+        (model.u().to_vec(), model.v().to_vec())
+    };
+    let (ur, vr) = solve(0.05 / 64.0);
+    let errs: Vec<f64> = [0.05, 0.025, 0.0125]
+        .iter()
+        .map(|&tau| {
+            let (u, v) = solve(tau);
+            let e: f64 = u
+                .iter()
+                .zip(&ur)
+                .chain(v.iter().zip(&vr))
+                .map(|(a, b)| (a - b).powi(2))
+                .sum();
+            e.sqrt()
+        })
+        .collect();
+    for w in errs.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!(order > 1.9, "order {order} from errors {errs:?}");
+    }
+}
+
+/// A run stopped at a checkpoint and resumed writes the same files, bit for bit, as an
+/// uninterrupted run; the same seed gives identical files, another seed different ones.
+#[test]
+fn restart_and_seed_reproducibility() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |d: &Path, t_end: f64| RunOptions {
+        t_end,
+        output_every: 50,
+        checkpoint_every: 100,
+        out_dir: Some(d.to_path_buf()),
+        ..RunOptions::default()
+    };
+    let cfg = config(&["mesh.refine=2", "time.tau=0.01"]);
+    let (a, b, c, other) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("c"),
+        dir.path().join("o"),
+    );
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    run(&mut m, &opts(&a, 2.0), &mut |_| {}).unwrap();
+    // Interrupted after 100 steps, resumed by a fresh model from the checkpoint.
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    run(&mut m, &opts(&b, 1.0), &mut |_| {}).unwrap();
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    let report = resume(&mut m, &opts(&b, 2.0), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 200);
+    assert_eq!(report.history.len(), 200);
+    for f in [
+        "diagnostics.csv",
+        "schnakenberg.pvd",
+        "schnakenberg_000150.vtu",
+        "schnakenberg_000200.vtu",
+        "checkpoint.json",
+    ] {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(x == y, "{f} differs after restart");
+    }
+    // Same seed, same files; another seed, other files.
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    run(&mut m, &opts(&c, 2.0), &mut |_| {}).unwrap();
+    let cfg2 = config(&["mesh.refine=2", "time.tau=0.01", "initial.seed=2"]);
+    let mut m = SchnakenbergModel::new(&cfg2).unwrap();
+    run(&mut m, &opts(&other, 2.0), &mut |_| {}).unwrap();
+    for f in [
+        "diagnostics.csv",
+        "schnakenberg_000000.vtu",
+        "schnakenberg_000200.vtu",
+    ] {
+        let x = std::fs::read(a.join(f)).unwrap();
+        assert!(
+            x == std::fs::read(c.join(f)).unwrap(),
+            "{f} differs for the same seed"
+        );
+        assert!(
+            x != std::fs::read(other.join(f)).unwrap(),
+            "{f} equal for another seed"
+        );
+    }
+    // The summary records the run.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "ok");
+    assert_eq!(summary["steps"], 200);
+    assert_eq!(summary["cells"], 80);
+}
+
+/// Initial data read back from a written `.vtu` reproduce the fields.
+#[test]
+fn initial_data_from_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = config(&["mesh.refine=2", "time.tau=0.01"]);
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    let opts = RunOptions {
+        t_end: 0.1,
+        output_every: 10,
+        out_dir: Some(dir.path().to_path_buf()),
+        ..RunOptions::default()
+    };
+    run(&mut m, &opts, &mut |_| {}).unwrap();
+    let file = dir.path().join("schnakenberg_000010.vtu");
+    let path_set = format!("initial.path=\"{}\"", file.display());
+    let cfg2 = config(&["mesh.refine=2", "initial.kind=file", &path_set]);
+    let m2 = SchnakenbergModel::new(&cfg2).unwrap();
+    assert_eq!(m2.u(), m.u());
+    assert_eq!(m2.v(), m.v());
+    // On another mesh the nodes do not match: a clear error.
+    let cfg3 = config(&["mesh.refine=3", "initial.kind=file", &path_set]);
+    let err = SchnakenbergModel::new(&cfg3).err().unwrap();
+    assert!(matches!(err, ModelError::InitialData { .. }), "{err}");
+    let cfg4 = config(&[
+        "mesh.refine=2",
+        "initial.kind=file",
+        "initial.path=\"/no/such/file.vtu\"",
+    ]);
+    assert!(matches!(
+        SchnakenbergModel::new(&cfg4).err().unwrap(),
+        ModelError::InitialData { .. }
+    ));
+}
+
+/// Bad configurations give errors that name the key.
+#[test]
+fn bad_configurations() {
+    let build = |sets: &[&str]| -> Result<SchnakenbergConfig, ModelError> {
+        let mut doc = toml::Table::new();
+        for s in sets {
+            apply_override(&mut doc, s)?;
+        }
+        let cfg = interpret_over(&SchnakenbergConfig::default(), doc, None)?;
+        cfg.validate()?;
+        Ok(cfg)
+    };
+    let msg = |sets: &[&str]| {
+        build(sets)
+            .err()
+            .map(|e| motile_models::chain(&e))
+            .unwrap_or_default()
+    };
+    assert!(
+        msg(&["params.d=-1"]).contains("d"),
+        "{}",
+        msg(&["params.d=-1"])
+    );
+    assert!(msg(&["time.tau=0"]).contains("time.tau"));
+    assert!(msg(&["time.tau=-1e-3"]).contains("time.tau"));
+    assert!(msg(&["time.t_end=-1"]).contains("time.t_end"));
+    assert!(
+        msg(&["params.gamma=nan"]).contains("gamma"),
+        "{}",
+        msg(&["params.gamma=nan"])
+    );
+    assert!(msg(&["params.colour=3"]).contains("colour"));
+    assert!(
+        msg(&["time.scheme=rk4"]).contains("rk4") || msg(&["time.scheme=rk4"]).contains("scheme")
+    );
+    assert!(msg(&["numerics.quadrature=0"]).contains("numerics.quadrature"));
+    assert!(msg(&["initial.amplitude=-1"]).contains("initial.amplitude"));
+    assert!(msg(&["mesh.kind=torus"]).contains("torus"));
+    assert!(msg(&["mesh.bogus=1"]).contains("bogus"));
+    assert!(msg(&["noequals"]).contains("key=value"));
+    assert!(
+        build(&[
+            "params.gamma=100",
+            "mesh.kind=rectangle",
+            "mesh.cells=[4, 4]"
+        ])
+        .is_ok()
+    );
+    // A mesh too large is refused before allocating.
+    let cfg = build(&["mesh.refine=14"]).unwrap();
+    assert!(matches!(
+        SchnakenbergModel::new(&cfg).err().unwrap(),
+        ModelError::Mesh(_)
+    ));
+}
