@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod dispersion_cmd;
 mod mesh_cmd;
 mod plot;
 mod report;
@@ -34,6 +35,8 @@ enum Command {
     },
     /// Benchmarks of the numerical kernels (timings on this machine).
     Bench(bench::BenchArgs),
+    /// Turing analysis and the discrete dispersion test: schnakenberg.
+    Dispersion(dispersion_cmd::DispersionArgs),
 }
 
 fn main() -> ExitCode {
@@ -69,6 +72,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run_cmd::run(args),
         Command::Presets { json } => run_cmd::list_presets(json),
         Command::Bench(args) => bench::run(args),
+        Command::Dispersion(args) => dispersion_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

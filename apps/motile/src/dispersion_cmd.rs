@@ -1,0 +1,270 @@
+//! `motile dispersion schnakenberg`: the Turing analysis of the Schnakenberg kinetics (steady
+//! state, Jacobian, conditions (3.2.25)–(3.2.26), unstable band, fastest mode) and the discrete
+//! dispersion test on a Q1 mesh of the unit disk or the unit square: for each of the lowest
+//! discrete Neumann modes, `k_h²`, the theory's `λ(k_h²)`, the exact 2-SBDF rate and the rate
+//! measured from a run of the linearised scheme.
+
+use clap::{Args, Subcommand, ValueEnum};
+use motile::mesh::{self, Point2, QuadMesh};
+use motile::models::Schnakenberg;
+use motile::models::turing::discrete::{
+    LinearisedSbdf2, ModeRow, dispersion_table, mass_and_stiffness, neumann_eigenpairs,
+};
+use motile::models::turing::spectrum::{ExactMode, disk_neumann, unit_square_neumann};
+use motile::models::turing::{Complex, TuringAnalysis};
+use serde_json::{Value, json};
+
+use crate::report::{CliResult, print_json};
+
+/// Largest number of mesh nodes for the dense eigensolver (about 1 GB and a minute at 6000).
+const MAX_NODES: usize = 6000;
+
+/// Arguments of `motile dispersion`.
+#[derive(Args, Debug)]
+pub struct DispersionArgs {
+    #[command(subcommand)]
+    which: Which,
+}
+
+#[derive(Subcommand, Debug)]
+enum Which {
+    /// Schnakenberg kinetics γ(a − u + u²v, b − u²v) with diffusivities (1, d) (thesis §3.2.2).
+    Schnakenberg(SchnakenbergArgs),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Domain {
+    /// The unit disk (deal.II hyper_ball), exact k² = j'_{m,n}².
+    Disk,
+    /// The unit square, exact k² = π²(i² + j²).
+    Square,
+}
+
+#[derive(Args, Debug)]
+struct SchnakenbergArgs {
+    /// The domain.
+    #[arg(long, value_enum, default_value_t = Domain::Disk)]
+    domain: Domain,
+    /// Refinement: the disk has 5·4^R cells, the square 2^(R+1) × 2^(R+1).
+    #[arg(long, short, default_value_t = 4)]
+    refine: u32,
+    /// Number of discrete modes, from the lowest k_h² (the constant mode) up.
+    #[arg(long, default_value_t = 12)]
+    modes: usize,
+    /// Reaction strength γ (the thesis uses 29 and 100).
+    #[arg(long, default_value_t = 29.0, allow_negative_numbers = true)]
+    gamma: f64,
+    /// Parameter a.
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    a: f64,
+    /// Parameter b.
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    b: f64,
+    /// Diffusivity ratio d.
+    #[arg(long, default_value_t = 10.0, allow_negative_numbers = true)]
+    d: f64,
+    /// Time step of the 2-SBDF runs (the thesis uses 2e-3).
+    #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
+    tau: f64,
+    /// Minimum number of steps per run (doubled, up to 16×, until the measured rate settles).
+    #[arg(long, default_value_t = 400)]
+    steps: usize,
+    /// Print one JSON object instead of tables.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `motile dispersion`.
+pub fn run(args: DispersionArgs) -> CliResult {
+    match args.which {
+        Which::Schnakenberg(a) => schnakenberg(&a),
+    }
+}
+
+fn build_mesh(domain: Domain, refine: u32) -> CliResult<QuadMesh> {
+    if refine > 6 {
+        return Err(format!("--refine {refine} is too fine for the dense eigensolver").into());
+    }
+    Ok(match domain {
+        Domain::Disk => mesh::disk(Point2::origin(), 1.0, refine)?,
+        Domain::Square => {
+            let n = 1usize << (refine + 1);
+            mesh::rectangle([0.0, 0.0], [1.0, 1.0], n, n)?
+        }
+    })
+}
+
+fn exact_modes(domain: Domain, count: usize) -> CliResult<Vec<ExactMode>> {
+    Ok(match domain {
+        Domain::Disk => disk_neumann(1.0, count)?,
+        Domain::Square => unit_square_neumann(count),
+    })
+}
+
+fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
+    let kin = Schnakenberg {
+        a: args.a,
+        b: args.b,
+        d: args.d,
+        gamma: args.gamma,
+    };
+    kin.validate()?;
+    if args.modes == 0 {
+        return Err("--modes must be at least 1".into());
+    }
+    let an = TuringAnalysis::of(&kin, kin.diffusivities(), [args.a + args.b, 1.0])?;
+    let cond = an.conditions();
+    let band = an.unstable_band();
+    let fastest = an.fastest_growing();
+
+    let mesh = build_mesh(args.domain, args.refine)?;
+    let nodes = mesh.num_vertices();
+    if nodes > MAX_NODES {
+        return Err(format!(
+            "{nodes} nodes exceed the dense eigensolver's limit of {MAX_NODES}: use a smaller --refine"
+        )
+        .into());
+    }
+    let count = args.modes.min(nodes);
+    let (m, a) = mass_and_stiffness(&mesh)?;
+    let modes = neumann_eigenpairs(&m, &a, count)?;
+    let exact = exact_modes(args.domain, count)?;
+    let exact_k2: Vec<f64> = exact.iter().map(|e| e.k2).collect();
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, args.tau)?;
+    let rows = dispersion_table(&scheme, &modes, Some(&exact_k2), args.steps, 1e-6)?;
+
+    let domain = match args.domain {
+        Domain::Disk => "disk",
+        Domain::Square => "square",
+    };
+    let label = |e: &ExactMode| match args.domain {
+        Domain::Disk => format!("m={},n={}", e.first, e.second),
+        Domain::Square => format!("i={},j={}", e.first, e.second),
+    };
+    if args.json {
+        let table: Vec<Value> = rows
+            .iter()
+            .zip(&exact)
+            .map(|(r, e)| {
+                let mut v = serde_json::to_value(r).unwrap_or(Value::Null);
+                if let Value::Object(o) = &mut v {
+                    o.insert("label".into(), json!(label(e)));
+                }
+                v
+            })
+            .collect();
+        return print_json(&json!({
+            "kinetics": kin,
+            "diffusivity": an.diffusivity,
+            "steady_state": an.steady_state,
+            "jacobian": an.jacobian,
+            "conditions": cond,
+            "turing_unstable": cond.is_turing_unstable(),
+            "band": band,
+            "fastest": fastest,
+            "domain": domain,
+            "refine": args.refine,
+            "cells": mesh.num_cells(),
+            "nodes": nodes,
+            "tau": args.tau,
+            "modes": table,
+        }));
+    }
+
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    let [u, v] = an.steady_state;
+    let j = an.jacobian;
+    println!(
+        "Schnakenberg a = {}, b = {}, d = {}, gamma = {}; diffusivities (1, {})",
+        kin.a, kin.b, kin.d, kin.gamma, kin.d
+    );
+    println!("steady state       (u*, v*) = ({u}, {v})");
+    println!(
+        "jacobian           J = [[{:.6}, {:.6}], [{:.6}, {:.6}]]",
+        j[0][0], j[0][1], j[1][0], j[1][1]
+    );
+    println!(
+        "no diffusion       tr J = {:.6} < 0, det J = {:.6} > 0: stable {}",
+        cond.trace,
+        cond.determinant,
+        yes(cond.stable_without_diffusion)
+    );
+    println!(
+        "with diffusion     d_v J11 + d_u J22 = {:.6} > 0, (.)² − 4 d_u d_v det J = {:.6} > 0: unstable {}",
+        cond.kappa,
+        cond.discriminant,
+        yes(cond.unstable_with_diffusion)
+    );
+    println!("turing unstable    {}", yes(cond.is_turing_unstable()));
+    match band {
+        Some((k1, k2)) => println!("unstable band      {k1:.6} < k² < {k2:.6}"),
+        None => println!("unstable band      none"),
+    }
+    println!(
+        "fastest mode       k² = {:.6}, Re λ = {:.6}",
+        fastest.k2, fastest.rate
+    );
+    println!(
+        "mesh               {domain}, refine {}, {} cells, {nodes} nodes; tau = {}",
+        args.refine,
+        mesh.num_cells(),
+        args.tau
+    );
+    println!();
+    println!(
+        "{:>4} {:>10} {:>12} {:>12} {:>24} {:>13} {:>13} {:>13} {:>10} {:>10}",
+        "mode",
+        "label",
+        "k² exact",
+        "k_h²",
+        "λ(k_h²) (larger root)",
+        "λ theory",
+        "λ 2-SBDF",
+        "λ measured",
+        "rel/theory",
+        "rel/SBDF2"
+    );
+    for (r, e) in rows.iter().zip(&exact) {
+        print_row(r, &label(e));
+    }
+    let unstable: Vec<String> = rows
+        .iter()
+        .zip(&exact)
+        .filter(|(r, _)| r.measured.rate > 0.0)
+        .map(|(r, e)| format!("{} ({})", r.index, label(e)))
+        .collect();
+    println!();
+    println!(
+        "growing modes (measured): {}",
+        if unstable.is_empty() {
+            "none".to_string()
+        } else {
+            unstable.join(", ")
+        }
+    );
+    Ok(())
+}
+
+fn fmt_complex(z: Complex) -> String {
+    if z.im == 0.0 {
+        format!("{:.6}", z.re)
+    } else {
+        format!("{:.4} ± {:.4}i", z.re, z.im.abs())
+    }
+}
+
+fn print_row(r: &ModeRow, label: &str) {
+    println!(
+        "{:>4} {:>10} {:>12.6} {:>12.6} {:>24} {:>13.8} {:>13.8} {:>13.8} {:>10.2e} {:>10.2e}",
+        r.index,
+        label,
+        r.k2_exact.unwrap_or(f64::NAN),
+        r.k2_h,
+        fmt_complex(r.lambda[0]),
+        r.rate_theory,
+        r.rate_sbdf2,
+        r.measured.rate,
+        r.rel_diff_theory,
+        r.rel_diff_sbdf2
+    );
+}
