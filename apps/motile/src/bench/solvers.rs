@@ -42,9 +42,27 @@ pub struct SolversBench {
     /// Repetitions of each timed operation; the minimum and median are reported.
     #[arg(long, default_value_t = 5)]
     repeats: usize,
+    /// Run only the solvers whose name contains this text (repeatable), e.g. `--only cholesky`.
+    #[arg(long)]
+    only: Vec<String>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+fn print_row(r: &Value) {
+    println!(
+        "{:<18} {:<11} {:>10.4e} {:>10.4e} {:>10.4e} {:>6} {:>10.4e} {:>6} {:>9.2e}",
+        r["solver"].as_str().unwrap_or(""),
+        r["system"].as_str().unwrap_or(""),
+        r["setup_s"].as_f64().unwrap_or(f64::NAN),
+        r["update_s"].as_f64().unwrap_or(f64::NAN),
+        r["solve_s"].as_f64().unwrap_or(f64::NAN),
+        r["iterations"].as_u64().unwrap_or(0),
+        r["warm_solve_s"].as_f64().unwrap_or(f64::NAN),
+        r["warm_iterations"].as_u64().unwrap_or(0),
+        r["rel_residual"].as_f64().unwrap_or(f64::NAN),
+    );
 }
 
 /// `y = A x`.
@@ -244,8 +262,33 @@ pub fn run(args: SolversBench) -> CliResult {
         ),
         case("lu", ns, SolverConfig::lu()),
     ];
+    if !args.json {
+        println!(
+            "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {tau}, speed = {}, rel_tol = {:e}",
+            args.refine,
+            disk.num_cells(),
+            m.val().len(),
+            args.speed,
+            params.rel_tol
+        );
+        println!(
+            "{:<18} {:<11} {:>10} {:>10} {:>10} {:>6} {:>10} {:>6} {:>9}",
+            "solver",
+            "system",
+            "setup s",
+            "update s",
+            "solve s",
+            "iters",
+            "warm s",
+            "iters",
+            "residual"
+        );
+    }
     let mut results = Vec::new();
     for case in &cases {
+        if !args.only.is_empty() && !args.only.iter().any(|o| case.name.contains(o.as_str())) {
+            continue;
+        }
         let matrix = if case.system == s { &sym } else { &nonsym };
         let config = if case.config.method.is_direct() {
             case.config
@@ -258,59 +301,28 @@ pub fn run(args: SolversBench) -> CliResult {
         } else {
             (matvec(&m, &u0), matvec(&m, &u1))
         };
-        results.push(bench_case(&case, matrix, &b0, &b1, repeats)?);
+        let r = bench_case(&case, matrix, &b0, &b1, repeats)?;
+        if !args.json {
+            print_row(&r);
+        }
+        results.push(r);
     }
     let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
-    let v = json!({
-        "refine": args.refine,
-        "cells": disk.num_cells(),
-        "dofs": n,
-        "nonzeros": m.val().len(),
-        "tau": tau,
-        "speed": args.speed,
-        "rel_tol": params.rel_tol,
-        "mesh_s": mesh_s,
-        "assembly_mac_s": assembly_s,
-        "repeats": repeats,
-        "threads": threads,
-        "results": results,
-    });
     if args.json {
-        return print_json(&v);
-    }
-    println!(
-        "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {tau}, speed = {}, rel_tol = {:e}",
-        args.refine,
-        disk.num_cells(),
-        m.val().len(),
-        args.speed,
-        params.rel_tol
-    );
-    println!(
-        "{:<18} {:<11} {:>10} {:>10} {:>10} {:>6} {:>10} {:>6} {:>9}",
-        "solver",
-        "system",
-        "setup s",
-        "update s",
-        "solve s",
-        "iters",
-        "warm s",
-        "iters",
-        "residual"
-    );
-    for r in &results {
-        println!(
-            "{:<18} {:<11} {:>10.4e} {:>10.4e} {:>10.4e} {:>6} {:>10.4e} {:>6} {:>9.2e}",
-            r["solver"].as_str().unwrap_or(""),
-            r["system"].as_str().unwrap_or(""),
-            r["setup_s"].as_f64().unwrap_or(f64::NAN),
-            r["update_s"].as_f64().unwrap_or(f64::NAN),
-            r["solve_s"].as_f64().unwrap_or(f64::NAN),
-            r["iterations"].as_u64().unwrap_or(0),
-            r["warm_solve_s"].as_f64().unwrap_or(f64::NAN),
-            r["warm_iterations"].as_u64().unwrap_or(0),
-            r["rel_residual"].as_f64().unwrap_or(f64::NAN),
-        );
+        return print_json(&json!({
+            "refine": args.refine,
+            "cells": disk.num_cells(),
+            "dofs": n,
+            "nonzeros": m.val().len(),
+            "tau": tau,
+            "speed": args.speed,
+            "rel_tol": params.rel_tol,
+            "mesh_s": mesh_s,
+            "assembly_mac_s": assembly_s,
+            "repeats": repeats,
+            "threads": threads,
+            "results": results,
+        }));
     }
     println!("threads: {threads}, repeats: {repeats} (times are minima)");
     Ok(())
