@@ -7,9 +7,9 @@
 //! and point (refreshed by [`FieldLoad::update_geometry`] after the nodes move) and assembles in
 //! two passes that allocate nothing:
 //!
-//! 1. per cell and point: interpolate the fields, evaluate `g`, multiply by `JxW`;
-//! 2. per node: gather `Σ_{c ∋ i} Σ_q (JxW g_s)_{c,q} φ_{k(i,c)}(ξ_q)` over its cells in
-//!    increasing order.
+//! 1. per cell: interpolate the fields at the points, evaluate `g`, and form the local load
+//!    `b_c[k][s] = Σ_q JxW_{c,q} g_s(x_q) φ_k(ξ_q)`;
+//! 2. per node: gather `Σ_{c ∋ i} b_c[k(i, c)][s]` over its cells in increasing order.
 //!
 //! Both passes run in parallel (rayon) and write disjoint data, and each sum is taken in a fixed
 //! order, so the result is bit-identical for any number of threads and equal, up to the order
@@ -36,7 +36,7 @@ pub struct FieldLoad {
     num_vertices: usize,
     /// `jxw[c·Q + q]`.
     jxw: Vec<f64>,
-    /// Scratch: `(JxW g_s)` at `c·Q + q`, `S` values each (interleaved), grown on first use.
+    /// Scratch: the local load vectors of the cells, `4·S` values each, grown on first use.
     scratch: Vec<f64>,
     /// CSR of (cell, local vertex) per node.
     node_offsets: Vec<usize>,
@@ -138,28 +138,45 @@ impl FieldLoad {
             check_len("load", o.len(), n)?;
         }
         let nq = self.tab.len();
-        let per_cell = nq * S;
+        // Per cell the local load vector, `4·S` values: (local vertex k, output s) at `k·S + s`.
+        let per_cell = 4 * S;
         self.scratch.resize(mesh.num_cells() * per_cell, 0.0);
         let (tab, jxw, cells) = (&self.tab, &self.jxw, mesh.cells());
-        let pass1 = |(c, w): (usize, &mut [f64])| {
+        let pass1 = |(c, local_b): (usize, &mut [f64])| {
             let nodes = cells[c];
-            let local: [[f64; 4]; F] = fields.map(|f| nodes.map(|v| f[v]));
-            for q in 0..nq {
-                let phi = &tab.values[q];
-                let at =
-                    local.map(|l| l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]);
+            let local: [[f64; 4]; F] = std::array::from_fn(|f| {
+                let field = fields[f];
+                [
+                    field[nodes[0]],
+                    field[nodes[1]],
+                    field[nodes[2]],
+                    field[nodes[3]],
+                ]
+            });
+            let mut acc = [[0.0; S]; 4];
+            let jxw_c = &jxw[c * nq..(c + 1) * nq];
+            for (phi, &wq) in tab.values.iter().zip(jxw_c) {
+                let at: [f64; F] = std::array::from_fn(|f| {
+                    let l = &local[f];
+                    l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]
+                });
                 let gq = g(at);
-                let wq = jxw[c * nq + q];
-                for s in 0..S {
-                    w[q * S + s] = wq * gq[s];
+                for (k, a) in acc.iter_mut().enumerate() {
+                    let wk = wq * phi[k];
+                    for s in 0..S {
+                        a[s] += wk * gq[s];
+                    }
                 }
+            }
+            for (k, a) in acc.iter().enumerate() {
+                local_b[k * S..(k + 1) * S].copy_from_slice(a);
             }
         };
         #[cfg(feature = "parallel")]
         self.scratch
             .par_chunks_mut(per_cell)
             .enumerate()
-            .with_min_len(MIN_LEN / nq.max(1))
+            .with_min_len(MIN_LEN)
             .for_each(pass1);
         #[cfg(not(feature = "parallel"))]
         self.scratch
@@ -172,10 +189,7 @@ impl FieldLoad {
             let gather = |(i, b): (usize, &mut f64)| {
                 let mut sum = 0.0;
                 for &(c, k) in &node_cells[offsets[i]..offsets[i + 1]] {
-                    let base = c * per_cell;
-                    for q in 0..nq {
-                        sum += scratch[base + q * S + s] * tab.values[q][k as usize];
-                    }
+                    sum += scratch[c * per_cell + k as usize * S + s];
                 }
                 *b = sum;
             };
