@@ -24,7 +24,8 @@
 //! operator, preconditioner, iteration counts) measured on the thesis mesh (r = 5, 5185 dofs,
 //! `3M + 2τA`): CG+Jacobi 8.9 ms (faer) vs 3.8 ms (ours) per cold solve, 9.6 vs 2.5 ms warm;
 //! CG+IC(0) 4.8 vs 2.8 ms cold; on r = 7 (82 177 dofs) 0.40 vs 0.38 s (the product dominates).
-//! So CG is ours by default.
+//! (A 2-core machine shared with concurrent builds: the absolute figures are noisy, the ratio at
+//! r = 5 held in every run.) So CG is ours by default.
 //! BiCGSTAB is **ours**, not faer's [`bicgstab`](faer::matrix_free::bicgstab::bicgstab): faer's
 //! has no breakdown test (on `r̂·A p = 0` it divides by zero and iterates on NaN up to the
 //! iteration cap) and its no-convergence error reports the *initial* residual. Ours stops with
