@@ -281,3 +281,21 @@ fn bad_inputs_are_errors() {
     traj.log_norms.truncate(30);
     assert!(measure_growth(&traj).is_err());
 }
+
+#[test]
+fn unstable_set_on_the_r4_disk_is_the_m2_pair_for_gamma_29() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_disk(4));
+    let modes = neumann_eigenpairs(&m, &a, 12).unwrap();
+    let exact = disk_neumann(1.0, 12).unwrap();
+    let unstable: Vec<usize> = (0..12)
+        .filter(|&i| an.growth_rate(modes[i].k2) > 0.0)
+        .collect();
+    assert_eq!(unstable, [3, 4]);
+    assert!(exact[3].first == 2 && exact[4].first == 2);
+    // k_h² is within 1 % of j'_{m,n}² at r = 4 for the first eight modes (0.65 % for m = 3);
+    // beyond them the m = 4 and (1, 2) pairs (28.28, 28.42) interleave on the mesh.
+    for (h, e) in modes.iter().zip(&exact).take(8).skip(1) {
+        assert!((h.k2 - e.k2).abs() < 1e-2 * e.k2, "{} vs {}", h.k2, e.k2);
+    }
+}
