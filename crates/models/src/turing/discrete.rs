@@ -513,6 +513,12 @@ impl LinearisedSbdf2 {
     /// Runs the mode for `min_steps` steps and measures its rate ([`measure_growth`]); while the
     /// spread exceeds `1e-10 (1 + |rate|)` the run length is doubled, up to `16 min_steps`.
     ///
+    /// The run length is also capped at `max(40, 30/(Δ τ))` steps, with `Δ` the theory's
+    /// fastest growth rate minus this mode's `Re λ(k_h²)`: round-off seeds every other mode at
+    /// ~1e-16 and the eigenvector is exact to ~1e-13, so after a time `t` the projection onto a
+    /// strongly damped mode picks up ~1e-29 e^{Δt} of the fastest-growing one; `Δt ≤ 30` keeps
+    /// that below round-off.
+    ///
     /// # Errors
     /// Those of [`LinearisedSbdf2::run`] and [`measure_growth`].
     pub fn measure(
@@ -521,10 +527,14 @@ impl LinearisedSbdf2 {
         min_steps: usize,
         amplitude: f64,
     ) -> Result<Measured> {
-        let mut steps = min_steps;
+        let fastest = self.analysis.fastest_growing().rate.max(0.0);
+        let gap = (fastest - self.analysis.growth_rate(mode.k2)).max(1e-12);
+        let cap = ((30.0 / (gap * self.tau)).floor() as usize).max(40);
+        let mut steps = min_steps.min(cap).max(40);
         loop {
             let measured = measure_growth(&self.run(mode, steps, amplitude)?)?;
-            if measured.spread <= 1e-10 * (1.0 + measured.rate.abs()) || steps >= 16 * min_steps {
+            let settled = measured.spread <= 1e-10 * (1.0 + measured.rate.abs());
+            if settled || steps >= 16 * min_steps || 2 * steps > cap {
                 return Ok(measured);
             }
             steps *= 2;

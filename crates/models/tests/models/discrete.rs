@@ -299,3 +299,31 @@ fn unstable_set_on_the_r4_disk_is_the_m2_pair_for_gamma_29() {
         assert!((h.k2 - e.k2).abs() < 1e-2 * e.k2, "{} vs {}", h.k2, e.k2);
     }
 }
+
+#[test]
+fn strongly_damped_modes_are_not_swamped_by_growing_ones() {
+    // γ = 100, τ = 2e-3 (the thesis' step): the m = 2 modes decay at ≈ −62 while the band
+    // (20, 50) holds modes growing at ≈ +5.5; runs long enough for round-off in the growing
+    // modes to reach the projection would measure their rate instead.
+    let an = schnakenberg(100.0);
+    let (m, a) = q1_mass_stiffness(&unit_disk(3));
+    let modes = neumann_eigenpairs(&m, &a, 16).unwrap();
+    let tau = 2e-3;
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
+    let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
+    for r in &rows {
+        assert!(
+            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
+            "mode {}: measured {} vs 2-SBDF {}",
+            r.index,
+            r.measured.rate,
+            r.rate_sbdf2
+        );
+    }
+    let growing: Vec<usize> = rows
+        .iter()
+        .filter(|r| r.measured.rate > 0.0)
+        .map(|r| r.index)
+        .collect();
+    assert_eq!(growing, (8..16).collect::<Vec<_>>());
+}
