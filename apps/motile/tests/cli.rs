@@ -1,0 +1,161 @@
+//! End-to-end tests of the `motile` binary: output formats, files written, and one-line errors.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::process::{Command, Output};
+
+fn motile(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_motile"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The command fails with status 1 or 2 and exactly one line on stderr, no panic.
+fn fails_with_one_line(args: &[&str], needle: &str) {
+    let out = motile(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(
+        matches!(out.status.code(), Some(1 | 2)),
+        "{args:?}: {:?}",
+        out.status
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
+}
+
+#[test]
+fn mesh_disk_json_has_the_documented_fields() {
+    let out = motile(&["mesh", "disk", "--refine", "5", "--json"]);
+    assert!(out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["cells"], 5120);
+    assert_eq!(v["nodes"], 5185);
+    assert_eq!(v["boundary_edges"], 128);
+    for key in [
+        "area",
+        "perimeter",
+        "h_max",
+        "h_min",
+        "min_jacobian",
+        "boundary_normal_rms_error",
+    ] {
+        assert!(v[key].is_f64(), "{key}");
+    }
+    assert!((v["h_max"].as_f64().unwrap() - 0.055126).abs() < 5e-7);
+    assert!((v["boundary_normal_rms_error"].as_f64().unwrap() - 0.014172).abs() < 5e-7);
+}
+
+#[test]
+fn mesh_written_and_read_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("disk.vtu");
+    let f = file.to_str().unwrap();
+    assert!(
+        motile(&[
+            "mesh", "disk", "--refine", "3", "--radius", "2", "--center", "-1,0.5", "--out", f
+        ])
+        .status
+        .success()
+    );
+    let out = motile(&["mesh", "info", f, "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["cells"], 320);
+    assert!((v["centroid"][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn bad_arguments_give_one_line() {
+    fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "non-negative");
+    fails_with_one_line(&["mesh", "disk", "--refine", "40"], "bytes");
+    fails_with_one_line(&["mesh", "disk", "--radius", "-1"], "radius");
+    fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
+    fails_with_one_line(&["mesh", "info", "/no/such/file.vtu"], "file.vtu");
+    fails_with_one_line(&["mesh", "disk", "--bogus"], "bogus");
+    fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
+        "d",
+    );
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],
+        "nope",
+    );
+    fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+}
+
+#[test]
+fn run_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("run");
+    let o = out_dir.to_str().unwrap();
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=2",
+        "--set",
+        "time.t_end=0.2",
+        "--set",
+        "output.every=50",
+        "--out",
+        o,
+        "--json",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "cells",
+        "dofs",
+        "steps",
+        "t_end",
+        "tau",
+        "u_min",
+        "u_max",
+        "v_min",
+        "v_max",
+        "rate_u_l2",
+        "relative_change",
+        "wall_s",
+    ] {
+        assert!(!v[key].is_null(), "{key} missing");
+    }
+    assert_eq!(v["steps"], 100);
+    for f in [
+        "config.toml",
+        "diagnostics.csv",
+        "schnakenberg.pvd",
+        "schnakenberg_000000.vtu",
+        "schnakenberg_000100.vtu",
+        "summary.json",
+        "rate.png",
+        "checkpoint.json",
+    ] {
+        assert!(out_dir.join(f).exists(), "{f} not written");
+    }
+    // The written config re-runs to the same result.
+    let again = dir.path().join("again");
+    let cfg = out_dir.join("config.toml");
+    let out2 = motile(&[
+        "run",
+        "schnakenberg",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out2.status.success());
+    assert_eq!(
+        std::fs::read(out_dir.join("diagnostics.csv")).unwrap(),
+        std::fs::read(again.join("diagnostics.csv")).unwrap()
+    );
+    let presets = motile(&["presets"]);
+    assert!(String::from_utf8_lossy(&presets.stdout).contains("schnakenberg-table3.1"));
+}
