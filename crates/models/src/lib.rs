@@ -24,6 +24,7 @@
 //! # Ok::<(), motile_models::ModelError>(())
 //! ```
 
+pub mod biochemical;
 pub mod config;
 pub mod driver;
 mod error;

@@ -56,6 +56,32 @@ pub const PRESETS: &[Preset] = &[
             &["time.tau=1e-3", "time.steps=10000"],
         ],
     },
+    Preset {
+        name: "biochemical-random",
+        model: "biochemical",
+        description: "Figs 3.10-3.13: rho_m and rho_a random about 1, tau = 2e-3, t = 6 on the r = 5 disk (the defaults)",
+        overrides: &[
+            "initial.kind=random",
+            "initial.rho_m=1",
+            "initial.rho_a=1",
+            "time.tau=2e-3",
+            "time.t_end=6",
+        ],
+        sweep: &[],
+    },
+    Preset {
+        name: "biochemical-half-disk",
+        model: "biochemical",
+        description: "rho_a = 1 on the half x > 0 and 0 elsewhere, rho_m random about 1, tau = 2e-3, t = 6 on the r = 5 disk",
+        overrides: &[
+            "initial.kind=half_disk",
+            "initial.rho_m=1",
+            "initial.rho_a=1",
+            "time.tau=2e-3",
+            "time.t_end=6",
+        ],
+        sweep: &[],
+    },
 ];
 
 /// The preset called `name`.

@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::biochemical::{BiochemicalConfig, BiochemicalInitial, BiochemicalModel};
 use crate::config::{self, VtuEncoding};
 use crate::driver::RunOptions;
 use crate::error::ModelError;
@@ -9,7 +10,7 @@ use crate::model::Model;
 use crate::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
 
 /// The models that `motile run` knows.
-pub const MODELS: &[&str] = &["schnakenberg"];
+pub const MODELS: &[&str] = &["schnakenberg", "biochemical"];
 
 /// A plot drawn after a run from the diagnostics history.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,6 +88,32 @@ pub fn prepare(
                     y_label: "L2 norm of the rate",
                     series: &["rate_u_l2", "rate_v_l2"],
                     log_y: true,
+                }],
+                plot: cfg.output.plot,
+                warnings,
+            })
+        }
+        "biochemical" => {
+            let mut cfg = config::interpret_over(&BiochemicalConfig::default(), doc, None)?;
+            if let Some(base) = base {
+                resolve_paths(&mut cfg.mesh, base);
+                if let BiochemicalInitial::File { path, .. } = &mut cfg.initial {
+                    *path = rebase(path, base);
+                }
+            }
+            cfg.validate()?;
+            let (mesh, warnings) = cfg.mesh.build()?;
+            let model = BiochemicalModel::on_mesh(&cfg, mesh)?;
+            Ok(Prepared {
+                model: Box::new(model),
+                options: options(cfg.time.end(), &cfg.output),
+                resolved: config::to_toml(&cfg)?,
+                plots: vec![PlotSpec {
+                    file: "mass.png",
+                    title: "Biochemical: total myosin, F-actin and the monomer pool",
+                    y_label: "integral / concentration",
+                    series: &["myosin_total", "actin_total", "rho_cyt"],
+                    log_y: false,
                 }],
                 plot: cfg.output.plot,
                 warnings,

@@ -3,6 +3,7 @@
 //! meshes of the unit square and the unit disk) against the dispersion relation.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod biochemical;
 mod common;
 mod discrete;
 mod kinetics;

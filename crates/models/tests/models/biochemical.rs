@@ -1,0 +1,438 @@
+//! The biochemical F-actin / myosin II model (SPEC 5.3): conservation of myosin and of total
+//! actin, convergence of uniform data to the homogeneous state predicted by the scalar balance,
+//! second order in τ, restart, and the errors for bad parameters and initial data.
+
+use motile_mesh::{Point2, QuadMesh};
+use motile_models::biochemical::{
+    BiochemicalConfig, BiochemicalInitial, BiochemicalModel, BiochemicalParams, MyosinCoefficient,
+    attracting_state, homogeneous_steady_states,
+};
+use motile_models::config::{MeshConfig, interpret_over};
+use motile_models::{Model, ModelError};
+
+fn disk(refine: u32) -> QuadMesh {
+    motile_mesh::disk(Point2::origin(), 1.0, refine).unwrap()
+}
+
+fn config(refine: u32, tau: f64) -> BiochemicalConfig {
+    let mut cfg = BiochemicalConfig {
+        mesh: MeshConfig::Disk {
+            refine,
+            radius: 1.0,
+            center: [0.0, 0.0],
+        },
+        ..BiochemicalConfig::default()
+    };
+    cfg.time.tau = tau;
+    cfg
+}
+
+fn uniform(rho_m: f64, rho_a: f64) -> BiochemicalInitial {
+    BiochemicalInitial::Random {
+        seed: 1,
+        rho_m,
+        rho_a,
+        amplitude: 0.0,
+    }
+}
+
+/// `√((x − y)ᵀ M (x − y))`.
+fn l2_diff(model: &BiochemicalModel, x: &[f64], y: &[f64]) -> f64 {
+    let m = model.mass();
+    let d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).collect();
+    let (cp, ri, v) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let mut s = 0.0;
+    for j in 0..d.len() {
+        for k in cp[j]..cp[j + 1] {
+            s += d[j] * v[k] * d[ri[k]];
+        }
+    }
+    s.max(0.0).sqrt()
+}
+
+#[test]
+fn myosin_and_total_actin_are_conserved_over_1000_steps() {
+    for coefficient in [MyosinCoefficient::Updated, MyosinCoefficient::Lagged] {
+        let mut cfg = config(3, 2e-3);
+        cfg.numerics.myosin_coefficient = coefficient;
+        let mut model = BiochemicalModel::new(&cfg).unwrap();
+        let m0 = model.integral(model.rho_m());
+        let rho_tot = cfg.params.rho_tot;
+        let (mut worst_m, mut worst_a) = (0.0f64, 0.0f64);
+        for _ in 0..1000 {
+            model.step().unwrap();
+            let m = model.diagnostic("myosin_total").unwrap();
+            let total = model.diagnostic("total_actin").unwrap();
+            worst_m = worst_m.max((m - m0).abs() / m0);
+            worst_a = worst_a.max((total - rho_tot).abs() / rho_tot);
+        }
+        eprintln!(
+            "{coefficient:?}: max relative drift of myosin {worst_m:e}, of total actin {worst_a:e}"
+        );
+        assert!(worst_m <= 1e-12, "myosin drift {worst_m:e}");
+        assert!(worst_a <= 1e-14, "total actin drift {worst_a:e}");
+        // The monomer pool is what the actin leaves: ∫ρ_a + |Ω|ρ_cyt = ρ_tot.
+        let rho_cyt = model.diagnostic("rho_cyt").unwrap();
+        let actin = model.diagnostic("actin_total").unwrap();
+        assert!((actin + model.area() * rho_cyt - rho_tot).abs() <= 1e-13 * rho_tot);
+        assert!(model.diagnostic("myosin_iterations").unwrap() >= 1.0);
+    }
+}
+
+#[test]
+fn uniform_data_converge_to_the_state_the_balance_predicts() {
+    for (rho_tot, expect_high) in [(5.0, false), (8.0, false), (16.0, true)] {
+        let mut cfg = config(2, 1e-3);
+        cfg.params.rho_tot = rho_tot;
+        cfg.initial = uniform(1.0, 1.0);
+        let mut model = BiochemicalModel::new(&cfg).unwrap();
+        let target = attracting_state(&cfg.params, model.area(), 1.0).unwrap();
+        let states = homogeneous_steady_states(&cfg.params, model.area()).unwrap();
+        assert!(target.stable);
+        assert_eq!(target.rho_a > 1.0, expect_high, "{rho_tot}: {target:?}");
+        assert!(states.iter().any(|s| s.rho_a == target.rho_a));
+        for _ in 0..500 {
+            model.step().unwrap();
+        }
+        let (lo, hi) = (
+            model.diagnostic("rho_a_min").unwrap(),
+            model.diagnostic("rho_a_max").unwrap(),
+        );
+        let err = (lo - target.rho_a).abs().max((hi - target.rho_a).abs());
+        let err_cyt = (model.rho_cyt() - target.rho_cyt).abs();
+        eprintln!(
+            "rho_tot = {rho_tot}: rho_a -> {hi:.12} (root {:.12}), error {err:e}, rho_cyt error {err_cyt:e}",
+            target.rho_a
+        );
+        assert!(err <= 1e-6, "rho_tot = {rho_tot}: error {err:e}");
+        assert!(err_cyt <= 1e-6);
+        assert!(model.diagnostic("rate_a_l2").unwrap() < 1e-6);
+        // Myosin stays uniform at 1.
+        let m = model.rho_m();
+        assert!(m.iter().all(|x| (x - 1.0).abs() < 1e-12));
+        // Area fraction above θ = 1: all of it for the high state, none for the low one.
+        let frac = model.diagnostic("actin_area_fraction").unwrap();
+        assert_eq!(frac, if expect_high { 1.0 } else { 0.0 });
+    }
+}
+
+/// Runs `steps` steps to `t_end` on the r = 2 disk and returns the final fields.
+fn run_to(t_end: f64, steps: usize, coefficient: MyosinCoefficient) -> BiochemicalModel {
+    let mut cfg = config(2, t_end / steps as f64);
+    cfg.numerics.myosin_coefficient = coefficient;
+    cfg.initial = BiochemicalInitial::Random {
+        seed: 3,
+        rho_m: 1.0,
+        rho_a: 1.0,
+        amplitude: 0.3,
+    };
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    for _ in 0..steps {
+        model.step().unwrap();
+    }
+    model
+}
+
+#[test]
+fn second_order_in_tau() {
+    let t_end = 0.02;
+    let reference = run_to(t_end, 2560, MyosinCoefficient::Updated);
+    let levels = [40usize, 80, 160];
+    let mut orders = Vec::new();
+    for coefficient in [MyosinCoefficient::Updated, MyosinCoefficient::Lagged] {
+        let errs: Vec<[f64; 2]> = levels
+            .iter()
+            .map(|&n| {
+                let m = run_to(t_end, n, coefficient);
+                [
+                    l2_diff(&m, m.rho_m(), reference.rho_m()),
+                    l2_diff(&m, m.rho_a(), reference.rho_a()),
+                ]
+            })
+            .collect();
+        let order = |k: usize, s: usize| (errs[k][s] / errs[k + 1][s]).log2();
+        let o = [order(levels.len() - 2, 0), order(levels.len() - 2, 1)];
+        eprintln!("{coefficient:?}: errors {errs:?}, observed orders (rho_m, rho_a) {o:?}");
+        orders.push(o);
+    }
+    assert!(orders[0][0] >= 1.8, "myosin order {}", orders[0][0]);
+    assert!(orders[0][1] >= 1.8, "actin order {}", orders[0][1]);
+    // The thesis' lagged coefficient S(ρ_a^n): actin is unaffected, myosin drops to order 1.
+    assert!(orders[1][1] >= 1.8, "actin order (lagged) {}", orders[1][1]);
+    assert!(orders[1][0] < 1.3, "lagged myosin order {}", orders[1][0]);
+}
+
+#[test]
+fn restart_reproduces_the_run_bit_for_bit() {
+    let cfg = config(2, 2e-3);
+    let mut a = BiochemicalModel::new(&cfg).unwrap();
+    for _ in 0..7 {
+        a.step().unwrap();
+    }
+    let saved = a.save_state();
+    for _ in 0..5 {
+        a.step().unwrap();
+    }
+    let mut b = BiochemicalModel::new(&cfg).unwrap();
+    b.restore_state(&saved).unwrap();
+    for _ in 0..5 {
+        b.step().unwrap();
+    }
+    assert_eq!(a.rho_m(), b.rho_m());
+    assert_eq!(a.rho_a(), b.rho_a());
+    assert_eq!(a.steps_taken(), 12);
+    assert_eq!(b.steps_taken(), 12);
+}
+
+#[test]
+fn half_disk_start_keeps_a_high_actin_patch_and_conserves() {
+    let mut cfg = config(3, 2e-3);
+    cfg.initial = BiochemicalInitial::HalfDisk {
+        seed: 1,
+        rho_m: 1.0,
+        rho_a: 1.0,
+        amplitude: 0.01,
+        split_x: 0.0,
+    };
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    let frac0 = model.diagnostic("actin_area_fraction").unwrap();
+    assert!(frac0 == 0.0, "ρ_a = 1 is not above θ = 1: {frac0}");
+    let mesh = model.mesh().clone();
+    let a0 = model.rho_a().to_vec();
+    for (p, r) in mesh.vertices().iter().zip(&a0) {
+        assert_eq!(*r, if p.x > 0.0 { 1.0 } else { 0.0 });
+    }
+    let m0 = model.integral(model.rho_m());
+    for _ in 0..100 {
+        model.step().unwrap();
+    }
+    let m = model.diagnostic("myosin_total").unwrap();
+    assert!((m - m0).abs() <= 1e-12 * m0);
+    let total = model.diagnostic("total_actin").unwrap();
+    assert!((total - 8.0).abs() <= 1e-13 * 8.0);
+    let max = model.diagnostic("rho_a_max").unwrap();
+    let min = model.diagnostic("rho_a_min").unwrap();
+    eprintln!("half disk at t = 0.2: rho_a in [{min}, {max}]");
+    assert!(max > min + 0.1, "the actin stays non-uniform for a while");
+}
+
+fn invalid_parameter(cfg: &BiochemicalConfig) -> &'static str {
+    match BiochemicalModel::on_mesh(cfg, disk(1)) {
+        Err(ModelError::InvalidParameter { name, .. }) => name,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("accepted"),
+    }
+}
+
+fn invalid_key(cfg: &BiochemicalConfig) -> String {
+    match BiochemicalModel::on_mesh(cfg, disk(1)) {
+        Err(ModelError::Config(motile_models::config::ConfigError::Invalid { key, .. })) => key,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("accepted"),
+    }
+}
+
+fn initial_data_error(cfg: &BiochemicalConfig) -> String {
+    match BiochemicalModel::on_mesh(cfg, disk(1)) {
+        Err(ModelError::InitialData { reason }) => reason,
+        Err(e) => panic!("unexpected error {e}"),
+        Ok(_) => panic!("accepted"),
+    }
+}
+
+#[test]
+fn bad_parameters_are_rejected_by_name() {
+    let base = BiochemicalConfig::default();
+    let cases: [(&str, fn(&mut BiochemicalParams)); 9] = [
+        ("a", |p| p.a = -1.0),
+        ("k3", |p| p.k3 = -0.5),
+        ("k4", |p| p.k4 = f64::NAN),
+        ("d", |p| p.d = 0.0),
+        ("e", |p| p.e = -500.0),
+        ("rho_tot", |p| p.rho_tot = 0.0),
+        ("rho_tot", |p| p.rho_tot = f64::INFINITY),
+        ("actin_threshold", |p| p.actin_threshold = f64::NAN),
+        ("d", |p| p.d = f64::NEG_INFINITY),
+    ];
+    for (name, set) in cases {
+        let mut cfg = base.clone();
+        set(&mut cfg.params);
+        assert_eq!(invalid_parameter(&cfg), name);
+        assert!(cfg.params.validate().is_err());
+    }
+    assert!(BiochemicalParams::default().validate().is_ok());
+    assert!(matches!(
+        homogeneous_steady_states(&BiochemicalParams::default(), 0.0),
+        Err(ModelError::InvalidParameter { name: "area", .. })
+    ));
+    assert!(matches!(
+        attracting_state(&BiochemicalParams::default(), 1.0, 9.0),
+        Err(ModelError::InvalidParameter { name: "rho0", .. })
+    ));
+    let mut cfg = base.clone();
+    cfg.time.tau = 0.0;
+    assert_eq!(invalid_key(&cfg), "time.tau");
+    let mut cfg = base.clone();
+    cfg.numerics.quadrature = 0;
+    assert_eq!(invalid_key(&cfg), "numerics.quadrature");
+    let mut cfg = base.clone();
+    cfg.numerics.myosin_solver.params.rel_tol = -1.0;
+    assert_eq!(invalid_key(&cfg), "numerics.myosin_solver");
+    let mut cfg = base;
+    cfg.model = "schnakenberg".into();
+    assert_eq!(invalid_key(&cfg), "model");
+}
+
+#[test]
+fn bad_initial_data_are_rejected_with_reasons() {
+    let with = |initial| BiochemicalConfig {
+        initial,
+        ..BiochemicalConfig::default()
+    };
+    let random = |rho_m, rho_a, amplitude| BiochemicalInitial::Random {
+        seed: 1,
+        rho_m,
+        rho_a,
+        amplitude,
+    };
+    assert_eq!(
+        invalid_key(&with(random(1.0, 1.0, -0.1))),
+        "initial.amplitude"
+    );
+    assert_eq!(invalid_key(&with(random(-1.0, 1.0, 0.0))), "initial.rho_m");
+    assert_eq!(
+        invalid_key(&with(random(1.0, f64::NAN, 0.0))),
+        "initial.rho_a"
+    );
+    assert_eq!(
+        invalid_key(&with(random(0.5, 1.0, 0.6))),
+        "initial.amplitude"
+    );
+    assert_eq!(
+        invalid_key(&with(random(1.0, 0.5, 0.6))),
+        "initial.amplitude"
+    );
+    let half = BiochemicalInitial::HalfDisk {
+        seed: 1,
+        rho_m: 1.0,
+        rho_a: 1.0,
+        amplitude: 0.01,
+        split_x: f64::NAN,
+    };
+    assert_eq!(invalid_key(&with(half)), "initial.split_x");
+    let file = |tolerance| BiochemicalInitial::File {
+        path: "/nonexistent/initial.vtu".into(),
+        tolerance,
+    };
+    assert_eq!(invalid_key(&with(file(0.0))), "initial.tolerance");
+    let reason = initial_data_error(&with(file(1e-8)));
+    assert!(reason.contains("/nonexistent/initial.vtu"), "{reason}");
+    // ∫ρ_a = 3·|Ω| ≈ 9.4 > ρ_tot = 8: the pool would be negative.
+    let reason = initial_data_error(&with(random(1.0, 3.0, 0.0)));
+    assert!(reason.contains("exceeds rho_tot"), "{reason}");
+}
+
+#[test]
+fn file_initial_data_round_trip_and_missing_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = disk(1);
+    let n = mesh.num_vertices();
+    let rho_m: Vec<f64> = (0..n).map(|i| 1.0 + 0.01 * i as f64).collect();
+    let rho_a: Vec<f64> = (0..n).map(|i| 0.5 + 0.001 * i as f64).collect();
+    let good = dir.path().join("good.vtu");
+    let fields = [
+        motile_mesh::io::Field::point_scalar("rho_m", &rho_m),
+        motile_mesh::io::Field::point_scalar("rho_a", &rho_a),
+    ];
+    motile_mesh::io::write_vtu(&good, &mesh, &fields, motile_mesh::io::VtuFormat::Ascii).unwrap();
+    let cfg = BiochemicalConfig {
+        initial: BiochemicalInitial::File {
+            path: good,
+            tolerance: 1e-8,
+        },
+        ..BiochemicalConfig::default()
+    };
+    let model = BiochemicalModel::on_mesh(&cfg, mesh.clone()).unwrap();
+    assert_eq!(model.rho_m(), &rho_m[..]);
+    assert_eq!(model.rho_a(), &rho_a[..]);
+
+    let bad = dir.path().join("bad.vtu");
+    let neg: Vec<f64> = rho_a.iter().map(|x| -x).collect();
+    let fields = [
+        motile_mesh::io::Field::point_scalar("rho_m", &rho_m),
+        motile_mesh::io::Field::point_scalar("rho_a", &neg),
+    ];
+    motile_mesh::io::write_vtu(&bad, &mesh, &fields, motile_mesh::io::VtuFormat::Ascii).unwrap();
+    let cfg = BiochemicalConfig {
+        initial: BiochemicalInitial::File {
+            path: bad,
+            tolerance: 1e-8,
+        },
+        ..BiochemicalConfig::default()
+    };
+    let reason = initial_data_error(&cfg);
+    assert!(
+        reason.contains("rho_a") && reason.contains("non-negative"),
+        "{reason}"
+    );
+
+    let missing = dir.path().join("missing.vtu");
+    let fields = [motile_mesh::io::Field::point_scalar("rho_m", &rho_m)];
+    motile_mesh::io::write_vtu(&missing, &mesh, &fields, motile_mesh::io::VtuFormat::Ascii)
+        .unwrap();
+    let cfg = BiochemicalConfig {
+        initial: BiochemicalInitial::File {
+            path: missing,
+            tolerance: 1e-8,
+        },
+        ..BiochemicalConfig::default()
+    };
+    let reason = initial_data_error(&cfg);
+    assert!(reason.contains("rho_a"), "{reason}");
+}
+
+#[test]
+fn configuration_documents_and_the_registry() {
+    let doc: toml::Table =
+        "[params]\nrho_tot = 16\n[initial]\nkind = \"half_disk\"\nsplit_x = 0.25\n"
+            .parse()
+            .unwrap();
+    let cfg = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap();
+    assert_eq!(cfg.params.rho_tot, 16.0);
+    assert_eq!(cfg.params.k3, 500.0);
+    assert_eq!(cfg.time.tau, 2e-3);
+    assert_eq!(cfg.time.t_end, 6.0);
+    assert!(matches!(
+        cfg.initial,
+        BiochemicalInitial::HalfDisk { split_x, rho_a, .. } if split_x == 0.25 && rho_a == 1.0
+    ));
+    let doc: toml::Table = "[params]\nk5 = 1\n".parse().unwrap();
+    let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
+    assert!(err.to_string().contains("k5"), "{err}");
+
+    assert!(motile_models::run::MODELS.contains(&"biochemical"));
+    let doc: toml::Table = "[mesh]\nrefine = 1\n".parse().unwrap();
+    let prepared = motile_models::run::prepare("biochemical", doc, None).unwrap();
+    assert_eq!(prepared.model.name(), "biochemical");
+    assert_eq!(prepared.plots[0].file, "mass.png");
+    assert!((prepared.options.t_end - 6.0).abs() < 1e-15);
+    let summary = prepared.model.summary();
+    let states = summary["steady_states"].as_array().unwrap();
+    let area = summary["area"].as_f64().unwrap();
+    let expected = homogeneous_steady_states(&BiochemicalParams::default(), area).unwrap();
+    assert!(!expected.is_empty());
+    assert_eq!(states.len(), expected.len());
+    let first = states[0]["rho_a"].as_f64().unwrap();
+    assert_eq!(first, expected[0].rho_a);
+    for name in ["biochemical-random", "biochemical-half-disk"] {
+        let p = motile_models::presets::find(name).unwrap();
+        assert_eq!(p.model, "biochemical");
+        let mut doc = toml::Table::new();
+        for o in p.overrides {
+            motile_models::config::apply_override(&mut doc, o).unwrap();
+        }
+        motile_models::config::apply_override(&mut doc, "mesh.refine=1").unwrap();
+        let prepared = motile_models::run::prepare("biochemical", doc, None).unwrap();
+        assert_eq!(prepared.model.name(), "biochemical");
+    }
+}
