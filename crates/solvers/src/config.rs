@@ -8,7 +8,7 @@ use crate::{Preconditioner, Result, SolverError};
 ///
 /// An iteration stops when `‖b − A x‖₂ ≤ max(abs_tol, rel_tol · ‖b‖₂)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct KrylovParams {
     /// Tolerance relative to `‖b‖₂`. Default `1e-10`.
     pub rel_tol: f64,
@@ -92,7 +92,7 @@ impl Method {
 /// assert!(cfg.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct SolverConfig {
     /// The method.
     pub method: Method,
