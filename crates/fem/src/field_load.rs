@@ -25,9 +25,15 @@ use crate::error::{FemError, Result};
 use crate::quadrature::QuadratureRule;
 use crate::values::map_gradients;
 
-/// Work items per rayon task (keeps small meshes from paying for scheduling).
+/// Work items per rayon task.
 #[cfg(feature = "parallel")]
 const MIN_LEN: usize = 2048;
+
+/// Below this many cells (or nodes) the passes run on the calling thread: the work of a pass
+/// (tens of microseconds on the thesis mesh) is then smaller than handing it to the pool, and
+/// on a loaded machine a pool hand-off can wait for a whole time slice.
+#[cfg(feature = "parallel")]
+const SERIAL_BELOW: usize = 1 << 15;
 
 /// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
 #[derive(Debug, Clone)]
