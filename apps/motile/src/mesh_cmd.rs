@@ -20,7 +20,7 @@ pub struct MeshArgs {
 enum Which {
     /// The disk: deal.II `hyper_ball` (5 cells) refined R times (5·4^R cells).
     Disk(DiskArgs),
-    /// The rectangle [x0,x1]×[y0,y1] with NX×NY cells, optionally refined.
+    /// The rectangle `[x0,x1]×[y0,y1]` with NX×NY cells, optionally refined.
     Rectangle(RectangleArgs),
     /// Statistics of a mesh file (.vtu with quad cells, or Gmsh .msh 2.2/4.1 ASCII).
     Info(InfoArgs),

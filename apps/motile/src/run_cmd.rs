@@ -35,7 +35,7 @@ pub struct RunArgs {
     /// Read the initial fields from this .vtu (on the same mesh).
     #[arg(long, value_name = "FILE.vtu")]
     initial: Option<PathBuf>,
-    /// Output directory (default runs/<preset or model>).
+    /// Output directory (default `runs/<preset or model>`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Continue the run in --out (or the default directory) from its last checkpoint.

@@ -32,7 +32,6 @@ const MIN_LEN: usize = 2048;
 /// Below this many cells (or nodes) the passes run on the calling thread: the work of a pass
 /// (tens of microseconds on the thesis mesh) is then smaller than handing it to the pool, and
 /// on a loaded machine a pool hand-off can wait for a whole time slice.
-#[cfg(feature = "parallel")]
 const SERIAL_BELOW: usize = 1 << 15;
 
 /// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
@@ -178,17 +177,20 @@ impl FieldLoad {
                 local_b[k * S..(k + 1) * S].copy_from_slice(a);
             }
         };
-        #[cfg(feature = "parallel")]
-        self.scratch
-            .par_chunks_mut(per_cell)
-            .enumerate()
-            .with_min_len(MIN_LEN)
-            .for_each(pass1);
-        #[cfg(not(feature = "parallel"))]
-        self.scratch
-            .chunks_mut(per_cell)
-            .enumerate()
-            .for_each(pass1);
+        let parallel = cfg!(feature = "parallel") && mesh.num_cells() >= SERIAL_BELOW;
+        if parallel {
+            #[cfg(feature = "parallel")]
+            self.scratch
+                .par_chunks_mut(per_cell)
+                .enumerate()
+                .with_min_len(MIN_LEN)
+                .for_each(pass1);
+        } else {
+            self.scratch
+                .chunks_mut(per_cell)
+                .enumerate()
+                .for_each(pass1);
+        }
 
         let (scratch, offsets, node_cells) = (&self.scratch, &self.node_offsets, &self.node_cells);
         for (s, o) in out.into_iter().enumerate() {
@@ -199,13 +201,15 @@ impl FieldLoad {
                 }
                 *b = sum;
             };
-            #[cfg(feature = "parallel")]
-            o.par_iter_mut()
-                .enumerate()
-                .with_min_len(MIN_LEN)
-                .for_each(gather);
-            #[cfg(not(feature = "parallel"))]
-            o.iter_mut().enumerate().for_each(gather);
+            if parallel {
+                #[cfg(feature = "parallel")]
+                o.par_iter_mut()
+                    .enumerate()
+                    .with_min_len(MIN_LEN)
+                    .for_each(gather);
+            } else {
+                o.iter_mut().enumerate().for_each(gather);
+            }
         }
         Ok(())
     }
