@@ -60,7 +60,9 @@
 //! A uniform state `ρ_a = ρ` satisfies the scalar balance
 //! `g(ρ) = (k3ρ²/(1 + ρ²) + k4)(ρ_tot/|Ω| − ρ) − eρ = 0` on `[0, ρ_tot/|Ω|]`.
 //! [`homogeneous_steady_states`] finds every root by fine sampling and bisection (several roots
-//! where the kinetics are bistable; Table 3.3 has three for ρ_tot = 8 on the unit disk), and
+//! where the kinetics are bistable: on the unit disk Table 3.3 has one, ρ ≈ 0.0270, for ρ_tot = 8
+//! and one, ρ ≈ 0.0162, for ρ_tot = 5, but three, ρ ≈ 0.0918, 0.1174 (unstable) and 2.350, for
+//! ρ_tot = 16; the count depends on ρ_tot/|Ω|, so a coarse polygonal disk may differ), and
 //! [`attracting_state`] the one uniform data run into (the well-mixed ODE `ρ' = g(ρ)` is
 //! monotone). The discrete scheme keeps uniform data uniform (`A1 = 0`, `S1 = 0`), so it follows
 //! the same ODE.
@@ -480,9 +482,9 @@ pub struct SteadyState {
 /// `[0, ρ_tot/|Ω|]` (`area` = |Ω|), in increasing order.
 ///
 /// `g(0) = k4ρ_tot/|Ω| ≥ 0 > g(ρ_tot/|Ω|)`, so there is at least one root. The interval is
-/// sampled at 20 000 points (the roots of the Table 3.3 kinetics are ≥ 10⁻³ apart for any
-/// ρ_tot), every sign change is refined by bisection to the last bit, and each root is
-/// classified by the sign of `g'` (central difference).
+/// sampled at 20 000 points, every sign change is refined by bisection to adjacent floats, and
+/// each root is classified by the sign of `g'` (central difference). Two roots closer than the
+/// sample spacing `ρ_tot/(20 000|Ω|)` (and a double root, a tangency) can be missed.
 ///
 /// # Errors
 /// [`ModelError::InvalidParameter`] for invalid parameters or a non-positive area.

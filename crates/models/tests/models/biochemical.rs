@@ -436,3 +436,47 @@ fn configuration_documents_and_the_registry() {
         assert_eq!(prepared.model.name(), "biochemical");
     }
 }
+
+/// The thesis run (Figs 3.10–3.13: r = 5 disk, τ = 2·10⁻³, t = 6, both fields random about 1):
+/// ignored because it takes ~10 s in release (run with `--ignored`). Prints the time per step
+/// and its parts (for information only; speed is measured by `motile bench biochemical`).
+#[test]
+#[ignore = "thesis-size run, ~10 s in release"]
+fn thesis_run_relaxes_to_the_homogeneous_state() {
+    let cfg = BiochemicalConfig::default();
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    let m0 = model.integral(model.rho_m());
+    let start = std::time::Instant::now();
+    let steps = 3000;
+    for _ in 0..steps {
+        model.step().unwrap();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let t = model.timing();
+    let n = steps as f64;
+    eprintln!(
+        "r = 5, {steps} steps: {:.4} ms/step (reaction {:.4}, S assembly {:.4}, myosin solve {:.4}, \
+         actin solve {:.4}, diagnostics {:.4}), last CG iterations {}",
+        1e3 * wall / n,
+        1e3 * t.reaction_s / n,
+        1e3 * t.assembly_s / n,
+        1e3 * t.myosin_solve_s / n,
+        1e3 * t.actin_solve_s / n,
+        1e3 * t.diagnostics_s / n,
+        model.diagnostic("myosin_iterations").unwrap()
+    );
+    let drift = (model.diagnostic("myosin_total").unwrap() - m0).abs() / m0;
+    let target = attracting_state(&cfg.params, model.area(), 1.0).unwrap();
+    let (lo, hi) = (
+        model.diagnostic("rho_a_min").unwrap(),
+        model.diagnostic("rho_a_max").unwrap(),
+    );
+    eprintln!(
+        "myosin drift {drift:e}; rho_a in [{lo:.10}, {hi:.10}], root {:.10}; rho_m in [{}, {}]",
+        target.rho_a,
+        model.diagnostic("rho_m_min").unwrap(),
+        model.diagnostic("rho_m_max").unwrap()
+    );
+    assert!(drift <= 1e-11, "myosin drift {drift:e}");
+    assert!((lo - target.rho_a).abs() < 1e-6 && (hi - target.rho_a).abs() < 1e-6);
+}
