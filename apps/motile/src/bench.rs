@@ -5,6 +5,7 @@ use clap::{Args, Subcommand};
 use crate::report::CliResult;
 
 mod assembly;
+mod biochemical;
 mod mesh;
 mod schnakenberg;
 mod solvers;
@@ -20,6 +21,8 @@ pub struct BenchArgs {
 enum Which {
     /// Q1 mass and stiffness assembly: pattern + first assembly, and re-assembly after a move.
     Assembly(assembly::AssemblyBench),
+    /// The thesis biochemical run (r = 5, τ = 2·10⁻³, 3000 steps), output off.
+    Biochemical(biochemical::BiochemicalBench),
     /// Disk generation and a Lagrangian move with the quality check.
     Mesh(mesh::MeshBench),
     /// The thesis Schnakenberg run (r = 5, τ = 2·10⁻³, 5000 steps), output off.
@@ -32,6 +35,7 @@ enum Which {
 pub fn run(args: BenchArgs) -> CliResult {
     match args.which {
         Which::Assembly(a) => assembly::run(a),
+        Which::Biochemical(a) => biochemical::run(a),
         Which::Mesh(a) => mesh::run(a),
         Which::Schnakenberg(a) => schnakenberg::run(a),
         Which::Solvers(a) => solvers::run(a),
