@@ -25,7 +25,7 @@ struct Cli {
 enum Command {
     /// Generate, inspect and convert meshes.
     Mesh(mesh_cmd::MeshArgs),
-    /// Run a model: schnakenberg.
+    /// Run a model: schnakenberg or biochemical.
     Run(run_cmd::RunArgs),
     /// List the thesis scenarios (presets of `motile run`).
     Presets {

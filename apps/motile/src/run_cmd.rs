@@ -18,7 +18,7 @@ use crate::report::{CliResult, print_json};
 /// Arguments of `motile run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// The model: schnakenberg.
+    /// The model: schnakenberg or biochemical.
     model: String,
     /// A thesis scenario (see `motile presets`), applied before the config file and --set.
     #[arg(long)]

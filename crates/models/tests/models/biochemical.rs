@@ -243,7 +243,8 @@ fn initial_data_error(cfg: &BiochemicalConfig) -> String {
 #[test]
 fn bad_parameters_are_rejected_by_name() {
     let base = BiochemicalConfig::default();
-    let cases: [(&str, fn(&mut BiochemicalParams)); 9] = [
+    type Case = (&'static str, fn(&mut BiochemicalParams));
+    let cases: [Case; 9] = [
         ("a", |p| p.a = -1.0),
         ("k3", |p| p.k3 = -0.5),
         ("k4", |p| p.k4 = f64::NAN),
