@@ -1092,16 +1092,8 @@ impl Model for BiochemicalModel {
         s.vectors.insert("rho_a".into(), self.rho_a.clone());
         s.vectors
             .insert("diagnostics".into(), self.diagnostics.to_vec());
-        for (prefix, st) in [
-            ("stepper_m", &self.stepper_m),
-            ("stepper_a", &self.stepper_a),
-        ] {
-            let state = st.state();
-            s.vectors.insert(format!("{prefix}.mu"), state.mu);
-            s.vectors.insert(format!("{prefix}.mu_old"), state.mu_old);
-            s.vectors.insert(format!("{prefix}.ku"), state.ku);
-            s.vectors.insert(format!("{prefix}.f_old"), state.f_old);
-        }
+        s.insert_stepper("stepper_m", &self.stepper_m);
+        s.insert_stepper("stepper_a", &self.stepper_a);
         s
     }
 
@@ -1112,22 +1104,8 @@ impl Model for BiochemicalModel {
         self.rho_a.copy_from_slice(state.vector("rho_a", n)?);
         self.diagnostics
             .copy_from_slice(state.vector("diagnostics", DIAGNOSTICS.len())?);
-        for (prefix, st) in [
-            ("stepper_m", &mut self.stepper_m),
-            ("stepper_a", &mut self.stepper_a),
-        ] {
-            let mut saved = st.state();
-            saved.steps = state.step;
-            saved.mu = state.vector(&format!("{prefix}.mu"), n)?.to_vec();
-            saved.mu_old = state.vector(&format!("{prefix}.mu_old"), n)?.to_vec();
-            saved.ku = state.vector(&format!("{prefix}.ku"), n)?.to_vec();
-            saved.f_old = state.vector(&format!("{prefix}.f_old"), n)?.to_vec();
-            st.restore(&saved).map_err(|source| ModelError::Solver {
-                step: state.step,
-                time: state.step as f64 * self.tau,
-                source,
-            })?;
-        }
+        state.restore_stepper("stepper_m", &mut self.stepper_m, n, self.tau)?;
+        state.restore_stepper("stepper_a", &mut self.stepper_a, n, self.tau)?;
         self.steps = state.step;
         Ok(())
     }

@@ -85,6 +85,49 @@ impl ModelState {
         }
         Ok(v)
     }
+    /// Stores the history of an IMEX stepper under `prefix` (`prefix.mu`, `prefix.mu_old`,
+    /// `prefix.ku`, `prefix.f_old`).
+    pub fn insert_stepper<S: motile_solvers::LinearSolver>(
+        &mut self,
+        prefix: &str,
+        stepper: &motile_solvers::ImexStepper<S>,
+    ) {
+        let state = stepper.state();
+        self.vectors.insert(format!("{prefix}.mu"), state.mu);
+        self.vectors
+            .insert(format!("{prefix}.mu_old"), state.mu_old);
+        self.vectors.insert(format!("{prefix}.ku"), state.ku);
+        self.vectors.insert(format!("{prefix}.f_old"), state.f_old);
+    }
+
+    /// Restores into `stepper` the history stored by [`ModelState::insert_stepper`], at this
+    /// state's step; `n` is the length of each vector and `tau` the time step (for errors).
+    ///
+    /// # Errors
+    /// [`ModelError::Checkpoint`] for missing or mis-sized vectors, [`ModelError::Solver`] if
+    /// the stepper refuses the state (another scheme or time step).
+    pub fn restore_stepper<S: motile_solvers::LinearSolver>(
+        &self,
+        prefix: &str,
+        stepper: &mut motile_solvers::ImexStepper<S>,
+        n: usize,
+        tau: f64,
+    ) -> Result<(), ModelError> {
+        let mut saved = stepper.state();
+        saved.steps = self.step;
+        saved.mu = self.vector(&format!("{prefix}.mu"), n)?.to_vec();
+        saved.mu_old = self.vector(&format!("{prefix}.mu_old"), n)?.to_vec();
+        saved.ku = self.vector(&format!("{prefix}.ku"), n)?.to_vec();
+        saved.f_old = self.vector(&format!("{prefix}.f_old"), n)?.to_vec();
+        stepper
+            .restore(&saved)
+            .map_err(|source| ModelError::Solver {
+                step: self.step,
+                time: self.step as f64 * tau,
+                source,
+            })
+    }
+
     /// Checks that the state was saved by `model`.
     ///
     /// # Errors

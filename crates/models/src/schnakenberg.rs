@@ -474,16 +474,8 @@ impl Model for SchnakenbergModel {
         s.vectors.insert("v".into(), self.v.clone());
         s.vectors
             .insert("diagnostics".into(), self.diagnostics.to_vec());
-        for (prefix, st) in [
-            ("stepper_u", &self.stepper_u),
-            ("stepper_v", &self.stepper_v),
-        ] {
-            let state = st.state();
-            s.vectors.insert(format!("{prefix}.mu"), state.mu);
-            s.vectors.insert(format!("{prefix}.mu_old"), state.mu_old);
-            s.vectors.insert(format!("{prefix}.ku"), state.ku);
-            s.vectors.insert(format!("{prefix}.f_old"), state.f_old);
-        }
+        s.insert_stepper("stepper_u", &self.stepper_u);
+        s.insert_stepper("stepper_v", &self.stepper_v);
         s
     }
 
@@ -494,22 +486,8 @@ impl Model for SchnakenbergModel {
         self.v.copy_from_slice(state.vector("v", n)?);
         self.diagnostics
             .copy_from_slice(state.vector("diagnostics", DIAGNOSTICS.len())?);
-        for (prefix, st) in [
-            ("stepper_u", &mut self.stepper_u),
-            ("stepper_v", &mut self.stepper_v),
-        ] {
-            let mut saved = st.state();
-            saved.steps = state.step;
-            saved.mu = state.vector(&format!("{prefix}.mu"), n)?.to_vec();
-            saved.mu_old = state.vector(&format!("{prefix}.mu_old"), n)?.to_vec();
-            saved.ku = state.vector(&format!("{prefix}.ku"), n)?.to_vec();
-            saved.f_old = state.vector(&format!("{prefix}.f_old"), n)?.to_vec();
-            st.restore(&saved).map_err(|source| ModelError::Solver {
-                step: state.step,
-                time: state.step as f64 * self.tau,
-                source,
-            })?;
-        }
+        state.restore_stepper("stepper_u", &mut self.stepper_u, n, self.tau)?;
+        state.restore_stepper("stepper_v", &mut self.stepper_v, n, self.tau)?;
         self.steps = state.step;
         Ok(())
     }
