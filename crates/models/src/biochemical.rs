@@ -891,12 +891,7 @@ fn row_sums_into(m: &SparseMatrix, out: &mut [f64]) {
     }
 }
 
-fn extrema(x: &[f64]) -> (f64, f64) {
-    x.iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-            (lo.min(v), hi.max(v))
-        })
-}
+use crate::schnakenberg::extrema;
 
 /// Initial data from the configuration, checked to be finite and non-negative.
 fn initial_data(

@@ -337,7 +337,8 @@ pub fn steady_state(k: &Schnakenberg) -> [f64; 2] {
     [u, k.b / (u * u)]
 }
 
-fn extrema(x: &[f64]) -> (f64, f64) {
+/// Minimum and maximum of a field.
+pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
     x.iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
