@@ -34,6 +34,7 @@ mod geometry;
 pub mod io;
 mod mesh;
 mod motion;
+mod order;
 mod refine;
 mod shape;
 

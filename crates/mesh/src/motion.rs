@@ -4,8 +4,10 @@
 //!   velocity in the thesis).
 //! - **ALE** ([`AleMover`]): boundary nodes move with the velocity, interior nodes with a discrete
 //!   harmonic extension of the boundary displacement (Laplacian smoothing on the edge graph:
-//!   each interior displacement becomes the mean of its neighbours', by Gauss–Seidel sweeps
-//!   started from the Lagrangian displacement). The models then carry the relative advection
+//!   each interior displacement becomes the mean of its neighbours', by successive
+//!   over-relaxation sweeps started from the Lagrangian displacement; the sweeps run from the
+//!   boundary inwards, by graph distance, with a factor ω chosen from that depth, so their
+//!   convergence does not depend on how the vertices are numbered). The models then carry the relative advection
 //!   term with the mesh velocity [`AleMover::mesh_velocity`].
 //!
 //! Both are all-or-nothing: a move that would invert or degenerate any cell is refused with
@@ -106,7 +108,7 @@ impl QuadMesh {
 /// Parameters of the ALE smoothing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AleParams {
-    /// Maximum number of Gauss–Seidel sweeps.
+    /// Maximum number of relaxation sweeps.
     pub max_sweeps: usize,
     /// Stop when the largest change of a sweep is below `tolerance` times the largest boundary
     /// displacement.
@@ -125,7 +127,7 @@ impl Default for AleParams {
 /// What an ALE move did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AleInfo {
-    /// Gauss–Seidel sweeps performed.
+    /// Relaxation sweeps performed.
     pub sweeps: usize,
     /// Largest change of the last sweep relative to the largest boundary displacement.
     pub relative_change: f64,
@@ -139,6 +141,11 @@ pub struct AleMover {
     params: AleParams,
     offsets: Vec<usize>,
     neighbours: Vec<usize>,
+    /// Interior vertices in sweep order: by graph distance to the boundary, so that one sweep
+    /// carries the boundary motion to the innermost vertex whatever the vertex numbering.
+    order: Vec<usize>,
+    /// Over-relaxation factor of the sweeps.
+    omega: f64,
     displacement: Vec<Vector2<f64>>,
     tau: f64,
 }
@@ -163,10 +170,35 @@ impl AleMover {
             neighbours[fill[b]] = a;
             fill[b] += 1;
         }
+        // Interior vertices by graph distance to the boundary (breadth-first from it).
+        let on_boundary = mesh.boundary_vertex_flags();
+        let mut seen = on_boundary.to_vec();
+        let mut frontier: Vec<usize> = (0..n).filter(|&i| on_boundary[i]).collect();
+        let mut order = Vec::with_capacity(n - frontier.len());
+        let mut layers = 0usize;
+        while !frontier.is_empty() {
+            layers += 1;
+            let start = order.len();
+            for &i in &frontier {
+                for &j in &neighbours[offsets[i]..offsets[i + 1]] {
+                    if !seen[j] {
+                        seen[j] = true;
+                        order.push(j);
+                    }
+                }
+            }
+            frontier = order[start..].to_vec();
+        }
+        // Over-relaxation: for the graph Laplacian of a roughly round region `L` layers deep the
+        // Jacobi spectral radius is about `1 − (2.4/L)²/4`, whose optimal SOR factor is
+        // `2 / (1 + 1.7/L)`; a smaller value is safe (any 0 < ω < 2 converges).
+        let omega = 2.0 / (1.0 + 2.0 / layers.max(1) as f64);
         Self {
             params,
             offsets,
             neighbours,
+            order,
+            omega,
             displacement: vec![Vector2::zeros(); n],
             tau: 0.0,
         }
@@ -229,17 +261,15 @@ impl AleMover {
         if scale > 0.0 {
             for sweep in 1..=self.params.max_sweeps {
                 let mut change: f64 = 0.0;
-                for (i, &fixed) in on_boundary.iter().enumerate() {
-                    if fixed {
-                        continue;
-                    }
+                for &i in &self.order {
                     let nb = &self.neighbours[self.offsets[i]..self.offsets[i + 1]];
                     let mut s = Vector2::zeros();
                     for &j in nb {
                         s += self.displacement[j];
                     }
-                    let new = s / nb.len() as f64;
-                    change = change.max((new - self.displacement[i]).norm());
+                    let old = self.displacement[i];
+                    let new = old + (s / nb.len() as f64 - old) * self.omega;
+                    change = change.max((new - old).norm());
                     self.displacement[i] = new;
                 }
                 info = AleInfo {

@@ -137,7 +137,11 @@ impl QuadMesh {
         ))
     }
 
-    /// Refines `times` times; see [`QuadMesh::refined`].
+    /// Refines `times` times; see [`QuadMesh::refined`]. The cells are in the refinement-tree
+    /// order of [`QuadMesh::refined`] (the children of a cell are consecutive), and the vertices
+    /// of the result are then numbered in order of first use by the cells
+    /// ([`QuadMesh::with_vertices_in_cell_order`]), which keeps the vertices of neighbouring cells
+    /// close in memory and in the matrices.
     ///
     /// # Errors
     /// [`crate::MeshError::TooLarge`] if the result would exceed `bytes_limit` by
@@ -149,11 +153,14 @@ impl QuadMesh {
         bytes_limit: u128,
     ) -> Result<QuadMesh> {
         check_size(self.num_cells() as u128, times, bytes_limit)?;
-        let mut mesh = self.clone();
-        for _ in 0..times {
+        if times == 0 {
+            return Ok(self.clone());
+        }
+        let mut mesh = self.refined(shape)?;
+        for _ in 1..times {
             mesh = mesh.refined(shape)?;
         }
-        Ok(mesh)
+        Ok(mesh.with_vertices_in_cell_order().0)
     }
 }
 

@@ -50,3 +50,55 @@ fn rectangle_area_kept_by_refinement() {
         assert_relative_eq!(mesh.area(), 3.0 * 1.25, epsilon = 1e-13);
     }
 }
+
+/// Refined meshes number their vertices in order of first use by the cells, so the vertices of
+/// a cell are close in memory; the geometry is that of the level-by-level numbering of single
+/// refinements, permuted.
+#[test]
+fn refined_disk_numbers_vertices_for_locality() {
+    let circle = motile_mesh::Circle::unit();
+    let mut level = motile_mesh::disk_coarse(Point2::origin(), 1.0).unwrap();
+    for _ in 0..6 {
+        level = level.refined(&circle).unwrap();
+    }
+    let local = disk(Point2::origin(), 1.0, 6).unwrap();
+    assert_eq!(local.num_vertices(), level.num_vertices());
+    // Same cells, same points, vertex indices permuted.
+    for (a, b) in local.cells().iter().zip(level.cells()) {
+        for (&i, &j) in a.iter().zip(b) {
+            assert_eq!(local.vertices()[i], level.vertices()[j]);
+        }
+    }
+    assert_eq!(local.cells()[0], [0, 1, 2, 3]);
+    let mut next = 0;
+    for cell in local.cells() {
+        for &v in cell {
+            assert!(v <= next, "vertex {v} used before vertex {next}");
+            next = next.max(v + 1);
+        }
+    }
+    // Mean spread of the vertex numbers within a cell: far smaller than with the level numbering.
+    let spread = |m: &motile_mesh::QuadMesh| {
+        let total: usize = m
+            .cells()
+            .iter()
+            .map(|c| c.iter().max().unwrap_or(&0) - c.iter().min().unwrap_or(&0))
+            .sum();
+        total as f64 / m.num_cells() as f64
+    };
+    let (s_local, s_level) = (spread(&local), spread(&level));
+    assert!(s_local * 20.0 < s_level, "{s_local} vs {s_level}");
+    // Topology follows: boundary loop on the circle, vertex-cell adjacency consistent.
+    for be in local.boundary_edges() {
+        for v in be.vertices {
+            assert!((local.vertices()[v].coords.norm() - 1.0).abs() < 1e-14);
+            assert!(local.is_boundary_vertex(v));
+        }
+    }
+    for v in 0..local.num_vertices() {
+        for &c in local.vertex_cells(v) {
+            assert!(local.cells()[c].contains(&v));
+        }
+    }
+    assert!((local.area() - level.area()).abs() < 1e-14);
+}

@@ -1216,7 +1216,13 @@ const VTK_BINARY_ZLIB: &str = include_str!("data/vtk_binary_zlib.vtu.txt");
 
 #[test]
 fn reads_vtk_written_files() {
-    let mesh = disk(Point2::origin(), 1.0, 2).unwrap();
+    // The files were written from the r = 2 disk in the level-by-level numbering of two single
+    // refinements (`disk` renumbers vertices for locality since).
+    let circle = motile_mesh::Circle::unit();
+    let mesh = motile_mesh::disk_coarse(Point2::origin(), 1.0)
+        .and_then(|m| m.refined(&circle))
+        .and_then(|m| m.refined(&circle))
+        .unwrap();
     let u: Vec<f64> = mesh.vertices().iter().map(|p| p.x).collect();
     let w: Vec<Vector2<f64>> = mesh.vertices().iter().map(|p| p.coords).collect();
     let area = mesh.cell_areas();
