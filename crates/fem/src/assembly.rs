@@ -5,14 +5,18 @@
 //! row `i` is the test function. A linear form `ℓ(v) = ∫_Ω k(x; v) dx` gives `b[i] = ℓ(φ_i)`.
 //! Boundary forms integrate over the boundary edges of the mesh with an [`EdgePoint`].
 //!
-//! How it runs: element matrices are computed in parallel (rayon) into per-cell scratch owned by
-//! the [`Assembler`]; then the columns of the matrix are filled in parallel, each column summing
-//! the contributions of the cells around its node **in increasing cell order** through a scatter
-//! plan built once with the pattern (the node's local index in each cell and the positions of the
-//! cell's nodes in the column). That is the order of a serial cell-by-cell scatter, so every entry
-//! is the same sum in the same order whatever the number of threads: results are bit-identical
-//! with 1 or many threads and with the `parallel` feature on or off. Re-assembly overwrites the
-//! values of an existing matrix and allocates nothing.
+//! How it runs (see `pattern`): the nodes are split into fixed ranges, and one task per range
+//! owns the matrix columns of its nodes — contiguous in the value arrays — and visits, in
+//! increasing order, the cells with a node in its range: it computes each cell's element
+//! matrices on the stack and adds them straight into its own columns. Every column therefore
+//! sums the cells around its node in increasing cell order, the order of a serial cell-by-cell
+//! scatter, so every entry is the same sum in the same order whatever the number of threads:
+//! results are bit-identical with 1 or many threads and with the `parallel` feature on or off.
+//! A cell with `det J ≤ 0` at a quadrature point is an error naming the lowest such cell; the
+//! output's values are then unspecified. (A [`QuadMesh`] cannot hold such a cell: it refuses
+//! inverted cells on construction and every move, and `det J` of a bilinear map is affine in
+//! each reference coordinate, so positive corners mean positive everywhere.) Re-assembly overwrites the values of an
+//! existing matrix and allocates nothing.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -25,7 +29,7 @@ use crate::SparseMatrix;
 use crate::dofs::{DofMap, Space};
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
-use crate::pattern::{Incidence, Pattern};
+use crate::pattern::{Pattern, Tasks};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{
     EdgePoint, EdgeTabulation, QPoint, ShapeFn, VecShapeFn, map_gradients, positive,
@@ -86,12 +90,6 @@ impl Basis<8> for VecShapeFn {
     const SPACE: Space = Space::Vector;
 }
 
-/// The number of leading `f64`s to skip so that `v[offset..]` starts on a 64-byte boundary.
-fn cache_line_offset(v: &[f64]) -> usize {
-    let addr = v.as_ptr() as usize;
-    ((64 - addr % 64) % 64) / std::mem::size_of::<f64>()
-}
-
 /// Current coordinates, reference coordinates and cells of a mesh.
 type Geometry<'a> = (&'a [Point2<f64>], &'a [Point2<f64>], &'a [[usize; 4]]);
 
@@ -101,16 +99,15 @@ type Bad = (usize, usize, f64);
 /// Assembles forms of one Q1 space ([`Space::Scalar`] or [`Space::Vector`]) on one mesh topology.
 ///
 /// Owns everything derived from the topology, built once by [`Assembler::new`]: the sparsity
-/// pattern, the scatter slots and the per-cell scratch. It takes the mesh on every call because
+/// pattern and the assembly plan (where each cell's entries go, and the parallel tasks). It takes the mesh on every call because
 /// the coordinates may have moved since the last one; the mesh must keep the topology it was
 /// built with (this is checked by size only).
 ///
 /// All matrices from [`Assembler::zero_matrix`] share the pattern, so combinations such as
 /// `3M + 2τK` are formed from the value arrays ([`crate::linear_combination_into`]).
 ///
-/// Re-assembly writes into the existing value arrays and allocates nothing; the per-cell scratch
-/// (one `L²` block per cell and matrix assembled together, `L` = 4 scalar or 8 vector dofs) is
-/// allocated by the first assembly that needs it and kept.
+/// Assembly writes into the existing value arrays and allocates nothing: element matrices live
+/// on the stack of the task that adds them.
 ///
 /// # Examples
 /// ```
@@ -133,17 +130,13 @@ pub struct Assembler {
     tab: Tabulation<4>,
     edge_tab: EdgeTabulation,
     symbolic: SymbolicSparseColMat<usize>,
-    /// Per node: offsets into `incidences`.
-    inc_ptr: Vec<usize>,
-    /// Per node and cell around it: local index and row positions (the scatter plan).
-    incidences: Vec<Incidence>,
+    /// `cell_pos[c][a][b]`: offset of local node `b`'s row in the column of local node `a`.
+    cell_pos: Vec<[[u16; 4]; 4]>,
+    /// The owner-computes tasks.
+    tasks: Tasks,
     /// `edge_slots[e·L² + j·L + i]`: value index of entry (dof i, dof j) of the cell of boundary
     /// edge `e`.
     edge_slots: Vec<usize>,
-    /// Per-cell element matrices, column-major: `local[c·L² + j·L + i] = a(φ_j, φ_i)`.
-    local: Vec<f64>,
-    /// Per-cell element vectors.
-    local_vec: Vec<f64>,
     /// Per-boundary-edge element matrices.
     edge_local: Vec<f64>,
     /// Per-boundary-edge element vectors.
@@ -174,8 +167,8 @@ impl Assembler {
         let Pattern {
             col_ptr,
             row_idx,
-            inc_ptr,
-            incidences,
+            cell_pos,
+            tasks,
         } = crate::pattern::build(mesh, dofs.space())?;
         let l = 4 * dofs.space().components();
         let cells = mesh.cells();
@@ -202,12 +195,9 @@ impl Assembler {
             tab: Tabulation::new(&Q1Quad, rule),
             edge_tab: EdgeTabulation::new(edge_rule),
             symbolic,
-            inc_ptr,
-            incidences,
+            cell_pos,
+            tasks,
             edge_slots,
-            // Cell scratch is allocated by the first assembly that needs it.
-            local: Vec::new(),
-            local_vec: Vec::new(),
             edge_local: vec![0.0; ne * l * l],
             edge_local_vec: vec![0.0; ne * l],
         })
@@ -271,7 +261,7 @@ impl Assembler {
     /// [`FemError::WrongSpace`] for a vector assembler, [`FemError::MeshMismatch`],
     /// [`FemError::PatternMismatch`] if `a` is not from [`Assembler::zero_matrix`], and
     /// [`FemError::DegenerateCell`] naming the lowest cell with `det J ≤ 0` at a quadrature point
-    /// (the values of `a` are then unchanged).
+    /// (the values of `a` are then unspecified; see the module docs).
     pub fn bilinear_into<K>(
         &mut self,
         mesh: &QuadMesh,
@@ -303,8 +293,7 @@ impl Assembler {
     /// The geometry is evaluated once per quadrature point and the scatter plan is read once,
     /// so assembling M and K together (`|_, u, v| [u.value * v.value, u.grad.dot(&v.grad)]`)
     /// costs much less than two calls. Each result is bit-identical to what
-    /// [`Assembler::bilinear_into`] gives for the same component. The first call with a larger
-    /// `P` than before grows the per-cell scratch once; later calls allocate nothing.
+    /// [`Assembler::bilinear_into`] gives for the same component. Nothing is allocated.
     ///
     /// # Errors
     /// As [`Assembler::bilinear_into`], for every matrix.
@@ -354,7 +343,7 @@ impl Assembler {
     ///
     /// # Errors
     /// [`FemError::WrongSpace`], [`FemError::MeshMismatch`], [`FemError::LengthMismatch`] if
-    /// `b.len() != num_dofs()`, [`FemError::DegenerateCell`] (then `b` is unchanged).
+    /// `b.len() != num_dofs()`, [`FemError::DegenerateCell`] (then `b` is unspecified).
     pub fn linear_into<K>(&mut self, mesh: &QuadMesh, b: &mut [f64], kernel: K) -> Result<()>
     where
         K: Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync,
@@ -513,40 +502,137 @@ impl Assembler {
     {
         debug_assert_eq!(L * L, LL);
         self.check::<L, S>(mesh)?;
+        let tab = &self.tab;
+        let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
+        self.scatter_cells::<L, LL, P, _>(mesh, mats, &|c| {
+            element_matrices::<L, LL, P, S, K>(geometry, tab, c, kernel)
+        })
+    }
+
+    /// Overwrites `m` and `k` with the mass matrix `∫ φ_j φ_i` and the stiffness matrix
+    /// `∫ ∇φ_j·∇φ_i` (scalar space): the two matrices a moving-domain model re-assembles every
+    /// step, by a specialised element routine (the job a form compiler's generated kernel does
+    /// in FEniCS) instead of the generic kernel interface.
+    ///
+    /// The values equal those of [`Assembler::bilinear_many_into`] with
+    /// `[u.value * v.value, u.grad.dot(&v.grad)]` up to rounding (the sums are grouped
+    /// differently); like every assembly here they are bit-identical for any number of threads.
+    ///
+    /// # Errors
+    /// As [`Assembler::bilinear_into`].
+    ///
+    /// # Examples
+    /// ```
+    /// use motile_fem::Assembler;
+    /// let mesh = motile_mesh::rectangle([0.0, 0.0], [2.0, 1.0], 4, 2)?;
+    /// let mut asm = Assembler::scalar(&mesh)?;
+    /// let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
+    /// asm.mass_and_stiffness_into(&mesh, &mut m, &mut k)?;
+    /// assert!((m.val().iter().sum::<f64>() - 2.0).abs() < 1e-14);
+    /// assert!(k.val().iter().sum::<f64>().abs() < 1e-13);
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn mass_and_stiffness_into(
+        &mut self,
+        mesh: &QuadMesh,
+        m: &mut SparseMatrix,
+        k: &mut SparseMatrix,
+    ) -> Result<()> {
+        self.check::<4, ShapeFn>(mesh)?;
+        let tab = &self.tab;
+        // φ_j φ_i at each point.
+        let (x, cells) = (mesh.vertices(), mesh.cells());
+        let phiphi: Vec<[f64; 16]> = tab
+            .values
+            .iter()
+            .map(|v| std::array::from_fn(|r| v[r / 4] * v[r % 4]))
+            .collect();
+        let phiphi = &phiphi;
+        self.scatter_cells::<4, 16, 2, _>(mesh, [m, k], &|c| {
+            let corners = cells[c].map(|v| x[v]);
+            let mut mass = [0.0; 16];
+            let mut stiff = [0.0; 16];
+            for (q, pp) in phiphi.iter().enumerate() {
+                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+                if !positive(det) {
+                    return Err((c, q, det));
+                }
+                let wd = tab.weights[q] * det;
+                for r in 0..16 {
+                    mass[r] += wd * pp[r];
+                }
+                let gx: [f64; 4] = std::array::from_fn(|i| grads[i].x);
+                let gy: [f64; 4] = std::array::from_fn(|i| grads[i].y);
+                for j in 0..4 {
+                    let (sx, sy) = (wd * gx[j], wd * gy[j]);
+                    for i in 0..4 {
+                        stiff[4 * j + i] += sx * gx[i] + sy * gy[i];
+                    }
+                }
+            }
+            Ok([mass, stiff])
+        })
+    }
+
+    /// Adds the element matrices `element(c)` of every cell into `mats` by the owner-computes
+    /// tasks (see the module docs), after zeroing them.
+    fn scatter_cells<const L: usize, const LL: usize, const P: usize, E>(
+        &self,
+        mesh: &QuadMesh,
+        mats: [&mut SparseMatrix; P],
+        element: &E,
+    ) -> Result<()>
+    where
+        E: Fn(usize) -> std::result::Result<[[f64; LL]; P], Bad> + Sync,
+    {
         for a in &mats {
             self.check_matrix(a)?;
         }
-        let stride = P * LL;
-        let need = self.num_cells * stride;
-        if self.local.len() < need + 8 {
-            // Only the first call, and a call with more matrices than before, grow the scratch.
-            self.local.resize(need + 8, 0.0);
-        }
-        // Start the scratch on a 64-byte boundary, so that a cell column (4 or 8 values per
-        // matrix) never straddles two cache lines when the scatter reads it.
-        let off = cache_line_offset(&self.local);
-        let local = &mut self.local[off..off + need];
-        let tab = &self.tab;
-        let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
-        let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
-            element_matrices::<L, LL, P, S, K>(geometry, tab, c, out, kernel)
-        };
-        if let Some((cell, point, jacobian)) = for_each_chunk(local, stride, compute) {
-            return Err(FemError::DegenerateCell {
-                cell,
-                point,
-                jacobian,
-            });
-        }
-        let plan = Plan {
-            mesh,
-            inc_ptr: &self.inc_ptr,
-            incidences: &self.incidences,
+        let nc = L / 4;
+        let cell_pos = &self.cell_pos;
+        let cells = mesh.cells();
+        let col_ptr = self.symbolic.col_ptr();
+        let bad = std::sync::Mutex::new(None::<Bad>);
+        let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; P]| {
+            let base = col_ptr[nc * nodes.start];
+            for d in data.iter_mut() {
+                d.fill(0.0);
+            }
+            for &c in self.tasks.cells(t) {
+                let c = c as usize;
+                let acc = match element(c) {
+                    Ok(acc) => acc,
+                    Err(b) => {
+                        record(&bad, b);
+                        return;
+                    }
+                };
+                let pos = &cell_pos[c];
+                for (a, &v) in cells[c].iter().enumerate() {
+                    if !nodes.contains(&v) {
+                        continue;
+                    }
+                    for e in 0..nc {
+                        let g = nc * v + e;
+                        let (start, end) = (col_ptr[g] - base, col_ptr[g + 1] - base);
+                        let first = (nc * a + e) * L;
+                        for (dst, acc) in data.iter_mut().zip(&acc) {
+                            let column = &mut dst[start..end];
+                            let src = &acc[first..first + L];
+                            for (b, &pb) in pos[a].iter().enumerate() {
+                                let r = usize::from(pb);
+                                for dd in 0..nc {
+                                    column[r + dd] += src[nc * b + dd];
+                                }
+                            }
+                        }
+                    }
+                }
+            }
         };
         let vals = mats.map(|a| a.val_mut());
-        let local = &self.local[off..off + need];
-        plan.scatter_matrices::<L, LL, P>(self.symbolic.col_ptr(), local, vals);
-        Ok(())
+        self.tasks.run(&|v: usize| col_ptr[nc * v], vals, &fill);
+        into_result(bad)
     }
 
     fn cells_linear<const L: usize, S, K>(
@@ -561,52 +647,52 @@ impl Assembler {
     {
         self.check::<L, S>(mesh)?;
         self.check_vector(b)?;
-        if self.local_vec.len() != self.num_cells * L {
-            self.local_vec.resize(self.num_cells * L, 0.0);
-        }
+        let nc = L / 4;
         let tab = &self.tab;
         let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
-        let compute = |c: usize, out: &mut [f64]| -> Option<Bad> {
+        let bad = std::sync::Mutex::new(None::<Bad>);
+        let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; 1]| {
+            let base = nc * nodes.start;
+            let out = &mut *data[0];
             out.fill(0.0);
-            let nodes = &cells[c];
-            let corners = nodes.map(|v| x[v]);
-            for q in 0..tab.len() {
-                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
-                if !positive(det) {
-                    return Some((c, q, det));
+            for &c in self.tasks.cells(t) {
+                let c = c as usize;
+                let nodes_c = &cells[c];
+                let corners = nodes_c.map(|v| x[v]);
+                let mut acc = [0.0; L];
+                for q in 0..tab.len() {
+                    let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+                    if !positive(det) {
+                        record(&bad, (c, q, det));
+                        return;
+                    }
+                    let qp = QPoint {
+                        cell: c,
+                        index: q,
+                        xi: tab.points[q],
+                        jxw: tab.weights[q] * det,
+                        values: &tab.values[q],
+                        grads: &grads,
+                        corners: &corners,
+                        nodes: nodes_c,
+                        reference,
+                    };
+                    let sh = S::basis(&tab.values[q], &grads);
+                    for (o, &s) in acc.iter_mut().zip(&sh) {
+                        *o += qp.jxw * kernel(&qp, s);
+                    }
                 }
-                let qp = QPoint {
-                    cell: c,
-                    index: q,
-                    xi: tab.points[q],
-                    jxw: tab.weights[q] * det,
-                    values: &tab.values[q],
-                    grads: &grads,
-                    corners: &corners,
-                    nodes,
-                    reference,
-                };
-                let sh = S::basis(&tab.values[q], &grads);
-                for (o, &s) in out.iter_mut().zip(&sh) {
-                    *o += qp.jxw * kernel(&qp, s);
+                for (a, &v) in nodes_c.iter().enumerate() {
+                    if nodes.contains(&v) {
+                        for e in 0..nc {
+                            out[nc * v + e - base] += acc[nc * a + e];
+                        }
+                    }
                 }
             }
-            None
         };
-        if let Some((cell, point, jacobian)) = for_each_chunk(&mut self.local_vec, L, compute) {
-            return Err(FemError::DegenerateCell {
-                cell,
-                point,
-                jacobian,
-            });
-        }
-        let plan = Plan {
-            mesh,
-            inc_ptr: &self.inc_ptr,
-            incidences: &self.incidences,
-        };
-        plan.scatter_vector::<L>(&self.local_vec, b);
-        Ok(())
+        self.tasks.run(&|v: usize| nc * v, [b], &fill);
+        into_result(bad)
     }
 
     fn edges_bilinear<const L: usize, const LL: usize, S, K>(
@@ -688,16 +774,15 @@ impl Assembler {
     }
 }
 
-/// The `P` element matrices of cell `c` into `out`, column-major and interleaved:
-/// `out[(j·L + i)·P + p] = a_p(φ_j, φ_i)`.
+/// The `P` element matrices of cell `c`, column-major: `acc[p][j·L + i] = a_p(φ_j, φ_i)`; or
+/// the first degenerate point.
 #[inline(always)]
 fn element_matrices<const L: usize, const LL: usize, const P: usize, S, K>(
     (x, reference, cells): Geometry<'_>,
     tab: &Tabulation<4>,
     c: usize,
-    out: &mut [f64],
     kernel: &K,
-) -> Option<Bad>
+) -> std::result::Result<[[f64; LL]; P], Bad>
 where
     S: Basis<L>,
     K: Fn(&QPoint<'_>, S, S) -> [f64; P],
@@ -708,7 +793,7 @@ where
     for q in 0..tab.len() {
         let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
         if !positive(det) {
-            return Some((c, q, det));
+            return Err((c, q, det));
         }
         let qp = QPoint {
             cell: c,
@@ -731,14 +816,32 @@ where
             }
         }
     }
-    // Interleaved: entry (j, i) of all P matrices side by side, so that the scatter reads one
-    // contiguous run per cell column for all matrices.
-    for (k, o) in out.chunks_exact_mut(P).enumerate() {
-        for (p, o) in o.iter_mut().enumerate() {
-            *o = acc[p][k];
-        }
+    Ok(acc)
+}
+
+/// Keeps the degenerate point of the lowest cell seen by any task.
+fn record(slot: &std::sync::Mutex<Option<Bad>>, b: Bad) {
+    // A poisoned lock only means another task panicked; the value is still meaningful.
+    let mut g = slot
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if g.is_none_or(|old| b.0 < old.0) {
+        *g = Some(b);
     }
-    None
+}
+
+fn into_result(slot: std::sync::Mutex<Option<Bad>>) -> Result<()> {
+    match slot
+        .into_inner()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+    {
+        Some((cell, point, jacobian)) => Err(FemError::DegenerateCell {
+            cell,
+            point,
+            jacobian,
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Runs `f` on every point of boundary edge `e`; returns a degenerate point if there is one.
@@ -819,114 +922,6 @@ where
     }
 }
 
-/// The scatter plan with the mesh whose `vertex_cells` it follows.
-struct Plan<'a> {
-    mesh: &'a QuadMesh,
-    inc_ptr: &'a [usize],
-    incidences: &'a [Incidence],
-}
-
-/// Columns per parallel task of the scatter.
-const COLUMNS_PER_TASK: usize = 2048;
-
-/// Calls `f(cols, data[·][cols])` on disjoint column ranges of `P` value arrays with the same
-/// pattern, recursively split in parallel (no allocation).
-fn split_columns_many<const P: usize, F>(
-    col_ptr: &[usize],
-    mut data: [&mut [f64]; P],
-    cols: std::ops::Range<usize>,
-    f: &F,
-) where
-    F: Fn(std::ops::Range<usize>, &mut [&mut [f64]; P]) + Sync,
-{
-    if cols.len() <= COLUMNS_PER_TASK {
-        f(cols, &mut data);
-        return;
-    }
-    let mid = cols.start + cols.len() / 2;
-    let at = col_ptr[mid] - col_ptr[cols.start];
-    let mut lo: [&mut [f64]; P] = std::array::from_fn(|_| <&mut [f64]>::default());
-    let mut hi: [&mut [f64]; P] = std::array::from_fn(|_| <&mut [f64]>::default());
-    for (k, d) in data.into_iter().enumerate() {
-        let (a, b) = d.split_at_mut(at);
-        lo[k] = a;
-        hi[k] = b;
-    }
-    #[cfg(feature = "parallel")]
-    rayon::join(
-        || split_columns_many(col_ptr, lo, cols.start..mid, f),
-        || split_columns_many(col_ptr, hi, mid..cols.end, f),
-    );
-    #[cfg(not(feature = "parallel"))]
-    {
-        split_columns_many(col_ptr, lo, cols.start..mid, f);
-        split_columns_many(col_ptr, hi, mid..cols.end, f);
-    }
-}
-
-impl Plan<'_> {
-    /// `vals[p] ← Σ_cells scatter(local[p])`, column by column in parallel, each column summing
-    /// its cells in increasing cell order (the serial order, so independent of the thread
-    /// count). `local` holds `P` interleaved matrices of `L²` entries per cell.
-    fn scatter_matrices<const L: usize, const LL: usize, const P: usize>(
-        &self,
-        col_ptr: &[usize],
-        local: &[f64],
-        vals: [&mut [f64]; P],
-    ) {
-        let nc = L / 4;
-        let ncols = col_ptr.len() - 1;
-        let fill = |cols: std::ops::Range<usize>, data: &mut [&mut [f64]; P]| {
-            let base = col_ptr[cols.start];
-            for g in cols {
-                let (start, end) = (col_ptr[g] - base, col_ptr[g + 1] - base);
-                for d in data.iter_mut() {
-                    d[start..end].fill(0.0);
-                }
-                let (v, e) = (g / nc, g % nc);
-                let around = self.mesh.vertex_cells(v);
-                let incs = &self.incidences[self.inc_ptr[v]..self.inc_ptr[v + 1]];
-                for (&c, inc) in around.iter().zip(incs) {
-                    let at = c * P * LL + (usize::from(inc.local) * nc + e) * L * P;
-                    let src = &local[at..at + L * P];
-                    for b in 0..4 {
-                        let r = start + nc * usize::from(inc.rows[b]);
-                        for d in 0..nc {
-                            for (p, dst) in data.iter_mut().enumerate() {
-                                dst[r + d] += src[(nc * b + d) * P + p];
-                            }
-                        }
-                    }
-                }
-            }
-        };
-        split_columns_many(col_ptr, vals, 0..ncols, &fill);
-    }
-
-    /// `b ← Σ_cells scatter(local_vec)`, node by node, cells in increasing order.
-    fn scatter_vector<const L: usize>(&self, local_vec: &[f64], b: &mut [f64]) {
-        let nc = L / 4;
-        let fill = |v: usize, out: &mut [f64]| {
-            let around = self.mesh.vertex_cells(v);
-            let incs = &self.incidences[self.inc_ptr[v]..self.inc_ptr[v + 1]];
-            for (e, o) in out.iter_mut().enumerate() {
-                let mut s = 0.0;
-                for (&c, inc) in around.iter().zip(incs) {
-                    s += local_vec[c * L + usize::from(inc.local) * nc + e];
-                }
-                *o = s;
-            }
-        };
-        #[cfg(feature = "parallel")]
-        b.par_chunks_mut(nc)
-            .enumerate()
-            .with_min_len(COLUMNS_PER_TASK)
-            .for_each(|(v, o)| fill(v, o));
-        #[cfg(not(feature = "parallel"))]
-        b.chunks_mut(nc).enumerate().for_each(|(v, o)| fill(v, o));
-    }
-}
-
 /// Overwrites `out` with `Σ_k c_k A_k` for matrices sharing `out`'s pattern (e.g. `3M + 2τK`).
 ///
 /// # Errors
@@ -998,18 +993,15 @@ mod tests {
             &Q1Quad,
             &QuadratureRule::gauss(2).unwrap_or_else(|_| unreachable!()),
         );
-        let mut out = [0.0; 16];
         let k = |_: &QPoint<'_>, u: ShapeFn, v: ShapeFn| [u.value * v.value];
-        assert_eq!(
-            element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 0, &mut out, &k),
-            None
-        );
-        let sum: f64 = out.iter().sum();
+        let good = element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 0, &k);
+        let sum: f64 = good.map_or(f64::NAN, |m| m[0].iter().sum());
         assert!((sum - 1.0).abs() < 1e-15);
-        let bad = element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 1, &mut out, &k);
+        let bad = element_matrices::<4, 16, 1, ShapeFn, _>((&x, &x, &cells), &tab, 1, &k);
         assert!(
-            matches!(bad, Some((1, 0, d)) if (d + 1.0).abs() < 1e-15),
-            "{bad:?}"
+            matches!(bad, Err((1, 0, d)) if (d + 1.0).abs() < 1e-15),
+            "{:?}",
+            bad.err()
         );
         // The lowest failing index wins.
         let mut data = vec![0.0; 8];

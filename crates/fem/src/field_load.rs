@@ -32,7 +32,7 @@ const MIN_LEN: usize = 2048;
 /// Below this many cells (or nodes) the passes run on the calling thread: the work of a pass
 /// (tens of microseconds on the thesis mesh) is then smaller than handing it to the pool, and
 /// on a loaded machine a pool hand-off can wait for a whole time slice.
-const SERIAL_BELOW: usize = 1 << 15;
+const SERIAL_BELOW: usize = 1 << 11;
 
 /// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
 #[derive(Debug, Clone)]

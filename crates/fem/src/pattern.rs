@@ -1,14 +1,23 @@
-//! The sparsity pattern of Q1 on a mesh and the scatter plan, built once from the topology.
+//! The sparsity pattern of Q1 on a mesh and the assembly plan, built once from the topology.
 //!
 //! Column `j` of the scalar pattern holds, sorted, every node that shares a cell with node `j`
 //! (so the pattern is structurally symmetric). The vector pattern expands each entry into a 2×2
 //! block on the interleaved dofs `2·node + c`.
 //!
-//! The scatter plan is organised by columns, so that columns can be filled in parallel: for each
-//! node and each cell around it (in increasing cell order, [`QuadMesh::vertex_cells`]), an
-//! [`Incidence`] records the node's local index in the cell and where the cell's four nodes sit in
-//! the node's column. Summing a column's contributions in increasing cell order is exactly what a
-//! serial cell-by-cell scatter does, which makes the result independent of the thread count.
+//! # The plan: owner-computes tasks
+//! Assembly adds every cell's element matrix into the columns of the cell's nodes. To do that in
+//! parallel without locks, and with a result independent of the number of threads, the nodes are
+//! split into fixed ranges ([`NODES_PER_TASK`], independent of the machine); a task owns the
+//! columns of its nodes, which are contiguous in the value array, and visits, in increasing
+//! order, every cell with at least one of its nodes, writing only its own columns. So each
+//! column sums the contributions of the cells around its node in increasing cell order —
+//! exactly what a serial cell-by-cell scatter does — and the values are bit-identical for any
+//! number of threads, with or without the `parallel` feature. A cell with nodes in several tasks
+//! is computed by each of them; with the locality-preserving numbering of refined meshes
+//! (`QuadMesh::refined_times`) that is a few per cent of the cells.
+//!
+//! Per cell, [`Pattern::cell_pos`] stores where the cell's four nodes sit in the column of each
+//! of its nodes, so the scatter is direct: `values[col_ptr[col] + pos]`.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -18,50 +27,159 @@ use motile_mesh::QuadMesh;
 use crate::dofs::Space;
 use crate::error::{FemError, Result};
 
-/// Nodes per block of the pattern construction.
-const NODES_PER_BLOCK: usize = 2048;
+/// Nodes per assembly task (and per block of the pattern construction). Fixed, so that the plan
+/// — and with it every result — does not depend on the machine.
+pub(crate) const NODES_PER_TASK: usize = 4096;
 
-/// One cell around a node: the node's local index in the cell, and the positions of the cell's
-/// four nodes in the node's sorted (scalar) neighbour list.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub(crate) struct Incidence {
-    /// `rows[b]`: position of the cell's local node `b` in the column of the node.
-    pub(crate) rows: [u16; 4],
-    /// Local index (0..4) of the node in the cell.
-    pub(crate) local: u16,
-}
-
-/// Pattern and scatter plan of a space.
+/// Pattern and assembly plan of a space.
 #[derive(Debug, Clone)]
 pub(crate) struct Pattern {
     pub(crate) col_ptr: Vec<usize>,
     pub(crate) row_idx: Vec<usize>,
-    /// Offsets of each node's incidences (CSR over nodes, the layout of `vertex_cells`).
-    pub(crate) inc_ptr: Vec<usize>,
-    pub(crate) incidences: Vec<Incidence>,
+    /// `cell_pos[c][a][b]`: offset of the row of the cell's local node `b` (its first component
+    /// for vector spaces) in the column of local node `a` (its first component).
+    pub(crate) cell_pos: Vec<[[u16; 4]; 4]>,
+    pub(crate) tasks: Tasks,
 }
 
-/// What one block of nodes contributes.
+/// The owner-computes tasks: node ranges and the cells each one visits.
+#[derive(Debug, Clone)]
+pub(crate) struct Tasks {
+    pub(crate) num_nodes: usize,
+    /// `cells[cell_ptr[t]..cell_ptr[t + 1]]`: increasing cells with a node in task `t`.
+    pub(crate) cell_ptr: Vec<usize>,
+    pub(crate) cells: Vec<u32>,
+}
+
+impl Tasks {
+    /// Builds the tasks of `mesh`.
+    pub(crate) fn new(mesh: &QuadMesh) -> Self {
+        let n = mesh.num_vertices();
+        let nt = n.div_ceil(NODES_PER_TASK).max(1);
+        // Count, then fill: cells are visited in increasing order, so every list is sorted.
+        let mut counts = vec![0usize; nt + 1];
+        let tasks_of = |cell: &[usize; 4]| {
+            let mut t = cell.map(|v| v / NODES_PER_TASK);
+            t.sort_unstable();
+            t
+        };
+        for cell in mesh.cells() {
+            let t = tasks_of(cell);
+            for k in 0..4 {
+                if k == 0 || t[k] != t[k - 1] {
+                    counts[t[k] + 1] += 1;
+                }
+            }
+        }
+        for t in 0..nt {
+            counts[t + 1] += counts[t];
+        }
+        let cell_ptr = counts;
+        let mut fill = cell_ptr.clone();
+        let mut cells = vec![0u32; cell_ptr[nt]];
+        for (c, cell) in mesh.cells().iter().enumerate() {
+            let t = tasks_of(cell);
+            for k in 0..4 {
+                if k == 0 || t[k] != t[k - 1] {
+                    // Cell counts are checked against `u32` by the pattern builder.
+                    cells[fill[t[k]]] = c as u32;
+                    fill[t[k]] += 1;
+                }
+            }
+        }
+        Self {
+            num_nodes: n,
+            cell_ptr,
+            cells,
+        }
+    }
+
+    /// Number of tasks.
+    pub(crate) fn len(&self) -> usize {
+        self.cell_ptr.len() - 1
+    }
+
+    /// The nodes of task `t`.
+    pub(crate) fn nodes(&self, t: usize) -> std::ops::Range<usize> {
+        t * NODES_PER_TASK..((t + 1) * NODES_PER_TASK).min(self.num_nodes)
+    }
+
+    /// The cells task `t` visits, increasing.
+    pub(crate) fn cells(&self, t: usize) -> &[u32] {
+        &self.cells[self.cell_ptr[t]..self.cell_ptr[t + 1]]
+    }
+
+    /// Runs `f(t, nodes, data)` for every task `t` on its slice of each of the `P` arrays, in
+    /// parallel with the `parallel` feature; `at(v)` is where node `v`'s data starts in every
+    /// array (`col_ptr[nc·v]` for matrix values, `nc·v` for vectors), `at(num_nodes)` the end.
+    pub(crate) fn run<const P: usize, T, A, F>(&self, at: &A, data: [&mut [T]; P], f: &F)
+    where
+        T: Send,
+        A: Fn(usize) -> usize + Sync,
+        F: Fn(usize, std::ops::Range<usize>, &mut [&mut [T]; P]) + Sync,
+    {
+        let start = |t: usize| at((t * NODES_PER_TASK).min(self.num_nodes));
+        split_tasks(self, &start, data, 0..self.len(), f);
+    }
+}
+
+/// Recursively splits `data` at task boundaries and runs the tasks (in parallel with rayon).
+fn split_tasks<const P: usize, T, A, F>(
+    tasks: &Tasks,
+    at: &A,
+    mut data: [&mut [T]; P],
+    range: std::ops::Range<usize>,
+    f: &F,
+) where
+    T: Send,
+    A: Fn(usize) -> usize + Sync,
+    F: Fn(usize, std::ops::Range<usize>, &mut [&mut [T]; P]) + Sync,
+{
+    if range.len() <= 1 {
+        for t in range {
+            f(t, tasks.nodes(t), &mut data);
+        }
+        return;
+    }
+    let mid = range.start + range.len() / 2;
+    let split = at(mid) - at(range.start);
+    let mut lo: [&mut [T]; P] = std::array::from_fn(|_| <&mut [T]>::default());
+    let mut hi: [&mut [T]; P] = std::array::from_fn(|_| <&mut [T]>::default());
+    for (k, d) in data.into_iter().enumerate() {
+        let (a, b) = d.split_at_mut(split);
+        lo[k] = a;
+        hi[k] = b;
+    }
+    #[cfg(feature = "parallel")]
+    rayon::join(
+        || split_tasks(tasks, at, lo, range.start..mid, f),
+        || split_tasks(tasks, at, hi, mid..range.end, f),
+    );
+    #[cfg(not(feature = "parallel"))]
+    {
+        split_tasks(tasks, at, lo, range.start..mid, f);
+        split_tasks(tasks, at, hi, mid..range.end, f);
+    }
+}
+
+/// What one block of nodes contributes to the pattern.
 struct Block {
     /// Scalar column length of each node.
     counts: Vec<usize>,
     /// Row indices of the block's columns (already expanded for vector spaces).
     rows: Vec<usize>,
-    incidences: Vec<Incidence>,
 }
 
 fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Block> {
     let cells = mesh.cells();
     let mut out = Block {
         counts: Vec::with_capacity(nodes.len()),
-        rows: Vec::new(),
-        incidences: Vec::new(),
+        rows: Vec::with_capacity(nodes.len() * 9 * nc * nc),
     };
     let mut buf: Vec<usize> = Vec::with_capacity(32);
     for v in nodes {
         buf.clear();
-        let around = mesh.vertex_cells(v);
-        for &c in around {
+        for &c in mesh.vertex_cells(v) {
             buf.extend_from_slice(&cells[c]);
         }
         buf.sort_unstable();
@@ -81,32 +199,26 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
                     .extend(buf.iter().flat_map(|&r| [2 * r, 2 * r + 1]));
             }
         }
-        for &c in around {
-            let cell = &cells[c];
-            let mut inc = Incidence::default();
-            for (b, &w) in cell.iter().enumerate() {
-                // Every node of the cell is in `buf` by construction.
-                inc.rows[b] = buf.partition_point(|&r| r < w) as u16;
-                if w == v {
-                    inc.local = b as u16;
-                }
-            }
-            out.incidences.push(inc);
-        }
     }
     Ok(out)
 }
 
-/// Builds the pattern and scatter plan of `space` on `mesh`.
+/// Builds the pattern and assembly plan of `space` on `mesh`.
 ///
 /// # Errors
 /// [`FemError::TooLarge`] if a node has so many neighbours that its column cannot be addressed
-/// by 16-bit offsets.
+/// by 16-bit offsets, or the mesh has more than `u32::MAX` cells.
 pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let n = mesh.num_vertices();
+    if u32::try_from(mesh.num_cells()).is_err() {
+        return Err(FemError::TooLarge {
+            node: 0,
+            neighbours: mesh.num_cells(),
+        });
+    }
     let nc = space.components();
-    let nblocks = n.div_ceil(NODES_PER_BLOCK);
-    let range = |b: usize| b * NODES_PER_BLOCK..((b + 1) * NODES_PER_BLOCK).min(n);
+    let nblocks = n.div_ceil(NODES_PER_TASK);
+    let range = |b: usize| b * NODES_PER_TASK..((b + 1) * NODES_PER_TASK).min(n);
     #[cfg(feature = "parallel")]
     let blocks: Vec<Block> = (0..nblocks)
         .into_par_iter()
@@ -119,24 +231,18 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
 
     let mut col_ptr = Vec::with_capacity(n * nc + 1);
     col_ptr.push(0);
-    let mut inc_ptr = Vec::with_capacity(n + 1);
-    inc_ptr.push(0);
-    let (mut total, mut inc_total) = (0, 0);
-    let (mut row_block_ptr, mut inc_block_ptr) = (vec![0], vec![0]);
-    for (b, blk) in blocks.iter().enumerate() {
-        for (k, &count) in blk.counts.iter().enumerate() {
+    let mut total = 0;
+    let mut row_block_ptr = vec![0];
+    for blk in &blocks {
+        for &count in &blk.counts {
             for _ in 0..nc {
                 total += count * nc;
                 col_ptr.push(total);
             }
-            inc_total += mesh.vertex_cells(b * NODES_PER_BLOCK + k).len();
-            inc_ptr.push(inc_total);
         }
         row_block_ptr.push(total);
-        inc_block_ptr.push(inc_total);
     }
     let mut row_idx = vec![0usize; total];
-    let mut incidences = vec![Incidence::default(); inc_total];
     split_ranges(&row_block_ptr, &mut row_idx, 0..nblocks, 1, &|bs, out| {
         let mut at = 0;
         for blk in &blocks[bs] {
@@ -144,24 +250,38 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
             at += blk.rows.len();
         }
     });
-    split_ranges(
-        &inc_block_ptr,
-        &mut incidences,
-        0..nblocks,
-        1,
-        &|bs, out| {
-            let mut at = 0;
-            for blk in &blocks[bs] {
-                out[at..at + blk.incidences.len()].copy_from_slice(&blk.incidences);
-                at += blk.incidences.len();
-            }
-        },
-    );
+    drop(blocks);
+
+    // Where each cell's nodes sit in the columns of its nodes (binary search in short columns).
+    let cells = mesh.cells();
+    let positions = |c: usize| -> [[u16; 4]; 4] {
+        let cell = &cells[c];
+        cell.map(|a| {
+            let col = &row_idx[col_ptr[nc * a]..col_ptr[nc * a + 1]];
+            // Every node of the cell is in the column by construction; the offset fits in u16
+            // by the check above.
+            // Branch-free count over the short sorted column (about 9 entries).
+            cell.map(|b| col.iter().map(|&r| usize::from(r < nc * b)).sum::<usize>() as u16)
+        })
+    };
+    let mut cell_pos = vec![[[0u16; 4]; 4]; mesh.num_cells()];
+    #[cfg(feature = "parallel")]
+    cell_pos
+        .par_iter_mut()
+        .enumerate()
+        .with_min_len(4096)
+        .for_each(|(c, p)| *p = positions(c));
+    #[cfg(not(feature = "parallel"))]
+    cell_pos
+        .iter_mut()
+        .enumerate()
+        .for_each(|(c, p)| *p = positions(c));
+    let tasks = Tasks::new(mesh);
     Ok(Pattern {
         col_ptr,
         row_idx,
-        inc_ptr,
-        incidences,
+        cell_pos,
+        tasks,
     })
 }
 

@@ -52,13 +52,10 @@ pub(crate) fn positive(x: f64) -> bool {
     x > 0.0
 }
 
-/// Jacobian determinant and physical gradients at one point, from the corners and the
-/// reference gradients there.
+/// The Jacobian `[j00, j01, j10, j11]` at one point, from the corners and the reference
+/// gradients there.
 #[inline(always)]
-pub(crate) fn map_gradients(
-    p: &[Point2<f64>; 4],
-    g: &[Vector2<f64>; 4],
-) -> (f64, [Vector2<f64>; 4]) {
+fn jacobian(p: &[Point2<f64>; 4], g: &[Vector2<f64>; 4]) -> [f64; 4] {
     let (mut j00, mut j01, mut j10, mut j11) = (0.0, 0.0, 0.0, 0.0);
     for k in 0..4 {
         j00 += p[k].x * g[k].x;
@@ -66,6 +63,17 @@ pub(crate) fn map_gradients(
         j10 += p[k].y * g[k].x;
         j11 += p[k].y * g[k].y;
     }
+    [j00, j01, j10, j11]
+}
+
+/// Jacobian determinant and physical gradients at one point, from the corners and the
+/// reference gradients there.
+#[inline(always)]
+pub(crate) fn map_gradients(
+    p: &[Point2<f64>; 4],
+    g: &[Vector2<f64>; 4],
+) -> (f64, [Vector2<f64>; 4]) {
+    let [j00, j01, j10, j11] = jacobian(p, g);
     let det = j00 * j11 - j01 * j10;
     let inv = 1.0 / det;
     // ∇φ = J⁻ᵀ ∇_ξ φ with J = [[j00, j01], [j10, j11]].

@@ -1,13 +1,16 @@
 //! `motile bench assembly`: Q1 mass and stiffness matrices on the unit disk of refinement R
 //! (default 9: 1,310,720 cells, about 11.8 million nonzeros each), 2×2 Gauss.
 //!
-//! - (a) `pattern_and_assembly_s`: a new [`Assembler`] (sparsity pattern, scatter plan,
-//!   scratch), two matrices on its pattern and the first assembly of M and K;
+//! - (a) `pattern_and_assembly_s`: a new [`Assembler`] (sparsity pattern and assembly plan),
+//!   two matrices on its pattern and the first assembly of M and K;
 //! - (b) `reassembly_s`: after moving the nodes (a rotation with a mild stretch, not timed),
 //!   re-assembly of both M and K into the existing matrices.
 //!
-//! Both assemble M and K in one pass ([`Assembler::bilinear_many_into`], what a moving-mesh
-//! model does every step); `reassembly_separate_s` times two separate `bilinear_into` calls.
+//! Both assemble M and K in one pass with the specialised element routine
+//! ([`Assembler::mass_and_stiffness_into`], what a moving-mesh model does every step);
+//! `reassembly_generic_s` times the same with the generic kernel interface
+//! ([`Assembler::bilinear_many_into`]) and `reassembly_separate_s` two separate generic
+//! `bilinear_into` calls.
 //!
 //! Each is repeated; the minimum is reported (and the median). The run checks that M sums to
 //! the area of the (moved) disk.
@@ -54,13 +57,15 @@ pub fn run(args: AssemblyBench) -> CliResult {
     let mut mesh = mesh::disk(Point2::origin(), 1.0, args.refine)?;
     // (a) pattern + first assembly of M and K.
     let mut first = Vec::with_capacity(repeats);
+    let mut pattern = Vec::with_capacity(repeats);
     let mut kept = None;
     for _ in 0..repeats {
         drop(kept.take());
         let t = Instant::now();
         let mut asm = Assembler::scalar(&mesh)?;
+        pattern.push(t.elapsed().as_secs_f64());
         let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
-        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
+        asm.mass_and_stiffness_into(&mesh, &mut m, &mut k)?;
         first.push(t.elapsed().as_secs_f64());
         kept = Some((asm, m, k));
     }
@@ -74,12 +79,16 @@ pub fn run(args: AssemblyBench) -> CliResult {
         .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
         .collect();
     let mut again = Vec::with_capacity(repeats);
+    let mut generic = Vec::with_capacity(repeats);
     let mut separate = Vec::with_capacity(repeats);
     for _ in 0..repeats {
         mesh.advance(&w, 1e-3)?;
         let t = Instant::now();
-        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
+        asm.mass_and_stiffness_into(&mesh, &mut m, &mut k)?;
         again.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
+        generic.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         asm.bilinear_into(&mesh, &mut m, forms::mass())?;
         asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
@@ -91,7 +100,9 @@ pub fn run(args: AssemblyBench) -> CliResult {
         return Err(format!("sanity check failed: M sums to {total}, the area is {area}").into());
     }
     let (a_min, a_med) = min_median(first);
+    let (p_min, _) = min_median(pattern);
     let (b_min, b_med) = min_median(again);
+    let (g_min, g_med) = min_median(generic);
     let (s_min, s_med) = min_median(separate);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let v = json!({
@@ -101,8 +112,11 @@ pub fn run(args: AssemblyBench) -> CliResult {
         "nonzeros": asm.num_nonzeros(),
         "pattern_and_assembly_s": a_min,
         "pattern_and_assembly_median_s": a_med,
+        "pattern_s": p_min,
         "reassembly_s": b_min,
         "reassembly_median_s": b_med,
+        "reassembly_generic_s": g_min,
+        "reassembly_generic_median_s": g_med,
         "reassembly_separate_s": s_min,
         "reassembly_separate_median_s": s_med,
         "repeats": repeats,
@@ -119,7 +133,9 @@ pub fn run(args: AssemblyBench) -> CliResult {
         asm.num_nonzeros()
     );
     println!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)");
+    println!("    (of which the pattern and plan:      {p_min:.4} s)");
     println!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)");
+    println!("    (generic kernel, bilinear_many_into: {g_min:.4} s (median {g_med:.4} s))");
     println!("    (two separate bilinear_into calls:   {s_min:.4} s (median {s_med:.4} s))");
     println!("threads: {threads}, repeats: {repeats} (times are minima)");
     Ok(())

@@ -206,8 +206,8 @@ fn errors_name_the_problem() {
 
 #[test]
 fn parallel_and_serial_are_bit_identical() {
-    // r = 4: 1280 cells, enough for the parallel loop to split.
-    let mesh = disk(Point2::origin(), 1.0, 4).unwrap();
+    // r = 6: 20 480 cells, 20 737 nodes: six assembly tasks of 4096 nodes.
+    let mesh = disk(Point2::origin(), 1.0, 6).unwrap();
     let rho = nodal(&mesh, |p| (3.0 * p.x).sin() + p.y * p.y);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -233,7 +233,12 @@ fn parallel_and_serial_are_bit_identical() {
             let i =
                 motile_fem::l2_norm(&mesh, &motile_fem::QuadratureRule::gauss(3).unwrap(), &rho)
                     .unwrap();
+            let (mut mf, mut kf) = (asm.zero_matrix(), asm.zero_matrix());
+            asm.mass_and_stiffness_into(&mesh, &mut mf, &mut kf)
+                .unwrap();
             (
+                bits(mf.val()),
+                bits(kf.val()),
                 bits(m.val()),
                 bits(k.val()),
                 bits(&b),
@@ -362,10 +367,82 @@ fn many_matrices_in_one_pass_equal_separate_assembly() {
     assert!(bits(m.val()) == bits(m2.val()), "M differs");
     assert!(bits(k.val()) == bits(k2.val()), "K differs");
     assert!(bits(s.val()) == bits(s2.val()), "S differs");
-    // Single-matrix assembly still works after the scratch grew.
+    // A single-matrix assembly after a three-matrix one.
     let m3 = asm.bilinear(&mesh, forms::mass()).unwrap();
     assert!(
         bits(m.val()) == bits(m3.val()),
-        "M differs after the scratch grew"
+        "M differs after a three-matrix assembly"
     );
+}
+
+/// The owner-computes assembly over several tasks equals a plain serial cell-by-cell scatter
+/// (entry by entry, to rounding), and the specialised M/K routine equals the generic kernel.
+#[test]
+fn multi_task_assembly_equals_a_serial_scatter() {
+    let mut mesh = disk(Point2::origin(), 1.0, 6).unwrap();
+    // Move the nodes so that no two cells are alike.
+    let w: Vec<Vector2<f64>> = mesh
+        .vertices()
+        .iter()
+        .map(|p| Vector2::new((3.0 * p.y).sin(), (2.0 * p.x).cos()) * 0.02)
+        .collect();
+    mesh.advance(&w, 1.0).unwrap();
+    let (mut asm, m, k) = mk(&mesh);
+    // Serial reference: per cell, 2×2 Gauss by hand, into a map (row, col) -> value.
+    let g = 0.5 / 3f64.sqrt();
+    let pts = [0.5 - g, 0.5 + g];
+    let mut reference = std::collections::HashMap::<(usize, usize), (f64, f64)>::new();
+    for cell in mesh.cells() {
+        let p = cell.map(|v| mesh.vertices()[v]);
+        for &s in &pts {
+            for &t in &pts {
+                let phi = [(1.0 - s) * (1.0 - t), s * (1.0 - t), s * t, (1.0 - s) * t];
+                let ds = [-(1.0 - t), 1.0 - t, t, -t];
+                let dt = [-(1.0 - s), -s, s, 1.0 - s];
+                let (mut j00, mut j01, mut j10, mut j11) = (0.0, 0.0, 0.0, 0.0);
+                for a in 0..4 {
+                    j00 += p[a].x * ds[a];
+                    j01 += p[a].x * dt[a];
+                    j10 += p[a].y * ds[a];
+                    j11 += p[a].y * dt[a];
+                }
+                let det = j00 * j11 - j01 * j10;
+                let grad = |a: usize| {
+                    Vector2::new(j11 * ds[a] - j10 * dt[a], j00 * dt[a] - j01 * ds[a]) / det
+                };
+                for a in 0..4 {
+                    for b in 0..4 {
+                        let e = reference.entry((cell[b], cell[a])).or_default();
+                        e.0 += 0.25 * det * phi[a] * phi[b];
+                        e.1 += 0.25 * det * grad(a).dot(&grad(b));
+                    }
+                }
+            }
+        }
+    }
+    let (mut mf, mut kf) = (asm.zero_matrix(), asm.zero_matrix());
+    asm.mass_and_stiffness_into(&mesh, &mut mf, &mut kf)
+        .unwrap();
+    let col_ptr = m.symbolic().col_ptr();
+    let row_idx = m.symbolic().row_idx();
+    assert_eq!(reference.len(), row_idx.len());
+    let (mmax, kmax) = (max_abs(m.val()), max_abs(k.val()));
+    for j in 0..mesh.num_vertices() {
+        for at in col_ptr[j]..col_ptr[j + 1] {
+            let (rm, rk) = reference[&(row_idx[at], j)];
+            for (mat, r, scale) in [
+                (&m, rm, mmax),
+                (&mf, rm, mmax),
+                (&k, rk, kmax),
+                (&kf, rk, kmax),
+            ] {
+                let v = mat.val()[at];
+                assert!(
+                    (v - r).abs() <= 1e-13 * scale,
+                    "({}, {j}): {v} vs {r}",
+                    row_idx[at]
+                );
+            }
+        }
+    }
 }
