@@ -16,6 +16,11 @@
 //! singular matrix when factorising and a numerically singular one (non-finite solution from
 //! finite data) when solving, both as [`SolverError::Singular`].
 //!
+//! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
+//! single-right-hand-side forward and backward substitution on faer's factor (with `u32` row
+//! indices), which streams less memory than faer's general multi-right-hand-side kernels; other
+//! factors use faer's solves.
+//!
 //! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
 //! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
 //! (`Par::Seq`), so results are bitwise reproducible.
@@ -24,7 +29,7 @@ use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
 use faer::sparse::linalg::LuError;
 use faer::sparse::linalg::cholesky::{
-    LltRef, SymbolicCholesky, SymmetricOrdering, factorize_symbolic_cholesky,
+    LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
 use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, MatMut, Par, Side};
@@ -54,6 +59,10 @@ pub struct DirectSolver {
     factored: bool,
     factorizations: usize,
     r: Vec<f64>,
+    /// Scratch of the simplicial solve: the permuted right-hand side.
+    y: Vec<f64>,
+    /// Row indices of a simplicial `L` as `u32` (filled on the first solve).
+    rows32: Vec<u32>,
 }
 
 impl std::fmt::Debug for DirectSolver {
@@ -136,6 +145,8 @@ impl DirectSolver {
             factored: false,
             factorizations: 0,
             r: vec![0.0; a.nrows()],
+            y: vec![0.0; a.nrows()],
+            rows32: Vec::new(),
         };
         check_finite("matrix", a.val())?;
         s.factorize()?;
@@ -234,9 +245,31 @@ impl LinearSolver for DirectSolver {
         let stack = MemStack::new(&mut self.solve_buf);
         let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
         match &self.factor {
-            Factor::Llt { symbolic, l } => {
-                LltRef::new(symbolic, l).solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
-            }
+            Factor::Llt { symbolic, l } => match (symbolic.raw(), symbolic.perm()) {
+                (SymbolicCholeskyRaw::Simplicial(s), Some(perm)) if n <= u32::MAX as usize => {
+                    let fwd = perm.arrays().0;
+                    for (y, &f) in self.y.iter_mut().zip(fwd) {
+                        *y = b[f];
+                    }
+                    if self.rows32.is_empty() {
+                        // Row indices as u32 (a quarter less to stream per entry); the
+                        // pattern of L never changes, so this is done once.
+                        self.rows32 = s.row_idx().iter().map(|&r| r as u32).collect();
+                    }
+                    simplicial_llt_solve(s.col_ptr(), &self.rows32, l, &mut self.y);
+                    for (&y, &f) in self.y.iter().zip(fwd) {
+                        x[f] = y;
+                    }
+                }
+                _ => {
+                    LltRef::new(symbolic, l).solve_in_place_with_conj(
+                        Conj::No,
+                        rhs,
+                        Par::Seq,
+                        stack,
+                    );
+                }
+            },
             Factor::Lu { symbolic, numeric } => {
                 faer::sparse::linalg::lu::LuRef::new_unchecked(symbolic, numeric)
                     .solve_in_place_with_conj(Conj::No, rhs, Par::Seq, stack);
@@ -258,5 +291,33 @@ impl LinearSolver for DirectSolver {
             iterations: 0,
             rel_residual: if bn == 0.0 { rn } else { rn / bn },
         })
+    }
+}
+
+/// `y ← L⁻ᵀ L⁻¹ y` for a simplicial Cholesky factor in CSC form with the diagonal first in each
+/// column (faer's layout).
+///
+/// faer's general triangular solves handle several right-hand sides and strided storage; for
+/// the single contiguous right-hand side of a time step this loop is about twice as fast
+/// (`motile bench schnakenberg`), with the same operations in the same order per entry.
+fn simplicial_llt_solve(col_ptr: &[usize], row_idx: &[u32], l: &[f64], y: &mut [f64]) {
+    let n = y.len();
+    // L z = y: column-oriented, each solved entry updates the rows below it.
+    for j in 0..n {
+        let (s, e) = (col_ptr[j], col_ptr[j + 1]);
+        let yj = y[j] / l[s];
+        y[j] = yj;
+        for (&r, &v) in row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
+            y[r as usize] -= v * yj;
+        }
+    }
+    // Lᵀ x = z: each entry is a dot product with the column below the diagonal.
+    for j in (0..n).rev() {
+        let (s, e) = (col_ptr[j], col_ptr[j + 1]);
+        let mut acc = y[j];
+        for (&r, &v) in row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
+            acc -= v * y[r as usize];
+        }
+        y[j] = acc / l[s];
     }
 }

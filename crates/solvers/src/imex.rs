@@ -259,6 +259,14 @@ impl<S: LinearSolver> ImexStepper<S> {
         self.t0 + self.steps as f64 * self.tau
     }
 
+    /// The mass products the history keeps, `(MⁿUⁿ, M^{n−1}U^{n−1})` after `n` steps (zeros
+    /// before there are any). With a fixed mass matrix the discrete rate
+    /// `(Uⁿ − U^{n−1})ᵀ M (Uⁿ − U^{n−1})` is then the dot product of `Uⁿ − U^{n−1}` with their
+    /// difference, instead of a sparse product.
+    pub fn mass_products(&self) -> (&[f64], &[f64]) {
+        (&self.mu, &self.mu_old)
+    }
+
     /// The linear solver.
     pub fn solver(&self) -> &S {
         &self.solver

@@ -46,3 +46,22 @@ fn factorisation_reused_while_values_unchanged() {
     s.update(&a2).unwrap();
     assert_eq!(s.factorizations(), 2);
 }
+
+/// The single-right-hand-side simplicial solve of `DirectSolver` equals faer's own sparse
+/// Cholesky solve (same factor, different loops) on a 3600-unknown Poisson matrix.
+#[test]
+fn simplicial_fast_path_equals_faers_solve() {
+    let a = poisson2d(60, |x, y| 1.0 + x * y);
+    let n = a.nrows();
+    let b: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+    let mut s = DirectSolver::cholesky(&a).unwrap();
+    let mut x = vec![0.0; n];
+    s.solve(&b, &mut x).unwrap();
+    let llt = a.sp_cholesky(faer::Side::Lower).unwrap();
+    let mut y = faer::Mat::<f64>::from_fn(n, 1, |i, _| b[i]);
+    faer::linalg::solvers::SolveCore::solve_in_place_with_conj(&llt, faer::Conj::No, y.as_mut());
+    let scale = y.col(0).iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..n {
+        assert!((x[i] - y[(i, 0)]).abs() <= 1e-13 * scale, "{i}: {} vs {}", x[i], y[(i, 0)]);
+    }
+}
