@@ -411,12 +411,13 @@ impl Model for SchnakenbergModel {
         self.dv.copy_from_slice(&self.v);
         let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
         let err = |source| ModelError::Solver { step, time, source };
-        self.stepper_u
-            .step_fixed(&mut self.u, &self.fu)
-            .map_err(err)?;
-        self.stepper_v
-            .step_fixed(&mut self.v, &self.fv)
-            .map_err(err)?;
+        // The two species are independent given the loads: one solve on each core. Each is the
+        // same computation whichever thread runs it, so results do not depend on the threads.
+        let (su, sv) = (&mut self.stepper_u, &mut self.stepper_v);
+        let (u, v, fu, fv) = (&mut self.u, &mut self.v, &self.fu, &self.fv);
+        let (ru, rv) = rayon::join(|| su.step_fixed(u, fu), || sv.step_fixed(v, fv));
+        ru.map_err(err)?;
+        rv.map_err(err)?;
         let t2 = Instant::now();
         self.steps += 1;
         // du ← U^{n+1} − Uⁿ.
@@ -428,8 +429,18 @@ impl Model for SchnakenbergModel {
         }
         let inv_tau = 1.0 / self.tau;
         let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
-        self.diagnostics[0] = quadratic_form(&self.mass, &self.du).max(0.0).sqrt() * inv_tau;
-        self.diagnostics[1] = quadratic_form(&self.mass, &self.dv).max(0.0).sqrt() * inv_tau;
+        // ‖du‖²_M = duᵀ(M U^{n+1} − M Uⁿ): the steppers keep both products.
+        let rate = |d: &[f64], stepper: &ImexStepper| {
+            let (now, before) = stepper.mass_products();
+            let s: f64 = d
+                .iter()
+                .zip(now.iter().zip(before))
+                .map(|(d, (a, b))| d * (a - b))
+                .sum();
+            s.max(0.0).sqrt() * inv_tau
+        };
+        self.diagnostics[0] = rate(&self.du, &self.stepper_u);
+        self.diagnostics[1] = rate(&self.dv, &self.stepper_v);
         self.diagnostics[2] = (sq(&self.du) / sq(&self.u)).sqrt();
         self.diagnostics[3] = (sq(&self.dv) / sq(&self.v)).sqrt();
         self.update_extrema();

@@ -69,7 +69,11 @@ fn myosin_and_total_actin_are_conserved_over_1000_steps() {
         eprintln!(
             "{coefficient:?}: max relative drift of myosin {worst_m:e}, of total actin {worst_a:e}"
         );
-        assert!(worst_m <= 1e-12, "myosin drift {worst_m:e}");
+        // Per step, the CG residual (rel_tol = 1e-13) and round-off leave about 1e-15 of
+        // relative drift, accumulated over the 1000 steps: a bound of 10 ulps per step. The
+        // exact figure depends on the order of the floating-point sums (the mesh numbering).
+        let round_off = 1000.0 * 10.0 * f64::EPSILON;
+        assert!(worst_m <= round_off, "myosin drift {worst_m:e}");
         assert!(worst_a <= 1e-14, "total actin drift {worst_a:e}");
         // The monomer pool is what the actin leaves: ∫ρ_a + |Ω|ρ_cyt = ρ_tot.
         let rho_cyt = model.diagnostic("rho_cyt").unwrap();
