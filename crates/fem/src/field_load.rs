@@ -29,9 +29,10 @@ use crate::values::map_gradients;
 #[cfg(feature = "parallel")]
 const MIN_LEN: usize = 2048;
 
-/// Below this many cells (or nodes) the passes run on the calling thread: the work of a pass
-/// (tens of microseconds on the thesis mesh) is then smaller than handing it to the pool, and
-/// on a loaded machine a pool hand-off can wait for a whole time slice.
+/// Below this many cells (or nodes) the passes run on the calling thread, where the work is
+/// smaller than handing it to the pool. On the thesis mesh (5120 cells) the two-way split
+/// measured faster on a quiet machine (reaction load 0.29 → 0.25 ms per step,
+/// `motile bench schnakenberg`); on a loaded machine a pool hand-off can wait for a time slice.
 const SERIAL_BELOW: usize = 1 << 11;
 
 /// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
