@@ -5,15 +5,14 @@
 //! need only the reference shape values `φ_k(ξ_q)`, the same on every cell; the geometry enters
 //! only through `JxW_{c,q} = w_q det J_c(ξ_q)`. A [`FieldLoad`] therefore stores `JxW` per cell
 //! and point (refreshed by [`FieldLoad::update_geometry`] after the nodes move) and assembles in
-//! two passes that allocate nothing:
-//!
-//! 1. per cell: interpolate the fields at the points, evaluate `g`, and form the local load
-//!    `b_c[k][s] = Σ_q JxW_{c,q} g_s(x_q) φ_k(ξ_q)`;
-//! 2. per node: gather `Σ_{c ∋ i} b_c[k(i, c)][s]` over its cells in increasing order.
-//!
-//! Both passes run in parallel (rayon) and write disjoint data, and each sum is taken in a fixed
-//! order, so the result is bit-identical for any number of threads and equal, up to the order
-//! of summation, to [`crate::Assembler::linear_into`] with the same kernel.
+//! one parallel pass that allocates nothing, by the owner-computes tasks of the assembler (see
+//! `pattern`): the nodes are split into fixed ranges of [`NODES_PER_TASK`]; a task visits, in
+//! increasing order, every cell with a node in its range, interpolates the fields at the
+//! points, evaluates `g`, forms the cell's local load `Σ_q JxW_{c,q} g_s(x_q) φ_k(ξ_q)` and adds
+//! it to the entries of its own nodes. Each entry is therefore summed over its cells in
+//! increasing cell order whatever the number of threads: the result is bit-identical for any
+//! number of threads and equal, up to the order of summation, to
+//! [`crate::Assembler::linear_into`] with the same kernel.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -22,18 +21,16 @@ use motile_mesh::QuadMesh;
 
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
+use crate::pattern::Tasks;
 use crate::quadrature::QuadratureRule;
 use crate::values::map_gradients;
 
-/// Work items per rayon task.
 #[cfg(feature = "parallel")]
 const MIN_LEN: usize = 2048;
 
-/// Below this many cells (or nodes) the passes run on the calling thread, where the work is
-/// smaller than handing it to the pool. On the thesis mesh (5120 cells) the two-way split
-/// measured faster on a quiet machine (reaction load 0.29 → 0.25 ms per step,
-/// `motile bench schnakenberg`); on a loaded machine a pool hand-off can wait for a time slice.
-const SERIAL_BELOW: usize = 1 << 11;
+/// Nodes per task: small enough that the thesis mesh (5185 nodes) splits six ways for two
+/// cores, large enough that few cells are computed by two tasks.
+const NODES_PER_TASK: usize = 1024;
 
 /// Loads of pointwise functions of nodal fields on a fixed topology; see the module docs.
 #[derive(Debug, Clone)]
@@ -42,11 +39,8 @@ pub struct FieldLoad {
     num_vertices: usize,
     /// `jxw[c·Q + q]`.
     jxw: Vec<f64>,
-    /// Scratch: the local load vectors of the cells, `4·S` values each, grown on first use.
-    scratch: Vec<f64>,
-    /// CSR of (cell, local vertex) per node.
-    node_offsets: Vec<usize>,
-    node_cells: Vec<(usize, u8)>,
+    /// The owner-computes tasks.
+    tasks: Tasks,
 }
 
 impl FieldLoad {
@@ -55,25 +49,12 @@ impl FieldLoad {
     /// # Errors
     /// [`FemError::DegenerateCell`] if `det J ≤ 0` at a quadrature point.
     pub fn new(mesh: &QuadMesh, rule: &QuadratureRule) -> Result<Self> {
-        let n = mesh.num_vertices();
-        let mut node_offsets = Vec::with_capacity(n + 1);
-        let mut node_cells = Vec::with_capacity(4 * mesh.num_cells());
-        node_offsets.push(0);
-        for v in 0..n {
-            for &c in mesh.vertex_cells(v) {
-                let local = mesh.cells()[c].iter().position(|&x| x == v).unwrap_or(0);
-                node_cells.push((c, local as u8));
-            }
-            node_offsets.push(node_cells.len());
-        }
         let tab = Tabulation::new(&Q1Quad, rule);
         let mut load = Self {
             jxw: vec![0.0; mesh.num_cells() * tab.len()],
             tab,
-            num_vertices: n,
-            scratch: Vec::new(),
-            node_offsets,
-            node_cells,
+            num_vertices: mesh.num_vertices(),
+            tasks: Tasks::new(mesh, NODES_PER_TASK),
         };
         load.update_geometry(mesh)?;
         Ok(load)
@@ -144,74 +125,48 @@ impl FieldLoad {
             check_len("load", o.len(), n)?;
         }
         let nq = self.tab.len();
-        // Per cell the local load vector, `4·S` values: (local vertex k, output s) at `k·S + s`.
-        let per_cell = 4 * S;
-        self.scratch.resize(mesh.num_cells() * per_cell, 0.0);
         let (tab, jxw, cells) = (&self.tab, &self.jxw, mesh.cells());
-        let pass1 = |(c, local_b): (usize, &mut [f64])| {
-            let nodes = cells[c];
-            let local: [[f64; 4]; F] = std::array::from_fn(|f| {
-                let field = fields[f];
-                [
-                    field[nodes[0]],
-                    field[nodes[1]],
-                    field[nodes[2]],
-                    field[nodes[3]],
-                ]
-            });
-            let mut acc = [[0.0; S]; 4];
-            let jxw_c = &jxw[c * nq..(c + 1) * nq];
-            for (phi, &wq) in tab.values.iter().zip(jxw_c) {
-                let at: [f64; F] = std::array::from_fn(|f| {
-                    let l = &local[f];
-                    l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]
+        let task = |t: usize, nodes: std::ops::Range<usize>, out: &mut [&mut [f64]; S]| {
+            for o in out.iter_mut() {
+                o.fill(0.0);
+            }
+            for &c in self.tasks.cells(t) {
+                let c = c as usize;
+                let cell = cells[c];
+                let local: [[f64; 4]; F] = std::array::from_fn(|f| {
+                    let field = fields[f];
+                    [
+                        field[cell[0]],
+                        field[cell[1]],
+                        field[cell[2]],
+                        field[cell[3]],
+                    ]
                 });
-                let gq = g(at);
-                for (k, a) in acc.iter_mut().enumerate() {
-                    let wk = wq * phi[k];
-                    for s in 0..S {
-                        a[s] += wk * gq[s];
+                let mut acc = [[0.0; S]; 4];
+                let jxw_c = &jxw[c * nq..(c + 1) * nq];
+                for (phi, &wq) in tab.values.iter().zip(jxw_c) {
+                    let at: [f64; F] = std::array::from_fn(|f| {
+                        let l = &local[f];
+                        l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]
+                    });
+                    let gq = g(at);
+                    for (k, a) in acc.iter_mut().enumerate() {
+                        let wk = wq * phi[k];
+                        for s in 0..S {
+                            a[s] += wk * gq[s];
+                        }
+                    }
+                }
+                for (k, &v) in cell.iter().enumerate() {
+                    if nodes.contains(&v) {
+                        for (o, &a) in out.iter_mut().zip(&acc[k]) {
+                            o[v - nodes.start] += a;
+                        }
                     }
                 }
             }
-            for (k, a) in acc.iter().enumerate() {
-                local_b[k * S..(k + 1) * S].copy_from_slice(a);
-            }
         };
-        let parallel = cfg!(feature = "parallel") && mesh.num_cells() >= SERIAL_BELOW;
-        if parallel {
-            #[cfg(feature = "parallel")]
-            self.scratch
-                .par_chunks_mut(per_cell)
-                .enumerate()
-                .with_min_len(MIN_LEN)
-                .for_each(pass1);
-        } else {
-            self.scratch
-                .chunks_mut(per_cell)
-                .enumerate()
-                .for_each(pass1);
-        }
-
-        let (scratch, offsets, node_cells) = (&self.scratch, &self.node_offsets, &self.node_cells);
-        for (s, o) in out.into_iter().enumerate() {
-            let gather = |(i, b): (usize, &mut f64)| {
-                let mut sum = 0.0;
-                for &(c, k) in &node_cells[offsets[i]..offsets[i + 1]] {
-                    sum += scratch[c * per_cell + k as usize * S + s];
-                }
-                *b = sum;
-            };
-            if parallel {
-                #[cfg(feature = "parallel")]
-                o.par_iter_mut()
-                    .enumerate()
-                    .with_min_len(MIN_LEN)
-                    .for_each(gather);
-            } else {
-                o.iter_mut().enumerate().for_each(gather);
-            }
-        }
+        self.tasks.run(&|v: usize| v, out, &task);
         Ok(())
     }
 

@@ -46,20 +46,24 @@ pub(crate) struct Pattern {
 #[derive(Debug, Clone)]
 pub(crate) struct Tasks {
     pub(crate) num_nodes: usize,
+    /// Nodes per task (the last task may have fewer).
+    pub(crate) size: usize,
     /// `cells[cell_ptr[t]..cell_ptr[t + 1]]`: increasing cells with a node in task `t`.
     pub(crate) cell_ptr: Vec<usize>,
     pub(crate) cells: Vec<u32>,
 }
 
 impl Tasks {
-    /// Builds the tasks of `mesh`.
-    pub(crate) fn new(mesh: &QuadMesh) -> Self {
+    /// Builds the tasks of `mesh` with `size` nodes each (a constant of the caller, so that
+    /// the plan does not depend on the machine).
+    pub(crate) fn new(mesh: &QuadMesh, size: usize) -> Self {
+        let size = size.max(1);
         let n = mesh.num_vertices();
-        let nt = n.div_ceil(NODES_PER_TASK).max(1);
+        let nt = n.div_ceil(size).max(1);
         // Count, then fill: cells are visited in increasing order, so every list is sorted.
         let mut counts = vec![0usize; nt + 1];
         let tasks_of = |cell: &[usize; 4]| {
-            let mut t = cell.map(|v| v / NODES_PER_TASK);
+            let mut t = cell.map(|v| v / size);
             t.sort_unstable();
             t
         };
@@ -89,6 +93,7 @@ impl Tasks {
         }
         Self {
             num_nodes: n,
+            size,
             cell_ptr,
             cells,
         }
@@ -101,7 +106,7 @@ impl Tasks {
 
     /// The nodes of task `t`.
     pub(crate) fn nodes(&self, t: usize) -> std::ops::Range<usize> {
-        t * NODES_PER_TASK..((t + 1) * NODES_PER_TASK).min(self.num_nodes)
+        t * self.size..((t + 1) * self.size).min(self.num_nodes)
     }
 
     /// The cells task `t` visits, increasing.
@@ -118,7 +123,7 @@ impl Tasks {
         A: Fn(usize) -> usize + Sync,
         F: Fn(usize, std::ops::Range<usize>, &mut [&mut [T]; P]) + Sync,
     {
-        let start = |t: usize| at((t * NODES_PER_TASK).min(self.num_nodes));
+        let start = |t: usize| at((t * self.size).min(self.num_nodes));
         split_tasks(self, &start, data, 0..self.len(), f);
     }
 }
@@ -276,7 +281,7 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
         .iter_mut()
         .enumerate()
         .for_each(|(c, p)| *p = positions(c));
-    let tasks = Tasks::new(mesh);
+    let tasks = Tasks::new(mesh, NODES_PER_TASK);
     Ok(Pattern {
         col_ptr,
         row_idx,
