@@ -56,14 +56,16 @@ pub(crate) struct Tasks {
 impl Tasks {
     /// Builds the tasks of `mesh` with `size` nodes each (a constant of the caller, so that
     /// the plan does not depend on the machine).
+    /// `size` is rounded up to a power of two (so a node's task is a shift, not a division).
     pub(crate) fn new(mesh: &QuadMesh, size: usize) -> Self {
-        let size = size.max(1);
+        let size = size.max(1).next_power_of_two();
+        let shift = size.trailing_zeros();
         let n = mesh.num_vertices();
         let nt = n.div_ceil(size).max(1);
         // Count, then fill: cells are visited in increasing order, so every list is sorted.
         let mut counts = vec![0usize; nt + 1];
         let tasks_of = |cell: &[usize; 4]| {
-            let mut t = cell.map(|v| v / size);
+            let mut t = cell.map(|v| v >> shift);
             t.sort_unstable();
             t
         };
