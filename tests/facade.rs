@@ -1,0 +1,56 @@
+//! End-to-end use of the facade: mesh → assembly → solver → model, as a user's crate would.
+
+use motile::fem::{Assembler, linear_combination_into};
+use motile::mesh::{Point2, disk};
+use motile::models::Model;
+use motile::models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
+use motile::solvers::{DirectSolver, LinearSolver};
+
+/// `(M + K) u = M·1` has the solution `u = 1` because `K·1 = 0`: assembled on the renumbered
+/// r = 4 disk and solved by sparse Cholesky.
+#[test]
+fn mesh_assembly_and_solver_compose() {
+    let mesh = disk(Point2::origin(), 1.0, 4).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let (mut m, mut k) = (asm.zero_matrix(), asm.zero_matrix());
+    asm.mass_and_stiffness_into(&mesh, &mut m, &mut k).unwrap();
+    let mut a = asm.zero_matrix();
+    linear_combination_into(&mut a, &[(1.0, &m), (1.0, &k)]).unwrap();
+    let n = mesh.num_vertices();
+    let mut b = vec![0.0; n];
+    let (cp, ri, mv) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    for j in 0..n {
+        for p in cp[j]..cp[j + 1] {
+            b[ri[p]] += mv[p];
+        }
+    }
+    let mut solver = DirectSolver::cholesky(&a).unwrap();
+    let mut u = vec![0.0; n];
+    let info = solver.solve(&b, &mut u).unwrap();
+    // Backward stable: ‖r‖ ≲ n·ε·‖A‖‖u‖, and ‖A‖ (dominated by K) is far above ‖b‖ = ‖M·1‖.
+    assert!(info.rel_residual < 1e-10, "{info:?}");
+    let worst = u.iter().fold(0.0f64, |w, x| w.max((x - 1.0).abs()));
+    assert!(worst < 1e-10, "{worst:e}");
+}
+
+/// A model runs through the facade: ten Schnakenberg steps on the r = 3 disk stay finite and
+/// near the steady state they start from.
+#[test]
+fn a_model_steps_through_the_facade() {
+    let mut cfg = SchnakenbergConfig::default();
+    cfg.mesh = motile::models::config::MeshConfig::Disk {
+        refine: 3,
+        radius: 1.0,
+        center: [0.0, 0.0],
+    };
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    for _ in 0..10 {
+        model.step().unwrap();
+    }
+    assert_eq!(model.steps_taken(), 10);
+    let (u_min, u_max) = (
+        model.diagnostic("u_min").unwrap(),
+        model.diagnostic("u_max").unwrap(),
+    );
+    assert!(u_min.is_finite() && u_max.is_finite() && u_min > 0.0 && u_max < 2.0);
+}
