@@ -37,11 +37,13 @@ fn mesh_assembly_and_solver_compose() {
 /// near the steady state they start from.
 #[test]
 fn a_model_steps_through_the_facade() {
-    let mut cfg = SchnakenbergConfig::default();
-    cfg.mesh = motile::models::config::MeshConfig::Disk {
-        refine: 3,
-        radius: 1.0,
-        center: [0.0, 0.0],
+    let cfg = SchnakenbergConfig {
+        mesh: motile::models::config::MeshConfig::Disk {
+            refine: 3,
+            radius: 1.0,
+            center: [0.0, 0.0],
+        },
+        ..SchnakenbergConfig::default()
     };
     let mut model = SchnakenbergModel::new(&cfg).unwrap();
     for _ in 0..10 {
