@@ -62,6 +62,11 @@ fn simplicial_fast_path_equals_faers_solve() {
     faer::linalg::solvers::SolveCore::solve_in_place_with_conj(&llt, faer::Conj::No, y.as_mut());
     let scale = y.col(0).iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..n {
-        assert!((x[i] - y[(i, 0)]).abs() <= 1e-13 * scale, "{i}: {} vs {}", x[i], y[(i, 0)]);
+        assert!(
+            (x[i] - y[(i, 0)]).abs() <= 1e-13 * scale,
+            "{i}: {} vs {}",
+            x[i],
+            y[(i, 0)]
+        );
     }
 }
