@@ -15,8 +15,8 @@
 //! A cell with `det J ≤ 0` at a quadrature point is an error naming the lowest such cell; the
 //! output's values are then unspecified. (A [`QuadMesh`] cannot hold such a cell: it refuses
 //! inverted cells on construction and every move, and `det J` of a bilinear map is affine in
-//! each reference coordinate, so positive corners mean positive everywhere.) Re-assembly overwrites the values of an
-//! existing matrix and allocates nothing.
+//! each reference coordinate, so positive corners mean positive everywhere.) Re-assembly
+//! overwrites the values of an existing matrix and allocates nothing.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -99,9 +99,9 @@ type Bad = (usize, usize, f64);
 /// Assembles forms of one Q1 space ([`Space::Scalar`] or [`Space::Vector`]) on one mesh topology.
 ///
 /// Owns everything derived from the topology, built once by [`Assembler::new`]: the sparsity
-/// pattern and the assembly plan (where each cell's entries go, and the parallel tasks). It takes the mesh on every call because
-/// the coordinates may have moved since the last one; the mesh must keep the topology it was
-/// built with (this is checked by size only).
+/// pattern and the assembly plan (where each cell's entries go, and the parallel tasks). It
+/// takes the mesh on every call because the coordinates may have moved since the last one; the
+/// mesh must keep the topology it was built with (this is checked by size only).
 ///
 /// All matrices from [`Assembler::zero_matrix`] share the pattern, so combinations such as
 /// `3M + 2τK` are formed from the value arrays ([`crate::linear_combination_into`]).
@@ -290,9 +290,10 @@ impl Assembler {
 
     /// Assembles `P` matrices in one pass: `mats[p][i][j] = ∫ kernel(q, φ_j, φ_i)[p] dx`.
     ///
-    /// The geometry is evaluated once per quadrature point and the scatter plan is read once,
+    /// The geometry is evaluated once per quadrature point and the assembly plan is read once,
     /// so assembling M and K together (`|_, u, v| [u.value * v.value, u.grad.dot(&v.grad)]`)
-    /// costs much less than two calls. Each result is bit-identical to what
+    /// costs less than two calls (about 25 % less at r = 9, `motile bench assembly`; the
+    /// specialised [`Assembler::mass_and_stiffness_into`] is faster still). Each result is bit-identical to what
     /// [`Assembler::bilinear_into`] gives for the same component. Nothing is allocated.
     ///
     /// # Errors
