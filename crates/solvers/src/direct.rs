@@ -17,9 +17,9 @@
 //! finite data) when solving, both as [`SolverError::Singular`].
 //!
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
-//! single-right-hand-side forward and backward substitution on faer's factor (with `u32` row
-//! indices), which streams less memory than faer's general multi-right-hand-side kernels; other
-//! factors use faer's solves.
+//! single-right-hand-side forward and backward substitution on faer's factor with `u32` row
+//! indices, which streams a quarter less index data than faer's general multi-right-hand-side
+//! kernels (a few per cent faster per step, measured); other factors use faer's solves.
 //!
 //! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
 //! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
@@ -298,8 +298,10 @@ impl LinearSolver for DirectSolver {
 /// column (faer's layout).
 ///
 /// faer's general triangular solves handle several right-hand sides and strided storage; for
-/// the single contiguous right-hand side of a time step this loop is about twice as fast
-/// (`motile bench schnakenberg`), with the same operations in the same order per entry.
+/// the single contiguous right-hand side of a time step this loop with `u32` row indices is
+/// somewhat faster (`motile bench schnakenberg`, solves per step: faer 1.60 ms, this loop with
+/// `usize` rows 1.55 ms, with `u32` rows about 5 % less again). Both are memory bound at about
+/// three cycles per entry of `L`. Results equal faer's to rounding (tested).
 fn simplicial_llt_solve(col_ptr: &[usize], row_idx: &[u32], l: &[f64], y: &mut [f64]) {
     let n = y.len();
     // L z = y: column-oriented, each solved entry updates the rows below it.
