@@ -8,7 +8,7 @@
 //!   over-relaxation sweeps started from the Lagrangian displacement; the sweeps run from the
 //!   boundary inwards, by graph distance, with a factor ω chosen from that depth, so their
 //!   convergence does not depend on how the vertices are numbered). The models then carry the
-//!   relative advection term with the mesh velocity [`AleMover::mesh_velocity`].
+//!   relative advection term with the mesh velocity [`AleMover::mesh_velocity_into`].
 //!
 //! Both are all-or-nothing: a move that would invert or degenerate any cell is refused with
 //! [`MeshError::InvertedByMotion`] naming the cell, and the coordinates are left bit-for-bit as
