@@ -32,7 +32,8 @@ use crate::error::{FemError, Result};
 use crate::pattern::{Pattern, Tasks};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{
-    EdgePoint, EdgeTabulation, QPoint, ShapeFn, VecShapeFn, map_gradients, positive,
+    EdgePoint, EdgeTabulation, Geometry, QPoint, ShapeFn, VecShapeFn, for_cell_points,
+    map_gradients, positive,
 };
 
 /// Cells per parallel task (small enough to balance, large enough to amortise scheduling).
@@ -89,9 +90,6 @@ impl Basis<8> for VecShapeFn {
     }
     const SPACE: Space = Space::Vector;
 }
-
-/// Current coordinates, reference coordinates and cells of a mesh.
-type Geometry<'a> = (&'a [Point2<f64>], &'a [Point2<f64>], &'a [[usize; 4]]);
 
 /// A degenerate point found while computing element matrices: `(cell or edge, point, det)`.
 type Bad = (usize, usize, f64);
@@ -650,7 +648,7 @@ impl Assembler {
         self.check_vector(b)?;
         let nc = L / 4;
         let tab = &self.tab;
-        let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
+        let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
         let bad = std::sync::Mutex::new(None::<Bad>);
         let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; 1]| {
             let base = nc * nodes.start;
@@ -658,31 +656,18 @@ impl Assembler {
             out.fill(0.0);
             for &c in self.tasks.cells(t) {
                 let c = c as usize;
-                let nodes_c = &cells[c];
-                let corners = nodes_c.map(|v| x[v]);
                 let mut acc = [0.0; L];
-                for q in 0..tab.len() {
-                    let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
-                    if !positive(det) {
-                        record(&bad, (c, q, det));
-                        return;
-                    }
-                    let qp = QPoint {
-                        cell: c,
-                        index: q,
-                        xi: tab.points[q],
-                        jxw: tab.weights[q] * det,
-                        values: &tab.values[q],
-                        grads: &grads,
-                        corners: &corners,
-                        nodes: nodes_c,
-                        reference,
-                    };
-                    let sh = S::basis(&tab.values[q], &grads);
+                let degenerate = for_cell_points(geometry, tab, c, |qp| {
+                    let sh = S::basis(qp.values, qp.grads);
                     for (o, &s) in acc.iter_mut().zip(&sh) {
-                        *o += qp.jxw * kernel(&qp, s);
+                        *o += qp.jxw * kernel(qp, s);
                     }
+                });
+                if let Some((q, det)) = degenerate {
+                    record(&bad, (c, q, det));
+                    return;
                 }
+                let nodes_c = &geometry.2[c];
                 for (a, &v) in nodes_c.iter().enumerate() {
                     if nodes.contains(&v) {
                         for e in 0..nc {
@@ -779,7 +764,7 @@ impl Assembler {
 /// the first degenerate point.
 #[inline(always)]
 fn element_matrices<const L: usize, const LL: usize, const P: usize, S, K>(
-    (x, reference, cells): Geometry<'_>,
+    geometry: Geometry<'_>,
     tab: &Tabulation<4>,
     c: usize,
     kernel: &K,
@@ -788,34 +773,20 @@ where
     S: Basis<L>,
     K: Fn(&QPoint<'_>, S, S) -> [f64; P],
 {
-    let nodes = &cells[c];
-    let corners = nodes.map(|v| x[v]);
     let mut acc = [[0.0; LL]; P];
-    for q in 0..tab.len() {
-        let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
-        if !positive(det) {
-            return Err((c, q, det));
-        }
-        let qp = QPoint {
-            cell: c,
-            index: q,
-            xi: tab.points[q],
-            jxw: tab.weights[q] * det,
-            values: &tab.values[q],
-            grads: &grads,
-            corners: &corners,
-            nodes,
-            reference,
-        };
-        let sh = S::basis(&tab.values[q], &grads);
+    let degenerate = for_cell_points(geometry, tab, c, |qp| {
+        let sh = S::basis(qp.values, qp.grads);
         for j in 0..L {
             for i in 0..L {
-                let k = kernel(&qp, sh[j], sh[i]);
+                let k = kernel(qp, sh[j], sh[i]);
                 for p in 0..P {
                     acc[p][j * L + i] += qp.jxw * k[p];
                 }
             }
         }
+    });
+    if let Some((q, det)) = degenerate {
+        return Err((c, q, det));
     }
     Ok(acc)
 }

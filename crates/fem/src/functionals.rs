@@ -15,7 +15,7 @@ use nalgebra::{Point2, Vector2};
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
 use crate::quadrature::{EdgeRule, QuadratureRule};
-use crate::values::{EdgePoint, EdgeTabulation, QPoint, map_gradients, positive};
+use crate::values::{EdgePoint, EdgeTabulation, QPoint, for_cell_points, map_gradients, positive};
 
 /// Cells per block of the deterministic sum.
 const BLOCK: usize = 1024;
@@ -41,29 +41,16 @@ where
     let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
     let block = |b: usize| -> Result<f64> {
         let mut s = 0.0;
-        for (c, nodes) in cells.iter().enumerate().skip(b * BLOCK).take(BLOCK) {
-            let corners = nodes.map(|v| x[v]);
-            for q in 0..tab.len() {
-                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
-                if !positive(det) {
-                    return Err(FemError::DegenerateCell {
-                        cell: c,
-                        point: q,
-                        jacobian: det,
-                    });
-                }
-                let qp = QPoint {
+        for c in (b * BLOCK..(b + 1) * BLOCK).take_while(|&c| c < cells.len()) {
+            let degenerate = for_cell_points((x, reference, cells), &tab, c, |qp| {
+                s += qp.jxw * g(qp);
+            });
+            if let Some((point, jacobian)) = degenerate {
+                return Err(FemError::DegenerateCell {
                     cell: c,
-                    index: q,
-                    xi: tab.points[q],
-                    jxw: tab.weights[q] * det,
-                    values: &tab.values[q],
-                    grads: &grads,
-                    corners: &corners,
-                    nodes,
-                    reference,
-                };
-                s += qp.jxw * g(&qp);
+                    point,
+                    jacobian,
+                });
             }
         }
         Ok(s)

@@ -82,6 +82,41 @@ pub(crate) fn map_gradients(
     (det, grads)
 }
 
+/// Current coordinates, reference coordinates and cells of a mesh.
+pub(crate) type Geometry<'a> = (&'a [Point2<f64>], &'a [Point2<f64>], &'a [[usize; 4]]);
+
+/// Runs `f(qp)` at every quadrature point of cell `c` (current coordinates `x`, reference
+/// coordinates `reference`, cells `cells`): the one loop behind cell assembly and functionals.
+/// Returns `(point, det)` of the first point with `det J ≤ 0` (or NaN), where it stops.
+#[inline(always)]
+pub(crate) fn for_cell_points(
+    (x, reference, cells): Geometry<'_>,
+    tab: &Tabulation<4>,
+    c: usize,
+    mut f: impl FnMut(&QPoint<'_>),
+) -> Option<(usize, f64)> {
+    let nodes = &cells[c];
+    let corners = nodes.map(|v| x[v]);
+    for q in 0..tab.len() {
+        let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+        if !positive(det) {
+            return Some((q, det));
+        }
+        f(&QPoint {
+            cell: c,
+            index: q,
+            xi: tab.points[q],
+            jxw: tab.weights[q] * det,
+            values: &tab.values[q],
+            grads: &grads,
+            corners: &corners,
+            nodes,
+            reference,
+        });
+    }
+    None
+}
+
 /// Shared field evaluation of [`QPoint`] and [`EdgePoint`].
 macro_rules! field_methods {
     () => {
