@@ -132,6 +132,8 @@ pub struct Assembler {
     cell_pos: Vec<[[u16; 4]; 4]>,
     /// The owner-computes tasks.
     tasks: Tasks,
+    /// `φ_j φ_i` at each quadrature point (`[4·j + i]`), for the mass matrix.
+    phiphi: Vec<[f64; 16]>,
     /// `edge_slots[e·L² + j·L + i]`: value index of entry (dof i, dof j) of the cell of boundary
     /// edge `e`.
     edge_slots: Vec<usize>,
@@ -185,16 +187,23 @@ impl Assembler {
         let n = dofs.num_dofs();
         let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
+        let tab = Tabulation::new(&Q1Quad, rule);
+        let phiphi = tab
+            .values
+            .iter()
+            .map(|v| std::array::from_fn(|r| v[r / 4] * v[r % 4]))
+            .collect();
         Ok(Self {
             dofs: *dofs,
             num_vertices: mesh.num_vertices(),
             num_cells: nc,
             num_boundary_edges: ne,
-            tab: Tabulation::new(&Q1Quad, rule),
+            tab,
             edge_tab: EdgeTabulation::new(edge_rule),
             symbolic,
             cell_pos,
             tasks,
+            phiphi,
             edge_slots,
             edge_local: vec![0.0; ne * l * l],
             edge_local_vec: vec![0.0; ne * l],
@@ -539,14 +548,8 @@ impl Assembler {
     ) -> Result<()> {
         self.check::<4, ShapeFn>(mesh)?;
         let tab = &self.tab;
-        // φ_j φ_i at each point.
         let (x, cells) = (mesh.vertices(), mesh.cells());
-        let phiphi: Vec<[f64; 16]> = tab
-            .values
-            .iter()
-            .map(|v| std::array::from_fn(|r| v[r / 4] * v[r % 4]))
-            .collect();
-        let phiphi = &phiphi;
+        let phiphi = &self.phiphi;
         self.scatter_cells::<4, 16, 2, _>(mesh, [m, k], &|c| {
             let corners = cells[c].map(|v| x[v]);
             let mut mass = [0.0; 16];
