@@ -3,6 +3,7 @@
 //!
 //! This facade re-exports the workspace crates:
 //! - [`mesh`]: quadrilateral meshes, geometry, node motion and mesh files (`motile-mesh`).
+//! - [`sparse`]: the sparse matrix type, with a pattern shared between matrices (`motile-sparse`).
 //! - [`fem`]: Q1 elements, quadrature, assembly and norms (`motile-fem`).
 //! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
 //! - [`models`]: reaction kinetics, Turing analysis and dispersion validation (`motile-models`).
@@ -14,3 +15,5 @@ pub use motile_mesh as mesh;
 pub use motile_models as models;
 /// Linear solvers (CG, GMRES, BiCGSTAB, sparse Cholesky/LU), preconditioners and IMEX stepping.
 pub use motile_solvers as solvers;
+/// The sparse matrix type: compressed sparse columns with a shared pattern.
+pub use motile_sparse as sparse;

@@ -21,7 +21,9 @@
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use std::sync::Arc;
+
+use faer::sparse::SymbolicSparseColMat;
 use motile_mesh::QuadMesh;
 use nalgebra::{Matrix2, Point2, Vector2};
 
@@ -127,7 +129,7 @@ pub struct Assembler {
     num_boundary_edges: usize,
     tab: Tabulation<4>,
     edge_tab: EdgeTabulation,
-    symbolic: SymbolicSparseColMat<usize>,
+    symbolic: Arc<SymbolicSparseColMat<usize>>,
     /// `cell_pos[c][a][b]`: offset of local node `b`'s row in the column of local node `a`.
     cell_pos: Vec<[[u16; 4]; 4]>,
     /// The owner-computes tasks.
@@ -185,7 +187,9 @@ impl Assembler {
             }
         }
         let n = dofs.num_dofs();
-        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let symbolic = Arc::new(SymbolicSparseColMat::new_checked(
+            n, n, col_ptr, None, row_idx,
+        ));
         let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
         let tab = Tabulation::new(&Q1Quad, rule);
         let phiphi = tab
@@ -249,12 +253,12 @@ impl Assembler {
         self.symbolic.row_idx().len()
     }
     /// The sparsity pattern shared by all matrices of this assembler.
-    pub fn pattern(&self) -> &SymbolicSparseColMat<usize> {
+    pub fn pattern(&self) -> &Arc<SymbolicSparseColMat<usize>> {
         &self.symbolic
     }
     /// A matrix with this assembler's pattern and zero values.
     pub fn zero_matrix(&self) -> SparseMatrix {
-        SparseColMat::new(self.symbolic.clone(), vec![0.0; self.num_nonzeros()])
+        SparseMatrix::zeros(Arc::clone(&self.symbolic))
     }
     /// A zero vector with one entry per dof.
     pub fn zero_vector(&self) -> Vec<f64> {
@@ -469,9 +473,16 @@ impl Assembler {
         Ok(())
     }
 
+    /// A matrix on this assembler's pattern: shared (from [`zero_matrix`](Self::zero_matrix) or
+    /// a clone of it: a pointer comparison), or a separate copy with equal index arrays.
     fn check_matrix(&self, a: &SparseMatrix) -> Result<()> {
-        let n = self.num_dofs();
-        let ok = a.nrows() == n && a.ncols() == n && a.val().len() == self.num_nonzeros();
+        let s = a.symbolic();
+        let ok = Arc::ptr_eq(a.pattern(), &self.symbolic)
+            || a.nrows() == self.num_dofs()
+                && a.ncols() == self.num_dofs()
+                && s.col_nnz().is_none()
+                && s.col_ptr() == self.symbolic.col_ptr()
+                && s.row_idx() == self.symbolic.row_idx();
         if !ok {
             return Err(FemError::PatternMismatch {
                 rows: a.nrows(),
@@ -479,11 +490,6 @@ impl Assembler {
                 nonzeros: a.val().len(),
             });
         }
-        debug_assert!(
-            a.symbolic().col_ptr() == self.symbolic.col_ptr()
-                && a.symbolic().row_idx() == self.symbolic.row_idx(),
-            "matrix has the size but not the pattern of this assembler"
-        );
         Ok(())
     }
 
@@ -900,8 +906,8 @@ where
 /// Overwrites `out` with `Σ_k c_k A_k` for matrices sharing `out`'s pattern (e.g. `3M + 2τK`).
 ///
 /// # Errors
-/// [`FemError::PatternMismatch`] if a term's shape or number of entries differs from `out`'s
-/// (in debug builds the patterns are compared entry by entry).
+/// [`FemError::PatternMismatch`] if a term is not on `out`'s pattern (a pointer comparison for
+/// matrices sharing it, else the index arrays are compared).
 ///
 /// # Examples
 /// ```
@@ -920,21 +926,13 @@ pub fn linear_combination_into(
     terms: &[(f64, &SparseMatrix)],
 ) -> Result<()> {
     for (_, t) in terms {
-        let ok = t.nrows() == out.nrows()
-            && t.ncols() == out.ncols()
-            && t.val().len() == out.val().len();
-        if !ok {
+        if !t.same_pattern(out) {
             return Err(FemError::PatternMismatch {
                 rows: t.nrows(),
                 cols: t.ncols(),
                 nonzeros: t.val().len(),
             });
         }
-        debug_assert!(
-            t.symbolic().col_ptr() == out.symbolic().col_ptr()
-                && t.symbolic().row_idx() == out.symbolic().row_idx(),
-            "terms of a linear combination must share the pattern"
-        );
     }
     let val = out.val_mut();
     val.fill(0.0);

@@ -49,7 +49,7 @@
 //! linear_combination_into(&mut a, &[(1.0, &m), (1.0, &k)])?;
 //! let exact = |p: motile_mesh::Point2<f64>| (PI * p.x).cos() * (PI * p.y).cos();
 //! let b = asm.linear(&mesh, forms::load(|p| (1.0 + 2.0 * PI * PI) * exact(p)))?;
-//! let lu = a.sp_lu()?;
+//! let lu = a.as_ref().sp_lu()?;
 //! let mut u = b.clone();
 //! faer::linalg::solvers::SolveCore::solve_in_place_with_conj(
 //!     &lu, faer::Conj::No, faer::MatMut::from_column_major_slice_mut(&mut u, b.len(), 1));
@@ -81,5 +81,4 @@ pub use functionals::{
 pub use quadrature::{EdgeRule, QuadratureRule, gauss_legendre};
 pub use values::{CellValues, EdgePoint, EdgeValues, QPoint, ShapeFn, VecShapeFn};
 
-/// The sparse matrix type of motile: faer's compressed sparse column matrix.
-pub type SparseMatrix = faer::sparse::SparseColMat<usize, f64>;
+pub use motile_sparse::SparseMatrix;

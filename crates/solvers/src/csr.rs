@@ -152,14 +152,10 @@ impl Csr {
     }
 }
 
-/// Whether `a` and `b` have the same dimensions and stored pattern.
+/// Whether `a` and `b` have the same dimensions and stored pattern (a pointer comparison when
+/// they share it).
 pub(crate) fn same_pattern(a: &SparseMatrix, b: &SparseMatrix) -> bool {
-    let (s, o) = (a.symbolic(), b.symbolic());
-    a.nrows() == b.nrows()
-        && a.ncols() == b.ncols()
-        && s.col_ptr() == o.col_ptr()
-        && s.row_idx() == o.row_idx()
-        && s.col_nnz() == o.col_nnz()
+    a.same_pattern(b)
 }
 
 /// `y = A x` for faer's column-oriented storage (serial, deterministic).
@@ -211,7 +207,7 @@ pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::sparse::{SparseColMat, Triplet};
+    use faer::sparse::Triplet;
 
     fn m() -> SparseMatrix {
         let t = [
@@ -223,7 +219,7 @@ mod tests {
             (2, 2, 6.0),
         ];
         let t: Vec<_> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
-        SparseColMat::try_new_from_triplets(3, 3, &t).unwrap()
+        SparseMatrix::try_new_from_triplets(3, 3, &t).unwrap()
     }
 
     #[test]
@@ -249,7 +245,7 @@ mod tests {
         let a = m();
         let csr = Csr::new(&a).unwrap();
         let id: Vec<_> = (0..3).map(|i| Triplet::new(i, i, 1.0)).collect();
-        let b = SparseColMat::try_new_from_triplets(3, 3, &id).unwrap();
+        let b = SparseMatrix::try_new_from_triplets(3, 3, &id).unwrap();
         assert!(!csr.same_pattern(&b));
         assert!(!same_pattern(&a, &b));
         let mut vals = vec![0.0; csr.nnz()];

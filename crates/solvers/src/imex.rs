@@ -99,9 +99,10 @@ pub struct ImexState {
 /// # Examples
 /// Heat equation `U' = −K U` with a 1×1 "mesh":
 /// ```
-/// use faer::sparse::{SparseColMat, Triplet};
+/// use faer::sparse::Triplet;
+/// use motile_solvers::SparseMatrix;
 /// use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
-/// let one = |v: f64| SparseColMat::<usize, f64>::try_new_from_triplets(
+/// let one = |v: f64| SparseMatrix::try_new_from_triplets(
 ///     1, 1, &[Triplet::new(0, 0, v)]).unwrap();
 /// let (m, k) = (one(1.0), one(2.0));
 /// let mut u = vec![1.0];

@@ -18,7 +18,8 @@
 //! # Example
 //! Solve a 1D Poisson problem by CG with IC(0), then by Cholesky:
 //! ```
-//! use faer::sparse::{SparseColMat, Triplet};
+//! use faer::sparse::Triplet;
+//! use motile_solvers::SparseMatrix;
 //! use motile_solvers::{build_solver, LinearSolver, Preconditioner, SolverConfig};
 //!
 //! let n = 50;
@@ -27,7 +28,7 @@
 //!     t.push(Triplet::new(i, i, 2.0));
 //!     if i > 0 { t.push(Triplet::new(i, i - 1, -1.0)); t.push(Triplet::new(i - 1, i, -1.0)); }
 //! }
-//! let a = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &t).unwrap();
+//! let a = SparseMatrix::try_new_from_triplets(n, n, &t).unwrap();
 //! let b = vec![1.0; n];
 //!
 //! let mut cg = build_solver(&SolverConfig::cg(Preconditioner::Ic0), &a)?;
@@ -72,5 +73,4 @@ pub use krylov::KrylovSolver;
 pub use precond::Preconditioner;
 pub use solver::{LinearSolver, SolveInfo, build_solver};
 
-/// The sparse matrix type of motile: faer's compressed-column matrix with `usize` indices.
-pub type SparseMatrix = faer::sparse::SparseColMat<usize, f64>;
+pub use motile_sparse::SparseMatrix;

@@ -405,7 +405,8 @@ impl Precond<f64> for PrecondOp<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use faer::sparse::{SparseColMat, Triplet};
+    use crate::SparseMatrix;
+    use faer::sparse::Triplet;
 
     /// tridiag(−1, 3, −1) of size n.
     fn tridiag(n: usize) -> (Csr, Vec<f64>, crate::SparseMatrix) {
@@ -417,7 +418,7 @@ mod tests {
                 t.push(Triplet::new(i - 1, i, -1.0));
             }
         }
-        let a = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let a = SparseMatrix::try_new_from_triplets(n, n, &t).unwrap();
         let csr = Csr::new(&a).unwrap();
         let mut vals = vec![0.0; csr.nnz()];
         csr.gather(&a, &mut vals).unwrap();

@@ -67,9 +67,10 @@ impl<S: LinearSolver + ?Sized> LinearSolver for Box<S> {
 ///
 /// # Examples
 /// ```
-/// use faer::sparse::{SparseColMat, Triplet};
+/// use faer::sparse::Triplet;
+/// use motile_solvers::SparseMatrix;
 /// use motile_solvers::{build_solver, LinearSolver, Preconditioner, SolverConfig};
-/// let a = SparseColMat::<usize, f64>::try_new_from_triplets(
+/// let a = SparseMatrix::try_new_from_triplets(
 ///     2, 2, &[Triplet::new(0, 0, 4.0), Triplet::new(1, 0, 1.0),
 ///             Triplet::new(0, 1, 1.0), Triplet::new(1, 1, 3.0)]).unwrap();
 /// let mut s = build_solver(&SolverConfig::cg(Preconditioner::Ic0), &a)?;

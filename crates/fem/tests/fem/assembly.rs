@@ -156,6 +156,42 @@ fn loads_and_boundary_forms() {
     );
 }
 
+/// Matrices share the assembler's pattern; a copy with equal indices is accepted, a matrix of
+/// the same size and number of entries but another pattern is an error, not a silent scatter.
+#[test]
+fn matrices_must_be_on_the_pattern() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+    assert!(m.shares_pattern(&asm.zero_matrix()));
+    // An equal pattern in a separate allocation.
+    let mut copy = SparseMatrix::from(m.to_faer());
+    assert!(!copy.shares_pattern(&m));
+    asm.bilinear_into(&mesh, &mut copy, forms::mass()).unwrap();
+    assert_eq!(copy.val(), m.val());
+    // Same size and count, one row index moved: column 0 holds nodes 0, 1, 3, 4 of the 3×3
+    // grid; replace node 4 by node 5.
+    let p = m.symbolic();
+    let mut rows = p.row_idx().to_vec();
+    assert_eq!(&rows[..4], &[0, 1, 3, 4]);
+    rows[3] = 5;
+    let other =
+        faer::sparse::SymbolicSparseColMat::new_checked(9, 9, p.col_ptr().to_vec(), None, rows);
+    let mut wrong = SparseMatrix::zeros(std::sync::Arc::new(other));
+    assert_eq!(wrong.nnz(), m.nnz());
+    assert!(matches!(
+        asm.bilinear_into(&mesh, &mut wrong, forms::mass()),
+        Err(FemError::PatternMismatch { rows: 9, .. })
+    ));
+    let mut out = asm.zero_matrix();
+    assert!(matches!(
+        linear_combination_into(&mut out, &[(1.0, &m), (1.0, &wrong)]),
+        Err(FemError::PatternMismatch { .. })
+    ));
+    linear_combination_into(&mut out, &[(1.0, &m), (2.0, &copy)]).unwrap();
+    assert_eq!(out.val()[0], 3.0 * m.val()[0]);
+}
+
 #[test]
 fn errors_name_the_problem() {
     let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();

@@ -27,7 +27,7 @@ pub fn distorted_square(n: usize) -> QuadMesh {
 
 /// Solves `a x = b` with faer's sparse LU.
 pub fn solve(a: &SparseMatrix, b: &[f64]) -> Vec<f64> {
-    let lu = a.sp_lu().unwrap();
+    let lu = a.as_ref().sp_lu().unwrap();
     let mut x = b.to_vec();
     let n = x.len();
     lu.solve_in_place_with_conj(

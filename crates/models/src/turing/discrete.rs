@@ -31,7 +31,6 @@
 //! The same estimate on `[N/2, 3N/4]` gives the `spread`, an error indicator; [`dispersion_table`]
 //! doubles the run length until the spread is below `10⁻¹⁰ (1 + |rate|)`.
 
-use faer::sparse::SparseColMat;
 use faer::sparse::linalg::matmul::sparse_dense_matmul;
 use faer::{Accum, ColMut, ColRef, Mat, Par, Side};
 use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
@@ -41,7 +40,7 @@ use super::{Complex, TuringAnalysis};
 use crate::error::{ModelError, Result};
 
 /// The sparse matrix type of the workspace (as in `motile-fem` and `motile-solvers`).
-pub type SparseMatrix = SparseColMat<usize, f64>;
+pub use motile_fem::SparseMatrix;
 
 /// One discrete Neumann eigenpair `A x = k_h² M x`, normalised by `xᵀ M x = 1`.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,13 +86,13 @@ pub fn neumann_eigenpairs(
         });
     }
     let par = faer::get_global_parallelism();
-    let md = m.to_dense();
+    let md = m.as_ref().to_dense();
     let llt = md
         .llt(Side::Lower)
         .map_err(|_| ModelError::Factorisation { matrix: "M" })?;
     let l = llt.L();
     // C = L⁻¹ A L⁻ᵀ = L⁻¹ (L⁻¹ A)ᵀ since A is symmetric.
-    let mut x = a.to_dense();
+    let mut x = a.as_ref().to_dense();
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), par);
     let mut c = x.transpose().to_owned();
     faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, c.as_mut(), par);

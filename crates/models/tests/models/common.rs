@@ -1,13 +1,14 @@
 //! Shared helpers: meshes, and an independent Q1 assembly to cross-check `motile-fem`'s.
 
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::Triplet;
+use motile_fem::SparseMatrix;
 use motile_mesh::{Point2, QuadMesh};
 
 /// Consistent Q1 mass and stiffness matrices with 2×2 Gauss quadrature (isoparametric map),
 /// assembled directly here, independently of `motile-fem`.
 pub fn local_q1_mass_stiffness(
     mesh: &QuadMesh,
-) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+) -> (motile_fem::SparseMatrix, motile_fem::SparseMatrix) {
     let g = [0.5 - 0.5 / 3f64.sqrt(), 0.5 + 0.5 / 3f64.sqrt()];
     let n = mesh.num_vertices();
     let (mut mt, mut at) = (Vec::new(), Vec::new());
@@ -53,8 +54,8 @@ pub fn local_q1_mass_stiffness(
         }
     }
     (
-        SparseColMat::try_new_from_triplets(n, n, &mt).unwrap(),
-        SparseColMat::try_new_from_triplets(n, n, &at).unwrap(),
+        SparseMatrix::try_new_from_triplets(n, n, &mt).unwrap(),
+        SparseMatrix::try_new_from_triplets(n, n, &at).unwrap(),
     )
 }
 
@@ -69,6 +70,6 @@ pub fn unit_disk(refine: u32) -> QuadMesh {
 }
 
 /// `motile-fem`'s mass and stiffness matrices (what the models use).
-pub fn q1_mass_stiffness(mesh: &QuadMesh) -> (SparseColMat<usize, f64>, SparseColMat<usize, f64>) {
+pub fn q1_mass_stiffness(mesh: &QuadMesh) -> (motile_fem::SparseMatrix, motile_fem::SparseMatrix) {
     motile_models::turing::discrete::mass_and_stiffness(mesh).unwrap()
 }

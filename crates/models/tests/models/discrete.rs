@@ -58,7 +58,7 @@ fn fem_matrices_match_an_independent_assembly() {
         let (m, a) = q1_mass_stiffness(&mesh);
         let (ml, al) = local_q1_mass_stiffness(&mesh);
         for (x, y) in [(&m, &ml), (&a, &al)] {
-            let (dx, dy) = (x.to_dense(), y.to_dense());
+            let (dx, dy) = (x.as_ref().to_dense(), y.as_ref().to_dense());
             let mut diff = 0.0_f64;
             for j in 0..dx.ncols() {
                 for i in 0..dx.nrows() {
@@ -84,7 +84,7 @@ fn square_eigenvalues_converge_at_second_order() {
         // M-orthonormal.
         let mx: Vec<f64> = {
             let mut out = vec![0.0; m.nrows()];
-            for t in m.triplet_iter() {
+            for t in m.as_ref().triplet_iter() {
                 out[t.row] += t.val * modes[1].vector[t.col];
             }
             out
@@ -224,8 +224,8 @@ fn disk_dispersion_agreement_and_the_unstable_m2_pair() {
 /// Measured rate of `mode` at step `tau` over the time `t_run`.
 fn measured(
     an: &TuringAnalysis,
-    m: &faer::sparse::SparseColMat<usize, f64>,
-    a: &faer::sparse::SparseColMat<usize, f64>,
+    m: &motile_fem::SparseMatrix,
+    a: &motile_fem::SparseMatrix,
     mode: &DiscreteMode,
     tau: f64,
     t_run: f64,

@@ -2,7 +2,7 @@
 
 use faer::Mat;
 use faer::prelude::*;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::Triplet;
 use motile_solvers::SparseMatrix;
 
 /// A sparse matrix from `(row, col, value)` triplets (duplicates summed).
@@ -11,7 +11,7 @@ pub fn sparse(n: usize, entries: &[(usize, usize, f64)]) -> SparseMatrix {
         .iter()
         .map(|&(i, j, v)| Triplet::new(i, j, v))
         .collect();
-    SparseColMat::try_new_from_triplets(n, n, &t).unwrap()
+    SparseMatrix::try_new_from_triplets(n, n, &t).unwrap()
 }
 
 /// The 5-point finite-difference operator `−∇·(a∇u)` on an `m × m` grid of the unit square,

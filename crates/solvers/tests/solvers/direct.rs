@@ -57,7 +57,7 @@ fn simplicial_fast_path_equals_faers_solve() {
     let mut s = DirectSolver::cholesky(&a).unwrap();
     let mut x = vec![0.0; n];
     s.solve(&b, &mut x).unwrap();
-    let llt = a.sp_cholesky(faer::Side::Lower).unwrap();
+    let llt = a.as_ref().sp_cholesky(faer::Side::Lower).unwrap();
     let mut y = faer::Mat::<f64>::from_fn(n, 1, |i, _| b[i]);
     faer::linalg::solvers::SolveCore::solve_in_place_with_conj(&llt, faer::Conj::No, y.as_mut());
     let scale = y.col(0).iter().fold(0.0f64, |m, v| m.max(v.abs()));

@@ -92,7 +92,7 @@ fn dimension_mismatch() {
             found: 10
         })
     );
-    let rect = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(
+    let rect = motile_solvers::SparseMatrix::try_new_from_triplets(
         2,
         3,
         &[faer::sparse::Triplet::new(0, 0, 1.0)],

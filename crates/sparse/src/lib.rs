@@ -1,0 +1,242 @@
+//! The sparse matrix type of motile: compressed sparse columns (faer's layout, `usize`
+//! indices) whose **pattern is shared** between matrices through an [`Arc`].
+//!
+//! Every matrix assembled on a space — mass, stiffness, the systems `3M + 2τK` a time stepper
+//! forms — has the same sparsity pattern. faer's owned `SparseColMat` keeps its own copy of the
+//! pattern (`col_ptr` and `row_idx`: 8 bytes per nonzero), so on the r = 9 disk (11.8 million
+//! nonzeros) every new matrix would copy ~100 MB. A [`SparseMatrix`] holds its values and a
+//! reference-counted pattern instead: creating a matrix on an existing pattern allocates only its
+//! values, cloning a matrix copies only its values, and checking that two matrices are on the
+//! same pattern is a pointer comparison ([`SparseMatrix::shares_pattern`]) before falling back to
+//! comparing the index arrays ([`SparseMatrix::same_pattern`]).
+//!
+//! All of faer's sparse algorithms take views; [`SparseMatrix::as_ref`] and
+//! [`SparseMatrix::symbolic`] give them without copying.
+//!
+//! ```
+//! use motile_sparse::{SparseMatrix, Triplet};
+//! let a = SparseMatrix::try_new_from_triplets(
+//!     2,
+//!     2,
+//!     &[Triplet::new(0, 0, 2.0), Triplet::new(1, 0, -1.0), Triplet::new(1, 1, 2.0)],
+//! )
+//! .unwrap();
+//! let mut b = a.zeros_like();
+//! assert!(b.shares_pattern(&a));
+//! b.val_mut().copy_from_slice(a.val());
+//! assert_eq!(b.as_ref().to_dense(), a.as_ref().to_dense());
+//! ```
+
+use std::sync::Arc;
+
+pub use faer::sparse::{
+    SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef, Triplet,
+};
+
+/// The pattern of a [`SparseMatrix`]: faer's symbolic compressed-column structure.
+pub type Pattern = SymbolicSparseColMat<usize>;
+
+/// Errors of constructing a [`SparseMatrix`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SparseError {
+    /// The value array does not have one entry per stored index of the pattern.
+    #[error("{found} values for a pattern with {expected} stored entries")]
+    ValueCount {
+        /// Stored entries of the pattern.
+        expected: usize,
+        /// Values given.
+        found: usize,
+    },
+    /// Triplets out of bounds, or too many entries.
+    #[error("invalid triplets: {reason}")]
+    Triplets {
+        /// faer's description.
+        reason: String,
+    },
+}
+
+/// A sparse matrix in compressed sparse columns with a shared pattern; see the crate docs.
+#[derive(Clone)]
+pub struct SparseMatrix {
+    pattern: Arc<Pattern>,
+    val: Vec<f64>,
+}
+
+impl std::fmt::Debug for SparseMatrix {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseMatrix")
+            .field("nrows", &self.nrows())
+            .field("ncols", &self.ncols())
+            .field("nnz", &self.val.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl SparseMatrix {
+    /// A matrix with the given pattern and values (one per stored entry, in the pattern's order).
+    ///
+    /// # Errors
+    /// [`SparseError::ValueCount`] if `val` has the wrong length.
+    pub fn new(pattern: Arc<Pattern>, val: Vec<f64>) -> Result<Self, SparseError> {
+        let expected = pattern.row_idx().len();
+        if val.len() != expected {
+            return Err(SparseError::ValueCount {
+                expected,
+                found: val.len(),
+            });
+        }
+        Ok(Self { pattern, val })
+    }
+
+    /// The zero matrix on `pattern` (every stored entry 0).
+    pub fn zeros(pattern: Arc<Pattern>) -> Self {
+        let val = vec![0.0; pattern.row_idx().len()];
+        Self { pattern, val }
+    }
+
+    /// The zero matrix on this matrix's pattern (shared, not copied).
+    pub fn zeros_like(&self) -> Self {
+        Self::zeros(Arc::clone(&self.pattern))
+    }
+
+    /// A matrix from `(row, col, value)` triplets; duplicates are summed.
+    ///
+    /// # Errors
+    /// [`SparseError::Triplets`] for an index out of bounds or too many entries.
+    pub fn try_new_from_triplets(
+        nrows: usize,
+        ncols: usize,
+        triplets: &[Triplet<usize, usize, f64>],
+    ) -> Result<Self, SparseError> {
+        SparseColMat::try_new_from_triplets(nrows, ncols, triplets)
+            .map(Self::from)
+            .map_err(|e| SparseError::Triplets {
+                reason: format!("{e:?}"),
+            })
+    }
+
+    /// Number of rows.
+    #[inline]
+    pub fn nrows(&self) -> usize {
+        self.pattern.nrows()
+    }
+    /// Number of columns.
+    #[inline]
+    pub fn ncols(&self) -> usize {
+        self.pattern.ncols()
+    }
+    /// Number of stored entries.
+    #[inline]
+    pub fn nnz(&self) -> usize {
+        self.val.len()
+    }
+    /// The values, in the order of the pattern's row indices.
+    #[inline]
+    pub fn val(&self) -> &[f64] {
+        &self.val
+    }
+    /// The values, mutable (the pattern cannot change).
+    #[inline]
+    pub fn val_mut(&mut self) -> &mut [f64] {
+        &mut self.val
+    }
+    /// The shared pattern.
+    #[inline]
+    pub fn pattern(&self) -> &Arc<Pattern> {
+        &self.pattern
+    }
+    /// A view of the pattern (column pointers and row indices).
+    #[inline]
+    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+        Pattern::as_ref(&self.pattern)
+    }
+    /// A faer view of the matrix, for faer's algorithms.
+    #[inline]
+    pub fn as_ref(&self) -> SparseColMatRef<'_, usize, f64> {
+        SparseColMatRef::new(Pattern::as_ref(&self.pattern), &self.val)
+    }
+
+    /// Whether both matrices hold the same pattern object (a pointer comparison).
+    #[inline]
+    pub fn shares_pattern(&self, other: &Self) -> bool {
+        Arc::ptr_eq(&self.pattern, &other.pattern)
+    }
+
+    /// Whether both matrices have the same dimensions and stored pattern: a pointer comparison
+    /// when they share it, else a comparison of the index arrays.
+    pub fn same_pattern(&self, other: &Self) -> bool {
+        if self.shares_pattern(other) {
+            return true;
+        }
+        let (s, o) = (self.symbolic(), other.symbolic());
+        self.nrows() == other.nrows()
+            && self.ncols() == other.ncols()
+            && s.col_ptr() == o.col_ptr()
+            && s.row_idx() == o.row_idx()
+            && s.col_nnz() == o.col_nnz()
+    }
+
+    /// An owned faer matrix (copies the pattern).
+    pub fn to_faer(&self) -> SparseColMat<usize, f64> {
+        SparseColMat::new((*self.pattern).clone(), self.val.clone())
+    }
+}
+
+impl From<SparseColMat<usize, f64>> for SparseMatrix {
+    fn from(m: SparseColMat<usize, f64>) -> Self {
+        let (pattern, val) = m.into_parts();
+        Self {
+            pattern: Arc::new(pattern),
+            val,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tridiag(n: usize) -> SparseMatrix {
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 2.0));
+            if i + 1 < n {
+                t.push(Triplet::new(i + 1, i, -1.0));
+                t.push(Triplet::new(i, i + 1, -1.0));
+            }
+        }
+        SparseMatrix::try_new_from_triplets(n, n, &t).unwrap()
+    }
+
+    #[test]
+    fn shared_and_equal_patterns() {
+        let a = tridiag(5);
+        let b = a.zeros_like();
+        assert!(b.shares_pattern(&a) && b.same_pattern(&a));
+        assert!(b.val().iter().all(|&v| v == 0.0));
+        let c = tridiag(5);
+        assert!(!c.shares_pattern(&a) && c.same_pattern(&a));
+        assert!(!tridiag(4).same_pattern(&a));
+        let clone = a.clone();
+        assert!(clone.shares_pattern(&a));
+        assert_eq!(a.to_faer().to_dense(), a.as_ref().to_dense());
+        assert_eq!(a.nnz(), 13);
+    }
+
+    #[test]
+    fn errors() {
+        let a = tridiag(3);
+        assert_eq!(
+            SparseMatrix::new(Arc::clone(a.pattern()), vec![0.0; 2]).unwrap_err(),
+            SparseError::ValueCount {
+                expected: 7,
+                found: 2
+            }
+        );
+        assert!(matches!(
+            SparseMatrix::try_new_from_triplets(2, 2, &[Triplet::new(2, 0, 1.0)]),
+            Err(SparseError::Triplets { .. })
+        ));
+    }
+}
