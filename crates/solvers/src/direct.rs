@@ -17,9 +17,11 @@
 //! finite data) when solving, both as [`SolverError::Singular`].
 //!
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
-//! single-right-hand-side forward and backward substitution on faer's factor with `u32` row
-//! indices, which streams a quarter less index data than faer's general multi-right-hand-side
-//! kernels (a few per cent faster per step, measured); other factors use faer's solves.
+//! single-right-hand-side substitution after re-laying it out by fundamental supernodes
+//! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, `u32` row indices read
+//! once per supernode); other factors use faer's solves. On the thesis system (5185 unknowns,
+//! 178,534 entries in `L`, 2642 supernodes) this takes 10–20 % off the solves of a time step
+//! against the column-by-column substitution it replaces (`motile bench schnakenberg`).
 //!
 //! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
 //! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
@@ -35,6 +37,7 @@ use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, MatMut, Par, Side};
 
 use crate::csr::{check_finite, check_len, csc_mul, norm2, same_pattern};
+use crate::supernodal::Supernodal;
 use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
 
 #[derive(Debug)]
@@ -61,8 +64,10 @@ pub struct DirectSolver {
     r: Vec<f64>,
     /// Scratch of the simplicial solve: the permuted right-hand side.
     y: Vec<f64>,
-    /// Row indices of a simplicial `L` as `u32` (filled on the first solve).
-    rows32: Vec<u32>,
+    /// A simplicial `L` re-laid out by supernodes for the solves (built on the first solve).
+    supernodal: Option<Supernodal>,
+    /// Whether `supernodal` holds the values of the current factorisation.
+    panels_current: bool,
 }
 
 impl std::fmt::Debug for DirectSolver {
@@ -146,7 +151,8 @@ impl DirectSolver {
             factorizations: 0,
             r: vec![0.0; a.nrows()],
             y: vec![0.0; a.nrows()],
-            rows32: Vec::new(),
+            supernodal: None,
+            panels_current: false,
         };
         check_finite("matrix", a.val())?;
         s.factorize()?;
@@ -198,6 +204,7 @@ impl DirectSolver {
             }
         }
         self.factored = true;
+        self.panels_current = false;
         self.factorizations += 1;
         Ok(())
     }
@@ -246,19 +253,31 @@ impl LinearSolver for DirectSolver {
         let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
         match &self.factor {
             Factor::Llt { symbolic, l } => match (symbolic.raw(), symbolic.perm()) {
-                (SymbolicCholeskyRaw::Simplicial(s), Some(perm)) if n <= u32::MAX as usize => {
-                    let fwd = perm.arrays().0;
-                    for (y, &f) in self.y.iter_mut().zip(fwd) {
-                        *y = b[f];
+                (SymbolicCholeskyRaw::Simplicial(s), Some(perm)) => {
+                    if self.supernodal.is_none() {
+                        // The pattern of L never changes: the supernodes are found once.
+                        self.supernodal = Supernodal::new(s.col_ptr(), s.row_idx());
                     }
-                    if self.rows32.is_empty() {
-                        // Row indices as u32 (a quarter less to stream per entry); the
-                        // pattern of L never changes, so this is done once.
-                        self.rows32 = s.row_idx().iter().map(|&r| r as u32).collect();
-                    }
-                    simplicial_llt_solve(s.col_ptr(), &self.rows32, l, &mut self.y);
-                    for (&y, &f) in self.y.iter().zip(fwd) {
-                        x[f] = y;
+                    if let Some(sn) = self.supernodal.as_mut() {
+                        if !self.panels_current {
+                            sn.refill(s.col_ptr(), l);
+                            self.panels_current = true;
+                        }
+                        let fwd = perm.arrays().0;
+                        for (y, &f) in self.y.iter_mut().zip(fwd) {
+                            *y = b[f];
+                        }
+                        sn.solve_in_place(&mut self.y);
+                        for (&y, &f) in self.y.iter().zip(fwd) {
+                            x[f] = y;
+                        }
+                    } else {
+                        LltRef::new(symbolic, l).solve_in_place_with_conj(
+                            Conj::No,
+                            rhs,
+                            Par::Seq,
+                            stack,
+                        );
                     }
                 }
                 _ => {
@@ -291,35 +310,5 @@ impl LinearSolver for DirectSolver {
             iterations: 0,
             rel_residual: if bn == 0.0 { rn } else { rn / bn },
         })
-    }
-}
-
-/// `y ← L⁻ᵀ L⁻¹ y` for a simplicial Cholesky factor in CSC form with the diagonal first in each
-/// column (faer's layout).
-///
-/// faer's general triangular solves handle several right-hand sides and strided storage; for
-/// the single contiguous right-hand side of a time step this loop with `u32` row indices is
-/// somewhat faster (`motile bench schnakenberg`, solves per step: faer 1.60 ms, this loop with
-/// `usize` rows 1.55 ms, with `u32` rows about 5 % less again). Both are memory bound at about
-/// three cycles per entry of `L`. Results equal faer's to rounding (tested).
-fn simplicial_llt_solve(col_ptr: &[usize], row_idx: &[u32], l: &[f64], y: &mut [f64]) {
-    let n = y.len();
-    // L z = y: column-oriented, each solved entry updates the rows below it.
-    for j in 0..n {
-        let (s, e) = (col_ptr[j], col_ptr[j + 1]);
-        let yj = y[j] / l[s];
-        y[j] = yj;
-        for (&r, &v) in row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
-            y[r as usize] -= v * yj;
-        }
-    }
-    // Lᵀ x = z: each entry is a dot product with the column below the diagonal.
-    for j in (0..n).rev() {
-        let (s, e) = (col_ptr[j], col_ptr[j + 1]);
-        let mut acc = y[j];
-        for (&r, &v) in row_idx[s + 1..e].iter().zip(&l[s + 1..e]) {
-            acc -= v * y[r as usize];
-        }
-        y[j] = acc / l[s];
     }
 }

@@ -64,6 +64,7 @@ pub mod imex;
 pub mod krylov;
 pub mod precond;
 mod solver;
+mod supernodal;
 
 pub use config::{KrylovParams, Method, SolverConfig};
 pub use direct::DirectSolver;
