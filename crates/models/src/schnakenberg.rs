@@ -407,47 +407,47 @@ impl Model for SchnakenbergModel {
         let t0 = Instant::now();
         self.assemble_reaction()?;
         let t1 = Instant::now();
-        self.du.copy_from_slice(&self.u);
-        self.dv.copy_from_slice(&self.v);
         let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
         let err = |source| ModelError::Solver { step, time, source };
-        // The two species are independent given the loads: one solve on each core. Each is the
-        // same computation whichever thread runs it, so results do not depend on the threads.
-        let (su, sv) = (&mut self.stepper_u, &mut self.stepper_v);
-        let (u, v, fu, fv) = (&mut self.u, &mut self.v, &self.fu, &self.fv);
-        let (ru, rv) = rayon::join(|| su.step_fixed(u, fu), || sv.step_fixed(v, fv));
-        ru.map_err(err)?;
-        rv.map_err(err)?;
-        let t2 = Instant::now();
-        self.steps += 1;
-        // du ← U^{n+1} − Uⁿ.
-        for (d, &x) in self.du.iter_mut().zip(&self.u) {
-            *d = x - *d;
-        }
-        for (d, &x) in self.dv.iter_mut().zip(&self.v) {
-            *d = x - *d;
-        }
+        // The two species are independent given the loads: each core solves one and computes
+        // its diagnostics. Each is the same computation whichever thread runs it, so results do
+        // not depend on the threads.
         let inv_tau = 1.0 / self.tau;
-        let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
-        // ‖du‖²_M = duᵀ(M U^{n+1} − M Uⁿ): the steppers keep both products.
-        let rate = |d: &[f64], stepper: &ImexStepper| {
+        let species = |stepper: &mut ImexStepper, x: &mut Vec<f64>, d: &mut Vec<f64>, f: &[f64]| {
+            d.copy_from_slice(x);
+            stepper.step_fixed(x, f)?;
+            let t = Instant::now();
+            // d ← U^{n+1} − Uⁿ.
+            for (d, &x) in d.iter_mut().zip(x.iter()) {
+                *d = x - *d;
+            }
+            // ‖d‖²_M = dᵀ(M U^{n+1} − M Uⁿ): the stepper keeps both products.
             let (now, before) = stepper.mass_products();
-            let s: f64 = d
+            let m2: f64 = d
                 .iter()
                 .zip(now.iter().zip(before))
                 .map(|(d, (a, b))| d * (a - b))
                 .sum();
-            s.max(0.0).sqrt() * inv_tau
+            let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
+            let (lo, hi) = extrema(x);
+            let diag = [m2.max(0.0).sqrt() * inv_tau, (sq(d) / sq(x)).sqrt(), lo, hi];
+            Ok::<_, motile_solvers::SolverError>((diag, t.elapsed().as_secs_f64()))
         };
-        self.diagnostics[0] = rate(&self.du, &self.stepper_u);
-        self.diagnostics[1] = rate(&self.dv, &self.stepper_v);
-        self.diagnostics[2] = (sq(&self.du) / sq(&self.u)).sqrt();
-        self.diagnostics[3] = (sq(&self.dv) / sq(&self.v)).sqrt();
-        self.update_extrema();
-        let t3 = Instant::now();
+        let (su, sv) = (&mut self.stepper_u, &mut self.stepper_v);
+        let (u, v, du, dv) = (&mut self.u, &mut self.v, &mut self.du, &mut self.dv);
+        let (fu, fv) = (&self.fu, &self.fv);
+        let (ru, rv) = rayon::join(|| species(su, u, du, fu), || species(sv, v, dv, fv));
+        let (du, tu) = ru.map_err(err)?;
+        let (dv, tv) = rv.map_err(err)?;
+        self.steps += 1;
+        self.diagnostics = [du[0], dv[0], du[1], dv[1], du[2], du[3], dv[2], dv[3]];
+        let t2 = Instant::now();
+        // Diagnostics ran inside the parallel part; their time (the slower species') is
+        // reported separately from the solves.
+        let diag_s = tu.max(tv);
         self.timing.reaction_s += (t1 - t0).as_secs_f64();
-        self.timing.solve_s += (t2 - t1).as_secs_f64();
-        self.timing.diagnostics_s += (t3 - t2).as_secs_f64();
+        self.timing.solve_s += (t2 - t1).as_secs_f64() - diag_s;
+        self.timing.diagnostics_s += diag_s;
         Ok(())
     }
 
