@@ -31,7 +31,7 @@ use crate::SparseMatrix;
 use crate::dofs::{DofMap, Space};
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
-use crate::pattern::{Pattern, Tasks};
+use crate::pattern::{NODES_PER_TASK, Pattern, Tasks};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{
     EdgePoint, EdgeTabulation, Geometry, QPoint, ShapeFn, VecShapeFn, for_cell_points,
@@ -170,7 +170,6 @@ impl Assembler {
             col_ptr,
             row_idx,
             cell_pos,
-            tasks,
         } = crate::pattern::build(mesh, dofs.space())?;
         let l = 4 * dofs.space().components();
         let cells = mesh.cells();
@@ -187,9 +186,18 @@ impl Assembler {
             }
         }
         let n = dofs.num_dofs();
-        let symbolic = Arc::new(SymbolicSparseColMat::new_checked(
-            n, n, col_ptr, None, row_idx,
-        ));
+        // faer's check of the pattern (one serial pass) and the task lists (another) run side
+        // by side.
+        let check = move || {
+            Arc::new(SymbolicSparseColMat::new_checked(
+                n, n, col_ptr, None, row_idx,
+            ))
+        };
+        let plan = || Tasks::new(mesh, NODES_PER_TASK);
+        #[cfg(feature = "parallel")]
+        let (symbolic, tasks) = rayon::join(check, plan);
+        #[cfg(not(feature = "parallel"))]
+        let (symbolic, tasks) = (check(), plan());
         let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
         let tab = Tabulation::new(&Q1Quad, rule);
         let phiphi = tab

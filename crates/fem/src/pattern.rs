@@ -31,7 +31,8 @@ use crate::error::{FemError, Result};
 /// — and with it every result — does not depend on the machine.
 pub(crate) const NODES_PER_TASK: usize = 4096;
 
-/// Pattern and assembly plan of a space.
+/// Pattern of a space and where each cell's entries go (the tasks are built separately, by
+/// [`Tasks::new`], concurrently with faer's check of the pattern).
 #[derive(Debug, Clone)]
 pub(crate) struct Pattern {
     pub(crate) col_ptr: Vec<usize>,
@@ -39,7 +40,6 @@ pub(crate) struct Pattern {
     /// `cell_pos[c][a][b]`: offset of the row of the cell's local node `b` (its first component
     /// for vector spaces) in the column of local node `a` (its first component).
     pub(crate) cell_pos: Vec<[[u16; 4]; 4]>,
-    pub(crate) tasks: Tasks,
 }
 
 /// The owner-computes tasks: node ranges and the cells each one visits.
@@ -283,12 +283,10 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
         .iter_mut()
         .enumerate()
         .for_each(|(c, p)| *p = positions(c));
-    let tasks = Tasks::new(mesh, NODES_PER_TASK);
     Ok(Pattern {
         col_ptr,
         row_idx,
         cell_pos,
-        tasks,
     })
 }
 
