@@ -173,8 +173,9 @@ fn split_tasks<const P: usize, T, A, F>(
 struct Block {
     /// Scalar column length of each node.
     counts: Vec<usize>,
-    /// Row indices of the block's columns (already expanded for vector spaces).
-    rows: Vec<usize>,
+    /// Row indices of the block's columns (already expanded for vector spaces), as `u32` (half
+    /// the memory of the temporary; `build` checks that the dofs fit).
+    rows: Vec<u32>,
 }
 
 fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Block> {
@@ -185,12 +186,17 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
     };
     let mut buf: Vec<usize> = Vec::with_capacity(32);
     for v in nodes {
+        // Distinct nodes first (a node is shared by up to four of the ~16 candidates), then
+        // sort the ~9 that remain.
         buf.clear();
         for &c in mesh.vertex_cells(v) {
-            buf.extend_from_slice(&cells[c]);
+            for &w in &cells[c] {
+                if !buf.contains(&w) {
+                    buf.push(w);
+                }
+            }
         }
         buf.sort_unstable();
-        buf.dedup();
         if buf.len() * nc > usize::from(u16::MAX) {
             return Err(FemError::TooLarge {
                 node: v,
@@ -200,10 +206,10 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
         out.counts.push(buf.len());
         for _ in 0..nc {
             if nc == 1 {
-                out.rows.extend_from_slice(&buf);
+                out.rows.extend(buf.iter().map(|&r| r as u32));
             } else {
                 out.rows
-                    .extend(buf.iter().flat_map(|&r| [2 * r, 2 * r + 1]));
+                    .extend(buf.iter().flat_map(|&r| [2 * r as u32, 2 * r as u32 + 1]));
             }
         }
     }
@@ -214,16 +220,16 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
 ///
 /// # Errors
 /// [`FemError::TooLarge`] if a node has so many neighbours that its column cannot be addressed
-/// by 16-bit offsets, or the mesh has more than `u32::MAX` cells.
+/// by 16-bit offsets, or the mesh has more than `u32::MAX` cells or dofs.
 pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let n = mesh.num_vertices();
-    if u32::try_from(mesh.num_cells()).is_err() {
+    let nc = space.components();
+    if u32::try_from(mesh.num_cells()).is_err() || u32::try_from(nc * n).is_err() {
         return Err(FemError::TooLarge {
             node: 0,
-            neighbours: mesh.num_cells(),
+            neighbours: mesh.num_cells().max(nc * n),
         });
     }
-    let nc = space.components();
     let nblocks = n.div_ceil(NODES_PER_TASK);
     let range = |b: usize| b * NODES_PER_TASK..((b + 1) * NODES_PER_TASK).min(n);
     #[cfg(feature = "parallel")]
@@ -253,22 +259,33 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     split_ranges(&row_block_ptr, &mut row_idx, 0..nblocks, 1, &|bs, out| {
         let mut at = 0;
         for blk in &blocks[bs] {
-            out[at..at + blk.rows.len()].copy_from_slice(&blk.rows);
+            for (o, &r) in out[at..at + blk.rows.len()].iter_mut().zip(&blk.rows) {
+                *o = r as usize;
+            }
             at += blk.rows.len();
         }
     });
     drop(blocks);
 
-    // Where each cell's nodes sit in the columns of its nodes (binary search in short columns).
+    // Where each cell's nodes sit in the columns of its nodes.
     let cells = mesh.cells();
     let positions = |c: usize| -> [[u16; 4]; 4] {
         let cell = &cells[c];
         cell.map(|a| {
             let col = &row_idx[col_ptr[nc * a]..col_ptr[nc * a + 1]];
             // Every node of the cell is in the column by construction; the offset fits in u16
-            // by the check above.
-            // Branch-free count over the short sorted column (about 9 entries).
-            cell.map(|b| col.iter().map(|&r| usize::from(r < nc * b)).sum::<usize>() as u16)
+            // by the check above. One pass over the short sorted column counts, for the four
+            // nodes at once, the rows below each (four-lane compares on u32 indices).
+            // (Dofs fit in u32 by the check above.)
+            let keys = cell.map(|b| (nc * b) as u32);
+            let mut below = [0u32; 4];
+            for &r in col {
+                let r = r as u32;
+                for (n, &k) in below.iter_mut().zip(&keys) {
+                    *n += u32::from(r < k);
+                }
+            }
+            below.map(|x| x as u16)
         })
     };
     let mut cell_pos = vec![[[0u16; 4]; 4]; mesh.num_cells()];
