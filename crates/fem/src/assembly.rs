@@ -151,7 +151,8 @@ impl Assembler {
     ///
     /// # Errors
     /// [`FemError::MeshMismatch`] if `dofs` was made for another mesh, [`FemError::TooLarge`] if
-    /// the pattern has more than `u32::MAX` entries.
+    /// a node has too many neighbours for the 16-bit scatter offsets, and
+    /// [`FemError::MeshTooLarge`] for more than `u32::MAX` cells or dofs.
     pub fn new(
         mesh: &QuadMesh,
         dofs: &DofMap,

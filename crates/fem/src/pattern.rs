@@ -220,15 +220,15 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
 ///
 /// # Errors
 /// [`FemError::TooLarge`] if a node has so many neighbours that its column cannot be addressed
-/// by 16-bit offsets, or the mesh has more than `u32::MAX` cells or dofs.
+/// by 16-bit offsets, [`FemError::MeshTooLarge`] for more than `u32::MAX` cells or dofs.
 pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let n = mesh.num_vertices();
     let nc = space.components();
-    if u32::try_from(mesh.num_cells()).is_err() || u32::try_from(nc * n).is_err() {
-        return Err(FemError::TooLarge {
-            node: 0,
-            neighbours: mesh.num_cells().max(nc * n),
-        });
+    let limit = u32::MAX as usize;
+    for (what, count) in [("cells", mesh.num_cells()), ("dofs", nc * n)] {
+        if count > limit {
+            return Err(FemError::MeshTooLarge { what, count, limit });
+        }
     }
     let nblocks = n.div_ceil(NODES_PER_TASK);
     let range = |b: usize| b * NODES_PER_TASK..((b + 1) * NODES_PER_TASK).min(n);
