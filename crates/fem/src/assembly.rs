@@ -575,16 +575,22 @@ impl Assembler {
                     return Err((c, q, det));
                 }
                 let wd = tab.weights[q] * det;
-                for r in 0..16 {
-                    mass[r] += wd * pp[r];
-                }
                 let gx: [f64; 4] = std::array::from_fn(|i| grads[i].x);
                 let gy: [f64; 4] = std::array::from_fn(|i| grads[i].y);
+                // Both element matrices are symmetric: the lower triangle (i ≥ j), mirrored
+                // below.
                 for j in 0..4 {
                     let (sx, sy) = (wd * gx[j], wd * gy[j]);
-                    for i in 0..4 {
+                    for i in j..4 {
+                        mass[4 * j + i] += wd * pp[4 * j + i];
                         stiff[4 * j + i] += sx * gx[i] + sy * gy[i];
                     }
+                }
+            }
+            for j in 0..4 {
+                for i in j + 1..4 {
+                    mass[4 * i + j] = mass[4 * j + i];
+                    stiff[4 * i + j] = stiff[4 * j + i];
                 }
             }
             Ok([mass, stiff])

@@ -412,7 +412,8 @@ fn many_matrices_in_one_pass_equal_separate_assembly() {
 }
 
 /// The owner-computes assembly over several tasks equals a plain serial cell-by-cell scatter
-/// (entry by entry, to rounding), and the specialised M/K routine equals the generic kernel.
+/// (entry by entry, to rounding), and the specialised M/K routine equals the generic kernel and
+/// gives bitwise symmetric matrices.
 #[test]
 fn multi_task_assembly_equals_a_serial_scatter() {
     let mut mesh = disk(Point2::origin(), 1.0, 6).unwrap();
@@ -477,6 +478,19 @@ fn multi_task_assembly_equals_a_serial_scatter() {
                     (v - r).abs() <= 1e-13 * scale,
                     "({}, {j}): {v} vs {r}",
                     row_idx[at]
+                );
+            }
+            // The specialised kernel's element matrices are exactly symmetric, and (i, j) and
+            // (j, i) sum the same cells in the same order: M and K are bitwise symmetric.
+            let i = row_idx[at];
+            let rows_i = &row_idx[col_ptr[i]..col_ptr[i + 1]];
+            let mirror = col_ptr[i] + rows_i.partition_point(|&r| r < j);
+            assert_eq!(row_idx[mirror], j);
+            for mat in [&mf, &kf] {
+                assert_eq!(
+                    mat.val()[at].to_bits(),
+                    mat.val()[mirror].to_bits(),
+                    "({i}, {j})"
                 );
             }
         }
