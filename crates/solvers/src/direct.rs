@@ -20,8 +20,9 @@
 //! single-right-hand-side substitution after re-laying it out by fundamental supernodes
 //! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, `u32` row indices read
 //! once per supernode); other factors use faer's solves. On the thesis system (5185 unknowns,
-//! 178,534 entries in `L`, 2642 supernodes) this takes 10–20 % off the solves of a time step
-//! against the column-by-column substitution it replaces (`motile bench schnakenberg`).
+//! 178,534 entries in `L`, 2642 supernodes) back-to-back runs measured 10–20 % less time per
+//! solve than the column-by-column substitution it replaces (`motile bench schnakenberg`,
+//! `motile bench solvers --only cholesky`), a difference the host's noise sometimes hides.
 //!
 //! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
 //! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
