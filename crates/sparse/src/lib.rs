@@ -19,12 +19,12 @@
 //!     2,
 //!     2,
 //!     &[Triplet::new(0, 0, 2.0), Triplet::new(1, 0, -1.0), Triplet::new(1, 1, 2.0)],
-//! )
-//! .unwrap();
+//! )?;
 //! let mut b = a.zeros_like();
 //! assert!(b.shares_pattern(&a));
 //! b.val_mut().copy_from_slice(a.val());
 //! assert_eq!(b.as_ref().to_dense(), a.as_ref().to_dense());
+//! # Ok::<(), motile_sparse::SparseError>(())
 //! ```
 
 use std::sync::Arc;
