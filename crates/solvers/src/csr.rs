@@ -7,6 +7,10 @@
 
 use rayon::prelude::*;
 
+use std::sync::Arc;
+
+use motile_sparse::{Pattern, same_pattern};
+
 use crate::{Result, SolverError, SparseMatrix};
 
 /// Rows per parallel task in [`Csr::spmv`]; below `PAR_MIN_ROWS` rows the product is serial.
@@ -17,11 +21,8 @@ const PAR_MIN_ROWS: usize = 8192;
 #[derive(Debug, Clone)]
 pub(crate) struct Csr {
     n: usize,
-    /// faer's column pointers, row indices and (for non-compact storage) column counts, kept to
-    /// recognise the pattern on `update`.
-    col_ptr: Vec<usize>,
-    row_idx_csc: Vec<usize>,
-    col_nnz: Option<Vec<usize>>,
+    /// The (shared) pattern this was built from, to recognise it on `update`.
+    pattern: Arc<Pattern>,
     /// Row pointers (`n + 1`) and column indices, ascending within each row.
     pub(crate) row_ptr: Vec<usize>,
     pub(crate) col_idx: Vec<usize>,
@@ -75,9 +76,7 @@ impl Csr {
         }
         Ok(Self {
             n,
-            col_ptr: sym.col_ptr().to_vec(),
-            row_idx_csc: sym.row_idx().to_vec(),
-            col_nnz: sym.col_nnz().map(<[usize]>::to_vec),
+            pattern: Arc::clone(a.pattern()),
             row_ptr,
             col_idx,
             src,
@@ -95,14 +94,10 @@ impl Csr {
         self.col_idx.len()
     }
 
-    /// Whether `a` has exactly the pattern this was built from.
+    /// Whether `a` has exactly the pattern this was built from (a pointer comparison when it
+    /// shares it).
     pub(crate) fn same_pattern(&self, a: &SparseMatrix) -> bool {
-        let sym = a.symbolic();
-        a.nrows() == self.n
-            && a.ncols() == self.n
-            && sym.col_ptr() == self.col_ptr.as_slice()
-            && sym.row_idx() == self.row_idx_csc.as_slice()
-            && sym.col_nnz() == self.col_nnz.as_deref()
+        same_pattern(&self.pattern, a.pattern())
     }
 
     /// Checks the pattern and finiteness of `a` and copies its values in row order into `vals`.
@@ -150,12 +145,6 @@ impl Csr {
             });
         }
     }
-}
-
-/// Whether `a` and `b` have the same dimensions and stored pattern (a pointer comparison when
-/// they share it).
-pub(crate) fn same_pattern(a: &SparseMatrix, b: &SparseMatrix) -> bool {
-    a.same_pattern(b)
 }
 
 /// `y = A x` for faer's column-oriented storage (serial, deterministic).
@@ -247,7 +236,7 @@ mod tests {
         let id: Vec<_> = (0..3).map(|i| Triplet::new(i, i, 1.0)).collect();
         let b = SparseMatrix::try_new_from_triplets(3, 3, &id).unwrap();
         assert!(!csr.same_pattern(&b));
-        assert!(!same_pattern(&a, &b));
+        assert!(!a.same_pattern(&b));
         let mut vals = vec![0.0; csr.nnz()];
         assert_eq!(
             csr.gather(&b, &mut vals),

@@ -37,7 +37,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, MatMut, Par, Side};
 
-use crate::csr::{check_finite, check_len, csc_mul, norm2, same_pattern};
+use crate::csr::{check_finite, check_len, csc_mul, norm2};
 use crate::supernodal::Supernodal;
 use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
 
@@ -65,10 +65,9 @@ pub struct DirectSolver {
     r: Vec<f64>,
     /// Scratch of the simplicial solve: the permuted right-hand side.
     y: Vec<f64>,
-    /// A simplicial `L` re-laid out by supernodes for the solves (built on the first solve).
+    /// For a simplicial `L`: its supernodal layout for the solves (structure found once in
+    /// [`DirectSolver::cholesky`], values refilled after every factorisation).
     supernodal: Option<Supernodal>,
-    /// Whether `supernodal` holds the values of the current factorisation.
-    panels_current: bool,
 }
 
 impl std::fmt::Debug for DirectSolver {
@@ -106,9 +105,15 @@ impl DirectSolver {
             symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
         let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
         let l = vec![0.0; symbolic.len_val()];
+        // The pattern of L never changes: its supernodes are found once.
+        let supernodal = match symbolic.raw() {
+            SymbolicCholeskyRaw::Simplicial(s) => Supernodal::new(s.col_ptr(), s.row_idx()),
+            SymbolicCholeskyRaw::Supernodal(_) => None,
+        };
         Self::finish(
             a,
             Factor::Llt { symbolic, l },
+            supernodal,
             factor_req,
             solve_req,
             "cholesky",
@@ -130,6 +135,7 @@ impl DirectSolver {
         Self::finish(
             a,
             Factor::Lu { symbolic, numeric },
+            None,
             factor_req,
             solve_req,
             "lu",
@@ -139,6 +145,7 @@ impl DirectSolver {
     fn finish(
         a: &SparseMatrix,
         factor: Factor,
+        supernodal: Option<Supernodal>,
         factor_req: faer::dyn_stack::StackReq,
         solve_req: faer::dyn_stack::StackReq,
         context: &'static str,
@@ -152,8 +159,7 @@ impl DirectSolver {
             factorizations: 0,
             r: vec![0.0; a.nrows()],
             y: vec![0.0; a.nrows()],
-            supernodal: None,
-            panels_current: false,
+            supernodal,
         };
         check_finite("matrix", a.val())?;
         s.factorize()?;
@@ -188,6 +194,11 @@ impl DirectSolver {
                             }
                         }
                     })?;
+                if let (Some(sn), SymbolicCholeskyRaw::Simplicial(s)) =
+                    (self.supernodal.as_mut(), symbolic.raw())
+                {
+                    sn.refill(s.col_ptr(), l);
+                }
             }
             Factor::Lu { symbolic, numeric } => {
                 symbolic
@@ -205,7 +216,6 @@ impl DirectSolver {
             }
         }
         self.factored = true;
-        self.panels_current = false;
         self.factorizations += 1;
         Ok(())
     }
@@ -224,7 +234,7 @@ impl LinearSolver for DirectSolver {
     }
 
     fn update(&mut self, a: &SparseMatrix) -> Result<()> {
-        if !same_pattern(&self.a, a) {
+        if !self.a.same_pattern(a) {
             return Err(SolverError::PatternChanged { what: "system" });
         }
         check_finite("matrix", a.val())?;
@@ -253,35 +263,24 @@ impl LinearSolver for DirectSolver {
         let stack = MemStack::new(&mut self.solve_buf);
         let rhs = MatMut::from_column_major_slice_mut(x, n, 1);
         match &self.factor {
-            Factor::Llt { symbolic, l } => match (symbolic.raw(), symbolic.perm()) {
-                (SymbolicCholeskyRaw::Simplicial(s), Some(perm)) => {
-                    if self.supernodal.is_none() {
-                        // The pattern of L never changes: the supernodes are found once.
-                        self.supernodal = Supernodal::new(s.col_ptr(), s.row_idx());
-                    }
-                    if let Some(sn) = self.supernodal.as_mut() {
-                        if !self.panels_current {
-                            sn.refill(s.col_ptr(), l);
-                            self.panels_current = true;
+            Factor::Llt { symbolic, l } => match self.supernodal.as_mut() {
+                Some(sn) => {
+                    // y = P b, y ← L⁻ᵀ L⁻¹ y, x = Pᵀ y.
+                    match symbolic.perm() {
+                        Some(perm) => {
+                            let fwd = perm.arrays().0;
+                            for (y, &f) in self.y.iter_mut().zip(fwd) {
+                                *y = b[f];
+                            }
+                            sn.solve_in_place(&mut self.y);
+                            for (&y, &f) in self.y.iter().zip(fwd) {
+                                x[f] = y;
+                            }
                         }
-                        let fwd = perm.arrays().0;
-                        for (y, &f) in self.y.iter_mut().zip(fwd) {
-                            *y = b[f];
-                        }
-                        sn.solve_in_place(&mut self.y);
-                        for (&y, &f) in self.y.iter().zip(fwd) {
-                            x[f] = y;
-                        }
-                    } else {
-                        LltRef::new(symbolic, l).solve_in_place_with_conj(
-                            Conj::No,
-                            rhs,
-                            Par::Seq,
-                            stack,
-                        );
+                        None => sn.solve_in_place(x),
                     }
                 }
-                _ => {
+                None => {
                     LltRef::new(symbolic, l).solve_in_place_with_conj(
                         Conj::No,
                         rhs,

@@ -42,7 +42,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::csr::{check_finite, check_len, csc_mul, same_pattern};
+use crate::csr::{check_finite, check_len, csc_mul};
 use crate::{
     LinearSolver, Result, SolveInfo, SolverConfig, SolverError, SparseMatrix, build_solver,
 };
@@ -166,7 +166,7 @@ fn check_tau(tau: f64) -> Result<()> {
 }
 
 fn check_patterns(m: &SparseMatrix, k: &SparseMatrix) -> Result<()> {
-    if !same_pattern(m, k) {
+    if !m.same_pattern(k) {
         return Err(SolverError::PatternChanged { what: "stiffness" });
     }
     check_finite("mass", m.val())?;
@@ -294,10 +294,10 @@ impl<S: LinearSolver> ImexStepper<S> {
         u: &mut [f64],
         f: &[f64],
     ) -> Result<SolveInfo> {
-        if !same_pattern(&self.m, m) {
+        if !self.m.same_pattern(m) {
             return Err(SolverError::PatternChanged { what: "mass" });
         }
-        if !same_pattern(&self.m, k) {
+        if !self.m.same_pattern(k) {
             return Err(SolverError::PatternChanged { what: "stiffness" });
         }
         check_finite("mass", m.val())?;

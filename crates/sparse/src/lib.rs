@@ -164,23 +164,26 @@ impl SparseMatrix {
     }
 
     /// Whether both matrices have the same dimensions and stored pattern: a pointer comparison
-    /// when they share it, else a comparison of the index arrays.
+    /// when they share it, else a comparison of the index arrays ([`same_pattern`]).
     pub fn same_pattern(&self, other: &Self) -> bool {
-        if self.shares_pattern(other) {
-            return true;
-        }
-        let (s, o) = (self.symbolic(), other.symbolic());
-        self.nrows() == other.nrows()
-            && self.ncols() == other.ncols()
-            && s.col_ptr() == o.col_ptr()
-            && s.row_idx() == o.row_idx()
-            && s.col_nnz() == o.col_nnz()
+        same_pattern(&self.pattern, &other.pattern)
     }
 
     /// An owned faer matrix (copies the pattern).
     pub fn to_faer(&self) -> SparseColMat<usize, f64> {
         SparseColMat::new((*self.pattern).clone(), self.val.clone())
     }
+}
+
+/// Whether two patterns are equal: the same object (a pointer comparison), or equal dimensions
+/// and index arrays.
+pub fn same_pattern(a: &Arc<Pattern>, b: &Arc<Pattern>) -> bool {
+    Arc::ptr_eq(a, b)
+        || a.nrows() == b.nrows()
+            && a.ncols() == b.ncols()
+            && a.col_ptr() == b.col_ptr()
+            && a.row_idx() == b.row_idx()
+            && a.col_nnz() == b.col_nnz()
 }
 
 impl From<SparseColMat<usize, f64>> for SparseMatrix {
