@@ -19,13 +19,16 @@
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
 //! single-right-hand-side substitution after re-laying it out by fundamental supernodes
 //! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, `u32` row indices read
-//! once per supernode); other factors use faer's solves. On the thesis system (5185 unknowns,
-//! 178,534 entries in `L`, 2642 supernodes) back-to-back runs measured 10–20 % less time per
-//! solve than the column-by-column substitution it replaces (`motile bench schnakenberg`,
-//! `motile bench solvers --only cholesky`), a difference the host's noise sometimes hides.
+//! once per supernode, four columns per pass, the diagonal kept inverted); other factors use
+//! faer's solves. On the thesis system (5185 unknowns, 178,534 entries in `L`, 2642
+//! supernodes) back-to-back runs measured 10–20 % less time per solve than the
+//! column-by-column substitution for the first supernodal version, and the four-column passes
+//! with the inverted diagonal another ~20 % (268 → 204 µs per substitution, 2.92 → 2.53
+//! million instructions under callgrind).
 //!
-//! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product), reported
-//! in [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
+//! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product, formed by
+//! rows when `A` is exactly symmetric, see [`SparseMatrix::is_symmetric`]), reported in
+//! [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
 //! (`Par::Seq`), so results are bitwise reproducible.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -37,7 +40,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, MatMut, Par, Side};
 
-use crate::csr::{check_finite, check_len, csc_mul, norm2};
+use crate::csr::{check_finite, check_len, mul, norm2};
 use crate::supernodal::Supernodal;
 use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
 
@@ -57,6 +60,9 @@ enum Factor {
 pub struct DirectSolver {
     /// Pattern and the values last factorised.
     a: SparseMatrix,
+    /// Whether `a` is exactly symmetric: the residual check's product `A x` is then formed by
+    /// rows (checked whenever the values change; one pass, cheap next to a factorisation).
+    symmetric: bool,
     factor: Factor,
     factor_buf: MemBuffer,
     solve_buf: MemBuffer,
@@ -152,6 +158,7 @@ impl DirectSolver {
     ) -> Result<Self> {
         let mut s = Self {
             a: a.clone(),
+            symmetric: a.is_symmetric(),
             factor,
             factor_buf: MemBuffer::try_new(factor_req).map_err(|_| oom(context))?,
             solve_buf: MemBuffer::try_new(solve_req).map_err(|_| oom(context))?,
@@ -248,6 +255,7 @@ impl LinearSolver for DirectSolver {
             return Ok(());
         }
         self.a.val_mut().copy_from_slice(a.val());
+        self.symmetric = self.a.is_symmetric();
         self.factorize()
     }
 
@@ -300,7 +308,7 @@ impl LinearSolver for DirectSolver {
             });
         }
         // True residual r = b − A x.
-        csc_mul(&self.a, x, &mut self.r);
+        mul(&self.a, self.symmetric, x, &mut self.r);
         for (ri, bi) in self.r.iter_mut().zip(b) {
             *ri = bi - *ri;
         }

@@ -42,7 +42,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::csr::{check_finite, check_len, csc_mul};
+use crate::csr::{check_finite, check_len, mul};
 use crate::{
     LinearSolver, Result, SolveInfo, SolverConfig, SolverError, SparseMatrix, build_solver,
 };
@@ -120,6 +120,9 @@ pub struct ImexStepper<S: LinearSolver = Box<dyn LinearSolver + Send>> {
     solver: S,
     m: SparseMatrix,
     k: SparseMatrix,
+    /// Whether `m` and `k` are exactly symmetric (their products are then formed by rows);
+    /// checked for the matrices given at construction, `false` after [`Self::step`].
+    symmetric: (bool, bool),
     system: SparseMatrix,
     /// `(α, β)` of the values the solver currently holds; `None` after a matrix change.
     coeffs: Option<(f64, f64)>,
@@ -210,11 +213,12 @@ impl<S: LinearSolver> ImexStepper<S> {
         check_len("solver", n, solver.dim())?;
         check_len("initial data", n, u0.len())?;
         check_finite("initial data", u0)?;
+        let symmetric = (m0.is_symmetric(), k0.is_symmetric());
         let mut mu = vec![0.0; n];
-        csc_mul(m0, u0, &mut mu);
+        mul(m0, symmetric.0, u0, &mut mu);
         let mut ku = vec![0.0; n];
         if scheme == ImexScheme::Cnab {
-            csc_mul(k0, u0, &mut ku);
+            mul(k0, symmetric.1, u0, &mut ku);
         }
         Ok(Self {
             scheme,
@@ -222,6 +226,7 @@ impl<S: LinearSolver> ImexStepper<S> {
             solver,
             m: m0.clone(),
             k: k0.clone(),
+            symmetric,
             system: m0.clone(),
             coeffs: None,
             t0: 0.0,
@@ -304,6 +309,8 @@ impl<S: LinearSolver> ImexStepper<S> {
         check_finite("stiffness", k.val())?;
         self.m.val_mut().copy_from_slice(m.val());
         self.k.val_mut().copy_from_slice(k.val());
+        // Checking symmetry would cost about the product it speeds up: general products.
+        self.symmetric = (false, false);
         self.coeffs = None;
         self.advance(u, f)
     }
@@ -362,9 +369,9 @@ impl<S: LinearSolver> ImexStepper<S> {
         let info = self.solver.solve(&self.rhs, u)?;
         // Rotate: M^{n}U^{n} becomes the old product, the new one overwrites the older buffer.
         std::mem::swap(&mut self.mu, &mut self.mu_old);
-        csc_mul(&self.m, u, &mut self.mu);
+        mul(&self.m, self.symmetric.0, u, &mut self.mu);
         if self.scheme == ImexScheme::Cnab {
-            csc_mul(&self.k, u, &mut self.ku);
+            mul(&self.k, self.symmetric.1, u, &mut self.ku);
         }
         self.f_old.copy_from_slice(f);
         self.steps += 1;

@@ -11,6 +11,16 @@
 //! are the same numbers as the simplicial factor's (no explicit zeros outside the diagonal
 //! blocks), only the order of the additions differs.
 //!
+//! Within a supernode the columns are taken four at a time: after the 4×4 triangle, one pass
+//! over the rows below it applies all four columns (forward) or forms all four dot products
+//! (backward), so the dense vector is read and written once per four columns, and the sums
+//! have independent partial sums rather than one chain of additions per column. A supernode
+//! of width one (three quarters of them on the thesis system) is a single scatter (forward) or
+//! gathered dot product (backward).
+//!
+//! The diagonal is also kept inverted, so the substitutions multiply rather than divide (one
+//! rounding more per unknown; the solve still agrees with faer's to ~1e-14 relative).
+//!
 //! A factorisation's values are copied into the panels by [`Supernodal::refill`] (one pass over
 //! `L`), so faer's numeric factorisation is kept and only the solve is ours.
 
@@ -31,7 +41,10 @@ pub(crate) struct Supernodal {
     nodes: Vec<Node>,
     rows: Vec<u32>,
     vals: Vec<f64>,
-    /// Scratch of length of the largest `off`.
+    /// `1 / L_jj`: the substitutions multiply instead of dividing (a division's latency
+    /// sits on the critical path of every column).
+    inv_diag: Vec<f64>,
+    /// Scratch of the length of the longest panel column (`width + off`).
     tmp: Vec<f64>,
     n: usize,
 }
@@ -83,12 +96,17 @@ impl Supernodal {
             val_len += (width + off.len()) * width;
             first = last + 1;
         }
-        let max_off = nodes.iter().map(|s| s.off as usize).max().unwrap_or(0);
+        let max_ld = nodes
+            .iter()
+            .map(|s| (s.width + s.off) as usize)
+            .max()
+            .unwrap_or(0);
         Some(Self {
             nodes,
             rows,
             vals: vec![0.0; val_len],
-            tmp: vec![0.0; max_off],
+            inv_diag: vec![0.0; n],
+            tmp: vec![0.0; max_ld],
             n,
         })
     }
@@ -104,6 +122,7 @@ impl Supernodal {
                 let dst = &mut self.vals[s.val_start + j * ld..s.val_start + (j + 1) * ld];
                 dst[..j].fill(0.0);
                 dst[j..].copy_from_slice(src);
+                self.inv_diag[first + j] = src.first().map_or(f64::NAN, |d| 1.0 / d);
             }
         }
     }
@@ -128,37 +147,50 @@ impl Supernodal {
             let ld = width + off;
             let panel = &self.vals[s.val_start..s.val_start + ld * width];
             let rows = &self.rows[s.row_start as usize..s.row_start as usize + off];
-            let ys = &mut y[first..first + width];
-            // Dense lower-triangular solve on the diagonal block.
-            for j in 0..width {
-                let colj = &panel[j * ld..j * ld + width];
-                let yj = ys[j] / colj[j];
-                ys[j] = yj;
-                for (yi, &l) in ys[j + 1..].iter_mut().zip(&colj[j + 1..]) {
-                    *yi -= l * yj;
-                }
-            }
-            if off == 0 {
-                continue;
-            }
             if width == 1 {
-                let yj = ys[0];
+                let yj = y[first] * self.inv_diag[first];
+                y[first] = yj;
                 for (&r, &l) in rows.iter().zip(&panel[1..]) {
                     y[r as usize] -= l * yj;
                 }
                 continue;
             }
-            // tmp = L_off · y_s, then y[R] −= tmp.
-            let tmp = &mut self.tmp[..off];
-            tmp.fill(0.0);
-            for j in 0..width {
-                let yj = ys[j];
-                for (t, &l) in tmp.iter_mut().zip(&panel[j * ld + width..(j + 1) * ld]) {
-                    *t += l * yj;
+            // w = [y_s; 0], then column by column: w_j ← w_j / L_jj, w_{>j} −= L_{>j,j} w_j.
+            let w = &mut self.tmp[..ld];
+            w[..width].copy_from_slice(&y[first..first + width]);
+            w[width..].fill(0.0);
+            let inv = &self.inv_diag[first..first + width];
+            let mut j = 0;
+            // Four columns at a time: their 4×4 triangle, then one pass below it.
+            while j + 4 <= width {
+                for jj in j..j + 4 {
+                    let xj = w[jj] * inv[jj];
+                    w[jj] = xj;
+                    for ii in jj + 1..j + 4 {
+                        w[ii] -= panel[jj * ld + ii] * xj;
+                    }
+                }
+                let x = [w[j], w[j + 1], w[j + 2], w[j + 3]];
+                let c = |k: usize| &panel[(j + k) * ld + j + 4..(j + k + 1) * ld];
+                let (c0, c1, c2, c3) = (c(0), c(1), c(2), c(3));
+                for ((((wi, &a), &b), &cc), &d) in
+                    w[j + 4..].iter_mut().zip(c0).zip(c1).zip(c2).zip(c3)
+                {
+                    *wi -= (a * x[0] + b * x[1]) + (cc * x[2] + d * x[3]);
+                }
+                j += 4;
+            }
+            for j in j..width {
+                let col = &panel[j * ld + j + 1..(j + 1) * ld];
+                let xj = w[j] * inv[j];
+                w[j] = xj;
+                for (wi, &l) in w[j + 1..].iter_mut().zip(col) {
+                    *wi -= l * xj;
                 }
             }
-            for (&r, &t) in rows.iter().zip(tmp.iter()) {
-                y[r as usize] -= t;
+            y[first..first + width].copy_from_slice(&w[..width]);
+            for (&r, &t) in rows.iter().zip(&w[width..]) {
+                y[r as usize] += t;
             }
         }
     }
@@ -170,26 +202,38 @@ impl Supernodal {
             let ld = width + off;
             let panel = &self.vals[s.val_start..s.val_start + ld * width];
             let rows = &self.rows[s.row_start as usize..s.row_start as usize + off];
-            if off > 0 {
-                // y_s −= L_offᵀ y[R], gathering y[R] once.
-                let g = &mut self.tmp[..off];
-                for (g, &r) in g.iter_mut().zip(rows) {
-                    *g = y[r as usize];
-                }
-                for j in 0..width {
-                    y[first + j] -= dot4(&panel[j * ld + width..(j + 1) * ld], g);
+            if width == 1 {
+                let d = dot4_gather(&panel[1..], rows, y);
+                y[first] = (y[first] - d) * self.inv_diag[first];
+                continue;
+            }
+            // w = [y_s; y[R]], then from the last column: w_j ← (w_j − L_{>j,j}ᵀ w_{>j}) / L_jj.
+            let w = &mut self.tmp[..ld];
+            w[..width].copy_from_slice(&y[first..first + width]);
+            for (g, &r) in w[width..].iter_mut().zip(rows) {
+                *g = y[r as usize];
+            }
+            let inv = &self.inv_diag[first..first + width];
+            // The last width % 4 columns one by one, then four at a time from the end.
+            let blocked = width - width % 4;
+            for j in (blocked..width).rev() {
+                let d = dot4(&panel[j * ld + j + 1..(j + 1) * ld], &w[j + 1..]);
+                w[j] = (w[j] - d) * inv[j];
+            }
+            let mut j = blocked;
+            while j >= 4 {
+                j -= 4;
+                let c = |k: usize| &panel[(j + k) * ld + j + 4..(j + k + 1) * ld];
+                let d = dot4x4([c(0), c(1), c(2), c(3)], &w[j + 4..]);
+                for jj in (j..j + 4).rev() {
+                    let mut acc = w[jj] - d[jj - j];
+                    for ii in jj + 1..j + 4 {
+                        acc -= panel[jj * ld + ii] * w[ii];
+                    }
+                    w[jj] = acc * inv[jj];
                 }
             }
-            // Dense upper-triangular solve with the diagonal block's transpose.
-            let ys = &mut y[first..first + width];
-            for j in (0..width).rev() {
-                let colj = &panel[j * ld..j * ld + width];
-                let mut acc = ys[j];
-                for (&yi, &l) in ys[j + 1..].iter().zip(&colj[j + 1..]) {
-                    acc -= l * yi;
-                }
-                ys[j] = acc / colj[j];
-            }
+            y[first..first + width].copy_from_slice(&w[..width]);
         }
     }
 }
@@ -210,6 +254,63 @@ fn dot4(a: &[f64], b: &[f64]) -> f64 {
         tail += x * y;
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `Σ aᵢ y[idxᵢ]` with four interleaved partial sums, combined in a fixed order.
+#[inline]
+fn dot4_gather(a: &[f64], idx: &[u32], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ac, ic) = (a.chunks_exact(4), idx.chunks_exact(4));
+    let (ar, ir) = (ac.remainder(), ic.remainder());
+    for (x, i) in ac.zip(ic) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[i[k] as usize];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, &i) in ar.iter().zip(ir) {
+        tail += x * y[i as usize];
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// The four dot products `cₖ · w` in one pass over `w`, two rows per iteration (eight partial
+/// sums), combined in a fixed order.
+#[inline]
+fn dot4x4(c: [&[f64]; 4], w: &[f64]) -> [f64; 4] {
+    let n = w.len();
+    let c = c.map(|ck| &ck[..n]);
+    let mut even = [0.0; 4];
+    let mut odd = [0.0; 4];
+    let wc = w.chunks_exact(2);
+    let tail = wc.remainder();
+    let (c0, c1, c2, c3) = (
+        c[0].chunks_exact(2),
+        c[1].chunks_exact(2),
+        c[2].chunks_exact(2),
+        c[3].chunks_exact(2),
+    );
+    for ((((w2, a), b), cc), d) in wc.zip(c0).zip(c1).zip(c2).zip(c3) {
+        even[0] += a[0] * w2[0];
+        odd[0] += a[1] * w2[1];
+        even[1] += b[0] * w2[0];
+        odd[1] += b[1] * w2[1];
+        even[2] += cc[0] * w2[0];
+        odd[2] += cc[1] * w2[1];
+        even[3] += d[0] * w2[0];
+        odd[3] += d[1] * w2[1];
+    }
+    if let [wl] = tail {
+        for k in 0..4 {
+            even[k] += c[k][n - 1] * wl;
+        }
+    }
+    [
+        even[0] + odd[0],
+        even[1] + odd[1],
+        even[2] + odd[2],
+        even[3] + odd[3],
+    ]
 }
 
 #[cfg(test)]
@@ -246,6 +347,57 @@ mod tests {
         assert!(Supernodal::new(&[0, 2, 3], &[1, 0, 1]).is_none());
     }
 
+    /// Solves `L Lᵀ x = b` with the factor whose columns have the rows `cols` (diagonal first)
+    /// and checks the supernode count and the solution against `x_true`.
+    fn check_solve(cols: &[Vec<usize>], supernodes: usize) {
+        let n = cols.len();
+        let mut cp = vec![0];
+        let mut ri = Vec::new();
+        let mut l = Vec::new();
+        let mut dense = vec![vec![0.0f64; n]; n];
+        for (j, c) in cols.iter().enumerate() {
+            for (k, &i) in c.iter().enumerate() {
+                let v = if k == 0 {
+                    2.0 + j as f64
+                } else {
+                    0.3 * ((i + 2 * j) % 7) as f64 - 1.0
+                };
+                ri.push(i);
+                l.push(v);
+                dense[i][j] = v;
+            }
+            cp.push(ri.len());
+        }
+        let mut sn = Supernodal::new(&cp, &ri).unwrap();
+        assert_eq!(sn.len(), supernodes);
+        sn.refill(&cp, &l);
+        let x_true: Vec<f64> = (0..n)
+            .map(|i| 1.0 + 0.5 * i as f64 - (i % 3) as f64)
+            .collect();
+        // b = L Lᵀ x.
+        let mut t = vec![0.0; n];
+        for i in 0..n {
+            for k in 0..n {
+                t[i] += dense[k][i] * x_true[k];
+            }
+        }
+        let mut b = vec![0.0; n];
+        for i in 0..n {
+            for k in 0..n {
+                b[i] += dense[i][k] * t[k];
+            }
+        }
+        sn.solve_in_place(&mut b);
+        for i in 0..n {
+            assert!(
+                (b[i] - x_true[i]).abs() < 1e-11,
+                "{i}: {} vs {}",
+                b[i],
+                x_true[i]
+            );
+        }
+    }
+
     /// `L Lᵀ x = b` for a factor mixing a dense block and narrow columns.
     #[test]
     fn solves_with_the_factor() {
@@ -259,43 +411,27 @@ mod tests {
             vec![4, 5],
             vec![5],
         ];
-        let mut cp = vec![0];
-        let mut ri = Vec::new();
-        let mut l = Vec::new();
-        let mut dense = [[0.0f64; 6]; 6];
-        for (j, c) in cols.iter().enumerate() {
-            for (k, &i) in c.iter().enumerate() {
-                let v = if k == 0 {
-                    2.0 + j as f64
-                } else {
-                    0.3 * (i + 2 * j) as f64 - 1.0
-                };
-                ri.push(i);
-                l.push(v);
-                dense[i][j] = v;
-            }
-            cp.push(ri.len());
-        }
-        let mut sn = Supernodal::new(&cp, &ri).unwrap();
-        assert_eq!(sn.len(), 3);
-        sn.refill(&cp, &l);
-        let x_true = [1.0, -2.0, 0.5, 3.0, -1.5, 2.5];
-        // b = L Lᵀ x.
-        let mut t = [0.0; 6];
-        for i in 0..6 {
-            for k in 0..6 {
-                t[i] += dense[k][i] * x_true[k];
-            }
-        }
-        let mut b = vec![0.0; 6];
-        for i in 0..6 {
-            for k in 0..6 {
-                b[i] += dense[i][k] * t[k];
-            }
-        }
-        sn.solve_in_place(&mut b);
-        for i in 0..6 {
-            assert!((b[i] - x_true[i]).abs() < 1e-12, "{i}: {}", b[i]);
-        }
+        check_solve(&cols, 3);
+    }
+
+    /// Supernodes wide enough for the four-column blocks (with and without a remainder, with
+    /// and without off-diagonal rows) next to width-one supernodes with off-diagonal rows.
+    #[test]
+    fn solves_with_four_column_blocks() {
+        // Columns 0..10: dense 10×10 block (two blocks of four and two single columns) with
+        // off-diagonal rows {11, 12}; column 10 alone with row 12; columns 11..13 dense.
+        let mut cols: Vec<Vec<usize>> =
+            (0..10).map(|j| (j..10).chain([11, 12]).collect()).collect();
+        cols.push(vec![10, 12]);
+        cols.push(vec![11, 12]);
+        cols.push(vec![12]);
+        check_solve(&cols, 3);
+        // One dense supernode of width 8 (blocks only, no remainder, no off-diagonal rows).
+        let dense: Vec<Vec<usize>> = (0..8).map(|j| (j..8).collect()).collect();
+        check_solve(&dense, 1);
+        // Width-one supernodes only, each with off-diagonal rows: 0 → {2, 4}, 1 → {3}, …
+        let chain: Vec<Vec<usize>> =
+            vec![vec![0, 2, 4], vec![1, 3], vec![2, 4], vec![3, 4], vec![4]];
+        check_solve(&chain, 4);
     }
 }

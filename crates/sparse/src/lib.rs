@@ -169,6 +169,46 @@ impl SparseMatrix {
         same_pattern(&self.pattern, &other.pattern)
     }
 
+    /// Whether the matrix is square and exactly symmetric: every stored `a_ij` has a stored
+    /// `a_ji` with the same value (compared with `==`, so a NaN makes it unsymmetric). One pass
+    /// over the entries with `n` indices of scratch; columns whose rows are not sorted make it
+    /// answer `false` (conservatively).
+    ///
+    /// A symmetric matrix in compressed columns is also its own compressed-row form, so
+    /// `y = A x` can be formed row by row as independent dot products (gathers) instead of
+    /// scattering each column.
+    pub fn is_symmetric(&self) -> bool {
+        let n = self.nrows();
+        if self.ncols() != n {
+            return false;
+        }
+        let sym = self.symbolic();
+        let (rows, val) = (sym.row_idx(), &self.val);
+        // next[i]: the first entry of column i not yet matched with its mirror image. Columns
+        // are visited in order, so the entries of column i above the diagonal (rows j < i)
+        // are matched in increasing j, from the front of the column.
+        let mut next: Vec<usize> = (0..n).map(|i| sym.col_range(i).start).collect();
+        for j in 0..n {
+            let end = sym.col_range(j).end;
+            for k in next[j]..end {
+                let i = rows[k];
+                if i == j {
+                    continue;
+                }
+                // Unmatched rows above the diagonal (or unsorted rows): no mirror entry.
+                if i < j {
+                    return false;
+                }
+                let p = next[i];
+                if p >= sym.col_range(i).end || rows[p] != j || val[p] != val[k] {
+                    return false;
+                }
+                next[i] = p + 1;
+            }
+        }
+        true
+    }
+
     /// An owned faer matrix (copies the pattern).
     pub fn to_faer(&self) -> SparseColMat<usize, f64> {
         SparseColMat::new((*self.pattern).clone(), self.val.clone())
@@ -225,6 +265,47 @@ mod tests {
         assert!(clone.shares_pattern(&a));
         assert_eq!(a.to_faer().to_dense(), a.as_ref().to_dense());
         assert_eq!(a.nnz(), 13);
+    }
+
+    #[test]
+    fn symmetry() {
+        let mut a = tridiag(6);
+        assert!(a.is_symmetric());
+        // One value changed: unsymmetric; restored: symmetric again.
+        a.val_mut()[1] = -1.5;
+        assert!(!a.is_symmetric());
+        a.val_mut()[1] = -1.0;
+        assert!(a.is_symmetric());
+        // A NaN is not equal to itself.
+        a.val_mut()[1] = f64::NAN;
+        assert!(!a.is_symmetric());
+        // An entry without its mirror, above or below the diagonal.
+        for t in [Triplet::new(0, 2, 1.0), Triplet::new(2, 0, 1.0)] {
+            let b = SparseMatrix::try_new_from_triplets(
+                3,
+                3,
+                &[Triplet::new(0, 0, 1.0), Triplet::new(1, 1, 1.0), t],
+            )
+            .unwrap();
+            assert!(!b.is_symmetric());
+        }
+        // Mirror entries present with the same values in a denser pattern.
+        let mut t = Vec::new();
+        for i in 0..5 {
+            for j in 0..5 {
+                if (i + j) % 2 == 0 {
+                    t.push(Triplet::new(i, j, (i * j + i + j) as f64));
+                }
+            }
+        }
+        assert!(
+            SparseMatrix::try_new_from_triplets(5, 5, &t)
+                .unwrap()
+                .is_symmetric()
+        );
+        // Not square.
+        let r = SparseMatrix::try_new_from_triplets(2, 3, &[Triplet::new(0, 0, 1.0)]).unwrap();
+        assert!(!r.is_symmetric());
     }
 
     #[test]
