@@ -18,10 +18,10 @@ fn mesh_assembly_and_solver_compose() {
     linear_combination_into(&mut a, &[(1.0, &m), (1.0, &k)]).unwrap();
     let n = mesh.num_vertices();
     let mut b = vec![0.0; n];
-    let (cp, ri, mv) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let (sym, mv) = (m.symbolic(), m.val());
     for j in 0..n {
-        for p in cp[j]..cp[j + 1] {
-            b[ri[p]] += mv[p];
+        for p in sym.col_range(j) {
+            b[sym.row_idx()[p] as usize] += mv[p];
         }
     }
     let mut solver = DirectSolver::cholesky(&a).unwrap();

@@ -25,6 +25,7 @@ use std::sync::Arc;
 
 use faer::sparse::SymbolicSparseColMat;
 use motile_mesh::QuadMesh;
+use motile_sparse::Index;
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::SparseMatrix;
@@ -129,7 +130,7 @@ pub struct Assembler {
     num_boundary_edges: usize,
     tab: Tabulation<4>,
     edge_tab: EdgeTabulation,
-    symbolic: Arc<SymbolicSparseColMat<usize>>,
+    symbolic: Arc<SymbolicSparseColMat<Index>>,
     /// `cell_pos[c][a][b]`: offset of local node `b`'s row in the column of local node `a`.
     cell_pos: Vec<[[u16; 4]; 4]>,
     /// The owner-computes tasks.
@@ -152,7 +153,7 @@ impl Assembler {
     /// # Errors
     /// [`FemError::MeshMismatch`] if `dofs` was made for another mesh, [`FemError::TooLarge`] if
     /// a node has too many neighbours for the 16-bit scatter offsets, and
-    /// [`FemError::MeshTooLarge`] for more than `u32::MAX` cells or dofs.
+    /// [`FemError::MeshTooLarge`] for more than `u32::MAX` cells, dofs or nonzeros.
     pub fn new(
         mesh: &QuadMesh,
         dofs: &DofMap,
@@ -180,9 +181,10 @@ impl Assembler {
             let dofs_of = |k: usize| nodes[k / (l / 4)] * (l / 4) + k % (l / 4);
             for j in 0..l {
                 let gj = dofs_of(j);
-                let rows = &row_idx[col_ptr[gj]..col_ptr[gj + 1]];
+                let start = col_ptr[gj] as usize;
+                let rows = &row_idx[start..col_ptr[gj + 1] as usize];
                 for i in 0..l {
-                    edge_slots.push(col_ptr[gj] + rows.partition_point(|&r| r < dofs_of(i)));
+                    edge_slots.push(start + rows.partition_point(|&r| (r as usize) < dofs_of(i)));
                 }
             }
         }
@@ -262,7 +264,7 @@ impl Assembler {
         self.symbolic.row_idx().len()
     }
     /// The sparsity pattern shared by all matrices of this assembler.
-    pub fn pattern(&self) -> &Arc<SymbolicSparseColMat<usize>> {
+    pub fn pattern(&self) -> &Arc<SymbolicSparseColMat<Index>> {
         &self.symbolic
     }
     /// A matrix with this assembler's pattern and zero values.
@@ -617,7 +619,7 @@ impl Assembler {
         let col_ptr = self.symbolic.col_ptr();
         let bad = std::sync::Mutex::new(None::<Bad>);
         let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; P]| {
-            let base = col_ptr[nc * nodes.start];
+            let base = col_ptr[nc * nodes.start] as usize;
             for d in data.iter_mut() {
                 d.fill(0.0);
             }
@@ -637,7 +639,8 @@ impl Assembler {
                     }
                     for e in 0..nc {
                         let g = nc * v + e;
-                        let (start, end) = (col_ptr[g] - base, col_ptr[g + 1] - base);
+                        let (start, end) =
+                            (col_ptr[g] as usize - base, col_ptr[g + 1] as usize - base);
                         let first = (nc * a + e) * L;
                         for (dst, acc) in data.iter_mut().zip(&acc) {
                             let column = &mut dst[start..end];
@@ -654,7 +657,8 @@ impl Assembler {
             }
         };
         let vals = mats.map(|a| a.val_mut());
-        self.tasks.run(&|v: usize| col_ptr[nc * v], vals, &fill);
+        self.tasks
+            .run(&|v: usize| col_ptr[nc * v] as usize, vals, &fill);
         into_result(bad)
     }
 

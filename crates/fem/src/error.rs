@@ -87,11 +87,11 @@ pub enum FemError {
         /// Its number of neighbours (nodes sharing a cell with it, itself included).
         neighbours: usize,
     },
-    /// The mesh has more cells, or the space more dofs, than the assembly plan's 32-bit
-    /// indices address.
+    /// The mesh has more cells, or the space more dofs or matrix entries, than the assembly
+    /// plan's and the sparse pattern's 32-bit indices address.
     #[error("{count} {what} exceed the assembly plan's limit of {limit}")]
     MeshTooLarge {
-        /// `"cells"` or `"dofs"`.
+        /// `"cells"`, `"dofs"` or `"nonzeros"`.
         what: &'static str,
         /// How many there are.
         count: usize,

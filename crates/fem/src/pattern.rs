@@ -23,6 +23,7 @@
 use rayon::prelude::*;
 
 use motile_mesh::QuadMesh;
+use motile_sparse::Index;
 
 use crate::dofs::Space;
 use crate::error::{FemError, Result};
@@ -35,8 +36,8 @@ pub(crate) const NODES_PER_TASK: usize = 4096;
 /// [`Tasks::new`], concurrently with faer's check of the pattern).
 #[derive(Debug, Clone)]
 pub(crate) struct Pattern {
-    pub(crate) col_ptr: Vec<usize>,
-    pub(crate) row_idx: Vec<usize>,
+    pub(crate) col_ptr: Vec<Index>,
+    pub(crate) row_idx: Vec<Index>,
     /// `cell_pos[c][a][b]`: offset of the row of the cell's local node `b` (its first component
     /// for vector spaces) in the column of local node `a` (its first component).
     pub(crate) cell_pos: Vec<[[u16; 4]; 4]>,
@@ -173,9 +174,9 @@ fn split_tasks<const P: usize, T, A, F>(
 struct Block {
     /// Scalar column length of each node.
     counts: Vec<usize>,
-    /// Row indices of the block's columns (already expanded for vector spaces), as `u32` (half
-    /// the memory of the temporary; `build` checks that the dofs fit).
-    rows: Vec<u32>,
+    /// Row indices of the block's columns (already expanded for vector spaces), in the
+    /// pattern's 32-bit index type (`build` checks that the dofs fit).
+    rows: Vec<Index>,
 }
 
 fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Block> {
@@ -220,7 +221,7 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
 ///
 /// # Errors
 /// [`FemError::TooLarge`] if a node has so many neighbours that its column cannot be addressed
-/// by 16-bit offsets, [`FemError::MeshTooLarge`] for more than `u32::MAX` cells or dofs.
+/// by 16-bit offsets, [`FemError::MeshTooLarge`] for more than `u32::MAX` cells, dofs or nonzeros.
 pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let n = mesh.num_vertices();
     let nc = space.components();
@@ -242,26 +243,36 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
         .map(|b| block(mesh, range(b), nc))
         .collect::<Result<_>>()?;
 
-    let mut col_ptr = Vec::with_capacity(n * nc + 1);
-    col_ptr.push(0);
-    let mut total = 0;
+    let mut total = 0usize;
     let mut row_block_ptr = vec![0];
+    for blk in &blocks {
+        total += blk.rows.len();
+        row_block_ptr.push(total);
+    }
+    if total > limit {
+        return Err(FemError::MeshTooLarge {
+            what: "nonzeros",
+            count: total,
+            limit,
+        });
+    }
+    // Every partial sum is at most `total`, which fits the index type.
+    let mut col_ptr: Vec<Index> = Vec::with_capacity(n * nc + 1);
+    col_ptr.push(0);
+    let mut at: Index = 0;
     for blk in &blocks {
         for &count in &blk.counts {
             for _ in 0..nc {
-                total += count * nc;
-                col_ptr.push(total);
+                at += (count * nc) as Index;
+                col_ptr.push(at);
             }
         }
-        row_block_ptr.push(total);
     }
-    let mut row_idx = vec![0usize; total];
+    let mut row_idx: Vec<Index> = vec![0; total];
     split_ranges(&row_block_ptr, &mut row_idx, 0..nblocks, 1, &|bs, out| {
         let mut at = 0;
         for blk in &blocks[bs] {
-            for (o, &r) in out[at..at + blk.rows.len()].iter_mut().zip(&blk.rows) {
-                *o = r as usize;
-            }
+            out[at..at + blk.rows.len()].copy_from_slice(&blk.rows);
             at += blk.rows.len();
         }
     });
@@ -272,7 +283,7 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let positions = |c: usize| -> [[u16; 4]; 4] {
         let cell = &cells[c];
         cell.map(|a| {
-            let col = &row_idx[col_ptr[nc * a]..col_ptr[nc * a + 1]];
+            let col = &row_idx[col_ptr[nc * a] as usize..col_ptr[nc * a + 1] as usize];
             // Every node of the cell is in the column by construction; the offset fits in u16
             // by the check above. One pass over the short sorted column counts, for the four
             // nodes at once, the rows below each (four-lane compares on u32 indices).
@@ -280,7 +291,6 @@ pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
             let keys = cell.map(|b| (nc * b) as u32);
             let mut below = [0u32; 4];
             for &r in col {
-                let r = r as u32;
                 for (n, &k) in below.iter_mut().zip(&keys) {
                     *n += u32::from(r < k);
                 }

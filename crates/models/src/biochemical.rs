@@ -885,9 +885,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// `out = M1` for a CSC matrix (column sums; `M` is symmetric).
 fn row_sums_into(m: &SparseMatrix, out: &mut [f64]) {
-    let col_ptr = m.symbolic().col_ptr();
+    let sym = m.symbolic();
     for (j, o) in out.iter_mut().enumerate() {
-        *o = m.val()[col_ptr[j]..col_ptr[j + 1]].iter().sum();
+        *o = m.val()[sym.col_range(j)].iter().sum();
     }
 }
 

@@ -347,12 +347,13 @@ pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
 
 /// `xᵀ M x` for a symmetric CSC matrix, without scratch: `Σ_j x_j Σ_{k ∈ col j} M_kj x_k`.
 pub(crate) fn quadratic_form(m: &SparseMatrix, x: &[f64]) -> f64 {
-    let (col_ptr, rows, vals) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+    let (sym, vals) = (m.symbolic(), m.val());
+    let rows = sym.row_idx();
     let mut sum = 0.0;
     for (j, &xj) in x.iter().enumerate() {
         let mut col = 0.0;
-        for k in col_ptr[j]..col_ptr[j + 1] {
-            col += vals[k] * x[rows[k]];
+        for k in sym.col_range(j) {
+            col += vals[k] * x[rows[k] as usize];
         }
         sum += xj * col;
     }

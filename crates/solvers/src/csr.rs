@@ -47,7 +47,7 @@ impl Csr {
         let mut counts = vec![0usize; n + 1];
         for j in 0..n {
             for &i in &sym.row_idx()[sym.col_range(j)] {
-                counts[i + 1] += 1;
+                counts[i as usize + 1] += 1;
             }
         }
         for i in 0..n {
@@ -61,6 +61,7 @@ impl Csr {
         for j in 0..n {
             let range = sym.col_range(j);
             for (p, &i) in range.clone().zip(&sym.row_idx()[range]) {
+                let i = i as usize;
                 let k = next[i];
                 col_idx[k] = j;
                 src[k] = p;
@@ -155,7 +156,7 @@ pub(crate) fn csc_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
     for (j, &xj) in x.iter().enumerate() {
         let range = sym.col_range(j);
         for (&i, &v) in sym.row_idx()[range.clone()].iter().zip(&val[range]) {
-            y[i] += v * xj;
+            y[i as usize] += v * xj;
         }
     }
 }
@@ -172,7 +173,7 @@ pub(crate) fn sym_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
         *yi = rows[range.clone()]
             .iter()
             .zip(&val[range])
-            .map(|(&j, &v)| v * x[j])
+            .map(|(&j, &v)| v * x[j as usize])
             .sum();
     }
 }

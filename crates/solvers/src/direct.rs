@@ -43,16 +43,17 @@ use faer::{Conj, MatMut, Par, Side};
 use crate::csr::{check_finite, check_len, mul, norm2};
 use crate::supernodal::Supernodal;
 use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
+use motile_sparse::Index;
 
 #[derive(Debug)]
 enum Factor {
     Llt {
-        symbolic: SymbolicCholesky<usize>,
+        symbolic: SymbolicCholesky<Index>,
         l: Vec<f64>,
     },
     Lu {
-        symbolic: SymbolicLu<usize>,
-        numeric: NumericLu<usize, f64>,
+        symbolic: SymbolicLu<Index>,
+        numeric: NumericLu<Index, f64>,
     },
 }
 
@@ -278,11 +279,11 @@ impl LinearSolver for DirectSolver {
                         Some(perm) => {
                             let fwd = perm.arrays().0;
                             for (y, &f) in self.y.iter_mut().zip(fwd) {
-                                *y = b[f];
+                                *y = b[f as usize];
                             }
                             sn.solve_in_place(&mut self.y);
                             for (&y, &f) in self.y.iter().zip(fwd) {
-                                x[f] = y;
+                                x[f as usize] = y;
                             }
                         }
                         None => sn.solve_in_place(x),

@@ -1,7 +1,8 @@
 //! Linear solvers, preconditioners and IMEX time stepping for motile.
 //!
 //! This crate knows neither meshes nor elements, only faer's sparse matrices
-//! ([`SparseMatrix`], column-compressed, `usize` indices, `f64` values). It provides
+//! ([`SparseMatrix`]: column-compressed, 32-bit [`motile_sparse::Index`]es, `f64` values). It
+//! provides
 //!
 //! - one [`LinearSolver`] interface, built by [`build_solver`] from a [`SolverConfig`]: set up
 //!   once for a sparsity pattern, [`update`](LinearSolver::update) with new values,

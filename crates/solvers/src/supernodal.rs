@@ -24,6 +24,8 @@
 //! A factorisation's values are copied into the panels by [`Supernodal::refill`] (one pass over
 //! `L`), so faer's numeric factorisation is kept and only the solve is ours.
 
+use motile_sparse::Index;
+
 /// One supernode: columns `first .. first + width`, off-diagonal rows
 /// `rows[row_start .. row_start + off]`, panel `vals[val_start ..]` of `(width + off) × width`.
 #[derive(Debug, Clone, Copy)]
@@ -52,12 +54,10 @@ pub(crate) struct Supernodal {
 impl Supernodal {
     /// The supernode structure of a simplicial factor in CSC form (`col_ptr`, `row_idx`), the
     /// diagonal first in each column and the rows sorted. Values are zero until
-    /// [`refill`](Self::refill). `None` if a dimension exceeds `u32`.
-    pub(crate) fn new(col_ptr: &[usize], row_idx: &[usize]) -> Option<Self> {
+    /// [`refill`](Self::refill). `None` if the structure is not of that form.
+    pub(crate) fn new(col_ptr: &[Index], row_idx: &[Index]) -> Option<Self> {
         let n = col_ptr.len().checked_sub(1)?;
-        u32::try_from(n).ok()?;
-        u32::try_from(row_idx.len()).ok()?;
-        let col = |j: usize| &row_idx[col_ptr[j]..col_ptr[j + 1]];
+        let col = |j: usize| &row_idx[col_ptr[j] as usize..col_ptr[j + 1] as usize];
         let mut nodes = Vec::new();
         let mut rows = Vec::new();
         let mut val_len = 0usize;
@@ -67,7 +67,10 @@ impl Supernodal {
             let mut last = first;
             while last + 1 < n {
                 let (c, next) = (col(last), col(last + 1));
-                if c.len() == next.len() + 1 && c.get(1) == Some(&(last + 1)) && c[1..] == *next {
+                if c.len() == next.len() + 1
+                    && c.get(1).map(|&r| r as usize) == Some(last + 1)
+                    && c[1..] == *next
+                {
                     last += 1;
                 } else {
                     break;
@@ -80,7 +83,7 @@ impl Supernodal {
                 || head[..width]
                     .iter()
                     .enumerate()
-                    .any(|(k, &r)| r != first + k)
+                    .any(|(k, &r)| r as usize != first + k)
             {
                 return None;
             }
@@ -92,7 +95,7 @@ impl Supernodal {
                 row_start: rows.len() as u32,
                 val_start: val_len,
             });
-            rows.extend(off.iter().map(|&r| r as u32));
+            rows.extend_from_slice(off);
             val_len += (width + off.len()) * width;
             first = last + 1;
         }
@@ -113,12 +116,12 @@ impl Supernodal {
 
     /// Copies the values of the simplicial factor (same structure as in [`new`](Self::new))
     /// into the panels.
-    pub(crate) fn refill(&mut self, col_ptr: &[usize], l: &[f64]) {
+    pub(crate) fn refill(&mut self, col_ptr: &[Index], l: &[f64]) {
         for s in &self.nodes {
             let (first, width, off) = (s.first as usize, s.width as usize, s.off as usize);
             let ld = width + off;
             for j in 0..width {
-                let src = &l[col_ptr[first + j]..col_ptr[first + j + 1]];
+                let src = &l[col_ptr[first + j] as usize..col_ptr[first + j + 1] as usize];
                 let dst = &mut self.vals[s.val_start + j * ld..s.val_start + (j + 1) * ld];
                 dst[..j].fill(0.0);
                 dst[j..].copy_from_slice(src);
@@ -318,12 +321,12 @@ mod tests {
     use super::*;
 
     /// The CSC structure of a full lower triangle of order `n` (diagonal first).
-    fn full_lower(n: usize) -> (Vec<usize>, Vec<usize>) {
+    fn full_lower(n: u32) -> (Vec<u32>, Vec<u32>) {
         let mut col_ptr = vec![0];
         let mut rows = Vec::new();
         for j in 0..n {
             rows.extend(j..n);
-            col_ptr.push(rows.len());
+            col_ptr.push(rows.len() as u32);
         }
         (col_ptr, rows)
     }
@@ -332,8 +335,8 @@ mod tests {
     fn finds_fundamental_supernodes() {
         let (cp, ri) = full_lower(5);
         assert_eq!(Supernodal::new(&cp, &ri).unwrap().len(), 1);
-        let diag: Vec<usize> = (0..=4).collect();
-        let rows: Vec<usize> = (0..4).collect();
+        let diag: Vec<u32> = (0..=4).collect();
+        let rows: Vec<u32> = (0..4).collect();
         assert_eq!(Supernodal::new(&diag, &rows).unwrap().len(), 4);
         // Column 0 = {0, 1, 2}, column 1 = {1, 2}, column 2 = {2}: nested, one supernode.
         let cp = vec![0, 3, 5, 6];
@@ -362,11 +365,11 @@ mod tests {
                 } else {
                     0.3 * ((i + 2 * j) % 7) as f64 - 1.0
                 };
-                ri.push(i);
+                ri.push(i as u32);
                 l.push(v);
                 dense[i][j] = v;
             }
-            cp.push(ri.len());
+            cp.push(ri.len() as u32);
         }
         let mut sn = Supernodal::new(&cp, &ri).unwrap();
         assert_eq!(sn.len(), supernodes);

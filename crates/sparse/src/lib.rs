@@ -1,13 +1,13 @@
-//! The sparse matrix type of motile: compressed sparse columns (faer's layout, `usize`
-//! indices) whose **pattern is shared** between matrices through an [`Arc`].
+//! The sparse matrix type of motile: compressed sparse columns (faer's layout, 32-bit
+//! [`Index`]es) whose **pattern is shared** between matrices through an [`Arc`].
 //!
 //! Every matrix assembled on a space — mass, stiffness, the systems `3M + 2τK` a time stepper
 //! forms — has the same sparsity pattern. faer's owned `SparseColMat` keeps its own copy of the
-//! pattern (`col_ptr` and `row_idx`: 8 bytes per nonzero), so on the r = 9 disk (11.8 million
-//! nonzeros) every new matrix would copy ~100 MB. A [`SparseMatrix`] holds its values and a
-//! reference-counted pattern instead: creating a matrix on an existing pattern allocates only its
-//! values, cloning a matrix copies only its values, and checking that two matrices are on the
-//! same pattern is a pointer comparison ([`SparseMatrix::shares_pattern`]) before falling back to
+//! pattern (`col_ptr` and `row_idx`), so on the r = 9 disk (11.8 million nonzeros) every new
+//! matrix would copy ~50 MB (~100 MB with `usize` indices). A [`SparseMatrix`] holds its values
+//! and a reference-counted pattern instead: creating a matrix on an existing pattern allocates
+//! only its values, cloning a matrix copies only its values, and checking that two matrices are
+//! on the same pattern is a pointer comparison ([`SparseMatrix::shares_pattern`]) before falling back to
 //! comparing the index arrays ([`SparseMatrix::same_pattern`]).
 //!
 //! All of faer's sparse algorithms take views; [`SparseMatrix::as_ref`] and
@@ -33,8 +33,13 @@ pub use faer::sparse::{
     SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef, Triplet,
 };
 
+/// The index type of column pointers and row indices: 32 bits, half the memory of `usize`
+/// (on the r = 9 disk the row indices of a pattern take 47 MB rather than 94 MB), which
+/// limits a matrix to `u32::MAX` stored entries and dimensions.
+pub type Index = u32;
+
 /// The pattern of a [`SparseMatrix`]: faer's symbolic compressed-column structure.
-pub type Pattern = SymbolicSparseColMat<usize>;
+pub type Pattern = SymbolicSparseColMat<Index>;
 
 /// Errors of constructing a [`SparseMatrix`].
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -109,7 +114,16 @@ impl SparseMatrix {
         ncols: usize,
         triplets: &[Triplet<usize, usize, f64>],
     ) -> Result<Self, SparseError> {
-        SparseColMat::try_new_from_triplets(nrows, ncols, triplets)
+        let narrow = |i: usize| {
+            Index::try_from(i).map_err(|_| SparseError::Triplets {
+                reason: format!("index {i} exceeds the 32-bit index range"),
+            })
+        };
+        let triplets = triplets
+            .iter()
+            .map(|t| Ok(Triplet::new(narrow(t.row)?, narrow(t.col)?, t.val)))
+            .collect::<Result<Vec<_>, SparseError>>()?;
+        SparseColMat::try_new_from_triplets(nrows, ncols, &triplets)
             .map(Self::from)
             .map_err(|e| SparseError::Triplets {
                 reason: format!("{e:?}"),
@@ -148,12 +162,12 @@ impl SparseMatrix {
     }
     /// A view of the pattern (column pointers and row indices).
     #[inline]
-    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, usize> {
+    pub fn symbolic(&self) -> SymbolicSparseColMatRef<'_, Index> {
         Pattern::as_ref(&self.pattern)
     }
     /// A faer view of the matrix, for faer's algorithms.
     #[inline]
-    pub fn as_ref(&self) -> SparseColMatRef<'_, usize, f64> {
+    pub fn as_ref(&self) -> SparseColMatRef<'_, Index, f64> {
         SparseColMatRef::new(Pattern::as_ref(&self.pattern), &self.val)
     }
 
@@ -191,7 +205,7 @@ impl SparseMatrix {
         for j in 0..n {
             let end = sym.col_range(j).end;
             for k in next[j]..end {
-                let i = rows[k];
+                let i = rows[k] as usize;
                 if i == j {
                     continue;
                 }
@@ -200,7 +214,7 @@ impl SparseMatrix {
                     return false;
                 }
                 let p = next[i];
-                if p >= sym.col_range(i).end || rows[p] != j || val[p] != val[k] {
+                if p >= sym.col_range(i).end || rows[p] as usize != j || val[p] != val[k] {
                     return false;
                 }
                 next[i] = p + 1;
@@ -210,7 +224,7 @@ impl SparseMatrix {
     }
 
     /// An owned faer matrix (copies the pattern).
-    pub fn to_faer(&self) -> SparseColMat<usize, f64> {
+    pub fn to_faer(&self) -> SparseColMat<Index, f64> {
         SparseColMat::new((*self.pattern).clone(), self.val.clone())
     }
 }
@@ -226,8 +240,8 @@ pub fn same_pattern(a: &Arc<Pattern>, b: &Arc<Pattern>) -> bool {
             && a.col_nnz() == b.col_nnz()
 }
 
-impl From<SparseColMat<usize, f64>> for SparseMatrix {
-    fn from(m: SparseColMat<usize, f64>) -> Self {
+impl From<SparseColMat<Index, f64>> for SparseMatrix {
+    fn from(m: SparseColMat<Index, f64>) -> Self {
         let (pattern, val) = m.into_parts();
         Self {
             pattern: Arc::new(pattern),

@@ -72,7 +72,7 @@ fn matvec(a: &SparseMatrix, x: &[f64]) -> Vec<f64> {
     for (j, &xj) in x.iter().enumerate() {
         let r = sym.col_range(j);
         for (&i, &v) in sym.row_idx()[r.clone()].iter().zip(&a.val()[r]) {
-            y[i] += v * xj;
+            y[i as usize] += v * xj;
         }
     }
     y

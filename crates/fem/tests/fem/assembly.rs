@@ -81,8 +81,8 @@ fn pattern_is_the_q1_adjacency() {
     let asm = Assembler::scalar(&mesh).unwrap();
     let p = asm.pattern();
     for j in 0..mesh.num_vertices() {
-        let rows = &p.row_idx()[p.col_ptr()[j]..p.col_ptr()[j + 1]];
-        assert!(rows.windows(2).all(|w| w[0] < w[1]) && rows.contains(&j));
+        let rows = &p.row_idx()[p.col_range(j)];
+        assert!(rows.windows(2).all(|w| w[0] < w[1]) && rows.contains(&(j as u32)));
     }
 }
 
@@ -460,13 +460,13 @@ fn multi_task_assembly_equals_a_serial_scatter() {
     let (mut mf, mut kf) = (asm.zero_matrix(), asm.zero_matrix());
     asm.mass_and_stiffness_into(&mesh, &mut mf, &mut kf)
         .unwrap();
-    let col_ptr = m.symbolic().col_ptr();
-    let row_idx = m.symbolic().row_idx();
+    let sym = m.symbolic();
+    let row_idx = sym.row_idx();
     assert_eq!(reference.len(), row_idx.len());
     let (mmax, kmax) = (max_abs(m.val()), max_abs(k.val()));
     for j in 0..mesh.num_vertices() {
-        for at in col_ptr[j]..col_ptr[j + 1] {
-            let (rm, rk) = reference[&(row_idx[at], j)];
+        for at in sym.col_range(j) {
+            let (rm, rk) = reference[&(row_idx[at] as usize, j)];
             for (mat, r, scale) in [
                 (&m, rm, mmax),
                 (&mf, rm, mmax),
@@ -482,10 +482,10 @@ fn multi_task_assembly_equals_a_serial_scatter() {
             }
             // The specialised kernel's element matrices are exactly symmetric, and (i, j) and
             // (j, i) sum the same cells in the same order: M and K are bitwise symmetric.
-            let i = row_idx[at];
-            let rows_i = &row_idx[col_ptr[i]..col_ptr[i + 1]];
-            let mirror = col_ptr[i] + rows_i.partition_point(|&r| r < j);
-            assert_eq!(row_idx[mirror], j);
+            let i = row_idx[at] as usize;
+            let rows_i = &row_idx[sym.col_range(i)];
+            let mirror = sym.col_range(i).start + rows_i.partition_point(|&r| (r as usize) < j);
+            assert_eq!(row_idx[mirror] as usize, j);
             for mat in [&mf, &kf] {
                 assert_eq!(
                     mat.val()[at].to_bits(),

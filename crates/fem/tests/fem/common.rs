@@ -41,9 +41,8 @@ pub fn solve(a: &SparseMatrix, b: &[f64]) -> Vec<f64> {
 pub fn matvec(a: &SparseMatrix, x: &[f64]) -> Vec<f64> {
     let mut y = vec![0.0; a.nrows()];
     for (j, &xj) in x.iter().enumerate() {
-        let (start, end) = (a.symbolic().col_ptr()[j], a.symbolic().col_ptr()[j + 1]);
-        for k in start..end {
-            y[a.symbolic().row_idx()[k]] += a.val()[k] * xj;
+        for k in a.symbolic().col_range(j) {
+            y[a.symbolic().row_idx()[k] as usize] += a.val()[k] * xj;
         }
     }
     y
@@ -53,9 +52,8 @@ pub fn matvec(a: &SparseMatrix, x: &[f64]) -> Vec<f64> {
 pub fn dense(a: &SparseMatrix) -> nalgebra::DMatrix<f64> {
     let mut d = nalgebra::DMatrix::zeros(a.nrows(), a.ncols());
     for j in 0..a.ncols() {
-        let (start, end) = (a.symbolic().col_ptr()[j], a.symbolic().col_ptr()[j + 1]);
-        for k in start..end {
-            d[(a.symbolic().row_idx()[k], j)] += a.val()[k];
+        for k in a.symbolic().col_range(j) {
+            d[(a.symbolic().row_idx()[k] as usize, j)] += a.val()[k];
         }
     }
     d

@@ -40,11 +40,12 @@ fn uniform(rho_m: f64, rho_a: f64) -> BiochemicalInitial {
 fn l2_diff(model: &BiochemicalModel, x: &[f64], y: &[f64]) -> f64 {
     let m = model.mass();
     let d: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - b).collect();
-    let (cp, ri, v) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
-    let mut s = 0.0;
+    let (sym, v) = (m.symbolic(), m.val());
+    let ri = sym.row_idx();
+    let mut s = 0.0f64;
     for j in 0..d.len() {
-        for k in cp[j]..cp[j + 1] {
-            s += d[j] * v[k] * d[ri[k]];
+        for k in sym.col_range(j) {
+            s += d[j] * v[k] * d[ri[k] as usize];
         }
     }
     s.max(0.0).sqrt()

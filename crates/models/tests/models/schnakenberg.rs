@@ -61,8 +61,8 @@ fn mat_dot(a: &motile_fem::SparseMatrix, x: &[f64], y: &[f64]) -> f64 {
     let s = a.symbolic();
     let mut sum = 0.0;
     for (j, yj) in y.iter().enumerate() {
-        for k in s.col_ptr()[j]..s.col_ptr()[j + 1] {
-            sum += x[s.row_idx()[k]] * a.val()[k] * yj;
+        for k in s.col_range(j) {
+            sum += x[s.row_idx()[k] as usize] * a.val()[k] * yj;
         }
     }
     sum

@@ -62,7 +62,7 @@ pub fn dense(a: &SparseMatrix) -> Mat<f64> {
     for j in 0..a.ncols() {
         let r = sym.col_range(j);
         for (&i, &v) in sym.row_idx()[r.clone()].iter().zip(&a.val()[r]) {
-            d[(i, j)] += v;
+            d[(i as usize, j)] += v;
         }
     }
     d
@@ -83,7 +83,7 @@ pub fn matvec(a: &SparseMatrix, x: &[f64]) -> Vec<f64> {
     for (j, &xj) in x.iter().enumerate() {
         let r = sym.col_range(j);
         for (&i, &v) in sym.row_idx()[r.clone()].iter().zip(&a.val()[r]) {
-            y[i] += v * xj;
+            y[i as usize] += v * xj;
         }
     }
     y

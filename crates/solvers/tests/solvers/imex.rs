@@ -188,7 +188,11 @@ fn fixed_matrix_fast_path_factorises_once() {
     let sym = k.symbolic();
     for j in 0..64 {
         for p in sym.col_range(j) {
-            mm.val_mut()[p] = if sym.row_idx()[p] == j { 1.0 } else { 0.0 };
+            mm.val_mut()[p] = if sym.row_idx()[p] as usize == j {
+                1.0
+            } else {
+                0.0
+            };
         }
     }
     for (scheme, expected) in [
@@ -233,7 +237,7 @@ fn save_restore_is_bit_for_bit() {
         let sym = k.symbolic();
         for j in 0..n {
             for p in sym.col_range(j) {
-                if sym.row_idx()[p] == j {
+                if sym.row_idx()[p] as usize == j {
                     m.val_mut()[p] += 1.0 + 0.1 * t;
                 }
             }

@@ -78,7 +78,7 @@ fn convection_diffusion(m: usize, c: f64) -> motile_solvers::SparseMatrix {
     let sym = a.symbolic();
     for j in 0..a.ncols() {
         for p in sym.col_range(j) {
-            t.push((sym.row_idx()[p], j, a.val()[p]));
+            t.push((sym.row_idx()[p] as usize, j, a.val()[p]));
         }
     }
     for j in 0..m {
