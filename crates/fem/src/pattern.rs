@@ -221,7 +221,8 @@ fn block(mesh: &QuadMesh, nodes: std::ops::Range<usize>, nc: usize) -> Result<Bl
 ///
 /// # Errors
 /// [`FemError::TooLarge`] if a node has so many neighbours that its column cannot be addressed
-/// by 16-bit offsets, [`FemError::MeshTooLarge`] for more than `u32::MAX` cells, dofs or nonzeros.
+/// by 16-bit offsets, [`FemError::MeshTooLarge`] for more than `u32::MAX` cells, dofs or
+/// nonzeros.
 pub(crate) fn build(mesh: &QuadMesh, space: Space) -> Result<Pattern> {
     let n = mesh.num_vertices();
     let nc = space.components();

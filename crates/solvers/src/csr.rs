@@ -163,8 +163,9 @@ pub(crate) fn csc_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
 
 /// `y = A x` for faer's column-oriented storage of a **symmetric** `A`
 /// ([`SparseMatrix::is_symmetric`]): column `i` is then also row `i`, so each `y_i` is one dot
-/// product over its column (independent gathers rather than the scatter of [`csc_mul`], about
-/// 1.4× faster on the thesis matrices). Serial, deterministic.
+/// product over its column (independent gathers rather than the scatter of [`csc_mul`];
+/// 1.3–1.4× faster on the thesis matrices, 38 vs 48 µs for 46,273 entries). Serial,
+/// deterministic.
 pub(crate) fn sym_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
     let sym = a.symbolic();
     let (rows, val) = (sym.row_idx(), a.val());

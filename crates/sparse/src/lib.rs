@@ -7,8 +7,8 @@
 //! matrix would copy ~50 MB (~100 MB with `usize` indices). A [`SparseMatrix`] holds its values
 //! and a reference-counted pattern instead: creating a matrix on an existing pattern allocates
 //! only its values, cloning a matrix copies only its values, and checking that two matrices are
-//! on the same pattern is a pointer comparison ([`SparseMatrix::shares_pattern`]) before falling back to
-//! comparing the index arrays ([`SparseMatrix::same_pattern`]).
+//! on the same pattern is a pointer comparison ([`SparseMatrix::shares_pattern`]) before
+//! falling back to comparing the index arrays ([`SparseMatrix::same_pattern`]).
 //!
 //! All of faer's sparse algorithms take views; [`SparseMatrix::as_ref`] and
 //! [`SparseMatrix::symbolic`] give them without copying.
