@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use std::sync::Arc;
 
-use motile_sparse::{Pattern, same_pattern};
+use motile_sparse::{Index, Pattern, same_pattern};
 
 use crate::{Result, SolverError, SparseMatrix};
 
@@ -23,9 +23,10 @@ pub(crate) struct Csr {
     n: usize,
     /// The (shared) pattern this was built from, to recognise it on `update`.
     pattern: Arc<Pattern>,
-    /// Row pointers (`n + 1`) and column indices, ascending within each row.
+    /// Row pointers (`n + 1`) and column indices, ascending within each row (32-bit, like the
+    /// pattern's: half the memory traffic of the products and sweeps).
     pub(crate) row_ptr: Vec<usize>,
-    pub(crate) col_idx: Vec<usize>,
+    pub(crate) col_idx: Vec<Index>,
     /// `src[k]`: index into faer's value array of the `k`-th row-ordered entry.
     src: Vec<usize>,
     /// Position of the diagonal entry of each row in `col_idx`, `usize::MAX` if absent.
@@ -56,22 +57,22 @@ impl Csr {
         let row_ptr = counts.clone();
         let nnz = row_ptr[n];
         let mut next = counts;
-        let mut col_idx = vec![0usize; nnz];
+        let mut col_idx: Vec<Index> = vec![0; nnz];
         let mut src = vec![0usize; nnz];
         for j in 0..n {
             let range = sym.col_range(j);
             for (p, &i) in range.clone().zip(&sym.row_idx()[range]) {
-                let i = i as usize;
-                let k = next[i];
-                col_idx[k] = j;
+                let k = next[i as usize];
+                // j < n, and n fits the pattern's index type.
+                col_idx[k] = j as Index;
                 src[k] = p;
-                next[i] += 1;
+                next[i as usize] += 1;
             }
         }
         let mut diag = vec![usize::MAX; n];
         for (i, d) in diag.iter_mut().enumerate() {
             let row = &col_idx[row_ptr[i]..row_ptr[i + 1]];
-            if let Ok(p) = row.binary_search(&i) {
+            if let Ok(p) = row.binary_search(&(i as Index)) {
                 *d = row_ptr[i] + p;
             }
         }
@@ -122,7 +123,7 @@ impl Csr {
 
     /// Entries of row `i`: column indices and the matching slice of `vals`.
     #[inline]
-    pub(crate) fn row<'a>(&'a self, vals: &'a [f64], i: usize) -> (&'a [usize], &'a [f64]) {
+    pub(crate) fn row<'a>(&'a self, vals: &'a [f64], i: usize) -> (&'a [Index], &'a [f64]) {
         let r = self.row_ptr[i]..self.row_ptr[i + 1];
         (&self.col_idx[r.clone()], &vals[r])
     }
@@ -132,7 +133,7 @@ impl Csr {
     pub(crate) fn spmv(&self, vals: &[f64], x: &[f64], y: &mut [f64]) {
         let row_dot = |i: usize| -> f64 {
             let (cols, v) = self.row(vals, i);
-            cols.iter().zip(v).map(|(&j, &a)| a * x[j]).sum()
+            cols.iter().zip(v).map(|(&j, &a)| a * x[j as usize]).sum()
         };
         if self.n < PAR_MIN_ROWS {
             for (i, yi) in y.iter_mut().enumerate() {

@@ -157,7 +157,7 @@ impl PrecondData {
                     let (lo, d) = (csr.row_ptr[i], csr.diag[i]);
                     let mut s = x[i];
                     for p in lo..d {
-                        s -= lu[p] * x[csr.col_idx[p]];
+                        s -= lu[p] * x[csr.col_idx[p] as usize];
                     }
                     x[i] = s;
                 }
@@ -174,7 +174,7 @@ impl PrecondData {
                 for i in 0..n {
                     let w = x[i] * inv_piv[i];
                     for p in csr.diag[i] + 1..csr.row_ptr[i + 1] {
-                        x[csr.col_idx[p]] -= lu[p] * w;
+                        x[csr.col_idx[p] as usize] -= lu[p] * w;
                     }
                 }
                 back_substitute(csr, lu, inv_piv, x);
@@ -197,7 +197,7 @@ fn back_substitute(csr: &Csr, lu: &[f64], inv_piv: &[f64], x: &mut [f64]) {
     for i in (0..csr.n()).rev() {
         let mut s = x[i];
         for p in csr.diag[i] + 1..csr.row_ptr[i + 1] {
-            s -= lu[p] * x[csr.col_idx[p]];
+            s -= lu[p] * x[csr.col_idx[p] as usize];
         }
         x[i] = s * inv_piv[i];
     }
@@ -222,22 +222,22 @@ fn ilu0(
         }
         let (lo, hi) = (csr.row_ptr[i], csr.row_ptr[i + 1]);
         for p in lo..hi {
-            marker[csr.col_idx[p]] = p;
+            marker[csr.col_idx[p] as usize] = p;
         }
         for p in lo..d {
-            let k = csr.col_idx[p];
+            let k = csr.col_idx[p] as usize;
             // Row k < i is finished: its pivot is known and non-zero.
             let lik = lu[p] * inv_piv[k];
             lu[p] = lik;
             for q in csr.diag[k] + 1..csr.row_ptr[k + 1] {
-                let t = marker[csr.col_idx[q]];
+                let t = marker[csr.col_idx[q] as usize];
                 if t != usize::MAX {
                     lu[t] -= lik * lu[q];
                 }
             }
         }
         for p in lo..hi {
-            marker[csr.col_idx[p]] = usize::MAX;
+            marker[csr.col_idx[p] as usize] = usize::MAX;
         }
         let u = lu[d];
         if symmetric && (u <= 0.0 || u.is_nan()) {
@@ -259,7 +259,7 @@ fn ssor_apply(csr: &Csr, vals: &[f64], omega: f64, diag: &[f64], x: &mut [f64]) 
         let (lo, d) = (csr.row_ptr[i], csr.diag[i]);
         let mut s = x[i];
         for p in lo..d {
-            s -= vals[p] * x[csr.col_idx[p]];
+            s -= vals[p] * x[csr.col_idx[p] as usize];
         }
         x[i] = s * omega / diag[i];
     }
@@ -273,7 +273,7 @@ fn ssor_apply(csr: &Csr, vals: &[f64], omega: f64, diag: &[f64], x: &mut [f64]) 
         let (d, hi) = (csr.diag[i], csr.row_ptr[i + 1]);
         let mut s = x[i];
         for p in d + 1..hi {
-            s -= vals[p] * x[csr.col_idx[p]];
+            s -= vals[p] * x[csr.col_idx[p] as usize];
         }
         x[i] = s * omega / diag[i];
     }
