@@ -336,5 +336,11 @@ mod tests {
             SparseMatrix::try_new_from_triplets(2, 2, &[Triplet::new(2, 0, 1.0)]),
             Err(SparseError::Triplets { .. })
         ));
+        // An index beyond the 32-bit index type is refused before faer sees it.
+        let big = Triplet::new(0, 5_000_000_000usize, 1.0);
+        match SparseMatrix::try_new_from_triplets(2, 2, &[big]) {
+            Err(SparseError::Triplets { reason }) => assert!(reason.contains("32-bit"), "{reason}"),
+            other => panic!("{other:?}"),
+        }
     }
 }
