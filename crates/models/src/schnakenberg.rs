@@ -8,7 +8,11 @@
 //! Q1 finite elements: mass `M`, stiffness `A`, and the reaction loads assembled **by
 //! quadrature from the finite-element fields** every step (3.2.45),
 //! `F_u[i] = ∫ γ(a − u_h + u_h² v_h) φ_i`, `F_v[i] = ∫ γ(b − u_h² v_h) φ_i`, with the configured
-//! Gauss rule (default 2×2). In time, 2-SBDF (3.2.39)–(3.2.40) after one 1-SBDF step:
+//! Gauss rule (default 2×2). Only `u²v` is non-linear: with `N[i] = ∫ u_h² v_h φ_i` by
+//! quadrature, `F_u = γ(a M𝟙 − MUⁿ + N)` and `F_v = γ(b M𝟙 − N)`, where `M` is assembled with
+//! the same rule, so this is the same quadrature of the whole integrand (up to rounding), and
+//! `MUⁿ` is the product the time stepper keeps anyway: one quadrature load per step instead of
+//! two. In time, 2-SBDF (3.2.39)–(3.2.40) after one 1-SBDF step:
 //! `(3M + 2τA) U^{n+1} = 4MUⁿ − MU^{n−1} + 2τ(2F_uⁿ − F_u^{n−1})`, and the same for `v` with
 //! `dA`; 1-SBDF and CNAB are available (`time.scheme`). The matrices are constant, so with the
 //! default Cholesky solver each system is factorised once per scheme phase (twice per run).
@@ -32,7 +36,7 @@ use crate::config::{
     ConfigError, MeshConfig, NumericsConfig, OutputConfig, Rule, TimeConfig, check,
 };
 use crate::error::ModelError;
-use crate::kinetics::{Reaction, Schnakenberg};
+use crate::kinetics::Schnakenberg;
 use crate::model::{Model, ModelState};
 use crate::random::UniformNoise;
 
@@ -188,6 +192,11 @@ pub struct SchnakenbergModel {
     /// `Uⁿ` during a step, then `U^{n+1} − Uⁿ`.
     du: Vec<f64>,
     dv: Vec<f64>,
+    /// Row sums of `M`: `M𝟙[i] = ∫ φ_i`.
+    mass_ones: Vec<f64>,
+    /// `N[i] = ∫ u_h² v_h φ_i`.
+    nonlinear: Vec<f64>,
+    /// The reaction loads `F_uⁿ`, `F_vⁿ`.
     fu: Vec<f64>,
     fv: Vec<f64>,
     stepper_u: ImexStepper,
@@ -260,6 +269,7 @@ impl SchnakenbergModel {
         let stepper_v =
             ImexStepper::new(scheme, tau, solver, &mass, &stiffness_v, &v).map_err(solver_err)?;
         let n = mesh.num_vertices();
+        let mass_ones = row_sums(&mass);
         let mut model = Self {
             kinetics: config.params,
             mesh,
@@ -269,6 +279,8 @@ impl SchnakenbergModel {
             v,
             du: vec![0.0; n],
             dv: vec![0.0; n],
+            mass_ones,
+            nonlinear: vec![0.0; n],
             fu: vec![0.0; n],
             fv: vec![0.0; n],
             stepper_u,
@@ -310,16 +322,16 @@ impl SchnakenbergModel {
             .map(|i| self.diagnostics[i])
     }
 
-    /// The reaction loads `F(Uⁿ)` by quadrature from the finite-element fields (3.2.45).
+    /// The non-linear part `N = ∫ u_h² v_h φ_i` of the reaction loads, by quadrature from the
+    /// finite-element fields (3.2.45); the loads are formed from it by [`reaction_load`].
     fn assemble_reaction(&mut self) -> Result<(), ModelError> {
-        let kin = self.kinetics;
         let (step, time) = (self.steps + 1, (self.steps + 1) as f64 * self.tau);
         self.load
             .assemble_into(
                 &self.mesh,
                 [&self.u, &self.v],
-                [&mut self.fu, &mut self.fv],
-                |w| kin.react(w),
+                [&mut self.nonlinear],
+                |[u, v]| [u * u * v],
             )
             .map_err(|source| ModelError::Fem { step, time, source })
     }
@@ -335,6 +347,25 @@ impl SchnakenbergModel {
 pub fn steady_state(k: &Schnakenberg) -> [f64; 2] {
     let u = k.a + k.b;
     [u, k.b / (u * u)]
+}
+
+/// Row sums of a CSC matrix (column sums of its transpose; `M` is symmetric).
+fn row_sums(m: &SparseMatrix) -> Vec<f64> {
+    let (sym, vals) = (m.symbolic(), m.val());
+    let mut out = vec![0.0; m.nrows()];
+    for (&r, &x) in sym.row_idx().iter().zip(vals) {
+        out[r as usize] += x;
+    }
+    out
+}
+
+/// `f = γ(c₁ M𝟙 + c_M MUⁿ + c_N N)`: the Schnakenberg loads from the row sums of `M`, the
+/// stepper's `MUⁿ` and the non-linear load `N` (`(a, −1, 1)` for u, `(b, 0, −1)` for v).
+fn reaction_load(f: &mut [f64], gamma: f64, [c1, cm, cn]: [f64; 3], parts: [&[f64]; 3]) {
+    let [ones, mu, nl] = parts;
+    for (((f, &o), &m), &n) in f.iter_mut().zip(ones).zip(mu).zip(nl) {
+        *f = gamma * (c1 * o + cm * m + cn * n);
+    }
 }
 
 /// Minimum and maximum of a field.
@@ -414,7 +445,15 @@ impl Model for SchnakenbergModel {
         // its diagnostics. Each is the same computation whichever thread runs it, so results do
         // not depend on the threads.
         let inv_tau = 1.0 / self.tau;
-        let species = |stepper: &mut ImexStepper, x: &mut Vec<f64>, d: &mut Vec<f64>, f: &[f64]| {
+        let (ones, nl, k) = (&self.mass_ones, &self.nonlinear, self.kinetics);
+        let species = |stepper: &mut ImexStepper,
+                       x: &mut Vec<f64>,
+                       d: &mut Vec<f64>,
+                       f: &mut Vec<f64>,
+                       coeffs: [f64; 3]| {
+            let t = Instant::now();
+            reaction_load(f, k.gamma, coeffs, [ones, stepper.mass_products().0, nl]);
+            let load_s = t.elapsed().as_secs_f64();
             d.copy_from_slice(x);
             stepper.step_fixed(x, f)?;
             let t = Instant::now();
@@ -432,22 +471,23 @@ impl Model for SchnakenbergModel {
             let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
             let (lo, hi) = extrema(x);
             let diag = [m2.max(0.0).sqrt() * inv_tau, (sq(d) / sq(x)).sqrt(), lo, hi];
-            Ok::<_, motile_solvers::SolverError>((diag, t.elapsed().as_secs_f64()))
+            Ok::<_, motile_solvers::SolverError>((diag, t.elapsed().as_secs_f64(), load_s))
         };
         let (su, sv) = (&mut self.stepper_u, &mut self.stepper_v);
         let (u, v, du, dv) = (&mut self.u, &mut self.v, &mut self.du, &mut self.dv);
-        let (fu, fv) = (&self.fu, &self.fv);
-        let (ru, rv) = rayon::join(|| species(su, u, du, fu), || species(sv, v, dv, fv));
-        let (du, tu) = ru.map_err(err)?;
-        let (dv, tv) = rv.map_err(err)?;
+        let (fu, fv) = (&mut self.fu, &mut self.fv);
+        let (cu, cv) = ([k.a, -1.0, 1.0], [k.b, 0.0, -1.0]);
+        let (ru, rv) = rayon::join(|| species(su, u, du, fu, cu), || species(sv, v, dv, fv, cv));
+        let (du, tu, lu) = ru.map_err(err)?;
+        let (dv, tv, lv) = rv.map_err(err)?;
         self.steps += 1;
         self.diagnostics = [du[0], dv[0], du[1], dv[1], du[2], du[3], dv[2], dv[3]];
         let t2 = Instant::now();
-        // Diagnostics ran inside the parallel part; their time (the slower species') is
-        // reported separately from the solves.
-        let diag_s = tu.max(tv);
-        self.timing.reaction_s += (t1 - t0).as_secs_f64();
-        self.timing.solve_s += (t2 - t1).as_secs_f64() - diag_s;
+        // The loads' final step and the diagnostics ran inside the parallel part; their times
+        // (the slower species') are reported separately from the solves.
+        let (diag_s, load_s) = (tu.max(tv), lu.max(lv));
+        self.timing.reaction_s += (t1 - t0).as_secs_f64() + load_s;
+        self.timing.solve_s += (t2 - t1).as_secs_f64() - diag_s - load_s;
         self.timing.diagnostics_s += diag_s;
         Ok(())
     }
@@ -503,5 +543,65 @@ impl Model for SchnakenbergModel {
         state.restore_stepper("stepper_v", &mut self.stepper_v, n, self.tau)?;
         self.steps = state.step;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinetics::Reaction;
+
+    /// The loads formed from `M𝟙`, `MUⁿ` and `N` equal the quadrature of the whole integrand
+    /// `γ(a − u + u²v)`, `γ(b − u²v)` with the same rule, on the (non-affine) disk cells.
+    #[test]
+    fn loads_equal_the_quadrature_of_the_whole_integrand() {
+        for q in [2, 3, 4] {
+            let mut config = SchnakenbergConfig {
+                mesh: MeshConfig::Disk {
+                    refine: 3,
+                    radius: 1.0,
+                    center: [0.0, 0.0],
+                },
+                ..Default::default()
+            };
+            config.numerics.quadrature = q;
+            let mut model = SchnakenbergModel::new(&config).unwrap();
+            model.step().unwrap();
+            model.step().unwrap();
+            model.assemble_reaction().unwrap();
+            let k = model.kinetics;
+            let n = model.mesh.num_vertices();
+            let parts = |s: &ImexStepper| -> [Vec<f64>; 3] {
+                [
+                    model.mass_ones.clone(),
+                    s.mass_products().0.to_vec(),
+                    model.nonlinear.clone(),
+                ]
+            };
+            let (pu, pv) = (parts(&model.stepper_u), parts(&model.stepper_v));
+            let (mut fu, mut fv) = (vec![0.0; n], vec![0.0; n]);
+            reaction_load(&mut fu, k.gamma, [k.a, -1.0, 1.0], [&pu[0], &pu[1], &pu[2]]);
+            reaction_load(&mut fv, k.gamma, [k.b, 0.0, -1.0], [&pv[0], &pv[1], &pv[2]]);
+            let rule = QuadratureRule::gauss(q).unwrap();
+            let mut load = FieldLoad::new(&model.mesh, &rule).unwrap();
+            let (mut ru, mut rv) = (vec![0.0; n], vec![0.0; n]);
+            load.assemble_into(&model.mesh, [&model.u, &model.v], [&mut ru, &mut rv], |w| {
+                k.react(w)
+            })
+            .unwrap();
+            // The terms nearly cancel near the steady state: rounding is relative to their
+            // size, γ(a∫φ_i + |MUⁿ|_i + N_i).
+            for (f, r, p) in [(&fu, &ru, &pu), (&fv, &rv, &pv)] {
+                for i in 0..n {
+                    let scale = k.gamma * (p[0][i] + p[1][i].abs() + p[2][i].abs());
+                    assert!(
+                        (f[i] - r[i]).abs() <= 1e-14 * scale,
+                        "q = {q}, node {i}: {} vs {}",
+                        f[i],
+                        r[i]
+                    );
+                }
+            }
+        }
     }
 }
