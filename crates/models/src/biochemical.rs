@@ -214,8 +214,9 @@ pub struct BiochemicalNumerics {
     /// IC(0), `rel_tol = 1e-13`).
     #[serde(default = "default_myosin_solver")]
     pub myosin_solver: SolverConfig,
-    /// Solver of the constant actin system (default Cholesky, factored once).
-    #[serde(default = "SolverConfig::cholesky")]
+    /// Solver of the constant actin system (default Cholesky, factored once, without the
+    /// residual product after each solve: nothing reads it).
+    #[serde(default = "default_actin_solver")]
     pub actin_solver: SolverConfig,
     /// When `D(ρ_a)` is evaluated.
     #[serde(default)]
@@ -227,6 +228,9 @@ pub struct BiochemicalNumerics {
 
 fn default_quadrature() -> usize {
     2
+}
+fn default_actin_solver() -> SolverConfig {
+    SolverConfig::cholesky().with_residual_check(false)
 }
 fn default_myosin_solver() -> SolverConfig {
     SolverConfig::cg(Preconditioner::Ic0).with_params(KrylovParams {
@@ -240,7 +244,7 @@ impl Default for BiochemicalNumerics {
         Self {
             quadrature: default_quadrature(),
             myosin_solver: default_myosin_solver(),
-            actin_solver: SolverConfig::cholesky(),
+            actin_solver: default_actin_solver(),
             myosin_coefficient: MyosinCoefficient::default(),
             decay: DecayTreatment::default(),
         }

@@ -15,7 +15,9 @@
 //! two. In time, 2-SBDF (3.2.39)–(3.2.40) after one 1-SBDF step:
 //! `(3M + 2τA) U^{n+1} = 4MUⁿ − MU^{n−1} + 2τ(2F_uⁿ − F_u^{n−1})`, and the same for `v` with
 //! `dA`; 1-SBDF and CNAB are available (`time.scheme`). The matrices are constant, so with the
-//! default Cholesky solver each system is factorised once per scheme phase (twice per run).
+//! default Cholesky solver each system is factorised once per scheme phase (twice per run); its
+//! residual check is off by default (`numerics.solver.check_residual`: nothing in the time loop
+//! reads it, and it costs a sparse product per solve, ~12 % of a step).
 //!
 //! # Diagnostics (every step)
 //! `rate_u_l2 = ‖(u^{n+1} − uⁿ)/τ‖_{L²}` (exact L² norm of the finite-element function,
@@ -80,7 +82,7 @@ fn default_time() -> TimeConfig {
     }
 }
 fn default_numerics() -> NumericsConfig {
-    NumericsConfig::with_solver(SolverConfig::cholesky())
+    NumericsConfig::with_solver(SolverConfig::cholesky().with_residual_check(false))
 }
 
 impl Default for SchnakenbergConfig {

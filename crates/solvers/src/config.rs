@@ -80,7 +80,8 @@ impl Method {
 /// solver.
 ///
 /// The default is CG with the Jacobi preconditioner, the thesis' choice for the symmetric
-/// systems `3M + 2τA`. `precond` and `params` are ignored by the direct methods.
+/// systems `3M + 2τA`. `precond` and `params` are ignored by the direct methods,
+/// `check_residual` by the Krylov methods (which always know their residual).
 ///
 /// ```
 /// use motile_solvers::{KrylovParams, Method, Preconditioner, SolverConfig};
@@ -88,10 +89,11 @@ impl Method {
 ///     method: Method::Gmres { restart: 30 },
 ///     precond: Preconditioner::Ilu0,
 ///     params: KrylovParams { rel_tol: 1e-12, ..Default::default() },
+///     ..Default::default()
 /// };
 /// assert!(cfg.validate().is_ok());
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SolverConfig {
     /// The method.
@@ -100,6 +102,23 @@ pub struct SolverConfig {
     pub precond: Preconditioner,
     /// Tolerances of a Krylov method.
     pub params: KrylovParams,
+    /// Direct methods: compute the true residual `‖b − A x‖₂/‖b‖₂` after every solve (one
+    /// sparse product, about a fifth of a Cholesky substitution on the thesis mesh) and report
+    /// it in [`SolveInfo::rel_residual`](crate::SolveInfo::rel_residual); `false` skips the
+    /// product and reports NaN ("not computed"). A non-finite solution is an error either way.
+    /// Default `true`.
+    pub check_residual: bool,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        Self {
+            method: Method::default(),
+            precond: Preconditioner::default(),
+            params: KrylovParams::default(),
+            check_residual: true,
+        }
+    }
 }
 
 impl SolverConfig {
@@ -108,7 +127,7 @@ impl SolverConfig {
         Self {
             method: Method::Cg,
             precond,
-            params: KrylovParams::default(),
+            ..Default::default()
         }
     }
 
@@ -117,7 +136,7 @@ impl SolverConfig {
         Self {
             method: Method::Gmres { restart },
             precond,
-            params: KrylovParams::default(),
+            ..Default::default()
         }
     }
 
@@ -126,7 +145,7 @@ impl SolverConfig {
         Self {
             method: Method::Bicgstab,
             precond,
-            params: KrylovParams::default(),
+            ..Default::default()
         }
     }
 
@@ -145,6 +164,15 @@ impl SolverConfig {
             method: Method::Lu,
             precond: Preconditioner::None,
             ..Default::default()
+        }
+    }
+
+    /// The same configuration with the residual check of direct solves on or off (see
+    /// [`SolverConfig::check_residual`]).
+    pub fn with_residual_check(self, check_residual: bool) -> Self {
+        Self {
+            check_residual,
+            ..self
         }
     }
 

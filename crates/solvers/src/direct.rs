@@ -28,7 +28,11 @@
 //!
 //! Each solve also computes the true residual `‖b − A x‖/‖b‖` (one sparse product, formed by
 //! rows when `A` is exactly symmetric, see [`SparseMatrix::is_symmetric`]), reported in
-//! [`SolveInfo::rel_residual`]; `iterations` is 0. Everything runs single-threaded
+//! [`SolveInfo::rel_residual`]; `iterations` is 0. A time loop that does not read it turns the
+//! check off ([`DirectSolver::with_residual_check`], `SolverConfig::check_residual`): on the
+//! thesis system the product is about a fifth of the substitution's instructions. A non-finite
+//! solution is [`SolverError::Singular`] either way; for Cholesky, backward stability bounds
+//! the residual by a modest multiple of machine precision once the factorisation succeeded. Everything runs single-threaded
 //! (`Par::Seq`), so results are bitwise reproducible.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -69,6 +73,8 @@ pub struct DirectSolver {
     solve_buf: MemBuffer,
     factored: bool,
     factorizations: usize,
+    /// Whether [`LinearSolver::solve`] computes the true residual.
+    check_residual: bool,
     r: Vec<f64>,
     /// Scratch of the simplicial solve: the permuted right-hand side.
     y: Vec<f64>,
@@ -165,6 +171,7 @@ impl DirectSolver {
             solve_buf: MemBuffer::try_new(solve_req).map_err(|_| oom(context))?,
             factored: false,
             factorizations: 0,
+            check_residual: true,
             r: vec![0.0; a.nrows()],
             y: vec![0.0; a.nrows()],
             supernodal,
@@ -172,6 +179,13 @@ impl DirectSolver {
         check_finite("matrix", a.val())?;
         s.factorize()?;
         Ok(s)
+    }
+
+    /// The same solver with the residual check after every solve on (the default) or off;
+    /// off, [`SolveInfo::rel_residual`] is NaN and a solve costs one sparse product less.
+    pub fn with_residual_check(mut self, on: bool) -> Self {
+        self.check_residual = on;
+        self
     }
 
     /// How many numeric factorisations have been computed since construction.
@@ -306,6 +320,12 @@ impl LinearSolver for DirectSolver {
         if x.iter().any(|v| !v.is_finite()) {
             return Err(SolverError::Singular {
                 context: self.context(),
+            });
+        }
+        if !self.check_residual {
+            return Ok(SolveInfo {
+                iterations: 0,
+                rel_residual: f64::NAN,
             });
         }
         // True residual r = b − A x.

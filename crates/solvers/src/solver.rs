@@ -9,7 +9,8 @@ pub struct SolveInfo {
     /// initial guess already met the tolerance.
     pub iterations: usize,
     /// Final relative residual `‖b − A x‖₂ / ‖b‖₂` (for faer's CG and BiCGSTAB the recursively
-    /// updated residual, which agrees with the true one to round-off).
+    /// updated residual, which agrees with the true one to round-off); NaN for a direct solve
+    /// with the residual check off ([`SolverConfig::check_residual`](crate::SolverConfig)).
     pub rel_residual: f64,
 }
 
@@ -85,8 +86,10 @@ pub fn build_solver(
 ) -> Result<Box<dyn LinearSolver + Send>> {
     config.validate()?;
     Ok(match config.method {
-        Method::Cholesky => Box::new(DirectSolver::cholesky(a)?),
-        Method::Lu => Box::new(DirectSolver::lu(a)?),
+        Method::Cholesky => {
+            Box::new(DirectSolver::cholesky(a)?.with_residual_check(config.check_residual))
+        }
+        Method::Lu => Box::new(DirectSolver::lu(a)?.with_residual_check(config.check_residual)),
         Method::Cg | Method::Gmres { .. } | Method::Bicgstab => {
             Box::new(KrylovSolver::new(config, a)?)
         }

@@ -22,6 +22,43 @@ fn cholesky_and_lu_match_dense() {
     }
 }
 
+/// With the residual check off the solution is the same, bit for bit, and the residual is
+/// reported as not computed (NaN); `SolverConfig::check_residual` reaches the built solver, and
+/// a configuration without the key keeps the check on.
+#[test]
+fn residual_check_can_be_turned_off() {
+    use motile_solvers::{SolverConfig, build_solver};
+    let a = poisson2d(12, |x, y| 1.0 + x * y);
+    let b: Vec<f64> = (0..144).map(|i| (0.3 * i as f64).sin()).collect();
+    for on in [SolverConfig::cholesky(), SolverConfig::lu()] {
+        let off = on.with_residual_check(false);
+        let (mut x_on, mut x_off) = (vec![0.0; 144], vec![0.0; 144]);
+        let info_on = build_solver(&on, &a).unwrap().solve(&b, &mut x_on).unwrap();
+        let info_off = build_solver(&off, &a)
+            .unwrap()
+            .solve(&b, &mut x_off)
+            .unwrap();
+        assert!(info_on.rel_residual < 1e-14, "{info_on:?}");
+        assert!(info_off.rel_residual.is_nan(), "{info_off:?}");
+        assert!(
+            x_on.iter()
+                .zip(&x_off)
+                .all(|(p, q)| p.to_bits() == q.to_bits())
+        );
+        assert!(rel_residual(&a, &x_off, &b) < 1e-14);
+    }
+    let mut direct = DirectSolver::cholesky(&a)
+        .unwrap()
+        .with_residual_check(false);
+    let mut x = vec![0.0; 144];
+    assert!(direct.solve(&b, &mut x).unwrap().rel_residual.is_nan());
+    let parsed: SolverConfig = serde_json::from_str(r#"{"method": "cholesky"}"#).unwrap();
+    assert!(parsed.check_residual);
+    let parsed: SolverConfig =
+        serde_json::from_str(r#"{"method": "cholesky", "check_residual": false}"#).unwrap();
+    assert!(!parsed.check_residual);
+}
+
 /// `update` with bitwise identical values keeps the factorisation; new values refactorise
 /// (reusing the symbolic analysis) and give the new solution.
 #[test]
