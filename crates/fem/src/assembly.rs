@@ -135,8 +135,8 @@ pub struct Assembler {
     cell_pos: Vec<[[u16; 4]; 4]>,
     /// The owner-computes tasks.
     tasks: Tasks,
-    /// `φ_j φ_i` at each quadrature point (`[4·j + i]`), for the mass matrix.
-    phiphi: Vec<[f64; 16]>,
+    /// Per quadrature point, the tables of the specialised mass-and-stiffness kernel.
+    ms_points: Vec<MsPoint>,
     /// `edge_slots[e·L² + j·L + i]`: value index of entry (dof i, dof j) of the cell of boundary
     /// edge `e`.
     edge_slots: Vec<usize>,
@@ -144,6 +144,60 @@ pub struct Assembler {
     edge_local: Vec<f64>,
     /// Per-boundary-edge element vectors.
     edge_local_vec: Vec<f64>,
+}
+
+/// The ten entries `(i, j)`, `i ≥ j`, of a symmetric 4×4 element matrix, in the order the
+/// specialised kernel accumulates them.
+const LOWER: [(usize, usize); 10] = [
+    (0, 0),
+    (1, 0),
+    (2, 0),
+    (3, 0),
+    (1, 1),
+    (2, 1),
+    (3, 1),
+    (2, 2),
+    (3, 2),
+    (3, 3),
+];
+
+/// What [`Assembler::mass_and_stiffness_into`] needs at one quadrature point, independent of the
+/// cell: the point, its weight, and for the ten [`LOWER`] entries `φ_iφ_j` and the products of
+/// the reference gradients `ĝ = (a, b)`.
+#[derive(Debug, Clone)]
+struct MsPoint {
+    xi: f64,
+    eta: f64,
+    w: f64,
+    pp: [f64; 10],
+    aa: [f64; 10],
+    ab: [f64; 10],
+    bb: [f64; 10],
+}
+
+impl MsPoint {
+    fn tabulate(tab: &Tabulation<4>) -> Vec<Self> {
+        (0..tab.len())
+            .map(|q| {
+                let (v, g) = (&tab.values[q], &tab.ref_grads[q]);
+                let entry = |f: &dyn Fn(usize, usize) -> f64| {
+                    std::array::from_fn(|e| {
+                        let (i, j) = LOWER[e];
+                        f(i, j)
+                    })
+                };
+                Self {
+                    xi: tab.points[q].x,
+                    eta: tab.points[q].y,
+                    w: tab.weights[q],
+                    pp: entry(&|i, j| v[i] * v[j]),
+                    aa: entry(&|i, j| g[i].x * g[j].x),
+                    ab: entry(&|i, j| g[i].x * g[j].y + g[i].y * g[j].x),
+                    bb: entry(&|i, j| g[i].y * g[j].y),
+                }
+            })
+            .collect()
+    }
 }
 
 impl Assembler {
@@ -203,11 +257,7 @@ impl Assembler {
         let (symbolic, tasks) = (check(), plan());
         let (nc, ne) = (mesh.num_cells(), mesh.num_boundary_edges());
         let tab = Tabulation::new(&Q1Quad, rule);
-        let phiphi = tab
-            .values
-            .iter()
-            .map(|v| std::array::from_fn(|r| v[r / 4] * v[r % 4]))
-            .collect();
+        let ms_points = MsPoint::tabulate(&tab);
         Ok(Self {
             dofs: *dofs,
             num_vertices: mesh.num_vertices(),
@@ -218,7 +268,7 @@ impl Assembler {
             symbolic,
             cell_pos,
             tasks,
-            phiphi,
+            ms_points,
             edge_slots,
             edge_local: vec![0.0; ne * l * l],
             edge_local_vec: vec![0.0; ne * l],
@@ -539,6 +589,12 @@ impl Assembler {
     /// step, by a specialised element routine (the job a form compiler's generated kernel does
     /// in FEniCS) instead of the generic kernel interface.
     ///
+    /// The routine uses the structure of the bilinear map: `∂x/∂ξ = e₁ + η h`,
+    /// `∂x/∂η = e₃ + ξ h` from three vectors of the cell, and the stiffness as the three entries of
+    /// `adj(JᵀJ)·w/det J` weighing tabulated products of reference gradients, so no physical
+    /// gradient is formed; only the ten entries `i ≥ j` are accumulated: about 200 fewer
+    /// instructions per cell than forming `J⁻ᵀ∇̂φ` at every point (callgrind, r = 8 disk).
+    ///
     /// The values equal those of [`Assembler::bilinear_many_into`] with
     /// `[u.value * v.value, u.grad.dot(&v.grad)]` up to rounding (the sums are grouped
     /// differently); like every assembly here they are bit-identical for any number of threads.
@@ -564,38 +620,40 @@ impl Assembler {
         k: &mut SparseMatrix,
     ) -> Result<()> {
         self.check::<4, ShapeFn>(mesh)?;
-        let tab = &self.tab;
         let (x, cells) = (mesh.vertices(), mesh.cells());
-        let phiphi = &self.phiphi;
+        let points = &self.ms_points;
         self.scatter_cells::<4, 16, 2, _>(mesh, [m, k], &|c| {
-            let corners = cells[c].map(|v| x[v]);
-            let mut mass = [0.0; 16];
-            let mut stiff = [0.0; 16];
-            for (q, pp) in phiphi.iter().enumerate() {
-                let (det, grads) = map_gradients(&corners, &tab.ref_grads[q]);
+            let p = cells[c].map(|v| x[v]);
+            // x(ξ, η) = p₀ + ξ e₁ + η e₃ + ξη h, so ∂x/∂ξ = e₁ + η h and ∂x/∂η = e₃ + ξ h.
+            let (e1, e3) = (p[1] - p[0], p[3] - p[0]);
+            let h = (p[0] - p[1]) + (p[2] - p[3]);
+            let mut mass = [0.0; 10];
+            let mut stiff = [0.0; 10];
+            for (q, t) in points.iter().enumerate() {
+                let xs = e1 + h * t.eta;
+                let xt = e3 + h * t.xi;
+                let det = xs.x * xt.y - xt.x * xs.y;
                 if !positive(det) {
                     return Err((c, q, det));
                 }
-                let wd = tab.weights[q] * det;
-                let gx: [f64; 4] = std::array::from_fn(|i| grads[i].x);
-                let gy: [f64; 4] = std::array::from_fn(|i| grads[i].y);
-                // Both element matrices are symmetric: the lower triangle (i ≥ j), mirrored
-                // below.
-                for j in 0..4 {
-                    let (sx, sy) = (wd * gx[j], wd * gy[j]);
-                    for i in j..4 {
-                        mass[4 * j + i] += wd * pp[4 * j + i];
-                        stiff[4 * j + i] += sx * gx[i] + sy * gy[i];
-                    }
+                // ∇φ_i·∇φ_j = ĝ_iᵀ (JᵀJ)⁻¹ ĝ_j = ĝ_iᵀ adj(G) ĝ_j / det², G = JᵀJ: times
+                // w·det, the three entries of adj(G) scaled by w/det weigh the reference
+                // products a_i a_j, a_i b_j + b_i a_j, b_i b_j (ĝ = (a, b)).
+                let (wd, s) = (t.w * det, t.w / det);
+                let (s1, s2, s3) = (s * xt.dot(&xt), -s * xs.dot(&xt), s * xs.dot(&xs));
+                for e in 0..10 {
+                    mass[e] += wd * t.pp[e];
+                    stiff[e] += s1 * t.aa[e] + s2 * t.ab[e] + s3 * t.bb[e];
                 }
             }
-            for j in 0..4 {
-                for i in j + 1..4 {
-                    mass[4 * i + j] = mass[4 * j + i];
-                    stiff[4 * i + j] = stiff[4 * j + i];
+            let mut out = [[0.0; 16]; 2];
+            for (e, &(i, j)) in LOWER.iter().enumerate() {
+                for (o, v) in out.iter_mut().zip([mass[e], stiff[e]]) {
+                    o[4 * j + i] = v;
+                    o[4 * i + j] = v;
                 }
             }
-            Ok([mass, stiff])
+            Ok(out)
         })
     }
 

@@ -411,6 +411,32 @@ fn many_matrices_in_one_pass_equal_separate_assembly() {
     );
 }
 
+/// The specialised M/K kernel (closed-form bilinear map, stiffness from `adj(JᵀJ)`) equals the
+/// generic forms for Gauss rules of 1–4 points per direction on the (non-affine) disk and a
+/// distorted square.
+#[test]
+fn mass_and_stiffness_kernel_equals_the_generic_forms_for_any_rule() {
+    use motile_fem::{DofMap, EdgeRule, QuadratureRule};
+    let meshes = [disk(Point2::origin(), 1.0, 3).unwrap(), distorted_square(6)];
+    for mesh in &meshes {
+        for n in 1..=4 {
+            let rule = QuadratureRule::gauss(n).unwrap();
+            let edge = EdgeRule::gauss(2).unwrap();
+            let mut asm = Assembler::new(mesh, &DofMap::scalar(mesh), &rule, &edge).unwrap();
+            let m = asm.bilinear(mesh, forms::mass()).unwrap();
+            let k = asm.bilinear(mesh, forms::laplace()).unwrap();
+            let (mut mf, mut kf) = (asm.zero_matrix(), asm.zero_matrix());
+            asm.mass_and_stiffness_into(mesh, &mut mf, &mut kf).unwrap();
+            for (a, b) in [(&m, &mf), (&k, &kf)] {
+                let scale = max_abs(a.val());
+                for (x, y) in a.val().iter().zip(b.val()) {
+                    assert!((x - y).abs() <= 1e-13 * scale, "n = {n}: {x} vs {y}");
+                }
+            }
+        }
+    }
+}
+
 /// The owner-computes assembly over several tasks equals a plain serial cell-by-cell scatter
 /// (entry by entry, to rounding), and the specialised M/K routine equals the generic kernel and
 /// gives bitwise symmetric matrices.
