@@ -697,8 +697,7 @@ impl BiochemicalModel {
             *k = params.d * *k + e_implicit * m;
         }
         let n = mesh.num_vertices();
-        let mut lumped = vec![0.0; n];
-        row_sums_into(&mass, &mut lumped);
+        let lumped = mass.row_sums();
         let area: f64 = lumped.iter().sum();
         let load = FieldLoad::new(&mesh, &rule).map_err(setup)?;
         let (rho_m, rho_a) = initial_data(config, &mesh)?;
@@ -885,14 +884,6 @@ impl BiochemicalModel {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `out = M1` for a CSC matrix (column sums; `M` is symmetric).
-fn row_sums_into(m: &SparseMatrix, out: &mut [f64]) {
-    let sym = m.symbolic();
-    for (j, o) in out.iter_mut().enumerate() {
-        *o = m.val()[sym.col_range(j)].iter().sum();
-    }
 }
 
 use crate::schnakenberg::extrema;

@@ -271,7 +271,7 @@ impl SchnakenbergModel {
         let stepper_v =
             ImexStepper::new(scheme, tau, solver, &mass, &stiffness_v, &v).map_err(solver_err)?;
         let n = mesh.num_vertices();
-        let mass_ones = row_sums(&mass);
+        let mass_ones = mass.row_sums();
         let mut model = Self {
             kinetics: config.params,
             mesh,
@@ -349,16 +349,6 @@ impl SchnakenbergModel {
 pub fn steady_state(k: &Schnakenberg) -> [f64; 2] {
     let u = k.a + k.b;
     [u, k.b / (u * u)]
-}
-
-/// Row sums of a CSC matrix (column sums of its transpose; `M` is symmetric).
-fn row_sums(m: &SparseMatrix) -> Vec<f64> {
-    let (sym, vals) = (m.symbolic(), m.val());
-    let mut out = vec![0.0; m.nrows()];
-    for (&r, &x) in sym.row_idx().iter().zip(vals) {
-        out[r as usize] += x;
-    }
-    out
 }
 
 /// `f = γ(c₁ M𝟙 + c_M MUⁿ + c_N N)`: the Schnakenberg loads from the row sums of `M`, the

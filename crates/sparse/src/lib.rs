@@ -223,6 +223,21 @@ impl SparseMatrix {
         true
     }
 
+    /// The row sums `A𝟙` (for a mass matrix, `∫ φ_i`: the lumped mass). Each is summed over its
+    /// row in increasing column order, so for a symmetric matrix it equals the column sum
+    /// bit for bit.
+    pub fn row_sums(&self) -> Vec<f64> {
+        let mut out = vec![0.0; self.nrows()];
+        let sym = self.symbolic();
+        for j in 0..self.ncols() {
+            let range = sym.col_range(j);
+            for (&i, &v) in sym.row_idx()[range.clone()].iter().zip(&self.val[range]) {
+                out[i as usize] += v;
+            }
+        }
+        out
+    }
+
     /// An owned faer matrix (copies the pattern).
     pub fn to_faer(&self) -> SparseColMat<Index, f64> {
         SparseColMat::new((*self.pattern).clone(), self.val.clone())
@@ -279,6 +294,21 @@ mod tests {
         assert!(clone.shares_pattern(&a));
         assert_eq!(a.to_faer().to_dense(), a.as_ref().to_dense());
         assert_eq!(a.nnz(), 13);
+    }
+
+    #[test]
+    fn row_sums() {
+        // Rows of the tridiagonal matrix sum to 1, 0, …, 0, 1; an unsymmetric 2×3 matrix
+        // [[1, 0, 2], [3, 4, 0]] gives [3, 7].
+        assert_eq!(tridiag(4).row_sums(), vec![1.0, 0.0, 0.0, 1.0]);
+        let t = [
+            Triplet::new(0, 0, 1.0),
+            Triplet::new(1, 0, 3.0),
+            Triplet::new(1, 1, 4.0),
+            Triplet::new(0, 2, 2.0),
+        ];
+        let a = SparseMatrix::try_new_from_triplets(2, 3, &t).unwrap();
+        assert_eq!(a.row_sums(), vec![3.0, 7.0]);
     }
 
     #[test]
