@@ -31,6 +31,16 @@ enum Which {
     Solvers(solvers::SolversBench),
 }
 
+/// Parses a count of steps or repetitions: a benchmark of nothing is a user error, not a
+/// table of zeros.
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// Runs a benchmark.
 pub fn run(args: BenchArgs) -> CliResult {
     match args.which {

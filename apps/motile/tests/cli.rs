@@ -83,6 +83,8 @@ fn bad_arguments_give_one_line() {
         "nope",
     );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+    fails_with_one_line(&["bench", "schnakenberg", "--steps", "0"], "at least 1");
+    fails_with_one_line(&["bench", "assembly", "--repeats", "0"], "at least 1");
 }
 
 #[test]

@@ -31,7 +31,7 @@ pub struct AssemblyBench {
     #[arg(long, default_value_t = 9)]
     refine: u32,
     /// Repetitions of each timed operation; the minimum and median are reported.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
     repeats: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -53,7 +53,7 @@ fn min_median(mut t: Vec<f64>) -> (f64, f64) {
 
 /// Runs the assembly benchmark.
 pub fn run(args: AssemblyBench) -> CliResult {
-    let repeats = args.repeats.max(1);
+    let repeats = args.repeats;
     let mut mesh = mesh::disk(Point2::origin(), 1.0, args.refine)?;
     // (a) pattern + first assembly of M and K.
     let mut first = Vec::with_capacity(repeats);

@@ -19,7 +19,7 @@ pub struct BiochemicalBench {
     #[arg(long, default_value_t = 5)]
     refine: u32,
     /// Number of steps (3000 = t = 6 at τ = 2·10⁻³).
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 3000, value_parser = super::at_least_one)]
     steps: usize,
     /// Override a configuration value, e.g. --set numerics.myosin_solver.precond=jacobi
     /// (repeatable).
@@ -50,7 +50,7 @@ pub fn run(args: BiochemicalBench) -> CliResult {
     }
     let total = t.elapsed().as_secs_f64();
     let timing = model.timing();
-    let n = args.steps.max(1) as f64;
+    let n = args.steps as f64;
     let myosin_drift = model
         .diagnostic("myosin_total")
         .map(|m| (m - m0).abs() / m0);

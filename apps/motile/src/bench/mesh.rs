@@ -19,7 +19,7 @@ pub struct MeshBench {
     #[arg(long, default_value_t = 8)]
     move_refine: u32,
     /// Repetitions; the minimum and median are reported.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
     repeats: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]
@@ -37,7 +37,7 @@ pub fn min_median(mut t: Vec<f64>) -> (f64, f64) {
 
 /// Runs the mesh benchmark.
 pub fn run(args: MeshBench) -> CliResult {
-    let repeats = args.repeats.max(1);
+    let repeats = args.repeats;
     let limit = crate::mesh_cmd::memory_limit();
     let mut gen_times = Vec::with_capacity(repeats);
     let mut cells = 0;

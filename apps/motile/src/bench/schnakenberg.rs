@@ -18,7 +18,7 @@ pub struct SchnakenbergBench {
     #[arg(long, default_value_t = 5)]
     refine: u32,
     /// Number of steps (5000 = t = 10 at τ = 2·10⁻³).
-    #[arg(long, default_value_t = 5000)]
+    #[arg(long, default_value_t = 5000, value_parser = super::at_least_one)]
     steps: usize,
     /// Override a configuration value, e.g. --set numerics.solver.method=cg (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -45,7 +45,7 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
     }
     let total = t.elapsed().as_secs_f64();
     let timing = model.timing();
-    let n = args.steps.max(1) as f64;
+    let n = args.steps as f64;
     let v = json!({
         "refine": args.refine,
         "cells": model.mesh().num_cells(),

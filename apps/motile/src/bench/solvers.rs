@@ -40,7 +40,7 @@ pub struct SolversBench {
     #[arg(long, default_value_t = 100.0)]
     speed: f64,
     /// Repetitions of each timed operation; the minimum and median are reported.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
     repeats: usize,
     /// Run only the solvers whose name contains this text (repeatable), e.g. `--only cholesky`.
     #[arg(long)]
@@ -186,7 +186,7 @@ fn bench_case(
 
 /// Runs the solver benchmark.
 pub fn run(args: SolversBench) -> CliResult {
-    let repeats = args.repeats.max(1);
+    let repeats = args.repeats;
     let tau = args.tau;
     let (disk, mesh_s) = timed(|| mesh::disk(Point2::origin(), 1.0, args.refine));
     let disk = disk?;
