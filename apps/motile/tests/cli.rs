@@ -83,6 +83,17 @@ fn bad_arguments_give_one_line() {
         "nope",
     );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+    // A missing initial-data file is named once.
+    let args = [
+        "run",
+        "schnakenberg",
+        "--initial",
+        "/no/such/u.vtu",
+        "--quiet",
+    ];
+    fails_with_one_line(&args, "u.vtu");
+    let err = String::from_utf8_lossy(&motile(&args).stderr).into_owned();
+    assert_eq!(err.matches("u.vtu").count(), 1, "{err}");
     fails_with_one_line(&["bench", "schnakenberg", "--steps", "0"], "at least 1");
     fails_with_one_line(&["bench", "assembly", "--repeats", "0"], "at least 1");
 }

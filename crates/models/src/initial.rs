@@ -19,8 +19,8 @@ pub fn read_nodal_fields(
     tolerance: f64,
 ) -> Result<Vec<Vec<f64>>, ModelError> {
     let bad = |reason: String| ModelError::InitialData { reason };
-    let read = motile_mesh::io::read_mesh(path)
-        .map_err(|e| bad(format!("{}: {}", path.display(), crate::error::chain(&e))))?;
+    // The reader's errors name the file already.
+    let read = motile_mesh::io::read_mesh(path).map_err(|e| bad(crate::error::chain(&e)))?;
     let file_points = read.mesh.vertices();
     if file_points.len() != mesh.num_vertices() {
         return Err(bad(format!(
