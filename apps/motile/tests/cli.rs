@@ -172,3 +172,42 @@ fn run_writes_its_files() {
     let presets = motile(&["presets"]);
     assert!(String::from_utf8_lossy(&presets.stdout).contains("schnakenberg-table3.1"));
 }
+
+/// `bench schnakenberg --json` reports the documented fields; the factor of the r = 3 system
+/// holds at least the matrix's lower triangle: 337 diagonal entries, one per edge (656, from
+/// Euler's V − E + F = 1 with 320 cells) and two per cell for its diagonals (640).
+#[test]
+fn bench_schnakenberg_json_has_the_documented_fields() {
+    let out = motile(&[
+        "bench",
+        "schnakenberg",
+        "--refine",
+        "3",
+        "--steps",
+        "20",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["steps"], 20);
+    assert_eq!(v["dofs"], 674);
+    for key in [
+        "per_step_s",
+        "reaction_s",
+        "solve_s",
+        "diagnostics_s",
+        "factor_stream_s",
+    ] {
+        let x = v[key].as_f64().unwrap_or(f64::NAN);
+        assert!(x.is_finite() && x > 0.0, "{key}: {x}");
+    }
+    let entries = v["factor_entries"].as_u64().unwrap();
+    assert!(
+        (337 + 656 + 640..337 * 338 / 2).contains(&entries),
+        "{entries}"
+    );
+}

@@ -193,6 +193,15 @@ impl DirectSolver {
         self.factorizations
     }
 
+    /// The number of stored entries of the Cholesky factor `L` (its fill; a substitution
+    /// reads each once forward and once backward); `None` for LU.
+    pub fn factor_entries(&self) -> Option<usize> {
+        match &self.factor {
+            Factor::Llt { symbolic, .. } => Some(symbolic.len_val()),
+            Factor::Lu { .. } => None,
+        }
+    }
+
     fn factorize(&mut self) -> Result<()> {
         self.factored = false;
         let stack = MemStack::new(&mut self.factor_buf);

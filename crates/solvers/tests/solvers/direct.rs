@@ -2,7 +2,7 @@
 
 use motile_solvers::{DirectSolver, LinearSolver};
 
-use crate::common::{dense_solve, poisson2d, rel_err_inf, rel_residual};
+use crate::common::{dense_solve, poisson2d, rel_err_inf, rel_residual, sparse};
 
 /// Cholesky and LU agree with a dense solve on a variable-coefficient Poisson matrix.
 #[test]
@@ -106,4 +106,30 @@ fn simplicial_fast_path_equals_faers_solve() {
             y[(i, 0)]
         );
     }
+}
+
+/// The fill of `L`: a tridiagonal matrix has none (any elimination order of a path keeps it
+/// at `2n − 1` entries with AMD), a dense one has the full triangle; LU reports none.
+#[test]
+fn factor_entries_count_the_stored_factor() {
+    let n = 50;
+    let mut t = Vec::new();
+    for i in 0..n {
+        t.push((i, i, 2.0));
+        if i > 0 {
+            t.push((i, i - 1, -1.0));
+            t.push((i - 1, i, -1.0));
+        }
+    }
+    let tri = sparse(n, &t);
+    assert_eq!(
+        DirectSolver::cholesky(&tri).unwrap().factor_entries(),
+        Some(2 * n - 1)
+    );
+    let dense: Vec<_> = (0..5)
+        .flat_map(|i| (0..5).map(move |j| (i, j, if i == j { 10.0 } else { 1.0 })))
+        .collect();
+    let d = DirectSolver::cholesky(&sparse(5, &dense)).unwrap();
+    assert_eq!(d.factor_entries(), Some(15));
+    assert_eq!(DirectSolver::lu(&tri).unwrap().factor_entries(), None);
 }
