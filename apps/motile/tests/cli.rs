@@ -10,6 +10,17 @@ fn motile(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// The command succeeds; its standard output parsed as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    let out = motile(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// The command fails with status 1 or 2 and exactly one line on stderr, no panic.
 fn fails_with_one_line(args: &[&str], needle: &str) {
     let out = motile(args);
@@ -27,9 +38,7 @@ fn fails_with_one_line(args: &[&str], needle: &str) {
 
 #[test]
 fn mesh_disk_json_has_the_documented_fields() {
-    let out = motile(&["mesh", "disk", "--refine", "5", "--json"]);
-    assert!(out.status.success());
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&["mesh", "disk", "--refine", "5", "--json"]);
     assert_eq!(v["cells"], 5120);
     assert_eq!(v["nodes"], 5185);
     assert_eq!(v["boundary_edges"], 128);
@@ -59,8 +68,7 @@ fn mesh_written_and_read_back() {
         .status
         .success()
     );
-    let out = motile(&["mesh", "info", f, "--json"]);
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&["mesh", "info", f, "--json"]);
     assert_eq!(v["cells"], 320);
     assert!((v["centroid"][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
 }
@@ -103,7 +111,7 @@ fn run_writes_its_files() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("run");
     let o = out_dir.to_str().unwrap();
-    let out = motile(&[
+    let v = json_of(&[
         "run",
         "schnakenberg",
         "--set",
@@ -117,12 +125,6 @@ fn run_writes_its_files() {
         "--json",
         "--quiet",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for key in [
         "cells",
         "dofs",
@@ -178,7 +180,7 @@ fn run_writes_its_files() {
 /// Euler's V − E + F = 1 with 320 cells) and two per cell for its diagonals (640).
 #[test]
 fn bench_schnakenberg_json_has_the_documented_fields() {
-    let out = motile(&[
+    let v = json_of(&[
         "bench",
         "schnakenberg",
         "--refine",
@@ -187,12 +189,6 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
         "20",
         "--json",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["steps"], 20);
     assert_eq!(v["dofs"], 674);
     for key in [
