@@ -128,7 +128,8 @@ fn factor_stream(mesh: &motile::mesh::QuadMesh, tau: f64) -> CliResult<(usize, f
         acc.iter().sum()
     };
     let both = |v: &[f64]| std::hint::black_box(sum(v, false) + sum(v, true));
-    let (batches, per_batch) = (20, 100);
+    // About 2·10⁷ entries per batch (100 repetitions at r = 5), so that fine meshes stay quick.
+    let (batches, per_batch) = (20, (20_000_000 / entries.max(1)).clamp(1, 100));
     let mut best = f64::INFINITY;
     for _ in 0..batches {
         let t = Instant::now();
