@@ -108,8 +108,8 @@ fn simplicial_fast_path_equals_faers_solve() {
     }
 }
 
-/// The fill of `L`: a tridiagonal matrix has none (any elimination order of a path keeps it
-/// at `2n − 1` entries with AMD), a dense one has the full triangle; LU reports none.
+/// The fill of `L`: AMD eliminates a path (a tridiagonal matrix) without fill, `2n − 1`
+/// entries; a dense matrix has the full triangle; LU reports none.
 #[test]
 fn factor_entries_count_the_stored_factor() {
     let n = 50;
