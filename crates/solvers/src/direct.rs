@@ -32,8 +32,8 @@
 //! check off ([`DirectSolver::with_residual_check`], `SolverConfig::check_residual`): on the
 //! thesis system the product is about a fifth of the substitution's instructions. A non-finite
 //! solution is [`SolverError::Singular`] either way; for Cholesky, backward stability bounds
-//! the residual by a modest multiple of machine precision once the factorisation succeeded. Everything runs single-threaded
-//! (`Par::Seq`), so results are bitwise reproducible.
+//! the residual by a modest multiple of machine precision once the factorisation succeeded.
+//! Everything runs single-threaded (`Par::Seq`), so results are bitwise reproducible.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
