@@ -23,7 +23,8 @@ pub struct BoundaryEdge {
     pub vertices: [usize; 2],
 }
 
-/// A 2D mesh of convex or non-convex (but not inverted) quadrilaterals.
+/// A 2D mesh of strictly convex quadrilaterals (no inverted, degenerate or non-convex cell: the
+/// bilinear map of each has a positive Jacobian determinant at all four corners).
 ///
 /// Conventions owned by this type:
 /// - cells list their four vertices **counter-clockwise** (VTK `VTK_QUAD` order); local edge `k`
@@ -98,6 +99,25 @@ pub(crate) fn check_cell(p: &[Point2<f64>; 4]) -> Option<(usize, f64)> {
         .partial_cmp(&(DEGENERACY_TOLERANCE * d2))
         .is_some_and(|o| o.is_gt());
     if ok { None } else { Some((worst, jac[worst])) }
+}
+
+/// The lowest cell that is inverted or degenerate ([`check_cell`]) with its vertices placed at
+/// `point(v)`, with the corner and determinant found there; in parallel with the `parallel`
+/// feature (the result does not depend on it).
+pub(crate) fn first_degenerate_cell(
+    cells: &[[usize; 4]],
+    point: impl Fn(usize) -> Point2<f64> + Sync,
+) -> Option<(usize, usize, f64)> {
+    let bad = |c: usize| -> Option<(usize, usize, f64)> {
+        check_cell(&cells[c].map(&point)).map(|(corner, j)| (c, corner, j))
+    };
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        (0..cells.len()).into_par_iter().find_map_first(bad)
+    }
+    #[cfg(not(feature = "parallel"))]
+    (0..cells.len()).find_map(bad)
 }
 
 impl QuadMesh {

@@ -14,13 +14,10 @@
 //! [`MeshError::InvertedByMotion`] naming the cell, and the coordinates are left bit-for-bit as
 //! they were.
 
-use nalgebra::{Point2, Vector2};
-
-#[cfg(feature = "parallel")]
-use rayon::prelude::*;
+use nalgebra::Vector2;
 
 use crate::error::{MeshError, Result};
-use crate::mesh::{QuadMesh, check_cell};
+use crate::mesh::{QuadMesh, first_degenerate_cell};
 
 impl QuadMesh {
     /// Moves every node: `x ← x + τ w`. All or nothing.
@@ -85,16 +82,7 @@ impl QuadMesh {
 
     /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell.
     fn check_displacement(&self, d: impl Fn(usize) -> Vector2<f64> + Sync) -> Result<()> {
-        let moved = |c: usize| -> Option<(usize, usize, f64)> {
-            let cell = self.cells[c];
-            let p: [Point2<f64>; 4] = cell.map(|v| self.vertices[v] + d(v));
-            check_cell(&p).map(|(corner, j)| (c, corner, j))
-        };
-        #[cfg(feature = "parallel")]
-        let bad = (0..self.num_cells()).into_par_iter().find_map_first(moved);
-        #[cfg(not(feature = "parallel"))]
-        let bad = (0..self.num_cells()).find_map(moved);
-        match bad {
+        match first_degenerate_cell(&self.cells, |v| self.vertices[v] + d(v)) {
             Some((cell, corner, jacobian)) => Err(MeshError::InvertedByMotion {
                 cell,
                 corner,

@@ -17,8 +17,8 @@ use nalgebra::Point2;
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
-use crate::error::Result;
-use crate::mesh::{BoundaryEdge, NO_CELL, QuadMesh, Topology};
+use crate::error::{MeshError, Result};
+use crate::mesh::{BoundaryEdge, NO_CELL, QuadMesh, Topology, first_degenerate_cell};
 use crate::shape::BoundaryShape;
 
 /// Bytes a refined mesh needs per cell, for the estimate of [`estimate_bytes`] (coordinates,
@@ -38,8 +38,12 @@ impl QuadMesh {
     /// reference coordinates by the same rules without projection.
     ///
     /// # Errors
-    /// Only if the refined boundary is invalid, which cannot happen for a valid mesh; kept so that
-    /// future shapes can report failure.
+    /// [`MeshError::DegenerateCell`](crate::MeshError::DegenerateCell), naming the lowest child
+    /// cell (index in the refined mesh) that would be inverted or degenerate, when the new
+    /// boundary points do not fit the mesh: a `shape` that is not the boundary this mesh
+    /// approximates (another circle, or the disk's circle after the mesh has moved), or one
+    /// that gives non-finite points. With [`Polygonal`](crate::Polygonal) every valid mesh
+    /// refines without error (the bimedians split a convex quad into four convex quads).
     ///
     /// # Examples
     /// ```
@@ -95,6 +99,13 @@ impl QuadMesh {
                 };
                 cell_edges.push([h0, 2 * ne + 4 * c + k, 2 * ne + 4 * c + km1, h3]);
             }
+        }
+        if let Some((cell, corner, jacobian)) = first_degenerate_cell(&cells, |v| vertices[v]) {
+            return Err(MeshError::DegenerateCell {
+                cell,
+                corner,
+                jacobian,
+            });
         }
         let mut edge_cells = vec![[NO_CELL, NO_CELL]; edges.len()];
         for (c, ce) in cell_edges.iter().enumerate() {

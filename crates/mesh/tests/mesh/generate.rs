@@ -1,5 +1,5 @@
 use approx::assert_relative_eq;
-use motile_mesh::{Circle, Point2, Polygonal, disk, rectangle};
+use motile_mesh::{Circle, MeshError, Point2, Polygonal, disk, rectangle};
 
 /// Thesis Table 3.4: mesh diameter h and boundary-normal error for refinements 0..5.
 const TABLE_3_4: [(&str, &str); 6] = [
@@ -49,6 +49,42 @@ fn rectangle_area_kept_by_refinement() {
         mesh = mesh.refined(&Polygonal).unwrap();
         assert_relative_eq!(mesh.area(), 3.0 * 1.25, epsilon = 1e-13);
     }
+}
+
+/// A shape that does not describe the mesh's boundary makes refinement put boundary points
+/// where children invert or collapse: an error naming the child, not a broken mesh.
+#[test]
+fn refining_with_a_shape_that_does_not_fit_is_an_error() {
+    let bad = |r: Result<motile_mesh::QuadMesh, MeshError>| match r {
+        Err(MeshError::DegenerateCell { cell, jacobian, .. }) => (cell, jacobian),
+        other => panic!("expected DegenerateCell, got {other:?}"),
+    };
+    // The unit square's boundary midpoints projected onto the unit circle about the origin:
+    // (0.5, 0) goes to (1, 0), a corner of the square, and the children there collapse.
+    let square = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+    let (cell, j) = bad(square.refined(&Circle::unit()));
+    assert!(cell < 4 && (j.is_nan() || j <= 1e-12), "cell {cell}, det {j}");
+    // The disk moved off its circle, refined with the circle it left.
+    let mut moved = disk(Point2::origin(), 1.0, 2).unwrap();
+    let shift = vec![motile_mesh::Vector2::new(0.5, 0.0); moved.num_vertices()];
+    moved.advance(&shift, 1.0).unwrap();
+    bad(moved.refined(&Circle::unit()));
+    assert!(
+        moved
+            .refined(&Circle {
+                center: Point2::new(0.5, 0.0),
+                radius: 1.0
+            })
+            .is_ok()
+    );
+    // A circle with a NaN radius gives NaN points.
+    let nan = Circle {
+        center: Point2::origin(),
+        radius: f64::NAN,
+    };
+    bad(disk(Point2::origin(), 1.0, 1).unwrap().refined(&nan));
+    // With straight edges every valid mesh refines.
+    assert!(moved.refined(&Polygonal).is_ok());
 }
 
 /// Refined meshes number their vertices in order of first use by the cells, so the vertices of
