@@ -5,7 +5,7 @@
 //! - **ALE** ([`AleMover`]): boundary nodes move with the velocity, interior nodes with a discrete
 //!   harmonic extension of the boundary displacement (Laplacian smoothing on the edge graph:
 //!   each interior displacement becomes the mean of its neighbours', by successive
-//!   over-relaxation sweeps started from the Lagrangian displacement; the sweeps run from the
+//!   over-relaxation sweeps started from zero interior displacement; the sweeps run from the
 //!   boundary inwards, by graph distance, with a factor ω chosen from that depth, so their
 //!   convergence does not depend on how the vertices are numbered). The models then carry the
 //!   relative advection term with the mesh velocity [`AleMover::mesh_velocity_into`].
@@ -134,7 +134,11 @@ pub struct AleMover {
     order: Vec<usize>,
     /// Over-relaxation factor of the sweeps.
     omega: f64,
+    /// Displacement of the last successful move.
     displacement: Vec<Vector2<f64>>,
+    /// The displacement being computed (swapped with `displacement` on success).
+    trial: Vec<Vector2<f64>>,
+    /// Time step of the last successful move.
     tau: f64,
 }
 
@@ -188,16 +192,24 @@ impl AleMover {
             order,
             omega,
             displacement: vec![Vector2::zeros(); n],
+            trial: vec![Vector2::zeros(); n],
             tau: 0.0,
         }
     }
 
-    /// Moves the mesh: boundary nodes by `τ w`, interior nodes by the smoothed displacement.
-    /// All or nothing.
+    /// Moves the mesh: boundary nodes by `τ w`, interior nodes by the discrete harmonic
+    /// extension of the boundary displacement (the velocity of interior nodes is not used).
+    /// All or nothing. `τ = 0` is a move by nothing.
+    ///
+    /// The relaxation stops when a sweep changes no displacement by more than
+    /// `tolerance` times the largest boundary displacement, or after `max_sweeps`; the returned
+    /// [`AleInfo`] says which. An unconverged extension is still a valid mesh motion (the models
+    /// use the mesh velocity it gives), only a less smooth one.
     ///
     /// # Errors
     /// As [`QuadMesh::advance`]; additionally [`MeshError::LengthMismatch`] if the mesh is not
-    /// the one (in size) this mover was built for. On error the mesh is unchanged.
+    /// the one (in size) this mover was built for. On error the mesh, the displacement and the
+    /// mesh velocity of the last successful move are unchanged.
     pub fn advance(
         &mut self,
         mesh: &mut QuadMesh,
@@ -219,7 +231,7 @@ impl AleMover {
                 expected: n,
             });
         }
-        if !(tau.is_finite() && tau != 0.0) {
+        if !tau.is_finite() {
             return Err(MeshError::NonFiniteMotion {
                 what: "time step",
                 vertex: 0,
@@ -234,18 +246,23 @@ impl AleMover {
                 vertex: v,
             });
         }
+        // The trial displacement: boundary nodes by τw, interior nodes from zero.
         let on_boundary = mesh.boundary_vertex_flags();
+        let trial = &mut self.trial;
         let mut scale: f64 = 0.0;
-        for (i, d) in self.displacement.iter_mut().enumerate() {
-            *d = velocity[i] * tau;
-            if on_boundary[i] {
-                scale = scale.max(d.norm());
-            }
+        for (i, d) in trial.iter_mut().enumerate() {
+            *d = if on_boundary[i] {
+                velocity[i] * tau
+            } else {
+                Vector2::zeros()
+            };
+            scale = scale.max(d.norm());
         }
         let mut info = AleInfo {
             sweeps: 0,
             relative_change: 0.0,
         };
+        // A still boundary has the zero extension, which the trial already is.
         if scale > 0.0 {
             for sweep in 1..=self.params.max_sweeps {
                 let mut change: f64 = 0.0;
@@ -253,12 +270,12 @@ impl AleMover {
                     let nb = &self.neighbours[self.offsets[i]..self.offsets[i + 1]];
                     let mut s = Vector2::zeros();
                     for &j in nb {
-                        s += self.displacement[j];
+                        s += trial[j];
                     }
-                    let old = self.displacement[i];
+                    let old = trial[i];
                     let new = old + (s / nb.len() as f64 - old) * self.omega;
                     change = change.max((new - old).norm());
-                    self.displacement[i] = new;
+                    trial[i] = new;
                 }
                 info = AleInfo {
                     sweeps: sweep,
@@ -269,7 +286,8 @@ impl AleMover {
                 }
             }
         }
-        mesh.displace(&self.displacement)?;
+        mesh.displace(&self.trial)?;
+        std::mem::swap(&mut self.displacement, &mut self.trial);
         self.tau = tau;
         Ok(info)
     }
@@ -279,19 +297,23 @@ impl AleMover {
         &self.displacement
     }
 
-    /// Mesh velocity of the last successful move, `d / τ`, into `out` (overwritten).
+    /// Mesh velocity of the last successful move, `d / τ`, into `out` (overwritten); zero
+    /// before any move and after a move with `τ = 0`.
     ///
-    /// # Panics
-    /// If `out` does not have one entry per vertex.
-    pub fn mesh_velocity_into(&self, out: &mut [Vector2<f64>]) {
-        assert_eq!(
-            out.len(),
-            self.displacement.len(),
-            "one velocity per vertex"
-        );
+    /// # Errors
+    /// [`MeshError::LengthMismatch`] if `out` does not have one entry per vertex.
+    pub fn mesh_velocity_into(&self, out: &mut [Vector2<f64>]) -> Result<()> {
+        if out.len() != self.displacement.len() {
+            return Err(MeshError::LengthMismatch {
+                what: "mesh velocity",
+                found: out.len(),
+                expected: self.displacement.len(),
+            });
+        }
         let inv = if self.tau != 0.0 { 1.0 / self.tau } else { 0.0 };
         for (o, d) in out.iter_mut().zip(&self.displacement) {
             *o = d * inv;
         }
+        Ok(())
     }
 }

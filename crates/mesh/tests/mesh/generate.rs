@@ -63,7 +63,10 @@ fn refining_with_a_shape_that_does_not_fit_is_an_error() {
     // (0.5, 0) goes to (1, 0), a corner of the square, and the children there collapse.
     let square = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
     let (cell, j) = bad(square.refined(&Circle::unit()));
-    assert!(cell < 4 && (j.is_nan() || j <= 1e-12), "cell {cell}, det {j}");
+    assert!(
+        cell < 4 && (j.is_nan() || j <= 1e-12),
+        "cell {cell}, det {j}"
+    );
     // The disk moved off its circle, refined with the circle it left.
     let mut moved = disk(Point2::origin(), 1.0, 2).unwrap();
     let shift = vec![motile_mesh::Vector2::new(0.5, 0.0); moved.num_vertices()];

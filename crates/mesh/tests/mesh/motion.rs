@@ -94,12 +94,78 @@ fn ale_follows_the_boundary_and_smooths_the_interior() {
         assert_relative_eq!(p.y - q.y, 0.005, epsilon = 1e-8);
     }
     let mut v = vec![Vector2::zeros(); m.num_vertices()];
-    ale.mesh_velocity_into(&mut v);
+    ale.mesh_velocity_into(&mut v).unwrap();
     assert_relative_eq!(v[0].x, 1.0, epsilon = 1e-6);
     // The Lagrangian move with the same velocity inverts cells.
     assert!(matches!(
         lag.advance(&w, 0.01),
         Err(MeshError::InvertedByMotion { .. })
+    ));
+}
+
+/// The harmonic extension of a still boundary is zero, whatever the interior velocity; of a
+/// tiny boundary motion, tiny (started from zero, not from the velocity); a refused move keeps
+/// the last good displacement and mesh velocity; `τ = 0` moves nothing.
+#[test]
+fn ale_extends_the_boundary_motion_only() {
+    let m0 = disk(Point2::origin(), 1.0, 3).unwrap();
+    let n = m0.num_vertices();
+    let interior_fast = |boundary: Vector2<f64>| -> Vec<Vector2<f64>> {
+        (0..n)
+            .map(|i| {
+                if m0.is_boundary_vertex(i) {
+                    boundary
+                } else {
+                    Vector2::new(0.05, -0.03)
+                }
+            })
+            .collect()
+    };
+    let mut ale = AleMover::new(&m0, AleParams::default());
+    let mut m = m0.clone();
+    let info = ale
+        .advance(&mut m, &interior_fast(Vector2::zeros()), 1.0)
+        .unwrap();
+    assert_eq!(info.sweeps, 0);
+    assert_eq!(m.vertices(), m0.vertices());
+    assert!(ale.displacement().iter().all(|d| *d == Vector2::zeros()));
+
+    // A translation by 1e-9 extends to the same translation, to the tolerance (a sweep change
+    // below 1e-6 of it leaves an error of a few 1e-5 of it; the interior velocity would be 0.05).
+    let info = ale
+        .advance(&mut m, &interior_fast(Vector2::new(1e-9, 0.0)), 1.0)
+        .unwrap();
+    assert!(info.relative_change < 1e-6, "{info:?}");
+    for d in ale.displacement() {
+        assert!((d.x - 1e-9).abs() < 1e-13 && d.y.abs() < 1e-13, "{d:?}");
+    }
+    let mut v = vec![Vector2::zeros(); n];
+    ale.mesh_velocity_into(&mut v).unwrap();
+    let good = v.clone();
+
+    // Boundary nodes driven across the disk invert cells: refused, nothing changes.
+    let before = m.clone();
+    let crush: Vec<Vector2<f64>> = m.vertices().iter().map(|p| -2.0 * p.coords).collect();
+    assert!(matches!(
+        ale.advance(&mut m, &crush, 1.0),
+        Err(MeshError::InvertedByMotion { .. })
+    ));
+    assert_eq!(m, before);
+    ale.mesh_velocity_into(&mut v).unwrap();
+    assert_eq!(v, good);
+    assert!(matches!(
+        ale.mesh_velocity_into(&mut v[1..]),
+        Err(MeshError::LengthMismatch { .. })
+    ));
+
+    // τ = 0: no move, zero mesh velocity; a non-finite τ is refused.
+    ale.advance(&mut m, &crush, 0.0).unwrap();
+    assert_eq!(m, before);
+    ale.mesh_velocity_into(&mut v).unwrap();
+    assert!(v.iter().all(|w| *w == Vector2::zeros()));
+    assert!(matches!(
+        ale.advance(&mut m, &crush, f64::NAN),
+        Err(MeshError::NonFiniteMotion { .. })
     ));
 }
 
