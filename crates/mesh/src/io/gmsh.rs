@@ -290,7 +290,12 @@ impl<'a> Parser<'a> {
             for &(_, tag) in &tags {
                 let (cl, c) = self.need("Nodes")?;
                 let xyz = self.numbers::<f64, 3>(cl, c, &format!("coordinates of node {tag}"))?;
-                let expected = 3 + if parametric == 1 { dim as usize } else { 0 };
+                // `dim` is an entity dimension, 0 to 3; anything else fails the count below.
+                let expected = 3 + if parametric == 1 {
+                    dim.min(4) as usize
+                } else {
+                    0
+                };
                 let found = c.split_ascii_whitespace().count();
                 if found != expected {
                     return Err(self.err(
@@ -357,7 +362,10 @@ impl<'a> Parser<'a> {
             }
             let (tag, ty) = (words[0], u32::try_from(words[1]).unwrap_or(u32::MAX));
             let ntags = self.count(el, words[2])?;
-            let nodes = words.get(3 + ntags..).ok_or_else(|| {
+            let nodes = 3usize
+                .checked_add(ntags)
+                .and_then(|start| words.get(start..));
+            let nodes = nodes.ok_or_else(|| {
                 self.err(
                     el,
                     format!("element {tag}: fewer than the {ntags} tags it announces"),

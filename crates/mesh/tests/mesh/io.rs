@@ -1007,6 +1007,11 @@ fn gmsh_errors() {
         msh_message(&MSH22.replace("11 1 0 0", "10 1 0 0")).contains("node 10 is defined twice")
     );
     assert!(msh_message(&MSH41.replace("3 7 10 99", "3 8 10 99")).contains("announces 8 nodes"));
+    // Counts at the edge of u64 are errors, not overflows (debug builds check the arithmetic).
+    let m = msh_message(&MSH22.replace("1 15 2 0 1 99", "1 15 18446744073709551615 0 1 99"));
+    assert!(m.contains("line 16: element 1: fewer than the"), "{m}");
+    let m = msh_message(&MSH41.replace("0 1 0 1\n", "18446744073709551615 1 1 1\n"));
+    assert!(m.starts_with("line "), "{m}");
 
     // Node references out of range.
     let m = msh_message(&MSH22.replace("11 14 15 12", "11 14 15 77"));
