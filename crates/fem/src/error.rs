@@ -28,8 +28,9 @@ pub enum FemError {
         /// The cell that owns it.
         cell: usize,
     },
-    /// A quadrature order below 1 was asked for.
-    #[error("invalid quadrature order {order}: need at least 1 point per direction")]
+    /// A quadrature order below 1 or above [`MAX_ORDER`](crate::MAX_ORDER) was asked
+    /// for.
+    #[error("invalid quadrature order {order}: need 1 to 1000 points per direction")]
     InvalidOrder {
         /// The order asked for.
         order: usize,

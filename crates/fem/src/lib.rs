@@ -78,7 +78,7 @@ pub use functionals::{
     h1_error, h1_seminorm, integral_of_field, integral_of_fn, integrate, integrate_boundary,
     l2_error, l2_norm,
 };
-pub use quadrature::{EdgeRule, QuadratureRule, gauss_legendre};
+pub use quadrature::{EdgeRule, MAX_ORDER, QuadratureRule, gauss_legendre};
 pub use values::{CellValues, EdgePoint, EdgeValues, QPoint, ShapeFn, VecShapeFn};
 
 pub use motile_sparse::SparseMatrix;

@@ -6,16 +6,24 @@
 //! three-term recurrence `(k+1) P_{k+1} = (2k+1) x P_k − k P_{k−1}` from the asymptotic initial
 //! guesses `cos(π(i + 3/4)/(n + 1/2))` (as in *Numerical Recipes*, §4.6); the weights are
 //! `2 / ((1 − x²) P_n'(x)²)`. Only the non-negative half is computed; the other half is its mirror
-//! image, so rules are exactly symmetric. Nodes and weights are accurate to a few ulps.
+//! image, so rules are exactly symmetric. Nodes agree with 50-digit reference values to within an
+//! ulp. So do the weights for the orders finite-element integrands need (n ≤ 10, the models'
+//! range); for large n the weights nearest ±1 inherit the rounding of their node, amplified by
+//! about `2|x|/(1 − x²)`: measured relative errors ~7·10⁻¹⁴ at n = 100, ~10⁻¹² at n = 300.
+//! At most [`MAX_ORDER`] points per direction.
 
 use nalgebra::Point2;
 
 use crate::error::{FemError, Result};
 
+/// The largest number of points per direction of a Gauss rule (a tensor rule of this order has
+/// a million points per cell).
+pub const MAX_ORDER: usize = 1000;
+
 /// Nodes and weights of the `n`-point Gauss–Legendre rule on `[−1, 1]`, nodes increasing.
 ///
 /// # Errors
-/// [`FemError::InvalidOrder`] if `n == 0`.
+/// [`FemError::InvalidOrder`] if `n == 0` or `n > MAX_ORDER`.
 ///
 /// # Examples
 /// ```
@@ -24,7 +32,7 @@ use crate::error::{FemError, Result};
 /// # Ok::<(), motile_fem::FemError>(())
 /// ```
 pub fn gauss_legendre(n: usize) -> Result<(Vec<f64>, Vec<f64>)> {
-    if n == 0 {
+    if n == 0 || n > MAX_ORDER {
         return Err(FemError::InvalidOrder { order: n });
     }
     let mut x = vec![0.0; n];
@@ -86,7 +94,7 @@ impl EdgeRule {
     /// The `n`-point Gauss–Legendre rule on `[0, 1]` (exact to degree `2n − 1`).
     ///
     /// # Errors
-    /// [`FemError::InvalidOrder`] if `n == 0`.
+    /// [`FemError::InvalidOrder`] if `n == 0` or `n > MAX_ORDER`.
     pub fn gauss(n: usize) -> Result<Self> {
         let (x, w) = gauss_legendre(n)?;
         Ok(Self {
@@ -125,7 +133,7 @@ impl QuadratureRule {
     /// `QGauss<2>(2)`, the default for Q1.
     ///
     /// # Errors
-    /// [`FemError::InvalidOrder`] if `n == 0`.
+    /// [`FemError::InvalidOrder`] if `n == 0` or `n > MAX_ORDER`.
     ///
     /// # Examples
     /// ```
@@ -200,6 +208,24 @@ mod tests {
             "{w:?}"
         );
         assert!(gauss_legendre(0).is_err());
+        assert!(gauss_legendre(MAX_ORDER).is_ok());
+        assert!(matches!(
+            QuadratureRule::gauss(MAX_ORDER + 1),
+            Err(FemError::InvalidOrder { order: 1001 })
+        ));
+        // n = 5 in closed form: nodes 0, ±⅓√(5 ∓ 2√(10/7)), weights 128/225, (322 ± 13√70)/900.
+        let (x, w) = gauss_legendre(5).unwrap();
+        let r = (10.0f64 / 7.0).sqrt();
+        let exact_x = [(5.0 - 2.0 * r).sqrt() / 3.0, (5.0 + 2.0 * r).sqrt() / 3.0];
+        let s70 = 70f64.sqrt();
+        let exact_w = [(322.0 + 13.0 * s70) / 900.0, (322.0 - 13.0 * s70) / 900.0];
+        assert_eq!(x[2], 0.0);
+        assert!((w[2] - 128.0 / 225.0).abs() <= 2.0 * f64::EPSILON * w[2]);
+        for k in 0..2 {
+            let (xi, wi) = (x[3 + k], w[3 + k]);
+            assert!((xi - exact_x[k]).abs() <= 2.0 * f64::EPSILON * xi, "{xi}");
+            assert!((wi - exact_w[k]).abs() <= 4.0 * f64::EPSILON * wi, "{wi}");
+        }
     }
 
     #[test]
