@@ -809,17 +809,6 @@ impl<'a> Document<'a> {
         }
         let k = pa.ncomp;
         let xyz = self.floats(pa, np.saturating_mul(k), path)?;
-        if k == 3
-            && let Some((p, z, z0)) = non_planar(xyz.chunks_exact(3).map(|c| c[2]))
-        {
-            return Err(parse_error(
-                path,
-                pa.line,
-                format!(
-                    "point {p} has z = {z:?} but point 0 has z = {z0:?}; the mesh must be planar"
-                ),
-            ));
-        }
         // Cells.
         let get = |n: &str| {
             self.find_array(Section::Cells, Some(n))
@@ -896,6 +885,19 @@ impl<'a> Document<'a> {
             warnings.push(format!("{ignored} vertex or line cell(s) ignored"));
         }
         let kept = compact_vertices(np, &mut cells);
+        // Planarity of the points the cells use (the others are dropped below).
+        if k == 3
+            && let Some((i, z, z0)) = non_planar(kept.iter().map(|&o| xyz[3 * o + 2]))
+        {
+            return Err(parse_error(
+                path,
+                pa.line,
+                format!(
+                    "point {} has z = {z:?} but point {} has z = {z0:?}; the mesh must be planar",
+                    kept[i], kept[0]
+                ),
+            ));
+        }
         if kept.len() < np {
             warnings.push(format!(
                 "{} point(s) used by no quadrilateral dropped, with their point data",

@@ -524,6 +524,10 @@ fn crafted_vtu_valid_with_lines_and_unused_points() {
         [0.0, 1.0, 3.0, 4.0, 5.0, 6.0]
     );
     assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+    // A point no cell uses may lie off the plane: it is dropped, not checked.
+    let off = text.replace("5 5 0\n", "5 5 3\n");
+    assert_ne!(off, text);
+    assert_eq!(read_str(&off).unwrap().mesh.num_vertices(), 6);
 }
 
 #[test]
