@@ -16,13 +16,15 @@ pub const DEFAULT_MEMORY_LIMIT: u128 = 16 << 30;
 /// `±(1/√2)/(1+√2)·R` and four outer quads with outer corners `(±R/√2, ±R/√2)` on the circle.
 ///
 /// # Errors
-/// [`MeshError::InvalidParameter`] for a radius that is not positive and finite, or a non-finite
-/// centre.
+/// [`MeshError::InvalidParameter`] for a radius that is not positive and finite or whose square
+/// is not (beyond about `10^±154`), or a non-finite centre.
 pub fn disk_coarse(center: Point2<f64>, radius: f64) -> Result<QuadMesh> {
-    if !(radius > 0.0 && radius.is_finite()) {
+    // Areas and Jacobians scale with R², which must stay a positive finite number too.
+    let r2 = radius * radius;
+    if !(radius > 0.0 && r2 > 0.0 && r2.is_finite()) {
         return Err(MeshError::InvalidParameter {
             name: "radius",
-            reason: format!("must be positive and finite, got {radius}"),
+            reason: format!("must be positive and finite (and so its square), got {radius}"),
         });
     }
     if !(center.x.is_finite() && center.y.is_finite()) {

@@ -51,6 +51,28 @@ fn rectangle_area_kept_by_refinement() {
     }
 }
 
+/// Radii and centres the geometry cannot represent are parameter errors naming the parameter.
+#[test]
+fn bad_disk_parameters() {
+    for (c, r) in [
+        (Point2::origin(), 0.0),
+        (Point2::origin(), -1.0),
+        (Point2::origin(), f64::NAN),
+        (Point2::origin(), f64::INFINITY),
+        (Point2::origin(), 1e155),  // R² overflows
+        (Point2::origin(), 1e-170), // R² underflows to 0
+        (Point2::new(f64::NAN, 0.0), 1.0),
+    ] {
+        match disk(c, r, 1) {
+            Err(MeshError::InvalidParameter { name, .. }) => {
+                assert!(name == "radius" || name == "center", "{name}")
+            }
+            other => panic!("{c:?}, {r}: {other:?}"),
+        }
+    }
+    assert!(disk(Point2::origin(), 1e150, 1).is_ok());
+}
+
 /// A shape that does not describe the mesh's boundary makes refinement put boundary points
 /// where children invert or collapse: an error naming the child, not a broken mesh.
 #[test]
