@@ -58,7 +58,7 @@ pub enum Method {
     Cg,
     /// Restarted GMRES(m) with right preconditioning (any non-singular matrix), ours.
     Gmres {
-        /// Krylov vectors per cycle, m ≥ 1 (typically 30–50).
+        /// Krylov vectors per cycle, m ≥ 1 (typically 30–50; more than the dimension n means n).
         restart: usize,
     },
     /// BiCGSTAB with right preconditioning (non-symmetric matrices), ours.

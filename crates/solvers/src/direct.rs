@@ -11,8 +11,9 @@
 //! therefore call `update` every step and pay for one factorisation per run;
 //! [`DirectSolver::factorizations`] counts them.
 //!
-//! Cholesky reads only the lower triangle (`Side::Lower`) and assumes `A` symmetric; a
-//! non-positive pivot is [`SolverError::NotPositiveDefinite`]. LU reports a structurally
+//! Cholesky reads only the lower triangle (`Side::Lower`); a matrix that is not symmetric to
+//! [`SYMMETRY_TOLERANCE`](crate::SYMMETRY_TOLERANCE) is [`SolverError::NotSymmetric`] and a
+//! non-positive pivot [`SolverError::NotPositiveDefinite`]. LU reports a structurally
 //! singular matrix when factorising and a numerically singular one (non-finite solution from
 //! finite data) when solving, both as [`SolverError::Singular`].
 //!
@@ -104,6 +105,7 @@ impl DirectSolver {
     ///
     /// # Errors
     /// [`SolverError::DimensionMismatch`] for a non-square matrix, [`SolverError::NonFinite`],
+    /// [`SolverError::NotSymmetric`] (also from later updates),
     /// [`SolverError::NotPositiveDefinite`], [`SolverError::OutOfMemory`].
     pub fn cholesky(a: &SparseMatrix) -> Result<Self> {
         check_len("matrix columns", a.nrows(), a.ncols())?;
@@ -207,6 +209,9 @@ impl DirectSolver {
         let stack = MemStack::new(&mut self.factor_buf);
         match &mut self.factor {
             Factor::Llt { symbolic, l } => {
+                // faer reads only the lower triangle: without this, a non-symmetric matrix
+                // would be solved as the symmetric one its lower triangle describes.
+                crate::check_symmetric(&self.a, self.symmetric, "cholesky")?;
                 symbolic
                     .factorize_numeric_llt::<f64>(
                         l,

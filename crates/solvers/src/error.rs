@@ -48,6 +48,19 @@ pub enum SolverError {
         /// The pivot (row) for factorisations, the iteration for CG.
         index: usize,
     },
+    /// A method for symmetric matrices (Cholesky, CG) was given a matrix whose entries `a_ij`
+    /// and `a_ji` differ beyond rounding (see [`SYMMETRY_TOLERANCE`](crate::SYMMETRY_TOLERANCE)).
+    #[error(
+        "matrix is not symmetric ({context}: entries ({row}, {col}) and ({col}, {row}) differ); use lu, gmres or bicgstab"
+    )]
+    NotSymmetric {
+        /// Where: `"cholesky"` or `"cg"`.
+        context: &'static str,
+        /// Row of the first differing entry found.
+        row: usize,
+        /// Its column.
+        col: usize,
+    },
     /// The sparse LU factorisation found the matrix singular, structurally or numerically
     /// (a solve produced non-finite values from finite input).
     #[error("matrix is singular ({context})")]

@@ -144,7 +144,10 @@ impl KrylovSolver {
         let stack = MemBuffer::try_new(req).map_err(|_| SolverError::OutOfMemory {
             context: "krylov workspace",
         })?;
-        let gmres = (kind == Kind::Gmres).then(|| Gmres::new(n, restart));
+        let gmres = match kind {
+            Kind::Gmres => Some(Gmres::new(n, restart)?),
+            Kind::Cg | Kind::Bicgstab => None,
+        };
         let bicgstab = (kind == Kind::Bicgstab).then(|| Bicgstab::new(n));
         let cg = (kind == Kind::Cg).then(|| Cg::new(n));
         let mut s = Self {
@@ -227,6 +230,10 @@ impl LinearSolver for KrylovSolver {
     }
 
     fn update(&mut self, a: &SparseMatrix) -> Result<()> {
+        // CG on a non-symmetric matrix converges to nothing in particular, or not at all.
+        if self.kind == Kind::Cg && self.csr.same_pattern(a) {
+            crate::check_symmetric(a, a.is_symmetric(), "cg")?;
+        }
         self.csr.gather(a, &mut self.vals)?;
         self.precond.refresh(&self.csr, &self.vals)
     }

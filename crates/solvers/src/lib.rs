@@ -76,3 +76,25 @@ pub use precond::Preconditioner;
 pub use solver::{LinearSolver, SolveInfo, build_solver};
 
 pub use motile_sparse::SparseMatrix;
+
+/// How far from symmetric a matrix given to Cholesky or CG may be:
+/// `|a_ij − a_ji| ≤ SYMMETRY_TOLERANCE · √(|a_ii| |a_jj|)` (see
+/// [`SparseMatrix::first_asymmetry`]). Rounding differences of assembled symmetric forms are
+/// ~10⁻¹⁶ on that scale; an advection term or a mistaken transpose is of order one.
+pub const SYMMETRY_TOLERANCE: f64 = 1e-12;
+
+/// [`SolverError::NotSymmetric`] unless `a` is symmetric within [`SYMMETRY_TOLERANCE`]; an
+/// exactly symmetric matrix is recognised in one pass.
+pub(crate) fn check_symmetric(
+    a: &SparseMatrix,
+    exactly: bool,
+    context: &'static str,
+) -> Result<()> {
+    if exactly {
+        return Ok(());
+    }
+    match a.first_asymmetry(SYMMETRY_TOLERANCE) {
+        Some((row, col)) => Err(SolverError::NotSymmetric { context, row, col }),
+        None => Ok(()),
+    }
+}

@@ -28,7 +28,8 @@ pub trait LinearSolver {
     ///
     /// # Errors
     /// [`SolverError::PatternChanged`](crate::SolverError::PatternChanged) for another pattern,
-    /// [`NonFinite`](crate::SolverError::NonFinite) for NaN/∞ values, and the factorisation or
+    /// [`NonFinite`](crate::SolverError::NonFinite) for NaN/∞ values,
+    /// [`NotSymmetric`](crate::SolverError::NotSymmetric) for Cholesky and CG, and the factorisation or
     /// preconditioner failures ([`NotPositiveDefinite`](crate::SolverError::NotPositiveDefinite),
     /// [`Singular`](crate::SolverError::Singular), [`ZeroPivot`](crate::SolverError::ZeroPivot)).
     fn update(&mut self, a: &SparseMatrix) -> Result<()>;

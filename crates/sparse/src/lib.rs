@@ -223,6 +223,62 @@ impl SparseMatrix {
         true
     }
 
+    /// The first pair `(i, j)` (by column `j`, then row `i`) where `a_ij` and `a_ji` differ by
+    /// more than `rel_tol · √(|a_ii| |a_jj|)`, a missing entry counting as zero and any NaN as a
+    /// difference; `None` if the matrix is symmetric to that tolerance. A non-square matrix
+    /// gives `Some((nrows, ncols))`.
+    ///
+    /// The scale is that of a symmetric positive definite matrix, whose entries satisfy
+    /// `|a_ij| ≤ √(a_ii a_jj)`: a matrix assembled from symmetric element matrices whose mirror
+    /// entries were rounded differently passes with `rel_tol` around `1e-12`, while a
+    /// non-symmetric operator (advection, a transposed block) does not. One pass over the
+    /// entries, each mirror found by binary search in its column.
+    ///
+    /// ```
+    /// use motile_sparse::{SparseMatrix, Triplet};
+    /// let t = |v| [Triplet::new(0, 0, 4.0), Triplet::new(1, 0, 1.0),
+    ///              Triplet::new(0, 1, v), Triplet::new(1, 1, 4.0)];
+    /// let sym = SparseMatrix::try_new_from_triplets(2, 2, &t(1.0 + 1e-15))?;
+    /// assert_eq!(sym.first_asymmetry(1e-12), None);
+    /// let adv = SparseMatrix::try_new_from_triplets(2, 2, &t(3.0))?;
+    /// assert_eq!(adv.first_asymmetry(1e-12), Some((1, 0)));
+    /// # Ok::<(), motile_sparse::SparseError>(())
+    /// ```
+    pub fn first_asymmetry(&self, rel_tol: f64) -> Option<(usize, usize)> {
+        let n = self.nrows();
+        if self.ncols() != n {
+            return Some((n, self.ncols()));
+        }
+        let sym = self.symbolic();
+        let (rows, val) = (sym.row_idx(), &self.val);
+        let entry = |i: usize, j: usize| -> f64 {
+            let range = sym.col_range(j);
+            let col = &rows[range.clone()];
+            let found = col
+                .binary_search(&(i as Index))
+                .ok()
+                .filter(|&p| col[p] as usize == i)
+                .or_else(|| col.iter().position(|&r| r as usize == i));
+            found.map_or(0.0, |p| val[range.start + p])
+        };
+        let diag: Vec<f64> = (0..n).map(|i| entry(i, i).abs()).collect();
+        for j in 0..n {
+            let range = sym.col_range(j);
+            for (&i, &a_ij) in rows[range.clone()].iter().zip(&val[range]) {
+                let i = i as usize;
+                if i == j {
+                    continue;
+                }
+                let a_ji = entry(j, i);
+                let ok = (a_ij - a_ji).abs() <= rel_tol * (diag[i] * diag[j]).sqrt();
+                if !ok {
+                    return Some((i, j));
+                }
+            }
+        }
+        None
+    }
+
     /// The row sums `A𝟙` (for a mass matrix, `∫ φ_i`: the lumped mass). Each is summed over its
     /// row in increasing column order, so for a symmetric matrix it equals the column sum
     /// bit for bit.
@@ -309,6 +365,35 @@ mod tests {
         ];
         let a = SparseMatrix::try_new_from_triplets(2, 3, &t).unwrap();
         assert_eq!(a.row_sums(), vec![3.0, 7.0]);
+    }
+
+    #[test]
+    fn asymmetry_within_a_tolerance() {
+        let mut a = tridiag(6);
+        assert_eq!(a.first_asymmetry(0.0), None);
+        // Entry (1, 0) (value index 1) off by 1e-14 of the diagonal scale 2: within 1e-12, not 0.
+        a.val_mut()[1] = -1.0 + 2e-14;
+        assert_eq!(a.first_asymmetry(1e-12), None);
+        assert_eq!(a.first_asymmetry(0.0), Some((1, 0)));
+        a.val_mut()[1] = f64::NAN;
+        assert_eq!(a.first_asymmetry(1e-12), Some((1, 0)));
+        // A missing mirror counts as zero: fails unless the entry is small on the scale.
+        for (v, expect) in [(1.0, Some((0, 2))), (1e-15, None)] {
+            let b = SparseMatrix::try_new_from_triplets(
+                3,
+                3,
+                &[
+                    Triplet::new(0, 0, 1.0),
+                    Triplet::new(1, 1, 1.0),
+                    Triplet::new(2, 2, 1.0),
+                    Triplet::new(0, 2, v),
+                ],
+            )
+            .unwrap();
+            assert_eq!(b.first_asymmetry(1e-12), expect);
+        }
+        let rect = SparseMatrix::try_new_from_triplets(2, 3, &[Triplet::new(0, 0, 1.0)]).unwrap();
+        assert_eq!(rect.first_asymmetry(1.0), Some((2, 3)));
     }
 
     #[test]

@@ -34,19 +34,37 @@ pub(crate) struct Gmres {
 }
 
 impl Gmres {
-    pub(crate) fn new(n: usize, m: usize) -> Self {
-        Self {
+    /// Work arrays for dimension `n` and restart length `m`, taken as `min(m, n)` (at least 1):
+    /// a Krylov space of a dimension-`n` system has at most `n` dimensions, so GMRES(m) with
+    /// `m ≥ n` is full GMRES either way.
+    ///
+    /// # Errors
+    /// [`SolverError::OutOfMemory`] if the basis (`n·(m + 1)` values) or the Hessenberg matrix
+    /// (`(m + 1)·m`) cannot be allocated.
+    pub(crate) fn new(n: usize, m: usize) -> Result<Self> {
+        let m = m.min(n).max(1);
+        let oom = || SolverError::OutOfMemory {
+            context: "gmres basis",
+        };
+        let zeros = |len: Option<usize>| -> Result<Vec<f64>> {
+            let len = len.ok_or_else(oom)?;
+            let mut v = Vec::new();
+            v.try_reserve_exact(len).map_err(|_| oom())?;
+            v.resize(len, 0.0);
+            Ok(v)
+        };
+        Ok(Self {
             n,
             m,
-            v: vec![0.0; n * (m + 1)],
-            h: vec![0.0; (m + 1) * m],
+            v: zeros(n.checked_mul(m + 1))?,
+            h: zeros(m.checked_mul(m + 1))?,
             cs: vec![0.0; m],
             sn: vec![0.0; m],
             g: vec![0.0; m + 1],
             y: vec![0.0; m],
             w: vec![0.0; n],
             z: vec![0.0; n],
-        }
+        })
     }
 
     /// Solves `A x = b` from the initial guess in `x`; `matvec(x, y)` sets `y = A x` and
@@ -209,6 +227,7 @@ mod tests {
             max_iters: 100,
         };
         let info = Gmres::new(4, 10)
+            .unwrap()
             .solve(matvec, |_| {}, &params, &b, &mut x)
             .unwrap();
         assert!(info.iterations <= 4, "{info:?}");

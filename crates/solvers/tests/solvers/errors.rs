@@ -146,6 +146,78 @@ fn not_positive_definite() {
     ));
 }
 
+/// Cholesky reads one triangle and CG assumes symmetry: a non-symmetric matrix is refused, at
+/// set-up and at a later update, not solved as the symmetric matrix of its lower triangle.
+#[test]
+fn not_symmetric() {
+    let sym = sparse(2, &[(0, 0, 4.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 5.0)]);
+    let unsym = sparse(2, &[(0, 0, 4.0), (0, 1, 3.0), (1, 0, 1.0), (1, 1, 5.0)]);
+    let refused = |r: Result<(), SolverError>, what: &str| match r {
+        Err(SolverError::NotSymmetric { context, row, col }) => {
+            assert_eq!((context, row, col), (what, 1, 0))
+        }
+        other => panic!("{what}: {other:?}"),
+    };
+    refused(DirectSolver::cholesky(&unsym).map(|_| ()), "cholesky");
+    refused(
+        build_solver(&SolverConfig::cg(Preconditioner::Jacobi), &unsym).map(|_| ()),
+        "cg",
+    );
+    for cfg in [
+        SolverConfig::cholesky(),
+        SolverConfig::cg(Preconditioner::Ic0),
+    ] {
+        let mut s = build_solver(&cfg, &sym).unwrap();
+        let what = if cfg.method == Method::Cg {
+            "cg"
+        } else {
+            "cholesky"
+        };
+        refused(s.update(&unsym), what);
+    }
+    // Rounding-size differences pass; the methods for general matrices take the matrix.
+    let nearly = sparse(
+        2,
+        &[(0, 0, 4.0), (0, 1, 1.0 + 1e-15), (1, 0, 1.0), (1, 1, 5.0)],
+    );
+    assert!(DirectSolver::cholesky(&nearly).is_ok());
+    let mut x = vec![0.0; 2];
+    for cfg in [
+        SolverConfig::lu(),
+        SolverConfig::gmres(2, Preconditioner::None),
+    ] {
+        let mut s = build_solver(&cfg, &unsym).unwrap();
+        s.solve(&[7.0, 6.0], &mut x).unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-12 && (x[1] - 1.0).abs() < 1e-12,
+            "{x:?}"
+        );
+    }
+}
+
+/// A restart longer than the dimension is full GMRES, not an allocation of its length; one
+/// whose basis cannot be allocated is an error, not an abort.
+#[test]
+fn huge_gmres_restart() {
+    let a = poisson2d(4, |_, _| 1.0);
+    let b = vec![1.0; 16];
+    for restart in [16, 1_000_000_000_000, usize::MAX] {
+        let mut s = build_solver(&SolverConfig::gmres(restart, Preconditioner::None), &a).unwrap();
+        let mut x = vec![0.0; 16];
+        let info = s.solve(&b, &mut x).unwrap();
+        assert!(
+            info.iterations <= 16 && info.rel_residual < 1e-10,
+            "{info:?}"
+        );
+    }
+    // 2^23 × 2^23 basis values: 560 TB, beyond any address space.
+    let big = sparse(1 << 23, &[(0, 0, 1.0)]);
+    assert!(matches!(
+        build_solver(&SolverConfig::gmres(1 << 40, Preconditioner::None), &big),
+        Err(SolverError::OutOfMemory { .. })
+    ));
+}
+
 #[test]
 fn singular() {
     // Numerically singular: rank one.
