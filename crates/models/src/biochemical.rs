@@ -68,7 +68,9 @@
 //! the same ODE.
 //!
 //! # Diagnostics (every step, [`DIAGNOSTICS`])
-//! `myosin_total = 1ᵀMρ_m`, `actin_total = 1ᵀMρ_a`, `rho_cyt`, `total_actin = 1ᵀMρ_a + |Ω|ρ_cyt`,
+//! `myosin_total = 1ᵀMρ_m`, `actin_total = 1ᵀMρ_a`, `rho_cyt = (ρ_tot − 1ᵀMρ_a)/|Ω|`,
+//! `total_actin = 1ᵀMρ_a + |Ω|ρ_cyt` (ρ_tot by that definition, up to rounding: bookkeeping, not
+//! a conservation law; the actin integral's discrete balance is tested instead),
 //! min/max of both fields, `actin_area_fraction` (lumped: `Σ m_i [ρ_a,i > θ]/|Ω|` with
 //! `m = M1`, θ = `params.actin_threshold`), `rate_m_l2`, `rate_a_l2 = ‖(ρ^{n+1} − ρⁿ)/τ‖_{L²}`
 //! (`√(δᵀMδ)/τ`), and the CG iterations of the myosin solve.

@@ -1,5 +1,5 @@
-//! The biochemical F-actin / myosin II model (SPEC 5.3): conservation of myosin and of total
-//! actin, convergence of uniform data to the homogeneous state predicted by the scalar balance,
+//! The biochemical F-actin / myosin II model (SPEC 5.3): conservation of myosin, the discrete
+//! balance of F-actin, convergence of uniform data to the homogeneous state predicted by the scalar balance,
 //! second order in τ, restart, and the errors for bad parameters and initial data.
 
 use motile_mesh::{Point2, QuadMesh};
@@ -52,35 +52,89 @@ fn l2_diff(model: &BiochemicalModel, x: &[f64], y: &[f64]) -> f64 {
 }
 
 #[test]
-fn myosin_and_total_actin_are_conserved_over_1000_steps() {
+fn myosin_is_conserved_over_1000_steps() {
     for coefficient in [MyosinCoefficient::Updated, MyosinCoefficient::Lagged] {
         let mut cfg = config(3, 2e-3);
         cfg.numerics.myosin_coefficient = coefficient;
         let mut model = BiochemicalModel::new(&cfg).unwrap();
         let m0 = model.integral(model.rho_m());
         let rho_tot = cfg.params.rho_tot;
-        let (mut worst_m, mut worst_a) = (0.0f64, 0.0f64);
+        let mut worst_m = 0.0f64;
         for _ in 0..1000 {
             model.step().unwrap();
             let m = model.diagnostic("myosin_total").unwrap();
-            let total = model.diagnostic("total_actin").unwrap();
             worst_m = worst_m.max((m - m0).abs() / m0);
-            worst_a = worst_a.max((total - rho_tot).abs() / rho_tot);
         }
-        eprintln!(
-            "{coefficient:?}: max relative drift of myosin {worst_m:e}, of total actin {worst_a:e}"
-        );
+        eprintln!("{coefficient:?}: max relative drift of myosin {worst_m:e}");
         // Per step, the CG residual (rel_tol = 1e-13) and round-off leave about 1e-15 of
         // relative drift, accumulated over the 1000 steps: a bound of 10 ulps per step. The
         // exact figure depends on the order of the floating-point sums (the mesh numbering).
         let round_off = 1000.0 * 10.0 * f64::EPSILON;
         assert!(worst_m <= round_off, "myosin drift {worst_m:e}");
-        assert!(worst_a <= 1e-14, "total actin drift {worst_a:e}");
-        // The monomer pool is what the actin leaves: ∫ρ_a + |Ω|ρ_cyt = ρ_tot.
-        let rho_cyt = model.diagnostic("rho_cyt").unwrap();
-        let actin = model.diagnostic("actin_total").unwrap();
-        assert!((actin + model.area() * rho_cyt - rho_tot).abs() <= 1e-13 * rho_tot);
         assert!(model.diagnostic("myosin_iterations").unwrap() >= 1.0);
+        // `total_actin` is ∫ρ_a + |Ω|ρ_cyt with ρ_cyt defined from ρ_tot: equal to ρ_tot by
+        // construction (a bookkeeping check, not a conservation law; see the balance test).
+        let total = model.diagnostic("total_actin").unwrap();
+        assert!((total - rho_tot).abs() <= 1e-13 * rho_tot);
+    }
+}
+
+/// The F-actin integral `a = 1ᵀMρ_a` obeys the scheme's summed equation: with zero flux
+/// `1ᵀA = 0`, so 2-SBDF gives `(3 + 2τe)a^{n+1} − 4aⁿ + a^{n−1} = 2τ(2fⁿ − f^{n−1})` with
+/// `fⁿ = ∫ (k3ρ²/(1 + ρ²) + k4)ρ_cyt` of the actin at step n (implicit decay; with explicit decay
+/// the `2τe` moves into f as `−e·aⁿ`), after a 1-SBDF first step `(1 + τe)a¹ − a⁰ = τf⁰`. The
+/// loads are recomputed here with the library's quadrature from the model's fields, so a wrong
+/// reaction term, a lost decay or a leaking boundary would break the balance.
+#[test]
+fn actin_obeys_its_discrete_balance() {
+    use motile_fem::{FieldLoad, QuadratureRule};
+    use motile_models::biochemical::DecayTreatment;
+    for decay in [DecayTreatment::Implicit, DecayTreatment::Explicit] {
+        let mut cfg = config(2, 2e-3);
+        cfg.numerics.decay = decay;
+        let mut model = BiochemicalModel::new(&cfg).unwrap();
+        let (p, tau) = (*model.params(), cfg.time.tau);
+        let (e_imp, e_exp) = match decay {
+            DecayTreatment::Implicit => (p.e, 0.0),
+            DecayTreatment::Explicit => (0.0, p.e),
+        };
+        let mut load = FieldLoad::new(model.mesh(), &QuadratureRule::gauss(2).unwrap()).unwrap();
+        let mut f_nodes = vec![0.0; model.rho_a().len()];
+        let mut f_of = |model: &BiochemicalModel| -> f64 {
+            let cyt = model.rho_cyt();
+            let rho_a = model.rho_a().to_vec();
+            load.assemble_into(model.mesh(), [&rho_a], [&mut f_nodes], |[r]| {
+                [p.polymerisation(r) * cyt - e_exp * r]
+            })
+            .unwrap();
+            f_nodes.iter().sum()
+        };
+        let (mut a, mut f) = (vec![model.integral(model.rho_a())], vec![f_of(&model)]);
+        let (mut worst, mut smallest_step) = (0.0f64, f64::INFINITY);
+        for n in 0..20 {
+            model.step().unwrap();
+            a.push(model.integral(model.rho_a()));
+            let (lhs, rhs) = if n == 0 {
+                ((1.0 + tau * e_imp) * a[1] - a[0], tau * f[0])
+            } else {
+                (
+                    (3.0 + 2.0 * tau * e_imp) * a[n + 1] - 4.0 * a[n] + a[n - 1],
+                    2.0 * tau * (2.0 * f[n] - f[n - 1]),
+                )
+            };
+            worst = worst.max((lhs - rhs).abs() / a[n + 1]);
+            smallest_step = smallest_step.min((a[n + 1] - a[n]).abs() / a[n + 1]);
+            f.push(f_of(&model));
+        }
+        // Over these 20 steps (to t = 0.04; with e = 500 the actin settles soon after) the
+        // integral changes by 4 % to 130 % of itself per step, so a missing or wrong term would
+        // leave a residual of that size; what remains is the round-off of the Cholesky solve
+        // and of the sums.
+        eprintln!(
+            "{decay:?}: actin balance residual {worst:e} of a; smallest step change {smallest_step:e}"
+        );
+        assert!(smallest_step > 1e-2, "{smallest_step:e}");
+        assert!(worst <= 1e-13, "{decay:?}: balance residual {worst:e}");
     }
 }
 
@@ -213,8 +267,6 @@ fn half_disk_start_keeps_a_high_actin_patch_and_conserves() {
     }
     let m = model.diagnostic("myosin_total").unwrap();
     assert!((m - m0).abs() <= 1e-12 * m0);
-    let total = model.diagnostic("total_actin").unwrap();
-    assert!((total - 8.0).abs() <= 1e-13 * 8.0);
     let max = model.diagnostic("rho_a_max").unwrap();
     let min = model.diagnostic("rho_a_min").unwrap();
     eprintln!("half disk at t = 0.2: rho_a in [{min}, {max}]");
