@@ -1022,6 +1022,21 @@ impl Model for BiochemicalModel {
         self.diagnostics[9] = quadratic_form(&self.mass, &self.dm).max(0.0).sqrt() * inv_tau;
         self.diagnostics[10] = quadratic_form(&self.mass, &self.da).max(0.0).sqrt() * inv_tau;
         self.update_state_diagnostics();
+        let rho_cyt = self.diagnostics[2];
+        if rho_cyt < 0.0 {
+            let hint = match self.numerics.decay {
+                DecayTreatment::Explicit => "; explicit decay needs tau * e well below 1",
+                DecayTreatment::Implicit => "",
+            };
+            return Err(ModelError::Unphysical {
+                step: self.steps,
+                time: self.time(),
+                reason: format!(
+                    "the monomer pool rho_cyt = {rho_cyt:.6e} is negative (the F-actin integral \
+                     exceeds rho_tot): the time step is too large for the kinetics{hint}"
+                ),
+            });
+        }
         let t3 = Instant::now();
         self.timing.reaction_s += (t1 - t0).as_secs_f64();
         self.timing.assembly_s += assembly;

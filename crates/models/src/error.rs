@@ -118,6 +118,17 @@ pub enum ModelError {
         /// The field.
         field: String,
     },
+    /// The state left the range in which the model means anything (a negative monomer pool):
+    /// the time step is too large for the kinetics.
+    #[error("unphysical state at step {step} (t = {time}): {reason}")]
+    Unphysical {
+        /// The step.
+        step: usize,
+        /// Its time.
+        time: f64,
+        /// What is wrong.
+        reason: String,
+    },
     /// Initial data cannot be used.
     #[error("invalid initial data: {reason}")]
     InitialData {

@@ -297,6 +297,31 @@ fn initial_data_error(cfg: &BiochemicalConfig) -> String {
     }
 }
 
+/// An unstable time step (explicit decay with τe = 5) drives the F-actin integral past ρ_tot
+/// within a few steps: an error naming the step, not a run of meaningless numbers.
+#[test]
+fn a_negative_monomer_pool_stops_the_run() {
+    use motile_models::biochemical::DecayTreatment;
+    let mut cfg = config(2, 0.01);
+    cfg.numerics.decay = DecayTreatment::Explicit;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    let err = (0..10).find_map(|_| model.step().err());
+    match err {
+        Some(ModelError::Unphysical { step, reason, .. }) => {
+            assert!(step <= 10 && reason.contains("rho_cyt"), "{step}: {reason}");
+            assert!(reason.contains("explicit decay"), "{reason}");
+        }
+        other => panic!("expected Unphysical, got {other:?}"),
+    }
+    // The same step with the decay implicit (the default) is stable.
+    cfg.numerics.decay = DecayTreatment::Implicit;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    for _ in 0..10 {
+        model.step().unwrap();
+    }
+    assert!(model.rho_cyt() > 0.0);
+}
+
 #[test]
 fn bad_parameters_are_rejected_by_name() {
     let base = BiochemicalConfig::default();
