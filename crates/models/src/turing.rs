@@ -356,30 +356,40 @@ impl TuringAnalysis {
         self.dispersion(k2)[0].re
     }
 
-    /// The unstable band `(k₁², k₂²)` where `h(k²) < 0`, if (3.2.26) holds.
+    /// The band `(k₁², k₂²)` of `k² ≥ 0` where `h(k²) < 0`: there one root `λ(k²)` is real and
+    /// positive. `None` if `h ≥ 0` on `k² ≥ 0`.
     ///
-    /// `k₁²` is clamped at 0 when `det J < 0` (then even the homogeneous mode is unstable).
+    /// With `det J > 0` the band exists exactly when (3.2.26) holds. With `det J < 0` it always
+    /// exists and `k₁² = 0` (even the homogeneous mode is unstable). When `tr J > 0`, modes
+    /// outside the band can grow too, through complex roots: the band is where `h < 0`, not
+    /// every growing mode ([`fastest_growing`](Self::fastest_growing) looks everywhere).
     /// Roots are computed stably (larger modulus by the formula, the other by Vieta).
     pub fn unstable_band(&self) -> Option<(f64, f64)> {
         let c = self.conditions();
-        if !c.unstable_with_diffusion {
+        if c.discriminant.is_nan() || c.discriminant <= 0.0 {
             return None;
         }
         let p = self.diffusivity[0] * self.diffusivity[1];
-        // h(q) = p q² − κ q + det, κ > 0: the larger root first, then Vieta.
+        // h(q) = p q² − κ q + det: the larger root first, then Vieta.
         let q2 = (c.kappa + c.discriminant.sqrt()) / (2.0 * p);
+        if q2.is_nan() || q2 <= 0.0 {
+            return None;
+        }
         let q1 = c.determinant / (p * q2);
         Some((q1.max(0.0), q2))
     }
 
     /// The fastest-growing `k² ≥ 0` and its rate `max Re λ`.
     ///
-    /// Inside the unstable band the analytic stationary point (module docs) is used; otherwise
-    /// (no band, or the analytic root is missing when `d_u = d_v`) `Re λ` is maximised by a scan
-    /// of `[0, k²_max]` followed by golden-section refinement, where `k²_max` is beyond the last
-    /// root of `h` and the reaction scale.
+    /// For a Turing instability proper (stable without diffusion, so `Re λ < 0` outside the
+    /// band) the analytic stationary point inside the band (module docs) is used; otherwise
+    /// (`tr J ≥ 0` or `det J ≤ 0`, where low or oscillatory modes may grow faster, no band, or
+    /// no analytic root when `d_u = d_v`) `Re λ` is maximised by a scan of `[0, k²_max]`
+    /// followed by golden-section refinement, where `k²_max` is beyond the last root of `h` and
+    /// the reaction scale, and compared with `k² = 0`.
     pub fn fastest_growing(&self) -> FastestMode {
-        if let Some((q1, q2)) = self.unstable_band()
+        if self.conditions().stable_without_diffusion
+            && let Some((q1, q2)) = self.unstable_band()
             && let Some(best) = self.analytic_fastest(q1, q2)
         {
             return best;
@@ -416,14 +426,7 @@ impl TuringAnalysis {
     }
 
     fn numeric_fastest(&self) -> FastestMode {
-        let j = &self.jacobian;
-        let jscale = j.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let dmin = self.diffusivity[0].min(self.diffusivity[1]);
-        let upper = self
-            .unstable_band()
-            .map_or(0.0, |b| b.1)
-            .max(10.0 * jscale / dmin)
-            .max(1.0);
+        let upper = self.k2_scale();
         let n = 2000;
         let mut best = (0usize, f64::NEG_INFINITY);
         for i in 0..=n {
@@ -506,6 +509,18 @@ impl TuringAnalysis {
     /// Panics if `tau` is not positive.
     pub fn sbdf2_growth_rate(&self, k2: f64, tau: f64) -> f64 {
         self.sbdf2_roots(k2, tau)[0].abs().ln() / tau
+    }
+
+    /// A `k²` beyond which nothing of interest happens: past the band's end and ten times the
+    /// reaction scale `max|J_ij| / min d`.
+    fn k2_scale(&self) -> f64 {
+        let j = &self.jacobian;
+        let jscale = j.iter().flatten().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let dmin = self.diffusivity[0].min(self.diffusivity[1]);
+        self.unstable_band()
+            .map_or(0.0, |b| b.1)
+            .max(10.0 * jscale / dmin)
+            .max(1.0)
     }
 
     /// The leading term `−τ² λ² (2λ/3 + wᵀKv/wᵀv)` of the 2-SBDF rate error for the root

@@ -168,12 +168,19 @@ fn spmv(mat: &SparseMatrix, x: &[f64], out: &mut [f64]) {
     );
 }
 
+/// The longest mode run: ten million steps (a trajectory of 240 MB).
+pub const MAX_STEPS: usize = 10_000_000;
+
+/// A measured rate counts as settled when its spread is at most this times `1 + |rate|`.
+pub const SETTLED_SPREAD: f64 = 1e-10;
+
 /// Parameters of one mode run.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RunParams {
     /// Time step τ.
     pub tau: f64,
-    /// Number of steps `N` (at least 40; the rate is measured on `[N/4, N]`).
+    /// Number of steps `N` (40 to [`MAX_STEPS`]; the rate is measured on `[3N/4, N]`, its
+    /// spread against `[N/2, 3N/4]`).
     pub steps: usize,
     /// Amplitude ε of the initial perturbation (irrelevant for the linearised scheme except
     /// for scaling; kept for the record).
@@ -191,7 +198,7 @@ impl Default for RunParams {
 }
 
 impl RunParams {
-    /// Checks `τ > 0` finite, `steps ≥ 40`, `ε > 0` finite.
+    /// Checks `τ > 0` finite, `40 ≤ steps ≤ MAX_STEPS`, `ε > 0` finite.
     ///
     /// # Errors
     /// [`ModelError::InvalidParameter`] naming the offending parameter.
@@ -203,11 +210,11 @@ impl RunParams {
                 reason: "must be positive and finite",
             });
         }
-        if self.steps < 40 {
+        if !(40..=MAX_STEPS).contains(&self.steps) {
             return Err(ModelError::InvalidParameter {
                 name: "steps",
                 value: self.steps as f64,
-                reason: "must be at least 40",
+                reason: "must be between 40 and 10^7",
             });
         }
         if !(self.amplitude.is_finite() && self.amplitude > 0.0) {
@@ -259,6 +266,11 @@ pub struct Measured {
     pub spread: f64,
     /// Number of steps of the run.
     pub steps: usize,
+    /// Whether `spread ≤ SETTLED_SPREAD · (1 + |rate|)`: the estimate agrees with itself over
+    /// the last two windows. An unsettled rate is still the best estimate the run allows
+    /// (typically a strongly damped mode overtaken by round-off in faster ones), but not one to
+    /// trust to many digits.
+    pub settled: bool,
 }
 
 /// Rank ratio below which the amplitude data count as rank one.
@@ -335,6 +347,7 @@ pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
         rank_ratio,
         spread,
         steps,
+        settled: spread <= SETTLED_SPREAD * (1.0 + rate.abs()),
     })
 }
 
@@ -407,6 +420,14 @@ impl LinearisedSbdf2 {
     /// `[10⁻¹⁵⁰, 10¹⁵⁰]` the state and the steppers' histories are rescaled together
     /// ([`ImexStepper::state`] / [`ImexStepper::restore`]); the scheme is linear.
     ///
+    /// The mode's span is invariant under the scheme (`A x = k_h² M x`, and the reaction is
+    /// pointwise), but round-off and the eigenvector's own error (~1e-13) seed every other
+    /// mode, and one that grows faster — the fastest Turing mode, or one the scheme itself
+    /// destabilises at a large τ — would take over the run of a slower one. So after every step
+    /// the state is projected M-orthogonally onto the mode, `ζ_s ← (xᵀMζ_s / xᵀMx) x`, and the
+    /// steppers' histories (`MUⁿ`, `MU^{n−1}`, `F^{n−1}`) alike with `Mx`: the recorded amplitudes
+    /// are what the scheme computes in the mode, without the rest.
+    ///
     /// # Errors
     /// [`ModelError::DimensionMismatch`] if `mode` has the wrong length,
     /// [`ModelError::InvalidParameter`] for `steps < 40` or a bad amplitude,
@@ -430,6 +451,13 @@ impl LinearisedSbdf2 {
         let x = &mode.vector;
         let mut mx = vec![0.0; n];
         spmv(&self.mass, x, &mut mx);
+        let xmx = dot(&mx, x);
+        if !(xmx.is_finite() && xmx > 0.0) {
+            return Err(ModelError::NonFinite {
+                what: "mode norm xᵀMx",
+                step: 0,
+            });
+        }
         let j = self.analysis.jacobian;
         let e = dominant_direction(&self.analysis, mode.k2);
         let tau = self.tau;
@@ -502,6 +530,17 @@ impl LinearisedSbdf2 {
                     .step_fixed(&mut zeta[s], &load[s])
                     .map_err(solver_err(step))?;
             }
+            // Back onto the mode: the state with x, the histories (images under M) with Mx.
+            for (z, st) in zeta.iter_mut().zip(steppers.iter_mut()) {
+                let c = dot(&mx, z) / xmx;
+                z.iter_mut().zip(x).for_each(|(v, &xi)| *v = c * xi);
+                let mut state = st.state();
+                for v in [&mut state.mu, &mut state.mu_old, &mut state.f_old] {
+                    let c = dot(x, v) / xmx;
+                    v.iter_mut().zip(&mx).for_each(|(w, &m)| *w = c * m);
+                }
+                st.restore(&state).map_err(solver_err(step))?;
+            }
             norm = record(&zeta, log_scale, step)?;
         }
         Ok(traj)
@@ -510,13 +549,10 @@ impl LinearisedSbdf2 {
 
 impl LinearisedSbdf2 {
     /// Runs the mode for `min_steps` steps and measures its rate ([`measure_growth`]); while the
-    /// spread exceeds `1e-10 (1 + |rate|)` the run length is doubled, up to `16 min_steps`.
-    ///
-    /// The run length is also capped at `max(40, 30/(Δ τ))` steps, with `Δ` the theory's
-    /// fastest growth rate minus this mode's `Re λ(k_h²)`: round-off seeds every other mode at
-    /// ~1e-16 and the eigenvector is exact to ~1e-13, so after a time `t` the projection onto a
-    /// strongly damped mode picks up ~1e-29 e^{Δt} of the fastest-growing one; `Δt ≤ 30` keeps
-    /// that below round-off.
+    /// rate is not settled (`spread > SETTLED_SPREAD (1 + |rate|)`) the run length is doubled,
+    /// up to `16 min_steps` (and [`MAX_STEPS`]). The runs stay in the mode
+    /// ([`run`](Self::run)), so a long run of a strongly damped mode is not overtaken by
+    /// faster ones.
     ///
     /// # Errors
     /// Those of [`LinearisedSbdf2::run`] and [`measure_growth`].
@@ -526,14 +562,17 @@ impl LinearisedSbdf2 {
         min_steps: usize,
         amplitude: f64,
     ) -> Result<Measured> {
-        let fastest = self.analysis.fastest_growing().rate.max(0.0);
-        let gap = (fastest - self.analysis.growth_rate(mode.k2)).max(1e-12);
-        let cap = ((30.0 / (gap * self.tau)).floor() as usize).max(40);
-        let mut steps = min_steps.min(cap).max(40);
+        RunParams {
+            tau: self.tau,
+            steps: min_steps,
+            amplitude,
+        }
+        .validate()?;
+        let longest = min_steps.saturating_mul(16).min(MAX_STEPS);
+        let mut steps = min_steps;
         loop {
             let measured = measure_growth(&self.run(mode, steps, amplitude)?)?;
-            let settled = measured.spread <= 1e-10 * (1.0 + measured.rate.abs());
-            if settled || steps >= 16 * min_steps || 2 * steps > cap {
+            if measured.settled || steps.saturating_mul(2) > longest {
                 return Ok(measured);
             }
             steps *= 2;

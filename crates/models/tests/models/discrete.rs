@@ -260,6 +260,48 @@ fn measured_error_shrinks_at_second_order_in_tau() {
     }
 }
 
+/// At τ = 0.05, 2-SBDF makes the homogeneous mode grow (rate ≈ 13.7, theory −2.9): round-off
+/// in it must not take over the runs of the other modes, which still measure their own 2-SBDF
+/// rate to round-off (before, the m = 2 mode measured 13.73 against its 1.645).
+#[test]
+fn a_mode_the_scheme_destabilises_does_not_take_over_the_others() {
+    let an = schnakenberg(29.0);
+    let tau = 0.05;
+    assert!(an.sbdf2_growth_rate(0.0, tau) > 10.0 && an.growth_rate(0.0) < 0.0);
+    let (m, a) = q1_mass_stiffness(&unit_disk(3));
+    let modes = neumann_eigenpairs(&m, &a, 6).unwrap();
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
+    let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
+    for r in &rows {
+        assert!(
+            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
+            "mode {}: measured {} vs 2-SBDF {} (settled {})",
+            r.index,
+            r.measured.rate,
+            r.rate_sbdf2,
+            r.measured.settled
+        );
+    }
+    // Strongly damped modes (rates down to about −300 on the 16×16 square at τ = 10⁻³) are
+    // measured as accurately as the growing ones (before, modes 24–25 measured −314.45 against
+    // −317.64: the fastest mode overtook their runs after 65 steps).
+    let (m, a) = q1_mass_stiffness(&unit_square(16));
+    let modes = neumann_eigenpairs(&m, &a, 30).unwrap();
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, 1e-3).unwrap();
+    let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
+    assert!(rows[29].rate_sbdf2 < -250.0, "{}", rows[29].rate_sbdf2);
+    for r in &rows {
+        assert!(r.measured.settled, "mode {}: {:?}", r.index, r.measured);
+        assert!(
+            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
+            "mode {}: measured {} vs 2-SBDF {}",
+            r.index,
+            r.measured.rate,
+            r.rate_sbdf2
+        );
+    }
+}
+
 #[test]
 fn bad_inputs_are_errors() {
     let an = schnakenberg(29.0);
@@ -276,6 +318,8 @@ fn bad_inputs_are_errors() {
     assert!(scheme.run(&short, 100, 1e-6).is_err());
     let modes = neumann_eigenpairs(&m, &a, 2).unwrap();
     assert!(scheme.run(&modes[1], 10, 1e-6).is_err());
+    assert!(scheme.run(&modes[1], 10_000_001, 1e-6).is_err());
+    assert!(scheme.measure(&modes[1], usize::MAX, 1e-6).is_err());
     let mut traj = scheme.run(&modes[1], 40, 1e-6).unwrap();
     assert!(measure_growth(&traj).is_ok());
     traj.log_norms.truncate(30);

@@ -122,6 +122,38 @@ fn fastest_mode_without_a_band_is_found_numerically() {
     assert_relative_eq!(f.rate, -0.1 * 29.0, epsilon = 1e-12);
 }
 
+/// With `tr J > 0` the homogeneous mode can outgrow the band (complex roots at low k²): the
+/// fastest mode is the maximum over all `k² ≥ 0`, not the stationary point inside the band.
+#[test]
+fn fastest_mode_looks_outside_the_band_when_tr_j_is_positive() {
+    let an = TuringAnalysis::new([1.0, 1.0], [[1.0, 1.0], [-2.0, 0.5]], [1.0, 10.0]).unwrap();
+    assert!(an.conditions().trace > 0.0 && an.unstable_band().is_some());
+    let f = an.fastest_growing();
+    let scan = (0..=100_000)
+        .map(|i| an.growth_rate(f64::from(i) * 1e-4))
+        .fold(f64::MIN, f64::max);
+    // Re λ(0) = tr J / 2 = 0.75 (complex roots), more than anything in the band.
+    assert_relative_eq!(an.growth_rate(0.0), 0.75, epsilon = 1e-15);
+    assert!(f.rate >= scan * (1.0 - 1e-12), "{f:?} vs scan {scan}");
+    assert_relative_eq!(f.rate, 0.75, epsilon = 1e-12);
+}
+
+/// With `det J < 0`, `h(0) < 0`: the band starts at 0 whatever κ is (here κ < 0, where
+/// (3.2.26) fails).
+#[test]
+fn band_with_a_negative_determinant_starts_at_zero() {
+    let an = TuringAnalysis::new([1.0, 1.0], [[-1.0, 1.0], [1.0, 0.0]], [1.0, 10.0]).unwrap();
+    let c = an.conditions();
+    assert!(c.determinant < 0.0 && c.kappa < 0.0 && !c.unstable_with_diffusion);
+    let (q1, q2) = an.unstable_band().expect("h(0) = det J < 0");
+    assert_eq!(q1, 0.0);
+    assert!(an.h(q2).abs() <= 1e-14 && an.h(0.5 * q2) < 0.0 && an.h(1.01 * q2) > 0.0);
+    assert!(an.growth_rate(0.01) > 0.0);
+    // det J > 0 and κ < 0: no band.
+    let stable = TuringAnalysis::new([1.0, 1.0], [[-1.0, 1.0], [-1.0, -1.0]], [1.0, 10.0]).unwrap();
+    assert_eq!(stable.unstable_band(), None);
+}
+
 #[test]
 fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
     let an = schnakenberg(29.0);
