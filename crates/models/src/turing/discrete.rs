@@ -36,6 +36,7 @@ use faer::{Accum, ColMut, ColRef, Mat, Par, Side};
 use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
 use serde::Serialize;
 
+use super::spectrum::ExactMode;
 use super::{Complex, TuringAnalysis};
 use crate::error::{ModelError, Result};
 
@@ -578,6 +579,153 @@ impl LinearisedSbdf2 {
             steps *= 2;
         }
     }
+}
+
+/// What a discrete mode looks like, for matching it with an exact one: the label family of
+/// [`ExactMode`] whose basis function it is closest to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ModeContent {
+    /// Disk: the angular order `m` of `cos(mθ)`, `sin(mθ)` that carries most of the mode.
+    Angular(u32),
+    /// Rectangle: the unordered pair `{i, j}` of `cos(iπx/l_x) cos(jπy/l_y)` that carries most
+    /// of the mode (a degenerate pair `(i, j)`, `(j, i)` mixes the two).
+    Wavenumbers(u32, u32),
+}
+
+/// The content of each mode on a disk of centre `center`: for `m = 0..=m_max` the energy
+/// `Σ_g (Σ_i w_i g(r_i) x_i cos mθ_i)² + (Σ_i w_i g(r_i) x_i sin mθ_i)²` over the radial
+/// weights `g = 1, r, r², r³` (a non-constant `m = 0` mode is orthogonal to `g = 1`), halved for
+/// `m = 0`, whose angular function has twice the norm; `w` the lumped mass of the nodes at
+/// `points`. The largest wins.
+///
+/// # Errors
+/// [`ModelError::DimensionMismatch`] if `points`, `weights` and a mode vector differ in length.
+pub fn disk_mode_content(
+    points: &[[f64; 2]],
+    weights: &[f64],
+    center: [f64; 2],
+    modes: &[DiscreteMode],
+    m_max: u32,
+) -> Result<Vec<ModeContent>> {
+    let polar: Vec<(f64, f64)> = points
+        .iter()
+        .map(|p| {
+            let (dx, dy) = (p[0] - center[0], p[1] - center[1]);
+            (dx.hypot(dy), dy.atan2(dx))
+        })
+        .collect();
+    content(points, weights, modes, |x| {
+        let mut best = (0u32, f64::NEG_INFINITY);
+        for m in 0..=m_max {
+            let (mut c, mut s) = ([0.0; 4], [0.0; 4]);
+            for ((&(r, t), &w), &xi) in polar.iter().zip(weights).zip(x) {
+                let (sin, cos) = (f64::from(m) * t).sin_cos();
+                let mut g = w * xi;
+                for k in 0..4 {
+                    c[k] += g * cos;
+                    s[k] += g * sin;
+                    g *= r;
+                }
+            }
+            let e: f64 = (0..4).map(|k| c[k] * c[k] + s[k] * s[k]).sum::<f64>()
+                * if m == 0 { 0.5 } else { 1.0 };
+            if e > best.1 {
+                best = (m, e);
+            }
+        }
+        ModeContent::Angular(best.0)
+    })
+}
+
+/// The content of each mode on the rectangle `[lower, lower + size]`: the `{i, j}`, `i, j ≤
+/// max`, whose normalised `cos(iπx/l_x) cos(jπy/l_y)` has the largest lumped-mass inner product
+/// with the mode.
+///
+/// # Errors
+/// As [`disk_mode_content`].
+pub fn rectangle_mode_content(
+    points: &[[f64; 2]],
+    weights: &[f64],
+    lower: [f64; 2],
+    size: [f64; 2],
+    modes: &[DiscreteMode],
+    max: u32,
+) -> Result<Vec<ModeContent>> {
+    let pi = std::f64::consts::PI;
+    content(points, weights, modes, |x| {
+        let mut best = ((0u32, 0u32), f64::NEG_INFINITY);
+        for i in 0..=max {
+            for j in 0..=max {
+                let mut c = 0.0;
+                for ((p, &w), &xi) in points.iter().zip(weights).zip(x) {
+                    let bx = (f64::from(i) * pi * (p[0] - lower[0]) / size[0]).cos();
+                    let by = (f64::from(j) * pi * (p[1] - lower[1]) / size[1]).cos();
+                    c += w * xi * bx * by;
+                }
+                // ∫cos² over a side is half its length, or all of it for the constant.
+                let norm = if i == 0 { 1.0 } else { 0.5 } * if j == 0 { 1.0 } else { 0.5 };
+                let e = c * c / norm;
+                if e > best.1 {
+                    best = ((i.min(j), i.max(j)), e);
+                }
+            }
+        }
+        ModeContent::Wavenumbers(best.0.0, best.0.1)
+    })
+}
+
+fn content(
+    points: &[[f64; 2]],
+    weights: &[f64],
+    modes: &[DiscreteMode],
+    f: impl Fn(&[f64]) -> ModeContent,
+) -> Result<Vec<ModeContent>> {
+    let n = points.len();
+    for (what, len) in std::iter::once(("weights", weights.len()))
+        .chain(modes.iter().map(|m| ("mode vector", m.vector.len())))
+    {
+        if len != n {
+            return Err(ModelError::DimensionMismatch {
+                what,
+                expected: n,
+                found: len,
+            });
+        }
+    }
+    Ok(modes.iter().map(|m| f(&m.vector)).collect())
+}
+
+/// The content label of an exact mode, in the terms of [`ModeContent`].
+pub fn exact_content(mode: &ExactMode, disk: bool) -> ModeContent {
+    if disk {
+        ModeContent::Angular(mode.first)
+    } else {
+        ModeContent::Wavenumbers(mode.first.min(mode.second), mode.first.max(mode.second))
+    }
+}
+
+/// Matches discrete modes with exact ones by content: the `k`-th discrete mode (in the given
+/// order) of content `c` is matched with the `k`-th exact mode of content `c`, so that where
+/// the mesh reorders close eigenvalues (on the disk r = 4 the m = 4 pair splits around the
+/// (1, 2) pair) each discrete mode still gets its own label and exact `k²`. `None` where the
+/// exact list has no more modes of that content.
+pub fn match_modes(
+    content: &[ModeContent],
+    exact: &[ExactMode],
+    disk: bool,
+) -> Vec<Option<ExactMode>> {
+    let mut used = vec![false; exact.len()];
+    content
+        .iter()
+        .map(|c| {
+            let k = exact
+                .iter()
+                .enumerate()
+                .position(|(i, e)| !used[i] && exact_content(e, disk) == *c)?;
+            used[k] = true;
+            Some(exact[k])
+        })
+        .collect()
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -12,8 +12,8 @@
 use motile_models::Schnakenberg;
 use motile_models::turing::TuringAnalysis;
 use motile_models::turing::discrete::{
-    DiscreteMode, FitKind, LinearisedSbdf2, ModeRow, dispersion_table, measure_growth,
-    neumann_eigenpairs,
+    DiscreteMode, FitKind, LinearisedSbdf2, ModeContent, ModeRow, disk_mode_content,
+    dispersion_table, match_modes, measure_growth, neumann_eigenpairs, rectangle_mode_content,
 };
 use motile_models::turing::spectrum::{disk_neumann, unit_square_neumann};
 
@@ -370,4 +370,59 @@ fn strongly_damped_modes_are_not_swamped_by_growing_ones() {
         .map(|r| r.index)
         .collect();
     assert_eq!(growing, (8..16).collect::<Vec<_>>());
+}
+
+/// On the r = 4 disk the mesh orders the m = 4 pair around the (1, 2) pair (k_h² 28.565,
+/// 28.582, 28.582, 28.614): matching by angular content gives each mode its own label and exact
+/// k², where matching by position in the sorted lists mislabels modes 9 and 11.
+#[test]
+fn modes_are_matched_by_their_content() {
+    let mesh = unit_disk(4);
+    let (m, a) = q1_mass_stiffness(&mesh);
+    let modes = neumann_eigenpairs(&m, &a, 12).unwrap();
+    let points: Vec<[f64; 2]> = mesh.vertices().iter().map(|p| [p.x, p.y]).collect();
+    let w = m.row_sums();
+    let content = disk_mode_content(&points, &w, [0.0, 0.0], &modes, 8).unwrap();
+    let expected_m = [0, 1, 1, 2, 2, 0, 3, 3, 4, 1, 1, 4];
+    let found: Vec<u32> = content
+        .iter()
+        .map(|c| match c {
+            ModeContent::Angular(m) => *m,
+            other => panic!("{other:?}"),
+        })
+        .collect();
+    assert_eq!(found, expected_m);
+    let exact = disk_neumann(1.0, 40).unwrap();
+    let matched = match_modes(&content, &exact, true);
+    for (i, (h, e)) in modes.iter().zip(&matched).enumerate() {
+        let e = e.unwrap_or_else(|| panic!("mode {i} unmatched"));
+        assert_eq!(e.first, expected_m[i]);
+        // Q1 on r = 4: within 1.5 % (the m = 4 pair is the worst, about 1 %).
+        assert!(
+            (h.k2 - e.k2).abs() <= 1.5e-2 * e.k2 + 1e-9,
+            "mode {i}: {} vs {e:?}",
+            h.k2
+        );
+    }
+    // By position, mode 9 (an m = 1 mode) would take the label and k² of the second m = 4.
+    assert_eq!((exact[9].first, found[9]), (4, 1));
+
+    // The square: (0, 1) and (1, 0) first, then (1, 1).
+    let sq = unit_square(8);
+    let (m, a) = q1_mass_stiffness(&sq);
+    let modes = neumann_eigenpairs(&m, &a, 4).unwrap();
+    let points: Vec<[f64; 2]> = sq.vertices().iter().map(|p| [p.x, p.y]).collect();
+    let c =
+        rectangle_mode_content(&points, &m.row_sums(), [0.0, 0.0], [1.0, 1.0], &modes, 4).unwrap();
+    assert_eq!(
+        c,
+        [
+            ModeContent::Wavenumbers(0, 0),
+            ModeContent::Wavenumbers(0, 1),
+            ModeContent::Wavenumbers(0, 1),
+            ModeContent::Wavenumbers(1, 1)
+        ]
+    );
+    let short = [[0.0, 0.0]];
+    assert!(disk_mode_content(&short, &w, [0.0, 0.0], &modes, 2).is_err());
 }
