@@ -557,8 +557,17 @@ impl TuringAnalysis {
     }
 }
 
-/// Roots of `λ² + bλ + c = 0`, larger real part first, computed without cancellation.
+/// Roots of `λ² + bλ + c = 0`, larger real part first, computed without cancellation and
+/// without overflow (scaled by `s = max(|b|, √|c|)`: the roots of `μ² + (b/s)μ + c/s²` times s).
 fn quadratic_roots(b: f64, c: f64) -> [Complex; 2] {
+    let s = b.abs().max(c.abs().sqrt());
+    if s == 0.0 || !s.is_finite() {
+        return unscaled_quadratic_roots(b, c);
+    }
+    unscaled_quadratic_roots(b / s, c / s / s).map(|r| r.scale(s))
+}
+
+fn unscaled_quadratic_roots(b: f64, c: f64) -> [Complex; 2] {
     let disc = b * b - 4.0 * c;
     if disc >= 0.0 {
         let sq = disc.sqrt();
@@ -579,6 +588,12 @@ mod tests {
 
     #[test]
     fn quadratic_roots_are_roots() {
+        // Far beyond the square root of the largest double: b² overflowed before.
+        let [hi, lo] = quadratic_roots(1e200, 1e200);
+        assert!(
+            (hi.re + 1.0).abs() <= 1e-14 && (lo.re + 1e200).abs() <= 1e186,
+            "{hi:?} {lo:?}"
+        );
         for (b, c) in [(3.0, 2.0), (-1e8, 1.0), (0.2, 5.0), (0.0, 0.0), (1.0, -6.0)] {
             for r in quadratic_roots(b, c) {
                 let val = r.mul(r).add(r.scale(b)).add(Complex::real(c));

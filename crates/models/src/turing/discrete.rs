@@ -370,7 +370,9 @@ impl LinearisedSbdf2 {
     /// `tau`.
     ///
     /// # Errors
-    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite,
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite, or so small that
+    /// `τ · max|J_ij| < 10⁻⁹` (a step's amplification factor then differs from 1 by less than
+    /// ~10⁻⁹, and rates `ln|ρ|/τ` would be mostly rounding);
     /// [`ModelError::DimensionMismatch`] for matrices of different sizes.
     pub fn new(
         analysis: &TuringAnalysis,
@@ -383,6 +385,19 @@ impl LinearisedSbdf2 {
                 name: "tau",
                 value: tau,
                 reason: "must be positive and finite",
+            });
+        }
+        let jscale = analysis
+            .jacobian
+            .iter()
+            .flatten()
+            .fold(0.0_f64, |m, x| m.max(x.abs()));
+        if tau * jscale < 1e-9 {
+            return Err(ModelError::InvalidParameter {
+                name: "tau",
+                value: tau,
+                reason: "too small to measure rates: tau * max|J| < 1e-9, so a step changes a \
+                         mode by less than rounding can resolve",
             });
         }
         let n = m.nrows();

@@ -310,6 +310,8 @@ fn bad_inputs_are_errors() {
     assert!(neumann_eigenpairs(&m, &a, 26).is_err());
     assert!(neumann_eigenpairs(&m2, &a, 3).is_err());
     assert!(LinearisedSbdf2::new(&an, &m, &a, 0.0).is_err());
+    assert!(LinearisedSbdf2::new(&an, &m, &a, 1e-300).is_err());
+    assert!(LinearisedSbdf2::new(&an, &m, &a, 1e-9).is_ok());
     let scheme = LinearisedSbdf2::new(&an, &m, &a, 1e-3).unwrap();
     let short = DiscreteMode {
         k2: 0.0,
