@@ -207,3 +207,34 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
         "{entries}"
     );
 }
+
+/// A blow-up stops at the step whose diagnostics are not finite, before writing its row.
+#[test]
+fn blow_up_names_the_diagnostic() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let args = [
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "params.gamma=1e6",
+        "--set",
+        "time.tau=1",
+        "--set",
+        "time.t_end=20",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ];
+    fails_with_one_line(
+        &args,
+        "non-finite diagnostic rate_u_l2 = inf at step 4 (t = 4)",
+    );
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert!(csv.lines().last().unwrap().starts_with("3,3,"), "{csv}");
+    assert!(!csv.contains("inf") && !csv.contains("NaN"), "{csv}");
+    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
+    assert!(summary.contains("\"failed\""), "{summary}");
+}

@@ -2,9 +2,10 @@
 //! restart, and a clean stop on error.
 //!
 //! # Files written into the output directory
-//! - `diagnostics.csv`: a header `step,time,<diagnostics…>`, then one row per step. Rows are
-//!   written whole (buffered, flushed at every field output, checkpoint, error and at the end),
-//!   so the file always ends with a complete row.
+//! - `diagnostics.csv`: a header `step,time,<diagnostics…>` (written when the run starts), then
+//!   one row per step. Rows are written whole (buffered, flushed at every field output,
+//!   checkpoint, error and at the end), so the file always ends with a complete row. A step
+//!   whose fields or diagnostics are not finite stops the run before its row is written.
 //! - `<model>_<step>.vtu` every `output_every` steps (and at step 0 and the last step), listed in
 //!   `<model>.pvd` for ParaView.
 //! - `checkpoint.json` every `checkpoint_every` steps and at the end: the model's full state,
@@ -148,7 +149,8 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 /// Runs `model` from its current state to `options.t_end`.
 ///
 /// # Errors
-/// The model's errors (with step and time), non-finite fields ([`ModelError::NonFinite`]), and
+/// The model's errors (with step and time), non-finite fields
+/// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
 /// valid.
 pub fn run(
@@ -209,7 +211,7 @@ fn drive(
     let total = num_steps(options.t_end, model.tau())?;
     let start = Instant::now();
     let first = model.steps_taken();
-    let mut names: Vec<&'static str> = Vec::new();
+    let names: Vec<&'static str> = model.diagnostics().iter().map(|d| d.0).collect();
     let result = (|| -> Result<(), ModelError> {
         if first == 0 && options.output_every > 0 {
             out.fields(model)?;
@@ -220,11 +222,16 @@ fn drive(
             let time = model.time();
             check_finite(model, step, time)?;
             let diag = model.diagnostics();
-            if names.is_empty() {
-                names = diag.iter().map(|d| d.0).collect();
+            if let Some(&(name, value)) = diag.iter().find(|d| !d.1.is_finite()) {
+                return Err(ModelError::NonFiniteDiagnostic {
+                    step,
+                    time,
+                    name,
+                    value,
+                });
             }
             let values: Vec<f64> = diag.iter().map(|d| d.1).collect();
-            out.row(&names, step, time, &values)?;
+            out.row(step, time, &values)?;
             history.push((step, time, values));
             let last = step == total;
             if options.output_every > 0 && (step.is_multiple_of(options.output_every) || last) {
@@ -246,9 +253,6 @@ fn drive(
         }
         Ok(())
     })();
-    if names.is_empty() {
-        names = model.diagnostics().iter().map(|d| d.0).collect();
-    }
     let wall_s = start.elapsed().as_secs_f64();
     let mut summary = json!({
         "model": model.name(),
@@ -319,9 +323,18 @@ struct Output {
     dir: Option<PathBuf>,
     csv: Option<File>,
     csv_buffer: String,
-    header_written: bool,
     pvd: Option<PvdWriter>,
     vtu: VtuWriter,
+}
+
+/// The CSV header of `model`'s diagnostics: `step,time,<names…>`.
+fn csv_header(model: &dyn Model) -> String {
+    let mut h = String::from("step,time");
+    for (n, _) in model.diagnostics() {
+        h.push(',');
+        h.push_str(n);
+    }
+    h
 }
 
 impl Output {
@@ -332,6 +345,8 @@ impl Output {
         }
     }
 
+    /// Creates the files of a new run; the CSV gets its header at once, so a run that fails
+    /// at its first step still leaves a valid (empty) table.
     fn create(model: &dyn Model, options: &RunOptions) -> Result<Self, ModelError> {
         let Some(dir) = options.out_dir.clone() else {
             return Ok(Self::none(options));
@@ -346,14 +361,15 @@ impl Output {
         } else {
             None
         };
-        Ok(Self {
+        let mut out = Self {
             dir: Some(dir),
             csv: Some(csv),
-            csv_buffer: String::new(),
-            header_written: false,
+            csv_buffer: csv_header(model) + "\n",
             pvd,
             vtu: VtuWriter::new(options.vtu_format),
-        })
+        };
+        out.flush()?;
+        Ok(out)
     }
 
     fn none(options: &RunOptions) -> Self {
@@ -361,7 +377,6 @@ impl Output {
             dir: None,
             csv: None,
             csv_buffer: String::new(),
-            header_written: true,
             pvd: None,
             vtu: VtuWriter::new(options.vtu_format),
         }
@@ -381,12 +396,10 @@ impl Output {
         let text = std::fs::read_to_string(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
         let mut kept = String::new();
         let mut history = Vec::new();
-        let mut header_written = false;
         for (i, line) in text.lines().enumerate() {
             if i == 0 {
                 kept.push_str(line);
                 kept.push('\n');
-                header_written = true;
                 continue;
             }
             let cols: Vec<&str> = line.split(',').collect();
@@ -430,32 +443,16 @@ impl Output {
             dir: Some(dir),
             csv: Some(csv),
             csv_buffer: String::new(),
-            header_written,
             pvd,
             vtu: VtuWriter::new(options.vtu_format),
         };
         Ok((out, history))
     }
 
-    fn row(
-        &mut self,
-        names: &[&str],
-        step: usize,
-        time: f64,
-        values: &[f64],
-    ) -> Result<(), ModelError> {
+    fn row(&mut self, step: usize, time: f64, values: &[f64]) -> Result<(), ModelError> {
         use std::fmt::Write as _;
         if self.csv.is_none() {
             return Ok(());
-        }
-        if !self.header_written {
-            self.csv_buffer.push_str("step,time");
-            for n in names {
-                self.csv_buffer.push(',');
-                self.csv_buffer.push_str(n);
-            }
-            self.csv_buffer.push('\n');
-            self.header_written = true;
         }
         // `{}` prints the shortest representation that reads back to the same f64.
         let _ = write!(self.csv_buffer, "{step},{time}");

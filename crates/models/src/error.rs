@@ -118,6 +118,19 @@ pub enum ModelError {
         /// The field.
         field: String,
     },
+    /// A diagnostic became NaN or infinite (the fields may still be finite, e.g. a rate that
+    /// overflows); the step's CSV row is not written.
+    #[error("non-finite diagnostic {name} = {value} at step {step} (t = {time})")]
+    NonFiniteDiagnostic {
+        /// The step.
+        step: usize,
+        /// Its time.
+        time: f64,
+        /// The diagnostic (its CSV column).
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// Initial data cannot be used.
     #[error("invalid initial data: {reason}")]
     InitialData {

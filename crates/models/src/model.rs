@@ -35,7 +35,9 @@ pub trait Model {
     fn step(&mut self) -> Result<(), ModelError>;
     /// Named nodal fields for output (`u`, `v`, …).
     fn fields(&self) -> Vec<Field<'_>>;
-    /// Diagnostics of the last step, one CSV row: `(name, value)` in a fixed order.
+    /// Diagnostics of the last step, one CSV row: `(name, value)` in a fixed order. The names
+    /// are the same before the first step (the driver writes the CSV header from them); the
+    /// values then may be NaN.
     fn diagnostics(&self) -> Vec<(&'static str, f64)>;
     /// Model-specific entries of `summary.json` (for example the homogeneous steady states).
     fn summary(&self) -> serde_json::Map<String, serde_json::Value> {

@@ -6,6 +6,7 @@
 mod biochemical;
 mod common;
 mod discrete;
+mod driver;
 mod kinetics;
 mod schnakenberg;
 mod spectrum;
