@@ -238,3 +238,66 @@ fn blow_up_names_the_diagnostic() {
     let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
     assert!(summary.contains("\"failed\""), "{summary}");
 }
+
+/// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.
+fn small_run(dir: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.t_end=0.02",
+        "--set",
+        "output.every=5",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    motile(&args)
+}
+
+/// The checkpoint must match the diagnostics, and a corrupt diagnostics.csv is an error
+/// naming the file and line, not a panic.
+#[test]
+fn resume_checks_the_checkpoint_and_the_diagnostics() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    assert!(small_run(&run, &[]).status.success());
+    let r = run.to_str().unwrap();
+    let resume = ["run", "schnakenberg", "--resume", "--out", r, "--quiet"];
+    let ckpt = run.join("checkpoint.json");
+    let saved = std::fs::read_to_string(&ckpt).unwrap();
+    assert!(saved.contains("\"step\":10,"));
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":15,")).unwrap();
+    let mut longer = resume.to_vec();
+    longer.extend(["--set", "time.t_end=0.04"]);
+    fails_with_one_line(&longer, "is at step 15, but");
+    // A refused resume leaves config.toml as it was.
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.02"), "{cfg}");
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":1000000000,")).unwrap();
+    fails_with_one_line(&resume, "beyond the end of the run");
+    std::fs::write(&ckpt, &saved).unwrap();
+    // A row with a column missing.
+    let csv_path = run.join("diagnostics.csv");
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let cut = lines[3].rfind(',').unwrap();
+    lines[3].truncate(cut);
+    std::fs::write(&csv_path, lines.join("\n") + "\n").unwrap();
+    fails_with_one_line(
+        &resume,
+        "diagnostics.csv line 4: 9 columns, the header has 10",
+    );
+    // The intact files resume (to the same end: nothing to do, status ok).
+    std::fs::write(&csv_path, &csv).unwrap();
+    let out = motile(&resume);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
+}

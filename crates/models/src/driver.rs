@@ -107,15 +107,23 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    /// The time series of one diagnostic, as `(time, value)` pairs.
+    /// The time series of one diagnostic, as `(time, value)` pairs (rows without that column
+    /// are left out).
     pub fn series(&self, name: &str) -> Option<Vec<(f64, f64)>> {
         let col = self.names.iter().position(|n| *n == name)?;
-        Some(self.history.iter().map(|(_, t, v)| (*t, v[col])).collect())
+        Some(
+            self.history
+                .iter()
+                .filter_map(|(_, t, v)| v.get(col).map(|x| (*t, *x)))
+                .collect(),
+        )
     }
     /// The final value of one diagnostic.
     pub fn last(&self, name: &str) -> Option<f64> {
         let col = self.names.iter().position(|n| *n == name)?;
-        self.history.last().map(|(_, _, v)| v[col])
+        self.history
+            .last()
+            .and_then(|(_, _, v)| v.get(col).copied())
     }
 }
 
@@ -166,14 +174,47 @@ pub fn run(
 /// `diagnostics.csv` and the `.pvd` to the checkpoint, and runs on to `options.t_end`. The
 /// files then equal those of an uninterrupted run.
 ///
+/// The model must be built from the run's configuration: the CSV's header must be this model's
+/// diagnostics, its rows the steps `1, 2, …` at times `step · τ`, and the checkpoint's step
+/// must be one of them (or 0) and not beyond `options.t_end`.
+///
 /// # Errors
-/// [`ModelError::Checkpoint`] if there is no output directory or no valid checkpoint, and those
-/// of [`run`].
+/// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
+/// malformed `diagnostics.csv` (naming the file and line), or a checkpoint that does not match
+/// the diagnostics or lies beyond the end; and those of [`run`].
 pub fn resume(
     model: &mut dyn Model,
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
+    let Resumable {
+        state,
+        kept,
+        history,
+    } = resumable(model, options)?;
+    model.restore_state(&state)?;
+    let mut out = Output::reopen(model, options, state.step, &kept)?;
+    drive(model, options, &mut out, history, progress)
+}
+
+/// Checks what [`resume`] checks before it changes anything: that the run in
+/// `options.out_dir` has a checkpoint not beyond `options.t_end` and diagnostics that match it
+/// and `model` (header, rows, times). Returns the checkpoint's step. Only reads files.
+///
+/// # Errors
+/// Those of [`resume`] before it restores the model.
+pub fn check_resumable(model: &dyn Model, options: &RunOptions) -> Result<usize, ModelError> {
+    Ok(resumable(model, options)?.state.step)
+}
+
+/// A run that can be resumed: its checkpoint, and its CSV and history up to it.
+struct Resumable {
+    state: ModelState,
+    kept: String,
+    history: History,
+}
+
+fn resumable(model: &dyn Model, options: &RunOptions) -> Result<Resumable, ModelError> {
     let dir = options
         .out_dir
         .as_deref()
@@ -181,10 +222,106 @@ pub fn resume(
             reason: "resuming needs the output directory of the run".into(),
         })?;
     let state = read_checkpoint(dir)?;
-    model.restore_state(&state)?;
-    let (out, history) = Output::reopen(model, options, state.step)?;
-    let mut out = out;
-    drive(model, options, &mut out, history, progress)
+    let total = num_steps(options.t_end, model.tau())?;
+    if state.step > total {
+        return Err(ModelError::Checkpoint {
+            reason: format!(
+                "{} is at step {} (t = {}), beyond the end of the run: t_end = {} is {total} steps",
+                dir.join("checkpoint.json").display(),
+                state.step,
+                state.step as f64 * model.tau(),
+                options.t_end
+            ),
+        });
+    }
+    let (kept, history) = read_history(model, dir, state.step)?;
+    Ok(Resumable {
+        state,
+        kept,
+        history,
+    })
+}
+
+/// Reads `diagnostics.csv` of the run in `dir` up to checkpoint `step`: the text to keep and
+/// the history. The CSV must have `model`'s header, every row its number of columns, and its
+/// rows must be the steps `1, 2, …` at times `step · τ` up to at least `step`.
+fn read_history(
+    model: &dyn Model,
+    dir: &Path,
+    step: usize,
+) -> Result<(String, History), ModelError> {
+    let csv_path = dir.join("diagnostics.csv");
+    let text = std::fs::read_to_string(&csv_path).map_err(|e| ModelError::Io {
+        path: csv_path.clone(),
+        source: e,
+    })?;
+    let bad = |line: usize, what: String| ModelError::Checkpoint {
+        reason: format!("{} line {line}: {what}", csv_path.display()),
+    };
+    let header = csv_header(model);
+    let mut lines = text.lines();
+    match lines.next() {
+        Some(h) if h == header => {}
+        Some(h) => {
+            return Err(bad(
+                1,
+                format!("header '{h}' is not that of {} ('{header}')", model.name()),
+            ));
+        }
+        None => return Err(bad(1, "no header (empty file)".into())),
+    }
+    let columns = header.split(',').count();
+    let mut kept = header + "\n";
+    let mut history = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let number = i + 2;
+        let cols: Vec<&str> = line.split(',').collect();
+        if cols.len() != columns {
+            return Err(bad(
+                number,
+                format!("{} columns, the header has {columns}", cols.len()),
+            ));
+        }
+        let parsed: Option<(usize, f64, Vec<f64>)> = (|| {
+            let s: usize = cols.first()?.parse().ok()?;
+            let t: f64 = cols.get(1)?.parse().ok()?;
+            let v: Option<Vec<f64>> = cols.get(2..)?.iter().map(|c| c.parse().ok()).collect();
+            Some((s, t, v?))
+        })();
+        let Some(row) = parsed else {
+            return Err(bad(number, "not a diagnostics row".into()));
+        };
+        if row.0 != i + 1 {
+            return Err(bad(number, format!("step {}, expected {}", row.0, i + 1)));
+        }
+        let t = row.0 as f64 * model.tau();
+        if row.1 != t {
+            return Err(bad(
+                number,
+                format!(
+                    "time {} is not step {} × τ = {t} (another time step?)",
+                    row.1, row.0
+                ),
+            ));
+        }
+        if row.0 > step {
+            break;
+        }
+        kept.push_str(line);
+        kept.push('\n');
+        history.push(row);
+    }
+    if history.len() != step {
+        return Err(ModelError::Checkpoint {
+            reason: format!(
+                "{} is at step {step}, but {} ends at step {}",
+                dir.join("checkpoint.json").display(),
+                csv_path.display(),
+                history.len()
+            ),
+        });
+    }
+    Ok((kept, history))
 }
 
 /// Reads `checkpoint.json` from a run directory.
@@ -382,49 +519,18 @@ impl Output {
         }
     }
 
-    /// Reopens the files of a run at checkpoint `step`: keeps the CSV rows and `.pvd` entries up
-    /// to it and returns the kept history.
+    /// Reopens the files of a run at checkpoint `step`: `kept` (the CSV up to it, from
+    /// [`read_history`]) replaces the CSV, and the `.pvd` keeps its entries up to it.
     fn reopen(
         model: &dyn Model,
         options: &RunOptions,
         step: usize,
-    ) -> Result<(Self, History), ModelError> {
+        kept: &str,
+    ) -> Result<Self, ModelError> {
         let Some(dir) = options.out_dir.clone() else {
-            return Ok((Self::none(options), Vec::new()));
+            return Ok(Self::none(options));
         };
         let csv_path = dir.join("diagnostics.csv");
-        let text = std::fs::read_to_string(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
-        let mut kept = String::new();
-        let mut history = Vec::new();
-        for (i, line) in text.lines().enumerate() {
-            if i == 0 {
-                kept.push_str(line);
-                kept.push('\n');
-                continue;
-            }
-            let cols: Vec<&str> = line.split(',').collect();
-            let parsed: Option<(usize, f64, Vec<f64>)> = (|| {
-                let s: usize = cols.first()?.parse().ok()?;
-                let t: f64 = cols.get(1)?.parse().ok()?;
-                let v: Option<Vec<f64>> = cols[2..].iter().map(|c| c.parse().ok()).collect();
-                Some((s, t, v?))
-            })();
-            let Some(row) = parsed else {
-                return Err(ModelError::Checkpoint {
-                    reason: format!(
-                        "{} line {}: not a diagnostics row",
-                        csv_path.display(),
-                        i + 1
-                    ),
-                });
-            };
-            if row.0 > step {
-                break;
-            }
-            kept.push_str(line);
-            kept.push('\n');
-            history.push(row);
-        }
         motile_mesh::io::write_atomic(&csv_path, kept.as_bytes())?;
         let csv = std::fs::OpenOptions::new()
             .append(true)
@@ -439,14 +545,13 @@ impl Output {
         } else {
             None
         };
-        let out = Self {
+        Ok(Self {
             dir: Some(dir),
             csv: Some(csv),
             csv_buffer: String::new(),
             pvd,
             vtu: VtuWriter::new(options.vtu_format),
-        };
-        Ok((out, history))
+        })
     }
 
     fn row(&mut self, step: usize, time: f64, values: &[f64]) -> Result<(), ModelError> {

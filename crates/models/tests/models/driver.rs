@@ -5,7 +5,7 @@ use std::path::Path;
 
 use motile_models::ModelError;
 use motile_models::config::{apply_override, interpret_over};
-use motile_models::driver::{RunOptions, run};
+use motile_models::driver::{RunOptions, RunReport, resume, run};
 use motile_models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
 
 fn model(sets: &[&str]) -> SchnakenbergModel {
@@ -57,4 +57,89 @@ fn non_finite_diagnostics_stop_the_run_before_their_row() {
     );
     let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
     assert_eq!(csv, format!("{HEADER}\n"));
+}
+
+/// `resume` refuses a checkpoint beyond the diagnostics or the end, a malformed CSV (naming
+/// file and line), and a model with another time step.
+#[test]
+fn resume_checks_checkpoint_and_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    run(&mut model(&[]), &into(d, 0.02), &mut |_| {}).unwrap();
+    let (ckpt, csv) = (d.join("checkpoint.json"), d.join("diagnostics.csv"));
+    let (saved, table) = (
+        std::fs::read_to_string(&ckpt).unwrap(),
+        std::fs::read_to_string(&csv).unwrap(),
+    );
+    let reason =
+        |t_end: f64, m: &mut SchnakenbergModel| match resume(m, &into(d, t_end), &mut |_| {}) {
+            Err(ModelError::Checkpoint { reason }) => reason,
+            other => panic!("{:?}", other.map(|r| r.steps)),
+        };
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":15,")).unwrap();
+    let r = reason(0.04, &mut model(&[]));
+    assert!(r.ends_with("diagnostics.csv ends at step 10"), "{r}");
+    assert!(r.contains("is at step 15"), "{r}");
+    let r = reason(0.02, &mut model(&[]));
+    assert!(
+        r.contains("beyond the end of the run: t_end = 0.02 is 10 steps"),
+        "{r}"
+    );
+    assert!(motile_models::driver::check_resumable(&model(&[]), &into(d, 0.02)).is_err());
+    std::fs::write(&ckpt, &saved).unwrap();
+
+    let bad_rows = [
+        (3, "1,0.002,1,2", "line 3: 4 columns, the header has 10"),
+        (3, "2,0.004,1,2,3,4,5,6,7,8,9", "line 3: 11 columns"),
+        (
+            3,
+            "2,0.004,x,2,3,4,5,6,7,8",
+            "line 3: not a diagnostics row",
+        ),
+        (4, "5,0.01,1,2,3,4,5,6,7,8", "line 4: step 5, expected 3"),
+    ];
+    for (line, row, needle) in bad_rows {
+        let mut lines: Vec<&str> = table.lines().collect();
+        lines[line - 1] = row;
+        std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+        let r = reason(0.04, &mut model(&[]));
+        assert!(r.contains(&format!("diagnostics.csv {needle}")), "{r}");
+    }
+    std::fs::write(&csv, "").unwrap();
+    assert!(reason(0.04, &mut model(&[])).contains("line 1: no header"));
+    std::fs::write(&csv, table.replace("rate_u_l2", "rate")).unwrap();
+    assert!(reason(0.04, &mut model(&[])).contains("line 1: header 'step,time,rate,"));
+    // Another τ: the times of the rows are not step · τ.
+    std::fs::write(&csv, &table).unwrap();
+    let r = reason(0.04, &mut model(&["time.tau=1e-3"]));
+    assert!(
+        r.contains("line 2: time 0.002 is not step 1 × τ = 0.001"),
+        "{r}"
+    );
+    // Nothing was changed by the refusals: the run still resumes.
+    std::fs::write(&csv, &table).unwrap();
+    let check = motile_models::driver::check_resumable(&model(&[]), &into(d, 0.04));
+    assert_eq!(check.unwrap(), 10);
+    assert_eq!(
+        resume(&mut model(&[]), &into(d, 0.04), &mut |_| {})
+            .unwrap()
+            .steps,
+        20
+    );
+}
+
+/// `series` and `last` leave out rows without the column instead of indexing out of bounds.
+#[test]
+fn report_series_tolerates_short_rows() {
+    let report = RunReport {
+        steps: 2,
+        wall_s: 0.0,
+        names: vec!["a", "b"],
+        history: vec![(1, 0.1, vec![1.0, 2.0]), (2, 0.2, vec![3.0])],
+        summary: serde_json::Value::Null,
+    };
+    assert_eq!(report.series("b"), Some(vec![(0.1, 2.0)]));
+    assert_eq!(report.series("a"), Some(vec![(0.1, 1.0), (0.2, 3.0)]));
+    assert_eq!(report.last("b"), None);
+    assert_eq!(report.last("c"), None);
 }
