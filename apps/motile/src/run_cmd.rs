@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
 use motile::models::presets::{self, PRESETS, Preset};
-use motile::models::run::{MODELS, Prepared, prepare};
+use motile::models::run::{MODELS, Prepared, check_resume, prepare};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
@@ -38,7 +38,9 @@ pub struct RunArgs {
     /// Output directory (default `runs/<preset or model>`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Continue the run in --out (or the default directory) from its last checkpoint.
+    /// Continue the run in --out (or the default directory) from its last checkpoint; options
+    /// given with it apply over its config.toml and may change only time.t_end, time.steps,
+    /// output.checkpoint_every and output.plot.
     #[arg(long)]
     resume: bool,
     /// Print the summary as one JSON object.
@@ -78,19 +80,30 @@ pub fn run(args: RunArgs) -> CliResult {
         PathBuf::from("runs").join(preset.map_or(args.model.as_str(), |p| p.name))
     });
     if let Some(p) = preset.filter(|p| !p.sweep.is_empty()) {
+        if args.resume {
+            return Err(format!(
+                "--resume does not apply to the study preset '{}': resume one of its runs, \
+                 e.g. `motile run {} --resume --out {}`",
+                p.name,
+                p.model,
+                out.join("run_00").display()
+            )
+            .into());
+        }
         return study(&args, p, &out);
     }
-    let doc = if args.resume {
+    let changes = document(&args, preset, &[])?;
+    let (doc, saved) = if args.resume {
+        // The saved run is the base; the preset, file and options given now go over it.
         let path = out.join("config.toml");
-        let mut doc = config::read_document(&path)?;
-        for s in &args.sets {
-            apply_override(&mut doc, s)?;
-        }
-        doc
+        let saved = config::read_document(&path)?;
+        let mut doc = saved.clone();
+        merge(&mut doc, changes);
+        (doc, Some((saved, path)))
     } else {
-        document(&args, preset, &[])?
+        (changes, None)
     };
-    let report = execute(&args.model, doc, &out, args.resume, !args.quiet)?;
+    let report = execute(&args.model, doc, &out, saved, !args.quiet)?;
     let summary = &report.summary;
     if args.json {
         print_json(summary)
@@ -157,13 +170,19 @@ fn rebase_paths(doc: &mut toml::Table, base: &Path) {
 }
 
 /// Builds, writes config.toml, runs (or resumes), draws the plots.
+///
+/// To resume, `saved` is the run's `config.toml` (and its path): the configuration `doc` must
+/// equal it but for the keys
+/// [`RESUME_MAY_CHANGE`](motile::models::run::RESUME_MAY_CHANGE); `config.toml` is then
+/// rewritten with `doc`, so that it reproduces the whole run.
 fn execute(
     model: &str,
     doc: toml::Table,
     out: &Path,
-    resume: bool,
+    saved: Option<(toml::Table, PathBuf)>,
     progress: bool,
 ) -> CliResult<RunReport> {
+    let name = model;
     let Prepared {
         mut model,
         mut options,
@@ -171,15 +190,19 @@ fn execute(
         plots,
         plot,
         warnings,
-    } = prepare(model, doc, None)?;
+    } = prepare(name, doc, None)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    if !resume {
-        motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
-    }
     options.out_dir = Some(out.to_path_buf());
+    let resume = saved.is_some();
+    if let Some((saved, path)) = saved {
+        // Everything is checked before config.toml is rewritten.
+        check_resume(name, saved, &path, &resolved)?;
+        driver::check_resumable(model.as_ref(), &options)?;
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
     let bar = (progress && std::io::stderr().is_terminal()).then(|| {
         let bar =
             ProgressBar::new(driver::num_steps(options.t_end, model.tau()).unwrap_or(0) as u64);
@@ -241,7 +264,7 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, false, !args.quiet)?;
+        let report = execute(&args.model, doc, &dir, None, !args.quiet)?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],

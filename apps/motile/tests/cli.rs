@@ -301,3 +301,115 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
     );
     assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
 }
+
+/// `--resume` continues only the same configuration: another τ, scheme, mesh, preset or
+/// config file is an error naming the key and both values; a new end is accepted, and
+/// config.toml is rewritten so that it repeats the whole run.
+#[test]
+fn resume_refuses_another_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let mesh = dir.path().join("disk.vtu");
+    assert!(
+        motile(&[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            mesh.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, "[params]\ngamma = 30\n").unwrap();
+    let resume = |extra: &[&str]| {
+        let mut args = vec!["run", "schnakenberg", "--resume", "--out", r, "--quiet"];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for (extra, needle) in [
+        (
+            &["--set", "time.tau=1e-3"][..],
+            "another time.tau: 0.002 in ",
+        ),
+        (&["--set", "time.scheme=cnab"][..], "another time.scheme"),
+        (&["--set", "output.every=2"][..], "another output.every"),
+        (&["--mesh", mesh.to_str().unwrap()][..], "another mesh.kind"),
+        (
+            &["--preset", "schnakenberg-gamma100"][..],
+            "another params.gamma: 29.0 in",
+        ),
+        (&["--config", other.to_str().unwrap()][..], "30.0 now"),
+    ] {
+        let args = resume(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(&args, needle);
+    }
+    // Nothing was touched by the refused attempts.
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11);
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.02"), "{cfg}");
+    // A new end (and checkpoint cadence) is fine; config.toml then says so.
+    let args = resume(&[
+        "--set",
+        "time.t_end=0.04",
+        "--set",
+        "output.checkpoint_every=3",
+    ]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = motile(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.04"), "{cfg}");
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 21);
+    assert!(csv.lines().last().unwrap().starts_with("20,0.04,"));
+    // The rewritten config.toml repeats the whole run.
+    let again = dir.path().join("again");
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--config",
+        run.join("config.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "diagnostics.csv",
+        "checkpoint.json",
+        "schnakenberg_000020.vtu",
+    ] {
+        assert!(
+            std::fs::read(run.join(f)).unwrap() == std::fs::read(again.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    // A study preset is not resumed as a whole.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--resume",
+            "--out",
+            r,
+        ],
+        "--resume does not apply to the study preset",
+    );
+}

@@ -62,6 +62,23 @@ pub enum ConfigError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A resumed run's configuration differs from the saved run's in a key it may not change.
+    #[error(
+        "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
+         only {})",
+        origin.display(),
+        crate::run::RESUME_MAY_CHANGE.join(", ")
+    )]
+    Resume {
+        /// The dotted key.
+        key: String,
+        /// Its value in the saved configuration (TOML), or `not set`.
+        saved: String,
+        /// Its value now.
+        now: String,
+        /// The saved configuration file.
+        origin: PathBuf,
+    },
 }
 
 /// Result of configuration handling.
@@ -150,6 +167,52 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
             }
         }
     }
+}
+
+/// The first key where `new` differs from `old` (depth first; in a table its `kind` first,
+/// then `old`'s keys in order, then keys only in `new`), leaving out the dotted keys in `ignore` (a section name leaves out the whole
+/// section): `(dotted key, value in old, value in new)`, a missing key as `None`.
+pub fn first_difference(
+    old: &toml::Table,
+    new: &toml::Table,
+    ignore: &[&str],
+) -> Option<(String, Option<toml::Value>, Option<toml::Value>)> {
+    fn walk(
+        prefix: &str,
+        old: &toml::Table,
+        new: &toml::Table,
+        ignore: &[&str],
+    ) -> Option<(String, Option<toml::Value>, Option<toml::Value>)> {
+        // A tagged section's `kind` first: another kind says more than the keys it lacks.
+        let kind = ["kind".to_string()];
+        let tagged = kind
+            .iter()
+            .filter(|k| old.contains_key(*k) || new.contains_key(*k));
+        let rest = old
+            .keys()
+            .chain(new.keys().filter(|k| !old.contains_key(*k)));
+        for k in tagged.chain(rest.filter(|k| *k != "kind")) {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if ignore.contains(&key.as_str()) {
+                continue;
+            }
+            match (old.get(k), new.get(k)) {
+                (Some(toml::Value::Table(a)), Some(toml::Value::Table(b))) => {
+                    if let Some(d) = walk(&key, a, b, ignore) {
+                        return Some(d);
+                    }
+                }
+                (a, b) if a == b => {}
+                (a, b) => return Some((key, a.cloned(), b.cloned())),
+            }
+        }
+        None
+    }
+    walk("", old, new, ignore)
 }
 
 /// Interprets `doc` as `T` on top of `defaults`: the document is merged over the defaults

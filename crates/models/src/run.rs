@@ -43,18 +43,23 @@ pub struct Prepared {
     pub warnings: Vec<String>,
 }
 
-/// Builds model `name` from a configuration document (defaults fill what it leaves out).
-///
-/// Relative paths in the document (mesh and initial-data files) are taken relative to `base`.
-///
-/// # Errors
-/// [`ModelError::Config`] for an unknown model, unknown keys or values out of range, and the
-/// model's set-up errors.
-pub fn prepare(
-    name: &str,
-    mut doc: toml::Table,
-    base: Option<&Path>,
-) -> Result<Prepared, ModelError> {
+/// A configuration interpreted and validated, before anything is built.
+enum Config {
+    Schnakenberg(SchnakenbergConfig),
+    Biochemical(BiochemicalConfig),
+}
+
+impl Config {
+    fn to_toml(&self) -> Result<String, ModelError> {
+        Ok(match self {
+            Self::Schnakenberg(c) => config::to_toml(c)?,
+            Self::Biochemical(c) => config::to_toml(c)?,
+        })
+    }
+}
+
+/// Interprets and validates a document of model `name` (relative paths rebased on `base`).
+fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Config, ModelError> {
     if let Some(toml::Value::String(m)) = doc.get("model")
         && m != name
     {
@@ -76,22 +81,7 @@ pub fn prepare(
                 }
             }
             cfg.validate()?;
-            let (mesh, warnings) = cfg.mesh.build()?;
-            let model = SchnakenbergModel::on_mesh(&cfg, mesh)?;
-            Ok(Prepared {
-                model: Box::new(model),
-                options: options(cfg.time.end(), &cfg.output),
-                resolved: config::to_toml(&cfg)?,
-                plots: vec![PlotSpec {
-                    file: "rate.png",
-                    title: "Schnakenberg: rate of change ||(w^{n+1} - w^n)/tau||_L2",
-                    y_label: "L2 norm of the rate",
-                    series: &["rate_u_l2", "rate_v_l2"],
-                    log_y: true,
-                }],
-                plot: cfg.output.plot,
-                warnings,
-            })
+            Ok(Config::Schnakenberg(cfg))
         }
         "biochemical" => {
             let mut cfg = config::interpret_over(&BiochemicalConfig::default(), doc, None)?;
@@ -102,12 +92,51 @@ pub fn prepare(
                 }
             }
             cfg.validate()?;
+            Ok(Config::Biochemical(cfg))
+        }
+        other => Err(ModelError::invalid(
+            "model",
+            format!("unknown model '{other}' (known: {})", MODELS.join(", ")),
+        )),
+    }
+}
+
+/// Builds model `name` from a configuration document (defaults fill what it leaves out).
+///
+/// Relative paths in the document (mesh and initial-data files) are taken relative to `base`.
+///
+/// # Errors
+/// [`ModelError::Config`] for an unknown model, unknown keys or values out of range, and the
+/// model's set-up errors.
+pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prepared, ModelError> {
+    let cfg = interpret(name, doc, base)?;
+    let resolved = cfg.to_toml()?;
+    Ok(match cfg {
+        Config::Schnakenberg(cfg) => {
             let (mesh, warnings) = cfg.mesh.build()?;
-            let model = BiochemicalModel::on_mesh(&cfg, mesh)?;
-            Ok(Prepared {
+            let model = SchnakenbergModel::on_mesh(&cfg, mesh)?;
+            Prepared {
                 model: Box::new(model),
                 options: options(cfg.time.end(), &cfg.output),
-                resolved: config::to_toml(&cfg)?,
+                resolved,
+                plots: vec![PlotSpec {
+                    file: "rate.png",
+                    title: "Schnakenberg: rate of change ||(w^{n+1} - w^n)/tau||_L2",
+                    y_label: "L2 norm of the rate",
+                    series: &["rate_u_l2", "rate_v_l2"],
+                    log_y: true,
+                }],
+                plot: cfg.output.plot,
+                warnings,
+            }
+        }
+        Config::Biochemical(cfg) => {
+            let (mesh, warnings) = cfg.mesh.build()?;
+            let model = BiochemicalModel::on_mesh(&cfg, mesh)?;
+            Prepared {
+                model: Box::new(model),
+                options: options(cfg.time.end(), &cfg.output),
+                resolved,
                 plots: vec![PlotSpec {
                     file: "mass.png",
                     title: "Biochemical: total myosin, F-actin and the monomer pool",
@@ -117,12 +146,51 @@ pub fn prepare(
                 }],
                 plot: cfg.output.plot,
                 warnings,
-            })
+            }
         }
-        other => Err(ModelError::invalid(
-            "model",
-            format!("unknown model '{other}' (known: {})", MODELS.join(", ")),
-        )),
+    })
+}
+
+/// The keys of a configuration that a resumed run may change: the end of the run, and what
+/// only decides when checkpoints are taken and whether plots are drawn. Anything else (τ, the
+/// scheme, the mesh, the parameters, the `.vtu` cadence and format, …) would make the
+/// continued run differ from a run of its own `config.toml` from the start.
+pub const RESUME_MAY_CHANGE: &[&str] = &[
+    "time.t_end",
+    "time.steps",
+    "output.checkpoint_every",
+    "output.plot",
+];
+
+/// Checks that `resolved` (the resolved configuration of a continued run, as in
+/// [`Prepared::resolved`]) is the configuration `saved` of the run being continued (its
+/// `config.toml`, read from `origin`) but for [`RESUME_MAY_CHANGE`].
+///
+/// # Errors
+/// [`config::ConfigError::Resume`] naming the first key that differs and both values;
+/// [`ModelError::Config`] if `saved` is not a valid configuration of model `name`.
+pub fn check_resume(
+    name: &str,
+    saved: toml::Table,
+    origin: &Path,
+    resolved: &str,
+) -> Result<(), ModelError> {
+    let saved = interpret(name, saved, None)
+        .and_then(|c| c.to_toml())
+        .and_then(|text| Ok(config::parse_document(&text, Some(origin))?))?;
+    let now = config::parse_document(resolved, None)?;
+    match config::first_difference(&saved, &now, RESUME_MAY_CHANGE) {
+        None => Ok(()),
+        Some((key, before, after)) => {
+            let show = |v: Option<toml::Value>| v.map_or("not set".to_string(), |v| v.to_string());
+            Err(config::ConfigError::Resume {
+                key,
+                saved: show(before),
+                now: show(after),
+                origin: origin.to_path_buf(),
+            }
+            .into())
+        }
     }
 }
 

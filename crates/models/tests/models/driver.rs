@@ -4,8 +4,9 @@
 use std::path::Path;
 
 use motile_models::ModelError;
-use motile_models::config::{apply_override, interpret_over};
+use motile_models::config::{apply_override, first_difference, interpret_over, parse_document};
 use motile_models::driver::{RunOptions, RunReport, resume, run};
+use motile_models::run::{check_resume, prepare};
 use motile_models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
 
 fn model(sets: &[&str]) -> SchnakenbergModel {
@@ -142,4 +143,72 @@ fn report_series_tolerates_short_rows() {
     assert_eq!(report.series("a"), Some(vec![(0.1, 1.0), (0.2, 3.0)]));
     assert_eq!(report.last("b"), None);
     assert_eq!(report.last("c"), None);
+}
+
+/// A resumed configuration may change only the end (and checkpoint cadence, plots); the first
+/// other difference is named with both values.
+#[test]
+fn resume_compares_configurations() {
+    let saved = "model = \"schnakenberg\"\n[mesh]\nrefine = 1\n[time]\ntau = 2e-3\nt_end = 0.02\n";
+    let saved = parse_document(saved, None).unwrap();
+    let resolved = |sets: &[&str]| {
+        let mut doc = saved.clone();
+        for s in sets {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).unwrap().resolved
+    };
+    let origin = Path::new("run/config.toml");
+    for ok in [
+        &[][..],
+        &["time.t_end=1"][..],
+        &[
+            "time.steps=7",
+            "output.checkpoint_every=3",
+            "output.plot=false",
+        ][..],
+    ] {
+        check_resume("schnakenberg", saved.clone(), origin, &resolved(ok)).unwrap();
+    }
+    for (sets, message) in [
+        (
+            &["time.tau=1e-3"][..],
+            "cannot resume with another time.tau: 0.002 in run/config.toml, 0.001 now \
+             (a resumed run may change only time.t_end, time.steps, output.checkpoint_every, \
+             output.plot)",
+        ),
+        (
+            &["time.scheme=cnab"][..],
+            "another time.scheme: \"sbdf2\" in",
+        ),
+        (
+            &["mesh.kind=rectangle"][..],
+            "another mesh.kind: \"disk\" in",
+        ),
+        (&["output.format=ascii"][..], "another output.format"),
+        (
+            &["initial.seed=2"][..],
+            "another initial.seed: 1 in run/config.toml, 2 now",
+        ),
+    ] {
+        let e = check_resume("schnakenberg", saved.clone(), origin, &resolved(sets)).unwrap_err();
+        assert!(e.to_string().contains(message), "{e}");
+    }
+    // The differences themselves: kind first, keys only on one side, ignored sections.
+    let a = parse_document("[m]\nkind = \"x\"\na = 1\n[n]\nb = 2\n", None).unwrap();
+    let b = parse_document("[m]\nkind = \"y\"\nc = 1\n[n]\nb = 3\nz = 1\n", None).unwrap();
+    let (key, old, new) = first_difference(&a, &b, &[]).unwrap();
+    assert_eq!(key, "m.kind");
+    assert_eq!(
+        (old.unwrap().to_string(), new.unwrap().to_string()),
+        ("\"x\"".into(), "\"y\"".into())
+    );
+    let (key, old, new) = first_difference(&a, &b, &["m"]).unwrap();
+    assert_eq!(
+        (key.as_str(), old.is_some(), new.is_some()),
+        ("n.b", true, true)
+    );
+    let (key, old, _) = first_difference(&a, &b, &["m", "n.b"]).unwrap();
+    assert_eq!((key.as_str(), old), ("n.z", None));
+    assert!(first_difference(&a, &b, &["m", "n"]).is_none());
 }
