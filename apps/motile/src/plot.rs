@@ -54,10 +54,11 @@ const COLOURS: [RGBColor; 6] = [
 ];
 
 /// Draws `series` against a common x axis into a PNG at `path`; `log_y` uses a logarithmic y
-/// axis (non-positive values are left out).
+/// axis (non-positive values are left out). Whether it was drawn: with no finite point (no
+/// positive one on a logarithmic axis) nothing is written.
 ///
 /// # Errors
-/// If the file cannot be written or the data have no finite range.
+/// If the file cannot be written.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -65,7 +66,7 @@ pub fn line_plot(
     y_label: &str,
     series: &[Series<'_>],
     log_y: bool,
-) -> CliResult {
+) -> CliResult<bool> {
     let keep = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0);
     let pts: Vec<(f64, f64)> = series
         .iter()
@@ -73,7 +74,7 @@ pub fn line_plot(
         .filter(keep)
         .collect();
     if pts.is_empty() {
-        return Err(format!("nothing to plot in {}", path.display()).into());
+        return Ok(false);
     }
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
@@ -126,7 +127,7 @@ pub fn line_plot(
         draw_lines(chart, series, &keep, &labels)?;
     }
     root.present()?;
-    Ok(())
+    Ok(true)
 }
 
 struct Labels<'a> {

@@ -103,7 +103,7 @@ pub fn run(args: RunArgs) -> CliResult {
     } else {
         (changes, None)
     };
-    let report = execute(&args.model, doc, &out, saved, !args.quiet)?;
+    let report = execute(&args.model, doc, &out, saved, args.quiet)?;
     let summary = &report.summary;
     if args.json {
         print_json(summary)
@@ -180,7 +180,7 @@ fn execute(
     doc: toml::Table,
     out: &Path,
     saved: Option<(toml::Table, PathBuf)>,
-    progress: bool,
+    quiet: bool,
 ) -> CliResult<RunReport> {
     let name = model;
     let Prepared {
@@ -203,7 +203,7 @@ fn execute(
     }
     std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
-    let bar = (progress && std::io::stderr().is_terminal()).then(|| {
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar =
             ProgressBar::new(driver::num_steps(options.t_end, model.tau()).unwrap_or(0) as u64);
         bar.set_style(
@@ -236,6 +236,13 @@ fn execute(
     let report = report?;
     if plot {
         for spec in &plots {
+            let file = out.join(spec.file);
+            if report.history.is_empty() {
+                if !quiet {
+                    eprintln!("note: {} not drawn: the run took no step", file.display());
+                }
+                continue;
+            }
             let data: Vec<(String, Vec<(f64, f64)>)> = spec
                 .series
                 .iter()
@@ -245,14 +252,14 @@ fn execute(
                 .iter()
                 .map(|(label, points)| Series { label, points })
                 .collect();
-            line_plot(
-                &out.join(spec.file),
-                spec.title,
-                "t",
-                spec.y_label,
-                &series,
-                spec.log_y,
-            )?;
+            let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)?;
+            if !drawn && !quiet {
+                eprintln!(
+                    "note: {} not drawn: no {}values to plot",
+                    file.display(),
+                    if spec.log_y { "positive " } else { "finite " }
+                );
+            }
         }
     }
     Ok(report)
@@ -264,7 +271,7 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, None, !args.quiet)?;
+        let report = execute(&args.model, doc, &dir, None, args.quiet)?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],

@@ -413,3 +413,104 @@ fn resume_refuses_another_configuration() {
         "--resume does not apply to the study preset",
     );
 }
+
+/// A run of zero steps succeeds: initial fields, checkpoint and summary written, the plot
+/// skipped with a note; an end that is not a whole number of steps is rounded with a warning.
+#[test]
+fn zero_steps_and_rounded_ends() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, sets) in [
+        &["time.tau=1", "time.t_end=0.01"][..],
+        &["time.steps=0"][..],
+        &["time.t_end=0"][..],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let run = dir.path().join(format!("z{i}"));
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--set",
+            "mesh.refine=1",
+            "--out",
+            run.to_str().unwrap(),
+            "--json",
+        ];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        let out = motile(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{sets:?}: {err}");
+        assert!(
+            err.contains("rate.png not drawn: the run took no step"),
+            "{err}"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "ok");
+        assert_eq!(v["steps"], 0);
+        for f in ["checkpoint.json", "schnakenberg_000000.vtu", "summary.json"] {
+            assert!(run.join(f).exists(), "{sets:?}: {f} not written");
+        }
+        assert!(!run.join("rate.png").exists());
+        let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+        assert!(csv.starts_with("step,time,rate_u_l2,") && csv.lines().count() == 1);
+        // --quiet drops the note (the rounding warning stays).
+        args.push("--quiet");
+        let err = String::from_utf8_lossy(&motile(&args).stderr).into_owned();
+        assert!(!err.contains("note:"), "{err}");
+    }
+    // The zero-step checkpoint (diagnostics still NaN) resumes.
+    let z1 = dir.path().join("z1");
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--out",
+        z1.to_str().unwrap(),
+        "--set",
+        "time.steps=2",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Rounding: 1 / 0.3 → 3 steps to t = 0.9; 0.6 / 1 → 1 step to t = 1; 0.01 / 1 → none.
+    for (tau, t_end, warning) in [
+        (
+            "0.3",
+            "1",
+            "time.t_end = 1 is not a multiple of time.tau = 0.3: the run takes 3 steps, to t = 0.9",
+        ),
+        ("1", "0.6", "the run takes 1 step, to t = 1"),
+        ("1", "0.01", "the run takes 0 steps, to t = 0"),
+    ] {
+        let run = dir.path().join("w");
+        let out = motile(&[
+            "run",
+            "schnakenberg",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            &format!("time.tau={tau}"),
+            "--set",
+            &format!("time.t_end={t_end}"),
+            "--out",
+            run.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("warning: ") && err.contains(warning),
+            "{err}"
+        );
+    }
+    // A whole number of steps, or time.steps, warns of nothing.
+    let out = small_run(&dir.path().join("exact"), &[]);
+    assert!(out.status.success() && out.stderr.is_empty());
+}

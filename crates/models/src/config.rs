@@ -424,6 +424,27 @@ impl TimeConfig {
     pub fn end(&self) -> f64 {
         self.steps.map_or(self.t_end, |n| n as f64 * self.tau)
     }
+
+    /// A note when `t_end` (without `steps`) is not a whole number of steps: the run takes
+    /// `round(t_end / τ)` steps and so ends at another time, which the note names.
+    pub fn rounding_note(&self) -> Option<String> {
+        if self.steps.is_some() {
+            return None;
+        }
+        let n = crate::driver::num_steps(self.t_end, self.tau).ok()?;
+        let end = n as f64 * self.tau;
+        if (end - self.t_end).abs() <= 1e-9 * self.t_end.abs().max(self.tau) {
+            return None;
+        }
+        // 12 significant digits: 3 × 0.3 is shown as 0.9.
+        let shown: f64 = format!("{end:.11e}").parse().unwrap_or(end);
+        Some(format!(
+            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {shown}",
+            self.t_end,
+            self.tau,
+            if n == 1 { "" } else { "s" }
+        ))
+    }
 }
 
 /// Discretisation choices: quadrature and linear solver.

@@ -8,8 +8,9 @@
 //!   whose fields or diagnostics are not finite stops the run before its row is written.
 //! - `<model>_<step>.vtu` every `output_every` steps (and at step 0 and the last step), listed in
 //!   `<model>.pvd` for ParaView.
-//! - `checkpoint.json` every `checkpoint_every` steps and at the end: the model's full state,
-//!   from which [`resume`] continues the run bit for bit.
+//! - `checkpoint.json` every `checkpoint_every` steps and at the end (also at step 0 when the
+//!   run takes no step): the model's full state, from which [`resume`] continues the run bit
+//!   for bit.
 //! - `summary.json`: the run's size, final diagnostics and wall time, with `"status": "ok"` or
 //!   `"status": "failed"` and the error.
 //!
@@ -167,7 +168,7 @@ pub fn run(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
     let mut out = Output::create(model, options)?;
-    drive(model, options, &mut out, Vec::new(), progress)
+    drive(model, options, &mut out, Vec::new(), true, progress)
 }
 
 /// Continues a run from `checkpoint.json` in `options.out_dir`: restores the model, trims
@@ -194,7 +195,7 @@ pub fn resume(
     } = resumable(model, options)?;
     model.restore_state(&state)?;
     let mut out = Output::reopen(model, options, state.step, &kept)?;
-    drive(model, options, &mut out, history, progress)
+    drive(model, options, &mut out, history, false, progress)
 }
 
 /// Checks what [`resume`] checks before it changes anything: that the run in
@@ -343,6 +344,7 @@ fn drive(
     options: &RunOptions,
     out: &mut Output,
     mut history: Vec<(usize, f64, Vec<f64>)>,
+    fresh: bool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
     let total = num_steps(options.t_end, model.tau())?;
@@ -350,7 +352,8 @@ fn drive(
     let first = model.steps_taken();
     let names: Vec<&'static str> = model.diagnostics().iter().map(|d| d.0).collect();
     let result = (|| -> Result<(), ModelError> {
-        if first == 0 && options.output_every > 0 {
+        // The initial fields, once: a run resumed from a step-0 checkpoint has them already.
+        if fresh && first == 0 && options.output_every > 0 {
             out.fields(model)?;
         }
         while model.steps_taken() < total {
@@ -387,6 +390,11 @@ fn drive(
                 elapsed_s: start.elapsed().as_secs_f64(),
                 steps_this_run: step - first,
             });
+        }
+        // No step taken (t_end of zero steps, or a resumed run that had already ended): the
+        // loop wrote no checkpoint, but the run has one at its end all the same.
+        if model.steps_taken() == first {
+            out.checkpoint(model)?;
         }
         Ok(())
     })();

@@ -58,6 +58,8 @@ pub trait Model {
 /// `f64` values are written by `serde_json` in their shortest round-trip form and read back
 /// with its exact parser (the workspace enables `float_roundtrip`; the default parser may be
 /// one unit in the last place off), so a checkpoint read back is bit-for-bit the state saved.
+/// JSON has no NaN: `serde_json` writes it (and infinities) as `null`, which is read back as
+/// NaN, so a state saved before the first step (diagnostics not yet computed) can be restored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelState {
     /// [`Model::name`] of the model that saved it.
@@ -65,7 +67,19 @@ pub struct ModelState {
     /// Steps taken.
     pub step: usize,
     /// Named vectors (fields, history of the time stepper, mesh coordinates, …).
+    #[serde(deserialize_with = "vectors_with_nan")]
     pub vectors: BTreeMap<String, Vec<f64>>,
+}
+
+/// Reads the vectors of a [`ModelState`], `null` entries as NaN.
+fn vectors_with_nan<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<BTreeMap<String, Vec<f64>>, D::Error> {
+    let raw = BTreeMap::<String, Vec<Option<f64>>>::deserialize(d)?;
+    Ok(raw
+        .into_iter()
+        .map(|(k, v)| (k, v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect()))
+        .collect())
 }
 
 impl ModelState {

@@ -50,6 +50,12 @@ enum Config {
 }
 
 impl Config {
+    fn time(&self) -> &config::TimeConfig {
+        match self {
+            Self::Schnakenberg(c) => &c.time,
+            Self::Biochemical(c) => &c.time,
+        }
+    }
     fn to_toml(&self) -> Result<String, ModelError> {
         Ok(match self {
             Self::Schnakenberg(c) => config::to_toml(c)?,
@@ -104,6 +110,8 @@ fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Co
 /// Builds model `name` from a configuration document (defaults fill what it leaves out).
 ///
 /// Relative paths in the document (mesh and initial-data files) are taken relative to `base`.
+/// When `t_end` is not a whole number of steps, the warnings say how many steps the run takes
+/// and where it ends (see [`config::TimeConfig::rounding_note`]).
 ///
 /// # Errors
 /// [`ModelError::Config`] for an unknown model, unknown keys or values out of range, and the
@@ -111,7 +119,8 @@ fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Co
 pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prepared, ModelError> {
     let cfg = interpret(name, doc, base)?;
     let resolved = cfg.to_toml()?;
-    Ok(match cfg {
+    let rounding = cfg.time().rounding_note();
+    let mut prepared = match cfg {
         Config::Schnakenberg(cfg) => {
             let (mesh, warnings) = cfg.mesh.build()?;
             let model = SchnakenbergModel::on_mesh(&cfg, mesh)?;
@@ -148,7 +157,9 @@ pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prep
                 warnings,
             }
         }
-    })
+    };
+    prepared.warnings.extend(rounding);
+    Ok(prepared)
 }
 
 /// The keys of a configuration that a resumed run may change: the end of the run, and what

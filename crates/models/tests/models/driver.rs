@@ -212,3 +212,56 @@ fn resume_compares_configurations() {
     assert_eq!((key.as_str(), old), ("n.z", None));
     assert!(first_difference(&a, &b, &["m", "n"]).is_none());
 }
+
+/// A run of zero steps writes the header, the initial fields and a checkpoint that resumes.
+#[test]
+fn zero_steps_write_a_checkpoint_that_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |t_end| RunOptions {
+        output_every: 1,
+        ..into(dir.path(), t_end)
+    };
+    let report = run(&mut model(&[]), &opts(0.0), &mut |_| {}).unwrap();
+    assert_eq!((report.steps, report.history.len()), (0, 0));
+    assert_eq!(report.series("rate_u_l2"), Some(Vec::new()));
+    assert!(dir.path().join("schnakenberg_000000.vtu").exists());
+    assert!(dir.path().join("checkpoint.json").exists());
+    let report = resume(&mut model(&[]), &opts(0.006), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 3);
+    let whole = tempfile::tempdir().unwrap();
+    let opts2 = RunOptions {
+        output_every: 1,
+        ..into(whole.path(), 0.006)
+    };
+    run(&mut model(&[]), &opts2, &mut |_| {}).unwrap();
+    for f in ["diagnostics.csv", "checkpoint.json", "schnakenberg.pvd"] {
+        assert!(
+            std::fs::read(dir.path().join(f)).unwrap()
+                == std::fs::read(whole.path().join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+/// An end that is not a whole number of steps is rounded, and `prepare` says so.
+#[test]
+fn rounded_ends_are_noted() {
+    let warnings = |sets: &[&str]| {
+        let mut doc = toml::Table::new();
+        for s in ["mesh.refine=1"].iter().chain(sets) {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).unwrap().warnings
+    };
+    assert_eq!(
+        warnings(&["time.tau=0.3", "time.t_end=1"]),
+        ["time.t_end = 1 is not a multiple of time.tau = 0.3: the run takes 3 steps, to t = 0.9"]
+    );
+    assert_eq!(
+        warnings(&["time.tau=1", "time.t_end=0.6"]),
+        ["time.t_end = 0.6 is not a multiple of time.tau = 1: the run takes 1 step, to t = 1"]
+    );
+    assert!(warnings(&["time.tau=2e-3", "time.t_end=10"]).is_empty());
+    assert!(warnings(&["time.tau=1.85e-2", "time.steps=540"]).is_empty());
+    assert!(warnings(&["time.t_end=0"]).is_empty());
+}
