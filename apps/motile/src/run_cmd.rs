@@ -148,6 +148,7 @@ fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResul
         t.insert("path".into(), path_value(initial)?);
         doc.insert("initial".into(), toml::Value::Table(t));
     }
+    absolute_paths(&mut doc)?;
     Ok(doc)
 }
 
@@ -156,6 +157,27 @@ fn path_value(p: &Path) -> CliResult<toml::Value> {
         .to_str()
         .ok_or_else(|| format!("{} is not valid UTF-8", p.display()))?;
     Ok(toml::Value::String(s.into()))
+}
+
+/// Makes the mesh and initial-data paths absolute (canonical if the file exists), so the
+/// written `config.toml` runs again from any directory.
+fn absolute_paths(doc: &mut toml::Table) -> CliResult {
+    for section in ["mesh", "initial"] {
+        if let Some(toml::Value::Table(t)) = doc.get_mut(section)
+            && let Some(toml::Value::String(p)) = t.get_mut("path")
+        {
+            let path = Path::new(p.as_str());
+            let abs = std::fs::canonicalize(path)
+                .or_else(|_| std::path::absolute(path))
+                .map_err(|e| format!("{section}.path {}: {e}", path.display()))?;
+            let abs = abs
+                .to_str()
+                .ok_or_else(|| format!("{} is not valid UTF-8", abs.display()))?
+                .to_string();
+            *p = abs;
+        }
+    }
+    Ok(())
 }
 
 fn rebase_paths(doc: &mut toml::Table, base: &Path) {

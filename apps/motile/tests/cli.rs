@@ -514,3 +514,84 @@ fn zero_steps_and_rounded_ends() {
     let out = small_run(&dir.path().join("exact"), &[]);
     assert!(out.status.success() && out.stderr.is_empty());
 }
+
+/// A run's config.toml names its mesh and initial-data files by absolute paths, so
+/// `motile run MODEL --config DIR/config.toml` repeats the run (from the same directory or
+/// any other).
+#[test]
+fn config_with_relative_files_repeats_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let run_in = |cwd: &std::path::Path, args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_motile"))
+            .current_dir(cwd)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    std::fs::create_dir(cwd.join("rel1")).unwrap();
+    assert!(
+        run_in(
+            cwd,
+            &["mesh", "disk", "--refine", "1", "--out", "rel1/d1.vtu"]
+        )
+        .status
+        .success()
+    );
+    let common = [
+        "run",
+        "schnakenberg",
+        "--mesh",
+        "rel1/d1.vtu",
+        "--set",
+        "time.t_end=0.01",
+        "--set",
+        "output.every=5",
+        "--quiet",
+    ];
+    let mut first = common.to_vec();
+    first.extend(["--out", "a"]);
+    assert!(run_in(cwd, &first).status.success());
+    let mut second = common.to_vec();
+    second.extend(["--initial", "a/schnakenberg_000005.vtu", "--out", "b"]);
+    let out = run_in(cwd, &second);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cfg = std::fs::read_to_string(cwd.join("b/config.toml")).unwrap();
+    let canon = std::fs::canonicalize(cwd).unwrap();
+    for f in ["rel1/d1.vtu", "a/schnakenberg_000005.vtu"] {
+        let abs = canon.join(f);
+        assert!(
+            cfg.contains(&format!("path = \"{}\"", abs.display())),
+            "{cfg}"
+        );
+    }
+    let elsewhere = tempfile::tempdir().unwrap();
+    let config = cwd.join("b/config.toml");
+    for (from, out_dir) in [(cwd, cwd.join("c")), (elsewhere.path(), cwd.join("d"))] {
+        let out = run_in(
+            from,
+            &[
+                "run",
+                "schnakenberg",
+                "--config",
+                config.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+                "--quiet",
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            std::fs::read(cwd.join("b/diagnostics.csv")).unwrap(),
+            std::fs::read(out_dir.join("diagnostics.csv")).unwrap()
+        );
+    }
+}
