@@ -1,6 +1,7 @@
 //! The `motile` command-line tool: parses arguments, calls the library, reports.
 //!
-//! Every failure prints one line (`error: …` with the cause chain) and exits with status 1.
+//! Every failure prints one line (`error: …` with the cause chain) and exits with status 1; a
+//! malformed command line (clap's usage errors) exits with status 2.
 
 use std::process::ExitCode;
 
@@ -39,32 +40,49 @@ enum Command {
     Dispersion(dispersion_cmd::DispersionArgs),
 }
 
+/// Exit status of a malformed command line (as clap's own).
+const USAGE: u8 = 2;
+
+/// The first paragraph of a clap error on one line: `error: the following required arguments
+/// were not provided: <MODEL>` (clap puts the missing arguments on the lines below).
+fn usage_line(text: &str) -> String {
+    let mut parts = text
+        .lines()
+        .map(str::trim)
+        .skip_while(|l| l.is_empty())
+        .take_while(|l| !l.is_empty());
+    let mut line = parts
+        .next()
+        .unwrap_or("error: invalid arguments")
+        .to_string();
+    for (i, p) in parts.enumerate() {
+        line.push_str(if i == 0 { " " } else { ", " });
+        line.push_str(p);
+    }
+    line
+}
+
 fn main() -> ExitCode {
     // Clap's own errors are shown as one line too (help and version print as usual).
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
-            if matches!(
-                e.kind(),
-                ErrorKind::DisplayHelp
-                    | ErrorKind::DisplayVersion
-                    | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-            ) {
-                let _ = e.print();
-                return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    ExitCode::FAILURE
-                } else {
+            return match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    let _ = e.print();
                     ExitCode::SUCCESS
-                };
-            }
-            let text = e.to_string();
-            let line = text
-                .lines()
-                .find(|l| !l.trim().is_empty())
-                .unwrap_or("invalid arguments");
-            eprintln!("{}", line.trim());
-            return ExitCode::from(2);
+                }
+                // `motile` or `motile mesh` alone: the help, as a usage error.
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    ExitCode::from(USAGE)
+                }
+                _ => {
+                    eprintln!("{}", usage_line(&e.to_string()));
+                    ExitCode::from(USAGE)
+                }
+            };
         }
     };
     let result = match cli.command {

@@ -106,6 +106,33 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["bench", "assembly", "--repeats", "0"], "at least 1");
 }
 
+/// Usage errors (clap's) are one line naming what is wrong, with status 2; help and version
+/// print normally with status 0.
+#[test]
+fn usage_errors_name_the_argument() {
+    let out = motile(&["run"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: the following required arguments were not provided: <MODEL>"
+    );
+    for (args, needle) in [
+        (&["mesh", "disk", "--bogus"][..], "'--bogus'"),
+        (&["mesh", "disk", "--refine", "x"][..], "'x'"),
+        (&["nosuch"][..], "'nosuch'"),
+    ] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        fails_with_one_line(args, needle);
+    }
+    for args in [&["--help"][..], &["run", "--help"][..], &["--version"][..]] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(!out.stdout.is_empty(), "{args:?}");
+        assert!(out.stderr.is_empty(), "{args:?}");
+    }
+}
+
 #[test]
 fn run_writes_its_files() {
     let dir = tempfile::tempdir().unwrap();
