@@ -174,44 +174,52 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     let yes = |b: bool| if b { "yes" } else { "no" };
     let [u, v] = an.steady_state;
     let j = an.jacobian;
-    println!(
+    outln!(
         "Schnakenberg a = {}, b = {}, d = {}, gamma = {}; diffusivities (1, {})",
-        kin.a, kin.b, kin.d, kin.gamma, kin.d
-    );
-    println!("steady state       (u*, v*) = ({u}, {v})");
-    println!(
+        kin.a,
+        kin.b,
+        kin.d,
+        kin.gamma,
+        kin.d
+    )?;
+    outln!("steady state       (u*, v*) = ({u}, {v})")?;
+    outln!(
         "jacobian           J = [[{:.6}, {:.6}], [{:.6}, {:.6}]]",
-        j[0][0], j[0][1], j[1][0], j[1][1]
-    );
-    println!(
+        j[0][0],
+        j[0][1],
+        j[1][0],
+        j[1][1]
+    )?;
+    outln!(
         "no diffusion       tr J = {:.6} < 0, det J = {:.6} > 0: stable {}",
         cond.trace,
         cond.determinant,
         yes(cond.stable_without_diffusion)
-    );
-    println!(
+    )?;
+    outln!(
         "with diffusion     d_v J11 + d_u J22 = {:.6} > 0, (.)² − 4 d_u d_v det J = {:.6} > 0: unstable {}",
         cond.kappa,
         cond.discriminant,
         yes(cond.unstable_with_diffusion)
-    );
-    println!("turing unstable    {}", yes(cond.is_turing_unstable()));
+    )?;
+    outln!("turing unstable    {}", yes(cond.is_turing_unstable()))?;
     match band {
-        Some((k1, k2)) => println!("unstable band      {k1:.6} < k² < {k2:.6}"),
-        None => println!("unstable band      none"),
+        Some((k1, k2)) => outln!("unstable band      {k1:.6} < k² < {k2:.6}")?,
+        None => outln!("unstable band      none")?,
     }
-    println!(
+    outln!(
         "fastest mode       k² = {:.6}, Re λ = {:.6}",
-        fastest.k2, fastest.rate
-    );
-    println!(
+        fastest.k2,
+        fastest.rate
+    )?;
+    outln!(
         "mesh               {domain}, refine {}, {} cells, {nodes} nodes; tau = {}",
         args.refine,
         mesh.num_cells(),
         args.tau
-    );
-    println!();
-    println!(
+    )?;
+    outln!()?;
+    outln!(
         "{:>4} {:>10} {:>12} {:>12} {:>24} {:>13} {:>13} {:>13} {:>10} {:>10}",
         "mode",
         "label",
@@ -223,9 +231,9 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
         "λ measured",
         "rel/theory",
         "rel/SBDF2"
-    );
+    )?;
     for (r, e) in rows.iter().zip(&exact) {
-        print_row(r, &label(e));
+        print_row(r, &label(e))?;
     }
     let unstable: Vec<String> = rows
         .iter()
@@ -233,15 +241,15 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
         .filter(|(r, _)| r.measured.rate > 0.0)
         .map(|(r, e)| format!("{} ({})", r.index, label(e)))
         .collect();
-    println!();
-    println!(
+    outln!()?;
+    outln!(
         "growing modes (measured): {}",
         if unstable.is_empty() {
             "none".to_string()
         } else {
             unstable.join(", ")
         }
-    );
+    )?;
     Ok(())
 }
 
@@ -253,8 +261,8 @@ fn fmt_complex(z: Complex) -> String {
     }
 }
 
-fn print_row(r: &ModeRow, label: &str) {
-    println!(
+fn print_row(r: &ModeRow, label: &str) -> CliResult {
+    outln!(
         "{:>4} {:>10} {:>12.6} {:>12.6} {:>24} {:>13.8} {:>13.8} {:>13.8} {:>10.2e} {:>10.2e}",
         r.index,
         label,
@@ -266,5 +274,5 @@ fn print_row(r: &ModeRow, label: &str) {
         r.measured.rate,
         r.rel_diff_theory,
         r.rel_diff_sbdf2
-    );
+    )
 }

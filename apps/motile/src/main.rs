@@ -1,17 +1,20 @@
 //! The `motile` command-line tool: parses arguments, calls the library, reports.
 //!
 //! Every failure prints one line (`error: …` with the cause chain) and exits with status 1; a
-//! malformed command line (clap's usage errors) exits with status 2.
+//! malformed command line (clap's usage errors) exits with status 2. A closed standard output
+//! (`motile … | head`) ends the command quietly with status 0.
 
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+#[macro_use]
+mod report;
+
 mod bench;
 mod dispersion_cmd;
 mod mesh_cmd;
 mod plot;
-mod report;
 mod run_cmd;
 
 /// Finite elements for reaction–diffusion and cell-migration models on fixed and moving domains.
@@ -94,6 +97,7 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<report::StdoutClosed>() => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {}", report::chain(e.as_ref()));
             ExitCode::FAILURE

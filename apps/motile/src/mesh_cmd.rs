@@ -220,8 +220,7 @@ fn finish(m: &QuadMesh, stats: Value, output: &Output) -> CliResult {
     if output.json {
         print_json(&stats)
     } else {
-        print_table(&stats, output.out.as_deref());
-        Ok(())
+        print_table(&stats, output.out.as_deref())
     }
 }
 
@@ -273,8 +272,10 @@ fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
     Ok(())
 }
 
-fn print_table(stats: &Value, out: Option<&Path>) {
-    let Some(obj) = stats.as_object() else { return };
+fn print_table(stats: &Value, out: Option<&Path>) -> CliResult {
+    let Some(obj) = stats.as_object() else {
+        return Ok(());
+    };
     let width = obj.keys().map(String::len).max().unwrap_or(0);
     for (k, v) in obj {
         let shown = match v {
@@ -282,9 +283,10 @@ fn print_table(stats: &Value, out: Option<&Path>) {
             Value::String(s) => s.clone(),
             other => other.to_string(),
         };
-        println!("{k:<width$}  {shown}");
+        outln!("{k:<width$}  {shown}")?;
     }
     if let Some(p) = out {
-        println!("{:<width$}  {}", "written", p.display());
+        outln!("{:<width$}  {}", "written", p.display())?;
     }
+    Ok(())
 }

@@ -1,6 +1,7 @@
 //! Error and result reporting shared by the subcommands.
 
 use std::error::Error;
+use std::io::Write;
 
 /// The error type of the subcommands: anything with a message and a cause chain.
 pub type CliError = Box<dyn Error + Send + Sync + 'static>;
@@ -20,8 +21,42 @@ pub fn chain(e: &(dyn Error + 'static)) -> String {
     s.replace('\n', " ")
 }
 
+/// Standard output was closed by the reader (`motile … | head`): not a failure of the
+/// command; `main` exits quietly with status 0.
+#[derive(Debug)]
+pub struct StdoutClosed;
+
+impl std::fmt::Display for StdoutClosed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("standard output closed")
+    }
+}
+
+impl Error for StdoutClosed {}
+
+/// Writes one line on standard output; a closed pipe is [`StdoutClosed`], any other failure
+/// an error naming standard output. Use through `outln!`.
+pub fn write_line(args: std::fmt::Arguments<'_>) -> CliResult {
+    let mut out = std::io::stdout().lock();
+    match out.write_fmt(args).and_then(|()| out.write_all(b"\n")) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(StdoutClosed.into()),
+        Err(e) => Err(format!("cannot write to standard output: {e}").into()),
+    }
+}
+
+/// `println!` that returns a [`CliResult`] instead of panicking when standard output fails
+/// (in scope in every module declared after `report` in `main.rs`).
+macro_rules! outln {
+    () => {
+        $crate::report::write_line(format_args!(""))
+    };
+    ($($arg:tt)*) => {
+        $crate::report::write_line(format_args!($($arg)*))
+    };
+}
+
 /// Prints `value` as one JSON object on stdout.
 pub fn print_json(value: &serde_json::Value) -> CliResult {
-    println!("{}", serde_json::to_string(value)?);
-    Ok(())
+    outln!("{}", serde_json::to_string(value)?)
 }

@@ -108,8 +108,7 @@ pub fn run(args: RunArgs) -> CliResult {
     if args.json {
         print_json(summary)
     } else {
-        print_summary(summary, &out);
-        Ok(())
+        print_summary(summary, &out)
     }
 }
 
@@ -312,26 +311,29 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     if args.json {
         return print_json(&table);
     }
-    println!("{}", preset.description);
-    println!(
+    outln!("{}", preset.description)?;
+    outln!(
         "{:>10}  {:>8}  {:>9}  {:>15}  {:>18}",
-        "tau", "steps", "t", "relative change", "||(u^{n+1}-u^n)/tau||"
-    );
+        "tau",
+        "steps",
+        "t",
+        "relative change",
+        "||(u^{n+1}-u^n)/tau||"
+    )?;
     for r in &rows {
-        println!(
+        outln!(
             "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>18.6e}",
             r["tau"].as_f64().unwrap_or(f64::NAN),
             r["steps"],
             r["time"].as_f64().unwrap_or(f64::NAN),
             r["relative_change"].as_f64().unwrap_or(f64::NAN),
             r["rate_u_l2"].as_f64().unwrap_or(f64::NAN)
-        );
+        )?;
     }
-    println!("written: {}", out.join("study.json").display());
-    Ok(())
+    outln!("written: {}", out.join("study.json").display())
 }
 
-fn print_summary(summary: &Value, out: &Path) {
+fn print_summary(summary: &Value, out: &Path) -> CliResult {
     if let Some(obj) = summary.as_object() {
         let width = obj.keys().map(String::len).max().unwrap_or(0);
         for (k, v) in obj {
@@ -340,10 +342,10 @@ fn print_summary(summary: &Value, out: &Path) {
                 Value::String(s) => s.clone(),
                 other => other.to_string(),
             };
-            println!("{k:<width$}  {shown}");
+            outln!("{k:<width$}  {shown}")?;
         }
     }
-    println!("results in {}", out.display());
+    outln!("results in {}", out.display())
 }
 
 /// `motile presets`: the thesis scenarios.
@@ -357,7 +359,7 @@ pub fn list_presets(json_out: bool) -> CliResult {
     }
     let width = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
     for p in PRESETS {
-        println!("{:<width$}  {:<13} {}", p.name, p.model, p.description);
+        outln!("{:<width$}  {:<13} {}", p.name, p.model, p.description)?;
     }
     Ok(())
 }

@@ -133,6 +133,28 @@ fn usage_errors_name_the_argument() {
     }
 }
 
+/// Output into a closed pipe (`motile presets | head -0`) ends quietly with status 0: no
+/// panic, no backtrace.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    for args in [
+        &["presets"][..],
+        &["presets", "--json"][..],
+        &["mesh", "disk", "--refine", "1"][..],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_motile"))
+            .args(args)
+            .stdout(writer)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}
+
 #[test]
 fn run_writes_its_files() {
     let dir = tempfile::tempdir().unwrap();

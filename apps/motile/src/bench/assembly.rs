@@ -125,18 +125,18 @@ pub fn run(args: AssemblyBench) -> CliResult {
     if args.json {
         return print_json(&v);
     }
-    println!(
+    outln!(
         "disk r = {}: {} cells, {} nodes, {} nonzeros per matrix (M and K)",
         args.refine,
         mesh.num_cells(),
         mesh.num_vertices(),
         asm.num_nonzeros()
-    );
-    println!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)");
-    println!("    (of which the pattern and plan:      {p_min:.4} s)");
-    println!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)");
-    println!("    (generic kernel, bilinear_many_into: {g_min:.4} s (median {g_med:.4} s))");
-    println!("    (two separate bilinear_into calls:   {s_min:.4} s (median {s_med:.4} s))");
-    println!("threads: {threads}, repeats: {repeats} (times are minima)");
+    )?;
+    outln!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)")?;
+    outln!("    (of which the pattern and plan:      {p_min:.4} s)")?;
+    outln!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)")?;
+    outln!("    (generic kernel, bilinear_many_into: {g_min:.4} s (median {g_med:.4} s))")?;
+    outln!("    (two separate bilinear_into calls:   {s_min:.4} s (median {s_med:.4} s))")?;
+    outln!("threads: {threads}, repeats: {repeats} (times are minima)")?;
     Ok(())
 }

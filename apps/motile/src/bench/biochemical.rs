@@ -78,15 +78,15 @@ pub fn run(args: BiochemicalBench) -> CliResult {
     if args.json {
         print_json(&v)
     } else {
-        println!(
+        outln!(
             "biochemical r = {} ({} dofs), {} steps: {:.3} s, {:.4} ms per step",
             args.refine,
             model.num_dofs(),
             args.steps,
             total,
             1e3 * total / n
-        );
-        println!(
+        )?;
+        outln!(
             "  per step: reaction {:.4} ms, S assembly {:.4} ms, myosin solve {:.4} ms ({:.1} CG \
              iterations), actin solve {:.4} ms, diagnostics {:.4} ms; set-up {:.3} s",
             1e3 * timing.reaction_s / n,
@@ -96,7 +96,7 @@ pub fn run(args: BiochemicalBench) -> CliResult {
             1e3 * timing.actin_solve_s / n,
             1e3 * timing.diagnostics_s / n,
             setup_s
-        );
+        )?;
         Ok(())
     }
 }

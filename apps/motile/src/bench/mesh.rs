@@ -88,20 +88,20 @@ pub fn run(args: MeshBench) -> CliResult {
     if args.json {
         print_json(&v)
     } else {
-        println!(
+        outln!(
             "disk r = {} ({cells} cells): {gen_min:.4} s (median {gen_med:.4} s)",
             args.refine
-        );
-        println!(
+        )?;
+        outln!(
             "move r = {} ({} cells), advance with inversion check: {mv_min:.4} s (median {mv_med:.4} s)",
             args.move_refine,
             moving.num_cells()
-        );
-        println!(
+        )?;
+        outln!(
             "quality r = {}: {q_min:.4} s (median {q_med:.4} s)",
             args.move_refine
-        );
-        println!("threads: {threads}, repeats: {repeats}");
+        )?;
+        outln!("threads: {threads}, repeats: {repeats}")?;
         Ok(())
     }
 }

@@ -74,25 +74,25 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
     if args.json {
         print_json(&v)
     } else {
-        println!(
+        outln!(
             "schnakenberg r = {} ({} dofs), {} steps: {:.3} s, {:.4} ms per step",
             args.refine,
             model.num_dofs(),
             args.steps,
             total,
             1e3 * total / n
-        );
-        println!(
+        )?;
+        outln!(
             "  per step: reaction {:.4} ms, solve {:.4} ms, diagnostics {:.4} ms; set-up {:.3} s",
             1e3 * timing.reaction_s / n,
             1e3 * timing.solve_s / n,
             1e3 * timing.diagnostics_s / n,
             setup_s
-        );
-        println!(
+        )?;
+        outln!(
             "  reference: reading both factors ({factor_entries} entries each) forward and back, one per core: {:.4} ms",
             1e3 * factor_stream_s
-        );
+        )?;
         Ok(())
     }
 }

@@ -50,8 +50,8 @@ pub struct SolversBench {
     json: bool,
 }
 
-fn print_row(r: &Value) {
-    println!(
+fn print_row(r: &Value) -> CliResult {
+    outln!(
         "{:<18} {:<11} {:>10.4e} {:>10.4e} {:>10.4e} {:>6} {:>10.4e} {:>6} {:>9.2e}",
         r["solver"].as_str().unwrap_or(""),
         r["system"].as_str().unwrap_or(""),
@@ -62,7 +62,7 @@ fn print_row(r: &Value) {
         r["warm_solve_s"].as_f64().unwrap_or(f64::NAN),
         r["warm_iterations"].as_u64().unwrap_or(0),
         r["rel_residual"].as_f64().unwrap_or(f64::NAN),
-    );
+    )
 }
 
 /// `y = A x`.
@@ -263,15 +263,15 @@ pub fn run(args: SolversBench) -> CliResult {
         case("lu", ns, SolverConfig::lu()),
     ];
     if !args.json {
-        println!(
+        outln!(
             "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {tau}, speed = {}, rel_tol = {:e}",
             args.refine,
             disk.num_cells(),
             m.val().len(),
             args.speed,
             params.rel_tol
-        );
-        println!(
+        )?;
+        outln!(
             "{:<18} {:<11} {:>10} {:>10} {:>10} {:>6} {:>10} {:>6} {:>9}",
             "solver",
             "system",
@@ -282,7 +282,7 @@ pub fn run(args: SolversBench) -> CliResult {
             "warm s",
             "iters",
             "residual"
-        );
+        )?;
     }
     let mut results = Vec::new();
     for case in &cases {
@@ -303,7 +303,7 @@ pub fn run(args: SolversBench) -> CliResult {
         };
         let r = bench_case(&case, matrix, &b0, &b1, repeats)?;
         if !args.json {
-            print_row(&r);
+            print_row(&r)?;
         }
         results.push(r);
     }
@@ -324,6 +324,6 @@ pub fn run(args: SolversBench) -> CliResult {
             "results": results,
         }));
     }
-    println!("threads: {threads}, repeats: {repeats} (times are minima)");
+    outln!("threads: {threads}, repeats: {repeats} (times are minima)")?;
     Ok(())
 }
