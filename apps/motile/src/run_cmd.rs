@@ -13,7 +13,7 @@ use motile::models::run::{MODELS, Prepared, check_resume, prepare};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, chain, print_json};
 
 /// Arguments of `motile run`.
 #[derive(Args, Debug)]
@@ -273,7 +273,8 @@ fn execute(
                 .iter()
                 .map(|(label, points)| Series { label, points })
                 .collect();
-            let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)?;
+            let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)
+                .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
             if !drawn && !quiet {
                 eprintln!(
                     "note: {} not drawn: no {}values to plot",

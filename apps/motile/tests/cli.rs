@@ -644,3 +644,20 @@ fn config_with_relative_files_repeats_the_run() {
         );
     }
 }
+
+/// A plot that cannot be written names its file.
+#[test]
+fn plot_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(run.join("rate.png")).unwrap();
+    let out = small_run(&run, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let png = run.join("rate.png");
+    assert!(
+        err.starts_with(&format!("error: cannot draw {}: ", png.display())),
+        "{err}"
+    );
+}
