@@ -104,6 +104,11 @@ fn bad_arguments_give_one_line() {
     assert_eq!(err.matches("u.vtu").count(), 1, "{err}");
     fails_with_one_line(&["bench", "schnakenberg", "--steps", "0"], "at least 1");
     fails_with_one_line(&["bench", "assembly", "--repeats", "0"], "at least 1");
+    // A solver filter that selects nothing lists the solvers.
+    fails_with_one_line(
+        &["bench", "solvers", "--only", "nosuch"],
+        "matches no solver (solvers: cg+jacobi,",
+    );
 }
 
 /// Usage errors (clap's) are one line naming what is wrong, with status 2; help and version

@@ -42,7 +42,8 @@ pub struct SolversBench {
     /// Repetitions of each timed operation; the minimum and median are reported.
     #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
     repeats: usize,
-    /// Run only the solvers whose name contains this text (repeatable), e.g. `--only cholesky`.
+    /// Run only the solvers whose name contains this text (repeatable), e.g. `--only cholesky`;
+    /// a text that matches no solver is an error listing them.
     #[arg(long)]
     only: Vec<String>,
     /// Print one JSON object instead of a table.
@@ -188,38 +189,6 @@ fn bench_case(
 pub fn run(args: SolversBench) -> CliResult {
     let repeats = args.repeats;
     let tau = args.tau;
-    let (disk, mesh_s) = timed(|| mesh::disk(Point2::origin(), 1.0, args.refine));
-    let disk = disk?;
-    let (mac, assembly_s) = timed(|| -> CliResult<_> {
-        let mut asm = Assembler::scalar(&disk)?;
-        let m = asm.bilinear(&disk, forms::mass())?;
-        let a = asm.bilinear(&disk, forms::laplace())?;
-        let w: Vec<Vector2<f64>> = disk
-            .vertices()
-            .iter()
-            .map(|p| args.speed * Vector2::new(-p.y, p.x))
-            .collect();
-        let c = asm.bilinear(&disk, forms::advection(&w))?;
-        Ok((m, a, c))
-    });
-    let (m, a, c) = mac?;
-    let n = m.nrows();
-    let sym = combine(&[(3.0, &m), (2.0 * tau, &a)]);
-    let nonsym = combine(&[(1.0, &m), (tau, &a), (tau, &c)]);
-    let u0: Vec<f64> = disk
-        .vertices()
-        .iter()
-        .map(|p| 1.0 + (3.0 * p.x).sin() * (2.0 * p.y).cos())
-        .collect();
-    let u1: Vec<f64> = disk
-        .vertices()
-        .iter()
-        .zip(&u0)
-        .map(|(p, u)| u + tau * (p.x + p.y).cos())
-        .collect();
-    let m3 = combine(&[(3.0, &m)]);
-    let (b0, b1) = (matvec(&m3, &u0), matvec(&m3, &u1));
-
     let params = KrylovParams {
         rel_tol: 1e-10,
         abs_tol: 0.0,
@@ -262,6 +231,49 @@ pub fn run(args: SolversBench) -> CliResult {
         ),
         case("lu", ns, SolverConfig::lu()),
     ];
+    // Every --only must select a solver: a benchmark of nothing is a user error.
+    for o in &args.only {
+        if !cases.iter().any(|c| c.name.contains(o.as_str())) {
+            let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
+            return Err(format!(
+                "--only {o} matches no solver (solvers: {})",
+                names.join(", ")
+            )
+            .into());
+        }
+    }
+    let (disk, mesh_s) = timed(|| mesh::disk(Point2::origin(), 1.0, args.refine));
+    let disk = disk?;
+    let (mac, assembly_s) = timed(|| -> CliResult<_> {
+        let mut asm = Assembler::scalar(&disk)?;
+        let m = asm.bilinear(&disk, forms::mass())?;
+        let a = asm.bilinear(&disk, forms::laplace())?;
+        let w: Vec<Vector2<f64>> = disk
+            .vertices()
+            .iter()
+            .map(|p| args.speed * Vector2::new(-p.y, p.x))
+            .collect();
+        let c = asm.bilinear(&disk, forms::advection(&w))?;
+        Ok((m, a, c))
+    });
+    let (m, a, c) = mac?;
+    let n = m.nrows();
+    let sym = combine(&[(3.0, &m), (2.0 * tau, &a)]);
+    let nonsym = combine(&[(1.0, &m), (tau, &a), (tau, &c)]);
+    let u0: Vec<f64> = disk
+        .vertices()
+        .iter()
+        .map(|p| 1.0 + (3.0 * p.x).sin() * (2.0 * p.y).cos())
+        .collect();
+    let u1: Vec<f64> = disk
+        .vertices()
+        .iter()
+        .zip(&u0)
+        .map(|(p, u)| u + tau * (p.x + p.y).cos())
+        .collect();
+    let m3 = combine(&[(3.0, &m)]);
+    let (b0, b1) = (matvec(&m3, &u0), matvec(&m3, &u1));
+
     if !args.json {
         outln!(
             "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {tau}, speed = {}, rel_tol = {:e}",
