@@ -48,7 +48,8 @@ struct SchnakenbergArgs {
     /// Refinement: the disk has 5·4^R cells, the square 2^(R+1) × 2^(R+1).
     #[arg(long, short, default_value_t = 4)]
     refine: u32,
-    /// Number of discrete modes, from the lowest k_h² (the constant mode) up.
+    /// Number of discrete modes, from the lowest k_h² (the constant mode) up (at most the
+    /// number of mesh nodes; more is cut to that with a warning).
     #[arg(long, default_value_t = 12)]
     modes: usize,
     /// Reaction strength γ (the thesis uses 29 and 100).
@@ -126,6 +127,12 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
         .into());
     }
     let count = args.modes.min(nodes);
+    if count < args.modes {
+        eprintln!(
+            "warning: --modes {}: the mesh has {nodes} nodes, so {count} modes are computed",
+            args.modes
+        );
+    }
     let (m, a) = mass_and_stiffness(&mesh)?;
     let modes = neumann_eigenpairs(&m, &a, count)?;
     let exact = exact_modes(args.domain, count)?;

@@ -666,3 +666,27 @@ fn plot_errors_name_the_file() {
         "{err}"
     );
 }
+
+/// More modes than the mesh has nodes: a warning says how many were computed.
+#[test]
+fn dispersion_says_how_many_modes() {
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--modes",
+        "100000",
+        "--steps",
+        "10",
+        "--json",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(
+        err.trim_end(),
+        "warning: --modes 100000: the mesh has 25 nodes, so 25 modes are computed"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["modes"].as_array().unwrap().len(), 25);
+}
