@@ -322,10 +322,14 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
         "||(u^{n+1}-u^n)/tau||"
     )?;
     for r in &rows {
+        // `serde_json::Value`'s `Display` ignores the width: format the number itself.
+        let steps = r["steps"]
+            .as_u64()
+            .map_or_else(|| "-".to_string(), |n| n.to_string());
         outln!(
             "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>18.6e}",
             r["tau"].as_f64().unwrap_or(f64::NAN),
-            r["steps"],
+            steps,
             r["time"].as_f64().unwrap_or(f64::NAN),
             r["relative_change"].as_f64().unwrap_or(f64::NAN),
             r["rate_u_l2"].as_f64().unwrap_or(f64::NAN)

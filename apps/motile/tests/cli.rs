@@ -690,3 +690,35 @@ fn dispersion_says_how_many_modes() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["modes"].as_array().unwrap().len(), 25);
 }
+
+/// The Table 3.1 study prints aligned columns (tiny runs: r = 1, two steps each).
+#[test]
+fn study_table_is_aligned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--preset",
+        "schnakenberg-table3.1",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.steps=2",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[1].starts_with("       tau     steps  "), "{text}");
+    let rows = &lines[2..9];
+    for r in rows {
+        assert_eq!(&r[10..20], "         2", "{text}");
+    }
+    assert!(lines[9].starts_with("written: "), "{text}");
+}
