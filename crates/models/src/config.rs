@@ -5,9 +5,10 @@
 //! ```toml
 //! model = "schnakenberg"
 //! [mesh]      # kind = "disk" (refine, radius, center) | "rectangle" (lower, upper, cells, refine) | "file" (path)
-//! [time]      # tau, t_end, scheme = "sbdf2" | "sbdf1" | "cnab"
-//! [numerics]  # quadrature (Gauss points per direction), solver
-//! [output]    # every, vtu, format, checkpoint_every, plot
+//! [time]      # tau, t_end, steps (optional, overrides t_end), scheme = "sbdf2" | "sbdf1" | "cnab"
+//! [numerics]  # quadrature (Gauss points per direction), solver (biochemical: myosin_solver,
+//!             # actin_solver, myosin_coefficient, decay)
+//! [output]    # every, checkpoint_every, format, plot
 //! [params]    # the model's parameters (thesis defaults)
 //! [initial]   # the model's initial data
 //! ```
