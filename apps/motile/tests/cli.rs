@@ -84,7 +84,7 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
-        "d",
+        "error: invalid value for params.d: diffusivity must be positive, got -1",
     );
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],

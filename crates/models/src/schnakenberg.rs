@@ -147,8 +147,8 @@ impl SchnakenbergConfig {
     /// Checks every section.
     ///
     /// # Errors
-    /// [`ModelError::Config`] naming the offending key, or the kinetics' own
-    /// [`ModelError::InvalidParameter`].
+    /// [`ModelError::Config`] naming the offending key (`params.d` for the kinetics'
+    /// parameters).
     pub fn validate(&self) -> Result<(), ModelError> {
         if self.model != "schnakenberg" {
             return Err(ConfigError::Invalid {
@@ -159,7 +159,18 @@ impl SchnakenbergConfig {
         }
         self.time.validate()?;
         self.numerics.validate()?;
-        self.params.validate()?;
+        self.params.validate().map_err(|e| match e {
+            ModelError::InvalidParameter {
+                name,
+                value,
+                reason,
+            } => ConfigError::Invalid {
+                key: format!("params.{name}"),
+                reason: format!("{reason}, got {value}"),
+            }
+            .into(),
+            other => other,
+        })?;
         match &self.initial {
             SchnakenbergInitial::Random { amplitude, .. } => {
                 check("initial.amplitude", *amplitude, Rule::NonNegative)?;

@@ -222,10 +222,9 @@ fn bad_configurations() {
             .map(|e| motile_models::chain(&e))
             .unwrap_or_default()
     };
-    assert!(
-        msg(&["params.d=-1"]).contains("d"),
-        "{}",
-        msg(&["params.d=-1"])
+    assert_eq!(
+        msg(&["params.d=-1"]),
+        "invalid value for params.d: diffusivity must be positive, got -1"
     );
     assert!(msg(&["time.tau=0"]).contains("time.tau"));
     assert!(msg(&["time.tau=-1e-3"]).contains("time.tau"));
