@@ -9,11 +9,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
 use motile::models::presets::{self, PRESETS, Preset};
-use motile::models::run::{MODELS, Prepared, prepare};
+use motile::models::run::{MODELS, Prepared, check_resume, prepare};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, chain, print_json};
 
 /// Arguments of `motile run`.
 #[derive(Args, Debug)]
@@ -38,7 +38,9 @@ pub struct RunArgs {
     /// Output directory (default `runs/<preset or model>`).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Continue the run in --out (or the default directory) from its last checkpoint.
+    /// Continue the run in --out (or the default directory) from its last checkpoint; options
+    /// given with it apply over its config.toml and may change only time.t_end, time.steps,
+    /// output.checkpoint_every and output.plot.
     #[arg(long)]
     resume: bool,
     /// Print the summary as one JSON object.
@@ -78,25 +80,35 @@ pub fn run(args: RunArgs) -> CliResult {
         PathBuf::from("runs").join(preset.map_or(args.model.as_str(), |p| p.name))
     });
     if let Some(p) = preset.filter(|p| !p.sweep.is_empty()) {
+        if args.resume {
+            return Err(format!(
+                "--resume does not apply to the study preset '{}': resume one of its runs, \
+                 e.g. `motile run {} --resume --out {}`",
+                p.name,
+                p.model,
+                out.join("run_00").display()
+            )
+            .into());
+        }
         return study(&args, p, &out);
     }
-    let doc = if args.resume {
+    let changes = document(&args, preset, &[])?;
+    let (doc, saved) = if args.resume {
+        // The saved run is the base; the preset, file and options given now go over it.
         let path = out.join("config.toml");
-        let mut doc = config::read_document(&path)?;
-        for s in &args.sets {
-            apply_override(&mut doc, s)?;
-        }
-        doc
+        let saved = config::read_document(&path)?;
+        let mut doc = saved.clone();
+        merge(&mut doc, changes);
+        (doc, Some((saved, path)))
     } else {
-        document(&args, preset, &[])?
+        (changes, None)
     };
-    let report = execute(&args.model, doc, &out, args.resume, !args.quiet)?;
+    let report = execute(&args.model, doc, &out, saved, args.quiet)?;
     let summary = &report.summary;
     if args.json {
         print_json(summary)
     } else {
-        print_summary(summary, &out);
-        Ok(())
+        print_summary(summary, &out)
     }
 }
 
@@ -135,6 +147,7 @@ fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResul
         t.insert("path".into(), path_value(initial)?);
         doc.insert("initial".into(), toml::Value::Table(t));
     }
+    absolute_paths(&mut doc)?;
     Ok(doc)
 }
 
@@ -143,6 +156,27 @@ fn path_value(p: &Path) -> CliResult<toml::Value> {
         .to_str()
         .ok_or_else(|| format!("{} is not valid UTF-8", p.display()))?;
     Ok(toml::Value::String(s.into()))
+}
+
+/// Makes the mesh and initial-data paths absolute (canonical if the file exists), so the
+/// written `config.toml` runs again from any directory.
+fn absolute_paths(doc: &mut toml::Table) -> CliResult {
+    for section in ["mesh", "initial"] {
+        if let Some(toml::Value::Table(t)) = doc.get_mut(section)
+            && let Some(toml::Value::String(p)) = t.get_mut("path")
+        {
+            let path = Path::new(p.as_str());
+            let abs = std::fs::canonicalize(path)
+                .or_else(|_| std::path::absolute(path))
+                .map_err(|e| format!("{section}.path {}: {e}", path.display()))?;
+            let abs = abs
+                .to_str()
+                .ok_or_else(|| format!("{} is not valid UTF-8", abs.display()))?
+                .to_string();
+            *p = abs;
+        }
+    }
+    Ok(())
 }
 
 fn rebase_paths(doc: &mut toml::Table, base: &Path) {
@@ -157,13 +191,19 @@ fn rebase_paths(doc: &mut toml::Table, base: &Path) {
 }
 
 /// Builds, writes config.toml, runs (or resumes), draws the plots.
+///
+/// To resume, `saved` is the run's `config.toml` (and its path): the configuration `doc` must
+/// equal it but for the keys
+/// [`RESUME_MAY_CHANGE`](motile::models::run::RESUME_MAY_CHANGE); `config.toml` is then
+/// rewritten with `doc`, so that it reproduces the whole run.
 fn execute(
     model: &str,
     doc: toml::Table,
     out: &Path,
-    resume: bool,
-    progress: bool,
+    saved: Option<(toml::Table, PathBuf)>,
+    quiet: bool,
 ) -> CliResult<RunReport> {
+    let name = model;
     let Prepared {
         mut model,
         mut options,
@@ -171,16 +211,20 @@ fn execute(
         plots,
         plot,
         warnings,
-    } = prepare(model, doc, None)?;
+    } = prepare(name, doc, None)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    if !resume {
-        motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
-    }
     options.out_dir = Some(out.to_path_buf());
-    let bar = (progress && std::io::stderr().is_terminal()).then(|| {
+    let resume = saved.is_some();
+    if let Some((saved, path)) = saved {
+        // Everything is checked before config.toml is rewritten.
+        check_resume(name, saved, &path, &resolved)?;
+        driver::check_resumable(model.as_ref(), &options)?;
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
+    let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar =
             ProgressBar::new(driver::num_steps(options.t_end, model.tau()).unwrap_or(0) as u64);
         bar.set_style(
@@ -213,6 +257,13 @@ fn execute(
     let report = report?;
     if plot {
         for spec in &plots {
+            let file = out.join(spec.file);
+            if report.history.is_empty() {
+                if !quiet {
+                    eprintln!("note: {} not drawn: the run took no step", file.display());
+                }
+                continue;
+            }
             let data: Vec<(String, Vec<(f64, f64)>)> = spec
                 .series
                 .iter()
@@ -222,14 +273,15 @@ fn execute(
                 .iter()
                 .map(|(label, points)| Series { label, points })
                 .collect();
-            line_plot(
-                &out.join(spec.file),
-                spec.title,
-                "t",
-                spec.y_label,
-                &series,
-                spec.log_y,
-            )?;
+            let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)
+                .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
+            if !drawn && !quiet {
+                eprintln!(
+                    "note: {} not drawn: no {}values to plot",
+                    file.display(),
+                    if spec.log_y { "positive " } else { "finite " }
+                );
+            }
         }
     }
     Ok(report)
@@ -241,7 +293,7 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, false, !args.quiet)?;
+        let report = execute(&args.model, doc, &dir, None, args.quiet)?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],
@@ -260,26 +312,33 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     if args.json {
         return print_json(&table);
     }
-    println!("{}", preset.description);
-    println!(
+    outln!("{}", preset.description)?;
+    outln!(
         "{:>10}  {:>8}  {:>9}  {:>15}  {:>18}",
-        "tau", "steps", "t", "relative change", "||(u^{n+1}-u^n)/tau||"
-    );
+        "tau",
+        "steps",
+        "t",
+        "relative change",
+        "||(u^{n+1}-u^n)/tau||"
+    )?;
     for r in &rows {
-        println!(
+        // `serde_json::Value`'s `Display` ignores the width: format the number itself.
+        let steps = r["steps"]
+            .as_u64()
+            .map_or_else(|| "-".to_string(), |n| n.to_string());
+        outln!(
             "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>18.6e}",
             r["tau"].as_f64().unwrap_or(f64::NAN),
-            r["steps"],
+            steps,
             r["time"].as_f64().unwrap_or(f64::NAN),
             r["relative_change"].as_f64().unwrap_or(f64::NAN),
             r["rate_u_l2"].as_f64().unwrap_or(f64::NAN)
-        );
+        )?;
     }
-    println!("written: {}", out.join("study.json").display());
-    Ok(())
+    outln!("written: {}", out.join("study.json").display())
 }
 
-fn print_summary(summary: &Value, out: &Path) {
+fn print_summary(summary: &Value, out: &Path) -> CliResult {
     if let Some(obj) = summary.as_object() {
         let width = obj.keys().map(String::len).max().unwrap_or(0);
         for (k, v) in obj {
@@ -288,10 +347,10 @@ fn print_summary(summary: &Value, out: &Path) {
                 Value::String(s) => s.clone(),
                 other => other.to_string(),
             };
-            println!("{k:<width$}  {shown}");
+            outln!("{k:<width$}  {shown}")?;
         }
     }
-    println!("results in {}", out.display());
+    outln!("results in {}", out.display())
 }
 
 /// `motile presets`: the thesis scenarios.
@@ -305,7 +364,7 @@ pub fn list_presets(json_out: bool) -> CliResult {
     }
     let width = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
     for p in PRESETS {
-        println!("{:<width$}  {:<13} {}", p.name, p.model, p.description);
+        outln!("{:<width$}  {:<13} {}", p.name, p.model, p.description)?;
     }
     Ok(())
 }

@@ -84,7 +84,7 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
-        "d",
+        "error: invalid value for params.d: diffusivity must be positive, got -1",
     );
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],
@@ -104,6 +104,60 @@ fn bad_arguments_give_one_line() {
     assert_eq!(err.matches("u.vtu").count(), 1, "{err}");
     fails_with_one_line(&["bench", "schnakenberg", "--steps", "0"], "at least 1");
     fails_with_one_line(&["bench", "assembly", "--repeats", "0"], "at least 1");
+    // A solver filter that selects nothing lists the solvers.
+    fails_with_one_line(
+        &["bench", "solvers", "--only", "nosuch"],
+        "matches no solver (solvers: cg+jacobi,",
+    );
+}
+
+/// Usage errors (clap's) are one line naming what is wrong, with status 2; help and version
+/// print normally with status 0.
+#[test]
+fn usage_errors_name_the_argument() {
+    let out = motile(&["run"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: the following required arguments were not provided: <MODEL>"
+    );
+    for (args, needle) in [
+        (&["mesh", "disk", "--bogus"][..], "'--bogus'"),
+        (&["mesh", "disk", "--refine", "x"][..], "'x'"),
+        (&["nosuch"][..], "'nosuch'"),
+    ] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        fails_with_one_line(args, needle);
+    }
+    for args in [&["--help"][..], &["run", "--help"][..], &["--version"][..]] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(0), "{args:?}");
+        assert!(!out.stdout.is_empty(), "{args:?}");
+        assert!(out.stderr.is_empty(), "{args:?}");
+    }
+}
+
+/// Output into a closed pipe (`motile presets | head -0`) ends quietly with status 0: no
+/// panic, no backtrace.
+#[test]
+fn closed_stdout_is_not_a_panic() {
+    for args in [
+        &["presets"][..],
+        &["presets", "--json"][..],
+        &["mesh", "disk", "--refine", "1"][..],
+    ] {
+        let (reader, writer) = std::io::pipe().unwrap();
+        drop(reader);
+        let out = Command::new(env!("CARGO_BIN_EXE_motile"))
+            .args(args)
+            .stdout(writer)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
 }
 
 #[test]
@@ -206,4 +260,465 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
         (337 + 656 + 640..337 * 338 / 2).contains(&entries),
         "{entries}"
     );
+}
+
+/// A blow-up stops at the step whose diagnostics are not finite, before writing its row.
+#[test]
+fn blow_up_names_the_diagnostic() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let args = [
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "params.gamma=1e6",
+        "--set",
+        "time.tau=1",
+        "--set",
+        "time.t_end=20",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ];
+    fails_with_one_line(
+        &args,
+        "non-finite diagnostic rate_u_l2 = inf at step 4 (t = 4)",
+    );
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert!(csv.lines().last().unwrap().starts_with("3,3,"), "{csv}");
+    assert!(!csv.contains("inf") && !csv.contains("NaN"), "{csv}");
+    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
+    assert!(summary.contains("\"failed\""), "{summary}");
+}
+
+/// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.
+fn small_run(dir: &std::path::Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.t_end=0.02",
+        "--set",
+        "output.every=5",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    motile(&args)
+}
+
+/// The checkpoint must match the diagnostics, and a corrupt diagnostics.csv is an error
+/// naming the file and line, not a panic.
+#[test]
+fn resume_checks_the_checkpoint_and_the_diagnostics() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    assert!(small_run(&run, &[]).status.success());
+    let r = run.to_str().unwrap();
+    let resume = ["run", "schnakenberg", "--resume", "--out", r, "--quiet"];
+    let ckpt = run.join("checkpoint.json");
+    let saved = std::fs::read_to_string(&ckpt).unwrap();
+    assert!(saved.contains("\"step\":10,"));
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":15,")).unwrap();
+    let mut longer = resume.to_vec();
+    longer.extend(["--set", "time.t_end=0.04"]);
+    fails_with_one_line(&longer, "is at step 15, but");
+    // A refused resume leaves config.toml as it was.
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.02"), "{cfg}");
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":1000000000,")).unwrap();
+    fails_with_one_line(&resume, "beyond the end of the run");
+    std::fs::write(&ckpt, &saved).unwrap();
+    // A row with a column missing.
+    let csv_path = run.join("diagnostics.csv");
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let cut = lines[3].rfind(',').unwrap();
+    lines[3].truncate(cut);
+    std::fs::write(&csv_path, lines.join("\n") + "\n").unwrap();
+    fails_with_one_line(
+        &resume,
+        "diagnostics.csv line 4: 9 columns, the header has 10",
+    );
+    // The intact files resume (to the same end: nothing to do, status ok).
+    std::fs::write(&csv_path, &csv).unwrap();
+    let out = motile(&resume);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
+}
+
+/// `--resume` continues only the same configuration: another τ, scheme, mesh, preset or
+/// config file is an error naming the key and both values; a new end is accepted, and
+/// config.toml is rewritten so that it repeats the whole run.
+#[test]
+fn resume_refuses_another_configuration() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let mesh = dir.path().join("disk.vtu");
+    assert!(
+        motile(&[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            mesh.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, "[params]\ngamma = 30\n").unwrap();
+    let resume = |extra: &[&str]| {
+        let mut args = vec!["run", "schnakenberg", "--resume", "--out", r, "--quiet"];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for (extra, needle) in [
+        (
+            &["--set", "time.tau=1e-3"][..],
+            "another time.tau: 0.002 in ",
+        ),
+        (&["--set", "time.scheme=cnab"][..], "another time.scheme"),
+        (&["--set", "output.every=2"][..], "another output.every"),
+        (&["--mesh", mesh.to_str().unwrap()][..], "another mesh.kind"),
+        (
+            &["--preset", "schnakenberg-gamma100"][..],
+            "another params.gamma: 29.0 in",
+        ),
+        (&["--config", other.to_str().unwrap()][..], "30.0 now"),
+    ] {
+        let args = resume(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(&args, needle);
+    }
+    // Nothing was touched by the refused attempts.
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11);
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.02"), "{cfg}");
+    // A new end (and checkpoint cadence) is fine; config.toml then says so.
+    let args = resume(&[
+        "--set",
+        "time.t_end=0.04",
+        "--set",
+        "output.checkpoint_every=3",
+    ]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = motile(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.04"), "{cfg}");
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 21);
+    assert!(csv.lines().last().unwrap().starts_with("20,0.04,"));
+    // The rewritten config.toml repeats the whole run.
+    let again = dir.path().join("again");
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--config",
+        run.join("config.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "diagnostics.csv",
+        "checkpoint.json",
+        "schnakenberg_000020.vtu",
+    ] {
+        assert!(
+            std::fs::read(run.join(f)).unwrap() == std::fs::read(again.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    // A study preset is not resumed as a whole.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--resume",
+            "--out",
+            r,
+        ],
+        "--resume does not apply to the study preset",
+    );
+}
+
+/// A run of zero steps succeeds: initial fields, checkpoint and summary written, the plot
+/// skipped with a note; an end that is not a whole number of steps is rounded with a warning.
+#[test]
+fn zero_steps_and_rounded_ends() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, sets) in [
+        &["time.tau=1", "time.t_end=0.01"][..],
+        &["time.steps=0"][..],
+        &["time.t_end=0"][..],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let run = dir.path().join(format!("z{i}"));
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--set",
+            "mesh.refine=1",
+            "--out",
+            run.to_str().unwrap(),
+            "--json",
+        ];
+        for s in *sets {
+            args.extend(["--set", s]);
+        }
+        let out = motile(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{sets:?}: {err}");
+        assert!(
+            err.contains("rate.png not drawn: the run took no step"),
+            "{err}"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_eq!(v["status"], "ok");
+        assert_eq!(v["steps"], 0);
+        for f in ["checkpoint.json", "schnakenberg_000000.vtu", "summary.json"] {
+            assert!(run.join(f).exists(), "{sets:?}: {f} not written");
+        }
+        assert!(!run.join("rate.png").exists());
+        let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+        assert!(csv.starts_with("step,time,rate_u_l2,") && csv.lines().count() == 1);
+        // --quiet drops the note (the rounding warning stays).
+        args.push("--quiet");
+        let err = String::from_utf8_lossy(&motile(&args).stderr).into_owned();
+        assert!(!err.contains("note:"), "{err}");
+    }
+    // The zero-step checkpoint (diagnostics still NaN) resumes.
+    let z1 = dir.path().join("z1");
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--out",
+        z1.to_str().unwrap(),
+        "--set",
+        "time.steps=2",
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // Rounding: 1 / 0.3 → 3 steps to t = 0.9; 0.6 / 1 → 1 step to t = 1; 0.01 / 1 → none.
+    for (tau, t_end, warning) in [
+        (
+            "0.3",
+            "1",
+            "time.t_end = 1 is not a multiple of time.tau = 0.3: the run takes 3 steps, to t = 0.9",
+        ),
+        ("1", "0.6", "the run takes 1 step, to t = 1"),
+        ("1", "0.01", "the run takes 0 steps, to t = 0"),
+    ] {
+        let run = dir.path().join("w");
+        let out = motile(&[
+            "run",
+            "schnakenberg",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            &format!("time.tau={tau}"),
+            "--set",
+            &format!("time.t_end={t_end}"),
+            "--out",
+            run.to_str().unwrap(),
+            "--quiet",
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("warning: ") && err.contains(warning),
+            "{err}"
+        );
+    }
+    // A whole number of steps, or time.steps, warns of nothing.
+    let out = small_run(&dir.path().join("exact"), &[]);
+    assert!(out.status.success() && out.stderr.is_empty());
+}
+
+/// A run's config.toml names its mesh and initial-data files by absolute paths, so
+/// `motile run MODEL --config DIR/config.toml` repeats the run (from the same directory or
+/// any other).
+#[test]
+fn config_with_relative_files_repeats_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cwd = dir.path();
+    let run_in = |cwd: &std::path::Path, args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_motile"))
+            .current_dir(cwd)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    std::fs::create_dir(cwd.join("rel1")).unwrap();
+    assert!(
+        run_in(
+            cwd,
+            &["mesh", "disk", "--refine", "1", "--out", "rel1/d1.vtu"]
+        )
+        .status
+        .success()
+    );
+    let common = [
+        "run",
+        "schnakenberg",
+        "--mesh",
+        "rel1/d1.vtu",
+        "--set",
+        "time.t_end=0.01",
+        "--set",
+        "output.every=5",
+        "--quiet",
+    ];
+    let mut first = common.to_vec();
+    first.extend(["--out", "a"]);
+    assert!(run_in(cwd, &first).status.success());
+    let mut second = common.to_vec();
+    second.extend(["--initial", "a/schnakenberg_000005.vtu", "--out", "b"]);
+    let out = run_in(cwd, &second);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cfg = std::fs::read_to_string(cwd.join("b/config.toml")).unwrap();
+    let canon = std::fs::canonicalize(cwd).unwrap();
+    for f in ["rel1/d1.vtu", "a/schnakenberg_000005.vtu"] {
+        let abs = canon.join(f);
+        assert!(
+            cfg.contains(&format!("path = \"{}\"", abs.display())),
+            "{cfg}"
+        );
+    }
+    let elsewhere = tempfile::tempdir().unwrap();
+    let config = cwd.join("b/config.toml");
+    for (from, out_dir) in [(cwd, cwd.join("c")), (elsewhere.path(), cwd.join("d"))] {
+        let out = run_in(
+            from,
+            &[
+                "run",
+                "schnakenberg",
+                "--config",
+                config.to_str().unwrap(),
+                "--out",
+                out_dir.to_str().unwrap(),
+                "--quiet",
+            ],
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            std::fs::read(cwd.join("b/diagnostics.csv")).unwrap(),
+            std::fs::read(out_dir.join("diagnostics.csv")).unwrap()
+        );
+    }
+}
+
+/// A plot that cannot be written names its file.
+#[test]
+fn plot_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(run.join("rate.png")).unwrap();
+    let out = small_run(&run, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let png = run.join("rate.png");
+    assert!(
+        err.starts_with(&format!("error: cannot draw {}: ", png.display())),
+        "{err}"
+    );
+}
+
+/// More modes than the mesh has nodes: a warning says how many were computed.
+#[test]
+fn dispersion_says_how_many_modes() {
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--modes",
+        "100000",
+        "--steps",
+        "10",
+        "--json",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert_eq!(
+        err.trim_end(),
+        "warning: --modes 100000: the mesh has 25 nodes, so 25 modes are computed"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["modes"].as_array().unwrap().len(), 25);
+}
+
+/// The Table 3.1 study prints aligned columns (tiny runs: r = 1, two steps each).
+#[test]
+fn study_table_is_aligned() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--preset",
+        "schnakenberg-table3.1",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.steps=2",
+        "--out",
+        dir.path().to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[1].starts_with("       tau     steps  "), "{text}");
+    let rows = &lines[2..9];
+    for r in rows {
+        assert_eq!(&r[10..20], "         2", "{text}");
+    }
+    assert!(lines[9].starts_with("written: "), "{text}");
 }

@@ -5,9 +5,10 @@
 //! ```toml
 //! model = "schnakenberg"
 //! [mesh]      # kind = "disk" (refine, radius, center) | "rectangle" (lower, upper, cells, refine) | "file" (path)
-//! [time]      # tau, t_end, scheme = "sbdf2" | "sbdf1" | "cnab"
-//! [numerics]  # quadrature (Gauss points per direction), solver
-//! [output]    # every, vtu, format, checkpoint_every, plot
+//! [time]      # tau, t_end, steps (optional, overrides t_end), scheme = "sbdf2" | "sbdf1" | "cnab"
+//! [numerics]  # quadrature (Gauss points per direction), solver (biochemical: myosin_solver,
+//!             # actin_solver, myosin_coefficient, decay)
+//! [output]    # every, checkpoint_every, format, plot
 //! [params]    # the model's parameters (thesis defaults)
 //! [initial]   # the model's initial data
 //! ```
@@ -61,6 +62,23 @@ pub enum ConfigError {
         key: String,
         /// What is wrong with it.
         reason: String,
+    },
+    /// A resumed run's configuration differs from the saved run's in a key it may not change.
+    #[error(
+        "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
+         only {})",
+        origin.display(),
+        crate::run::RESUME_MAY_CHANGE.join(", ")
+    )]
+    Resume {
+        /// The dotted key.
+        key: String,
+        /// Its value in the saved configuration (TOML), or `not set`.
+        saved: String,
+        /// Its value now.
+        now: String,
+        /// The saved configuration file.
+        origin: PathBuf,
     },
 }
 
@@ -150,6 +168,52 @@ pub fn merge(base: &mut toml::Table, over: toml::Table) {
             }
         }
     }
+}
+
+/// The first key where `new` differs from `old` (depth first; in a table its `kind` first,
+/// then `old`'s keys in order, then keys only in `new`), leaving out the dotted keys in `ignore` (a section name leaves out the whole
+/// section): `(dotted key, value in old, value in new)`, a missing key as `None`.
+pub fn first_difference(
+    old: &toml::Table,
+    new: &toml::Table,
+    ignore: &[&str],
+) -> Option<(String, Option<toml::Value>, Option<toml::Value>)> {
+    fn walk(
+        prefix: &str,
+        old: &toml::Table,
+        new: &toml::Table,
+        ignore: &[&str],
+    ) -> Option<(String, Option<toml::Value>, Option<toml::Value>)> {
+        // A tagged section's `kind` first: another kind says more than the keys it lacks.
+        let kind = ["kind".to_string()];
+        let tagged = kind
+            .iter()
+            .filter(|k| old.contains_key(*k) || new.contains_key(*k));
+        let rest = old
+            .keys()
+            .chain(new.keys().filter(|k| !old.contains_key(*k)));
+        for k in tagged.chain(rest.filter(|k| *k != "kind")) {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if ignore.contains(&key.as_str()) {
+                continue;
+            }
+            match (old.get(k), new.get(k)) {
+                (Some(toml::Value::Table(a)), Some(toml::Value::Table(b))) => {
+                    if let Some(d) = walk(&key, a, b, ignore) {
+                        return Some(d);
+                    }
+                }
+                (a, b) if a == b => {}
+                (a, b) => return Some((key, a.cloned(), b.cloned())),
+            }
+        }
+        None
+    }
+    walk("", old, new, ignore)
 }
 
 /// Interprets `doc` as `T` on top of `defaults`: the document is merged over the defaults
@@ -360,6 +424,27 @@ impl TimeConfig {
     /// The final time: `steps · τ` if `steps` is given, else `t_end`.
     pub fn end(&self) -> f64 {
         self.steps.map_or(self.t_end, |n| n as f64 * self.tau)
+    }
+
+    /// A note when `t_end` (without `steps`) is not a whole number of steps: the run takes
+    /// `round(t_end / τ)` steps and so ends at another time, which the note names.
+    pub fn rounding_note(&self) -> Option<String> {
+        if self.steps.is_some() {
+            return None;
+        }
+        let n = crate::driver::num_steps(self.t_end, self.tau).ok()?;
+        let end = n as f64 * self.tau;
+        if (end - self.t_end).abs() <= 1e-9 * self.t_end.abs().max(self.tau) {
+            return None;
+        }
+        // 12 significant digits: 3 × 0.3 is shown as 0.9.
+        let shown: f64 = format!("{end:.11e}").parse().unwrap_or(end);
+        Some(format!(
+            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {shown}",
+            self.t_end,
+            self.tau,
+            if n == 1 { "" } else { "s" }
+        ))
     }
 }
 

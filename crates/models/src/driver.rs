@@ -2,13 +2,15 @@
 //! restart, and a clean stop on error.
 //!
 //! # Files written into the output directory
-//! - `diagnostics.csv`: a header `step,time,<diagnostics…>`, then one row per step. Rows are
-//!   written whole (buffered, flushed at every field output, checkpoint, error and at the end),
-//!   so the file always ends with a complete row.
+//! - `diagnostics.csv`: a header `step,time,<diagnostics…>` (written when the run starts), then
+//!   one row per step. Rows are written whole (buffered, flushed at every field output,
+//!   checkpoint, error and at the end), so the file always ends with a complete row. A step
+//!   whose fields or diagnostics are not finite stops the run before its row is written.
 //! - `<model>_<step>.vtu` every `output_every` steps (and at step 0 and the last step), listed in
 //!   `<model>.pvd` for ParaView.
-//! - `checkpoint.json` every `checkpoint_every` steps and at the end: the model's full state,
-//!   from which [`resume`] continues the run bit for bit.
+//! - `checkpoint.json` every `checkpoint_every` steps and at the end (also at step 0 when the
+//!   run takes no step): the model's full state, from which [`resume`] continues the run bit
+//!   for bit.
 //! - `summary.json`: the run's size, final diagnostics and wall time, with `"status": "ok"` or
 //!   `"status": "failed"` and the error.
 //!
@@ -106,15 +108,23 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    /// The time series of one diagnostic, as `(time, value)` pairs.
+    /// The time series of one diagnostic, as `(time, value)` pairs (rows without that column
+    /// are left out).
     pub fn series(&self, name: &str) -> Option<Vec<(f64, f64)>> {
         let col = self.names.iter().position(|n| *n == name)?;
-        Some(self.history.iter().map(|(_, t, v)| (*t, v[col])).collect())
+        Some(
+            self.history
+                .iter()
+                .filter_map(|(_, t, v)| v.get(col).map(|x| (*t, *x)))
+                .collect(),
+        )
     }
     /// The final value of one diagnostic.
     pub fn last(&self, name: &str) -> Option<f64> {
         let col = self.names.iter().position(|n| *n == name)?;
-        self.history.last().map(|(_, _, v)| v[col])
+        self.history
+            .last()
+            .and_then(|(_, _, v)| v.get(col).copied())
     }
 }
 
@@ -148,7 +158,8 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 /// Runs `model` from its current state to `options.t_end`.
 ///
 /// # Errors
-/// The model's errors (with step and time), non-finite fields ([`ModelError::NonFinite`]), and
+/// The model's errors (with step and time), non-finite fields
+/// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
 /// valid.
 pub fn run(
@@ -157,21 +168,54 @@ pub fn run(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
     let mut out = Output::create(model, options)?;
-    drive(model, options, &mut out, Vec::new(), progress)
+    drive(model, options, &mut out, Vec::new(), true, progress)
 }
 
 /// Continues a run from `checkpoint.json` in `options.out_dir`: restores the model, trims
 /// `diagnostics.csv` and the `.pvd` to the checkpoint, and runs on to `options.t_end`. The
 /// files then equal those of an uninterrupted run.
 ///
+/// The model must be built from the run's configuration: the CSV's header must be this model's
+/// diagnostics, its rows the steps `1, 2, …` at times `step · τ`, and the checkpoint's step
+/// must be one of them (or 0) and not beyond `options.t_end`.
+///
 /// # Errors
-/// [`ModelError::Checkpoint`] if there is no output directory or no valid checkpoint, and those
-/// of [`run`].
+/// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
+/// malformed `diagnostics.csv` (naming the file and line), or a checkpoint that does not match
+/// the diagnostics or lies beyond the end; and those of [`run`].
 pub fn resume(
     model: &mut dyn Model,
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
+    let Resumable {
+        state,
+        kept,
+        history,
+    } = resumable(model, options)?;
+    model.restore_state(&state)?;
+    let mut out = Output::reopen(model, options, state.step, &kept)?;
+    drive(model, options, &mut out, history, false, progress)
+}
+
+/// Checks what [`resume`] checks before it changes anything: that the run in
+/// `options.out_dir` has a checkpoint not beyond `options.t_end` and diagnostics that match it
+/// and `model` (header, rows, times). Returns the checkpoint's step. Only reads files.
+///
+/// # Errors
+/// Those of [`resume`] before it restores the model.
+pub fn check_resumable(model: &dyn Model, options: &RunOptions) -> Result<usize, ModelError> {
+    Ok(resumable(model, options)?.state.step)
+}
+
+/// A run that can be resumed: its checkpoint, and its CSV and history up to it.
+struct Resumable {
+    state: ModelState,
+    kept: String,
+    history: History,
+}
+
+fn resumable(model: &dyn Model, options: &RunOptions) -> Result<Resumable, ModelError> {
     let dir = options
         .out_dir
         .as_deref()
@@ -179,10 +223,106 @@ pub fn resume(
             reason: "resuming needs the output directory of the run".into(),
         })?;
     let state = read_checkpoint(dir)?;
-    model.restore_state(&state)?;
-    let (out, history) = Output::reopen(model, options, state.step)?;
-    let mut out = out;
-    drive(model, options, &mut out, history, progress)
+    let total = num_steps(options.t_end, model.tau())?;
+    if state.step > total {
+        return Err(ModelError::Checkpoint {
+            reason: format!(
+                "{} is at step {} (t = {}), beyond the end of the run: t_end = {} is {total} steps",
+                dir.join("checkpoint.json").display(),
+                state.step,
+                state.step as f64 * model.tau(),
+                options.t_end
+            ),
+        });
+    }
+    let (kept, history) = read_history(model, dir, state.step)?;
+    Ok(Resumable {
+        state,
+        kept,
+        history,
+    })
+}
+
+/// Reads `diagnostics.csv` of the run in `dir` up to checkpoint `step`: the text to keep and
+/// the history. The CSV must have `model`'s header, every row its number of columns, and its
+/// rows must be the steps `1, 2, …` at times `step · τ` up to at least `step`.
+fn read_history(
+    model: &dyn Model,
+    dir: &Path,
+    step: usize,
+) -> Result<(String, History), ModelError> {
+    let csv_path = dir.join("diagnostics.csv");
+    let text = std::fs::read_to_string(&csv_path).map_err(|e| ModelError::Io {
+        path: csv_path.clone(),
+        source: e,
+    })?;
+    let bad = |line: usize, what: String| ModelError::Checkpoint {
+        reason: format!("{} line {line}: {what}", csv_path.display()),
+    };
+    let header = csv_header(model);
+    let mut lines = text.lines();
+    match lines.next() {
+        Some(h) if h == header => {}
+        Some(h) => {
+            return Err(bad(
+                1,
+                format!("header '{h}' is not that of {} ('{header}')", model.name()),
+            ));
+        }
+        None => return Err(bad(1, "no header (empty file)".into())),
+    }
+    let columns = header.split(',').count();
+    let mut kept = header + "\n";
+    let mut history = Vec::new();
+    for (i, line) in lines.enumerate() {
+        let number = i + 2;
+        let cols: Vec<&str> = line.split(',').collect();
+        if cols.len() != columns {
+            return Err(bad(
+                number,
+                format!("{} columns, the header has {columns}", cols.len()),
+            ));
+        }
+        let parsed: Option<(usize, f64, Vec<f64>)> = (|| {
+            let s: usize = cols.first()?.parse().ok()?;
+            let t: f64 = cols.get(1)?.parse().ok()?;
+            let v: Option<Vec<f64>> = cols.get(2..)?.iter().map(|c| c.parse().ok()).collect();
+            Some((s, t, v?))
+        })();
+        let Some(row) = parsed else {
+            return Err(bad(number, "not a diagnostics row".into()));
+        };
+        if row.0 != i + 1 {
+            return Err(bad(number, format!("step {}, expected {}", row.0, i + 1)));
+        }
+        let t = row.0 as f64 * model.tau();
+        if row.1 != t {
+            return Err(bad(
+                number,
+                format!(
+                    "time {} is not step {} × τ = {t} (another time step?)",
+                    row.1, row.0
+                ),
+            ));
+        }
+        if row.0 > step {
+            break;
+        }
+        kept.push_str(line);
+        kept.push('\n');
+        history.push(row);
+    }
+    if history.len() != step {
+        return Err(ModelError::Checkpoint {
+            reason: format!(
+                "{} is at step {step}, but {} ends at step {}",
+                dir.join("checkpoint.json").display(),
+                csv_path.display(),
+                history.len()
+            ),
+        });
+    }
+    Ok((kept, history))
 }
 
 /// Reads `checkpoint.json` from a run directory.
@@ -204,14 +344,16 @@ fn drive(
     options: &RunOptions,
     out: &mut Output,
     mut history: Vec<(usize, f64, Vec<f64>)>,
+    fresh: bool,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
     let total = num_steps(options.t_end, model.tau())?;
     let start = Instant::now();
     let first = model.steps_taken();
-    let mut names: Vec<&'static str> = Vec::new();
+    let names: Vec<&'static str> = model.diagnostics().iter().map(|d| d.0).collect();
     let result = (|| -> Result<(), ModelError> {
-        if first == 0 && options.output_every > 0 {
+        // The initial fields, once: a run resumed from a step-0 checkpoint has them already.
+        if fresh && first == 0 && options.output_every > 0 {
             out.fields(model)?;
         }
         while model.steps_taken() < total {
@@ -220,11 +362,16 @@ fn drive(
             let time = model.time();
             check_finite(model, step, time)?;
             let diag = model.diagnostics();
-            if names.is_empty() {
-                names = diag.iter().map(|d| d.0).collect();
+            if let Some(&(name, value)) = diag.iter().find(|d| !d.1.is_finite()) {
+                return Err(ModelError::NonFiniteDiagnostic {
+                    step,
+                    time,
+                    name,
+                    value,
+                });
             }
             let values: Vec<f64> = diag.iter().map(|d| d.1).collect();
-            out.row(&names, step, time, &values)?;
+            out.row(step, time, &values)?;
             history.push((step, time, values));
             let last = step == total;
             if options.output_every > 0 && (step.is_multiple_of(options.output_every) || last) {
@@ -244,11 +391,13 @@ fn drive(
                 steps_this_run: step - first,
             });
         }
+        // No step taken (t_end of zero steps, or a resumed run that had already ended): the
+        // loop wrote no checkpoint, but the run has one at its end all the same.
+        if model.steps_taken() == first {
+            out.checkpoint(model)?;
+        }
         Ok(())
     })();
-    if names.is_empty() {
-        names = model.diagnostics().iter().map(|d| d.0).collect();
-    }
     let wall_s = start.elapsed().as_secs_f64();
     let mut summary = json!({
         "model": model.name(),
@@ -319,9 +468,18 @@ struct Output {
     dir: Option<PathBuf>,
     csv: Option<File>,
     csv_buffer: String,
-    header_written: bool,
     pvd: Option<PvdWriter>,
     vtu: VtuWriter,
+}
+
+/// The CSV header of `model`'s diagnostics: `step,time,<names…>`.
+fn csv_header(model: &dyn Model) -> String {
+    let mut h = String::from("step,time");
+    for (n, _) in model.diagnostics() {
+        h.push(',');
+        h.push_str(n);
+    }
+    h
 }
 
 impl Output {
@@ -332,6 +490,8 @@ impl Output {
         }
     }
 
+    /// Creates the files of a new run; the CSV gets its header at once, so a run that fails
+    /// at its first step still leaves a valid (empty) table.
     fn create(model: &dyn Model, options: &RunOptions) -> Result<Self, ModelError> {
         let Some(dir) = options.out_dir.clone() else {
             return Ok(Self::none(options));
@@ -346,14 +506,15 @@ impl Output {
         } else {
             None
         };
-        Ok(Self {
+        let mut out = Self {
             dir: Some(dir),
             csv: Some(csv),
-            csv_buffer: String::new(),
-            header_written: false,
+            csv_buffer: csv_header(model) + "\n",
             pvd,
             vtu: VtuWriter::new(options.vtu_format),
-        })
+        };
+        out.flush()?;
+        Ok(out)
     }
 
     fn none(options: &RunOptions) -> Self {
@@ -361,57 +522,23 @@ impl Output {
             dir: None,
             csv: None,
             csv_buffer: String::new(),
-            header_written: true,
             pvd: None,
             vtu: VtuWriter::new(options.vtu_format),
         }
     }
 
-    /// Reopens the files of a run at checkpoint `step`: keeps the CSV rows and `.pvd` entries up
-    /// to it and returns the kept history.
+    /// Reopens the files of a run at checkpoint `step`: `kept` (the CSV up to it, from
+    /// [`read_history`]) replaces the CSV, and the `.pvd` keeps its entries up to it.
     fn reopen(
         model: &dyn Model,
         options: &RunOptions,
         step: usize,
-    ) -> Result<(Self, History), ModelError> {
+        kept: &str,
+    ) -> Result<Self, ModelError> {
         let Some(dir) = options.out_dir.clone() else {
-            return Ok((Self::none(options), Vec::new()));
+            return Ok(Self::none(options));
         };
         let csv_path = dir.join("diagnostics.csv");
-        let text = std::fs::read_to_string(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
-        let mut kept = String::new();
-        let mut history = Vec::new();
-        let mut header_written = false;
-        for (i, line) in text.lines().enumerate() {
-            if i == 0 {
-                kept.push_str(line);
-                kept.push('\n');
-                header_written = true;
-                continue;
-            }
-            let cols: Vec<&str> = line.split(',').collect();
-            let parsed: Option<(usize, f64, Vec<f64>)> = (|| {
-                let s: usize = cols.first()?.parse().ok()?;
-                let t: f64 = cols.get(1)?.parse().ok()?;
-                let v: Option<Vec<f64>> = cols[2..].iter().map(|c| c.parse().ok()).collect();
-                Some((s, t, v?))
-            })();
-            let Some(row) = parsed else {
-                return Err(ModelError::Checkpoint {
-                    reason: format!(
-                        "{} line {}: not a diagnostics row",
-                        csv_path.display(),
-                        i + 1
-                    ),
-                });
-            };
-            if row.0 > step {
-                break;
-            }
-            kept.push_str(line);
-            kept.push('\n');
-            history.push(row);
-        }
         motile_mesh::io::write_atomic(&csv_path, kept.as_bytes())?;
         let csv = std::fs::OpenOptions::new()
             .append(true)
@@ -426,36 +553,19 @@ impl Output {
         } else {
             None
         };
-        let out = Self {
+        Ok(Self {
             dir: Some(dir),
             csv: Some(csv),
             csv_buffer: String::new(),
-            header_written,
             pvd,
             vtu: VtuWriter::new(options.vtu_format),
-        };
-        Ok((out, history))
+        })
     }
 
-    fn row(
-        &mut self,
-        names: &[&str],
-        step: usize,
-        time: f64,
-        values: &[f64],
-    ) -> Result<(), ModelError> {
+    fn row(&mut self, step: usize, time: f64, values: &[f64]) -> Result<(), ModelError> {
         use std::fmt::Write as _;
         if self.csv.is_none() {
             return Ok(());
-        }
-        if !self.header_written {
-            self.csv_buffer.push_str("step,time");
-            for n in names {
-                self.csv_buffer.push(',');
-                self.csv_buffer.push_str(n);
-            }
-            self.csv_buffer.push('\n');
-            self.header_written = true;
         }
         // `{}` prints the shortest representation that reads back to the same f64.
         let _ = write!(self.csv_buffer, "{step},{time}");

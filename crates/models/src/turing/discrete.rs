@@ -564,7 +564,8 @@ impl LinearisedSbdf2 {
 }
 
 impl LinearisedSbdf2 {
-    /// Runs the mode for `min_steps` steps and measures its rate ([`measure_growth`]); while the
+    /// Runs the mode for `min_steps` steps (at least 40) and measures its rate
+    /// ([`measure_growth`]); while the
     /// rate is not settled (`spread > SETTLED_SPREAD (1 + |rate|)`) the run length is doubled,
     /// up to `16 min_steps` (and [`MAX_STEPS`]). The runs stay in the mode
     /// ([`run`](Self::run)), so a long run of a strongly damped mode is not overtaken by
@@ -578,6 +579,8 @@ impl LinearisedSbdf2 {
         min_steps: usize,
         amplitude: f64,
     ) -> Result<Measured> {
+        // Fewer than the 40 steps a measurement needs are rounded up.
+        let min_steps = min_steps.max(40);
         RunParams {
             tau: self.tau,
             steps: min_steps,

@@ -1,0 +1,267 @@
+//! The driver's contract with any model: the CSV header before the first step, non-finite
+//! diagnostics stop the run before their row, zero-step runs, and what `resume` checks.
+
+use std::path::Path;
+
+use motile_models::ModelError;
+use motile_models::config::{apply_override, first_difference, interpret_over, parse_document};
+use motile_models::driver::{RunOptions, RunReport, resume, run};
+use motile_models::run::{check_resume, prepare};
+use motile_models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
+
+fn model(sets: &[&str]) -> SchnakenbergModel {
+    let mut doc = toml::Table::new();
+    for s in ["mesh.refine=1"].iter().chain(sets) {
+        apply_override(&mut doc, s).unwrap();
+    }
+    let cfg: SchnakenbergConfig =
+        interpret_over(&SchnakenbergConfig::default(), doc, None).unwrap();
+    SchnakenbergModel::new(&cfg).unwrap()
+}
+
+fn into(dir: &Path, t_end: f64) -> RunOptions {
+    RunOptions {
+        t_end,
+        out_dir: Some(dir.to_path_buf()),
+        ..RunOptions::default()
+    }
+}
+
+const HEADER: &str =
+    "step,time,rate_u_l2,rate_v_l2,relative_change,relative_change_v,u_min,u_max,v_min,v_max";
+
+/// A step whose diagnostics overflow stops the run with an error naming the step, its time and
+/// the diagnostic; its row is not written (γ = 10⁶, τ = 1: the rate overflows at step 4).
+/// A run failing at its first step still leaves the CSV header.
+#[test]
+fn non_finite_diagnostics_stop_the_run_before_their_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut m = model(&["params.gamma=1e6", "time.tau=1"]);
+    let err = run(&mut m, &into(dir.path(), 20.0), &mut |_| {}).unwrap_err();
+    match err {
+        ModelError::NonFiniteDiagnostic {
+            step, time, name, ..
+        } => assert_eq!((step, time, name), (4, 4.0, "rate_u_l2")),
+        other => panic!("{other}"),
+    }
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "{csv}");
+    assert!(lines[3].starts_with("3,3,"));
+    assert!(!csv.contains("inf") && !csv.contains("NaN"));
+
+    let mut m = model(&["params.gamma=1e300", "time.tau=1"]);
+    let err = run(&mut m, &into(dir.path(), 5.0), &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(err, ModelError::NonFiniteDiagnostic { step: 1, .. }),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    assert_eq!(csv, format!("{HEADER}\n"));
+}
+
+/// `resume` refuses a checkpoint beyond the diagnostics or the end, a malformed CSV (naming
+/// file and line), and a model with another time step.
+#[test]
+fn resume_checks_checkpoint_and_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    run(&mut model(&[]), &into(d, 0.02), &mut |_| {}).unwrap();
+    let (ckpt, csv) = (d.join("checkpoint.json"), d.join("diagnostics.csv"));
+    let (saved, table) = (
+        std::fs::read_to_string(&ckpt).unwrap(),
+        std::fs::read_to_string(&csv).unwrap(),
+    );
+    let reason =
+        |t_end: f64, m: &mut SchnakenbergModel| match resume(m, &into(d, t_end), &mut |_| {}) {
+            Err(ModelError::Checkpoint { reason }) => reason,
+            other => panic!("{:?}", other.map(|r| r.steps)),
+        };
+    std::fs::write(&ckpt, saved.replace("\"step\":10,", "\"step\":15,")).unwrap();
+    let r = reason(0.04, &mut model(&[]));
+    assert!(r.ends_with("diagnostics.csv ends at step 10"), "{r}");
+    assert!(r.contains("is at step 15"), "{r}");
+    let r = reason(0.02, &mut model(&[]));
+    assert!(
+        r.contains("beyond the end of the run: t_end = 0.02 is 10 steps"),
+        "{r}"
+    );
+    assert!(motile_models::driver::check_resumable(&model(&[]), &into(d, 0.02)).is_err());
+    std::fs::write(&ckpt, &saved).unwrap();
+
+    let bad_rows = [
+        (3, "1,0.002,1,2", "line 3: 4 columns, the header has 10"),
+        (3, "2,0.004,1,2,3,4,5,6,7,8,9", "line 3: 11 columns"),
+        (
+            3,
+            "2,0.004,x,2,3,4,5,6,7,8",
+            "line 3: not a diagnostics row",
+        ),
+        (4, "5,0.01,1,2,3,4,5,6,7,8", "line 4: step 5, expected 3"),
+    ];
+    for (line, row, needle) in bad_rows {
+        let mut lines: Vec<&str> = table.lines().collect();
+        lines[line - 1] = row;
+        std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+        let r = reason(0.04, &mut model(&[]));
+        assert!(r.contains(&format!("diagnostics.csv {needle}")), "{r}");
+    }
+    std::fs::write(&csv, "").unwrap();
+    assert!(reason(0.04, &mut model(&[])).contains("line 1: no header"));
+    std::fs::write(&csv, table.replace("rate_u_l2", "rate")).unwrap();
+    assert!(reason(0.04, &mut model(&[])).contains("line 1: header 'step,time,rate,"));
+    // Another τ: the times of the rows are not step · τ.
+    std::fs::write(&csv, &table).unwrap();
+    let r = reason(0.04, &mut model(&["time.tau=1e-3"]));
+    assert!(
+        r.contains("line 2: time 0.002 is not step 1 × τ = 0.001"),
+        "{r}"
+    );
+    // Nothing was changed by the refusals: the run still resumes.
+    std::fs::write(&csv, &table).unwrap();
+    let check = motile_models::driver::check_resumable(&model(&[]), &into(d, 0.04));
+    assert_eq!(check.unwrap(), 10);
+    assert_eq!(
+        resume(&mut model(&[]), &into(d, 0.04), &mut |_| {})
+            .unwrap()
+            .steps,
+        20
+    );
+}
+
+/// `series` and `last` leave out rows without the column instead of indexing out of bounds.
+#[test]
+fn report_series_tolerates_short_rows() {
+    let report = RunReport {
+        steps: 2,
+        wall_s: 0.0,
+        names: vec!["a", "b"],
+        history: vec![(1, 0.1, vec![1.0, 2.0]), (2, 0.2, vec![3.0])],
+        summary: serde_json::Value::Null,
+    };
+    assert_eq!(report.series("b"), Some(vec![(0.1, 2.0)]));
+    assert_eq!(report.series("a"), Some(vec![(0.1, 1.0), (0.2, 3.0)]));
+    assert_eq!(report.last("b"), None);
+    assert_eq!(report.last("c"), None);
+}
+
+/// A resumed configuration may change only the end (and checkpoint cadence, plots); the first
+/// other difference is named with both values.
+#[test]
+fn resume_compares_configurations() {
+    let saved = "model = \"schnakenberg\"\n[mesh]\nrefine = 1\n[time]\ntau = 2e-3\nt_end = 0.02\n";
+    let saved = parse_document(saved, None).unwrap();
+    let resolved = |sets: &[&str]| {
+        let mut doc = saved.clone();
+        for s in sets {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).unwrap().resolved
+    };
+    let origin = Path::new("run/config.toml");
+    for ok in [
+        &[][..],
+        &["time.t_end=1"][..],
+        &[
+            "time.steps=7",
+            "output.checkpoint_every=3",
+            "output.plot=false",
+        ][..],
+    ] {
+        check_resume("schnakenberg", saved.clone(), origin, &resolved(ok)).unwrap();
+    }
+    for (sets, message) in [
+        (
+            &["time.tau=1e-3"][..],
+            "cannot resume with another time.tau: 0.002 in run/config.toml, 0.001 now \
+             (a resumed run may change only time.t_end, time.steps, output.checkpoint_every, \
+             output.plot)",
+        ),
+        (
+            &["time.scheme=cnab"][..],
+            "another time.scheme: \"sbdf2\" in",
+        ),
+        (
+            &["mesh.kind=rectangle"][..],
+            "another mesh.kind: \"disk\" in",
+        ),
+        (&["output.format=ascii"][..], "another output.format"),
+        (
+            &["initial.seed=2"][..],
+            "another initial.seed: 1 in run/config.toml, 2 now",
+        ),
+    ] {
+        let e = check_resume("schnakenberg", saved.clone(), origin, &resolved(sets)).unwrap_err();
+        assert!(e.to_string().contains(message), "{e}");
+    }
+    // The differences themselves: kind first, keys only on one side, ignored sections.
+    let a = parse_document("[m]\nkind = \"x\"\na = 1\n[n]\nb = 2\n", None).unwrap();
+    let b = parse_document("[m]\nkind = \"y\"\nc = 1\n[n]\nb = 3\nz = 1\n", None).unwrap();
+    let (key, old, new) = first_difference(&a, &b, &[]).unwrap();
+    assert_eq!(key, "m.kind");
+    assert_eq!(
+        (old.unwrap().to_string(), new.unwrap().to_string()),
+        ("\"x\"".into(), "\"y\"".into())
+    );
+    let (key, old, new) = first_difference(&a, &b, &["m"]).unwrap();
+    assert_eq!(
+        (key.as_str(), old.is_some(), new.is_some()),
+        ("n.b", true, true)
+    );
+    let (key, old, _) = first_difference(&a, &b, &["m", "n.b"]).unwrap();
+    assert_eq!((key.as_str(), old), ("n.z", None));
+    assert!(first_difference(&a, &b, &["m", "n"]).is_none());
+}
+
+/// A run of zero steps writes the header, the initial fields and a checkpoint that resumes.
+#[test]
+fn zero_steps_write_a_checkpoint_that_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |t_end| RunOptions {
+        output_every: 1,
+        ..into(dir.path(), t_end)
+    };
+    let report = run(&mut model(&[]), &opts(0.0), &mut |_| {}).unwrap();
+    assert_eq!((report.steps, report.history.len()), (0, 0));
+    assert_eq!(report.series("rate_u_l2"), Some(Vec::new()));
+    assert!(dir.path().join("schnakenberg_000000.vtu").exists());
+    assert!(dir.path().join("checkpoint.json").exists());
+    let report = resume(&mut model(&[]), &opts(0.006), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 3);
+    let whole = tempfile::tempdir().unwrap();
+    let opts2 = RunOptions {
+        output_every: 1,
+        ..into(whole.path(), 0.006)
+    };
+    run(&mut model(&[]), &opts2, &mut |_| {}).unwrap();
+    for f in ["diagnostics.csv", "checkpoint.json", "schnakenberg.pvd"] {
+        assert!(
+            std::fs::read(dir.path().join(f)).unwrap()
+                == std::fs::read(whole.path().join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
+
+/// An end that is not a whole number of steps is rounded, and `prepare` says so.
+#[test]
+fn rounded_ends_are_noted() {
+    let warnings = |sets: &[&str]| {
+        let mut doc = toml::Table::new();
+        for s in ["mesh.refine=1"].iter().chain(sets) {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).unwrap().warnings
+    };
+    assert_eq!(
+        warnings(&["time.tau=0.3", "time.t_end=1"]),
+        ["time.t_end = 1 is not a multiple of time.tau = 0.3: the run takes 3 steps, to t = 0.9"]
+    );
+    assert_eq!(
+        warnings(&["time.tau=1", "time.t_end=0.6"]),
+        ["time.t_end = 0.6 is not a multiple of time.tau = 1: the run takes 1 step, to t = 1"]
+    );
+    assert!(warnings(&["time.tau=2e-3", "time.t_end=10"]).is_empty());
+    assert!(warnings(&["time.tau=1.85e-2", "time.steps=540"]).is_empty());
+    assert!(warnings(&["time.t_end=0"]).is_empty());
+}
