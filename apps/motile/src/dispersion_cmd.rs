@@ -1,5 +1,5 @@
 //! `motile dispersion schnakenberg`: the Turing analysis of the Schnakenberg kinetics (steady
-//! state, Jacobian, conditions (3.2.25)–(3.2.26), unstable band, fastest mode) and the discrete
+//! state, Jacobian, conditions (3.2.25)–(3.2.26), the band where h(k²) < 0, fastest mode) and the discrete
 //! dispersion test on a Q1 mesh of the unit disk or the unit square: for each of the lowest
 //! discrete Neumann modes, `k_h²`, the theory's `λ(k_h²)`, the exact 2-SBDF rate and the rate
 //! measured from a run of the linearised scheme.
@@ -8,7 +8,8 @@ use clap::{Args, Subcommand, ValueEnum};
 use motile::mesh::{self, Point2, QuadMesh};
 use motile::models::Schnakenberg;
 use motile::models::turing::discrete::{
-    LinearisedSbdf2, ModeRow, dispersion_table, mass_and_stiffness, neumann_eigenpairs,
+    LinearisedSbdf2, ModeRow, disk_mode_content, dispersion_table, mass_and_stiffness, match_modes,
+    neumann_eigenpairs, rectangle_mode_content,
 };
 use motile::models::turing::spectrum::{ExactMode, disk_neumann, unit_square_neumann};
 use motile::models::turing::{Complex, TuringAnalysis};
@@ -67,7 +68,8 @@ struct SchnakenbergArgs {
     /// Time step of the 2-SBDF runs (the thesis uses 2e-3).
     #[arg(long, default_value_t = 2e-3, allow_negative_numbers = true)]
     tau: f64,
-    /// Minimum number of steps per run (doubled, up to 16×, until the measured rate settles).
+    /// Minimum number of steps per run, at most 10^7 (below 40 taken as 40; doubled, up to 16×,
+    /// until the measured rate settles).
     #[arg(long, default_value_t = 400)]
     steps: usize,
     /// Print one JSON object instead of tables.
@@ -135,18 +137,52 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     }
     let (m, a) = mass_and_stiffness(&mesh)?;
     let modes = neumann_eigenpairs(&m, &a, count)?;
-    let exact = exact_modes(args.domain, count)?;
-    let exact_k2: Vec<f64> = exact.iter().map(|e| e.k2).collect();
+    // Exact modes matched by content (angular order, or {i, j}), not by position: the mesh
+    // can order close eigenvalues differently from the exact ones. Three times as many exact
+    // modes as discrete ones leave every family room for its members.
+    let exact_all = exact_modes(args.domain, 3 * count + 8)?;
+    let points: Vec<[f64; 2]> = mesh.vertices().iter().map(|p| [p.x, p.y]).collect();
+    let weights = m.row_sums();
+    let top = exact_all
+        .iter()
+        .map(|e| e.first.max(e.second))
+        .max()
+        .unwrap_or(0)
+        + 2;
+    let content = match args.domain {
+        Domain::Disk => disk_mode_content(&points, &weights, [0.0, 0.0], &modes, top)?,
+        Domain::Square => {
+            rectangle_mode_content(&points, &weights, [0.0, 0.0], [1.0, 1.0], &modes, top)?
+        }
+    };
+    let exact = match_modes(&content, &exact_all, args.domain == Domain::Disk);
     let scheme = LinearisedSbdf2::new(&an, &m, &a, args.tau)?;
-    let rows = dispersion_table(&scheme, &modes, Some(&exact_k2), args.steps, 1e-6)?;
+    let mut rows = dispersion_table(&scheme, &modes, None, args.steps, 1e-6)?;
+    for (r, e) in rows.iter_mut().zip(&exact) {
+        r.k2_exact = e.map(|e| e.k2);
+    }
+    let spurious: Vec<String> = rows
+        .iter()
+        .filter(|r| r.rate_sbdf2 > 0.0 && r.rate_theory < 0.0)
+        .map(|r| r.index.to_string())
+        .collect();
+    if !spurious.is_empty() {
+        eprintln!(
+            "warning: 2-SBDF grows modes the theory damps ({}): tau = {} is too large for these \
+             kinetics",
+            spurious.join(", "),
+            args.tau
+        );
+    }
 
     let domain = match args.domain {
         Domain::Disk => "disk",
         Domain::Square => "square",
     };
-    let label = |e: &ExactMode| match args.domain {
-        Domain::Disk => format!("m={},n={}", e.first, e.second),
-        Domain::Square => format!("i={},j={}", e.first, e.second),
+    let label = |e: &Option<ExactMode>| match (e, args.domain) {
+        (Some(e), Domain::Disk) => format!("m={},n={}", e.first, e.second),
+        (Some(e), Domain::Square) => format!("i={},j={}", e.first, e.second),
+        (None, _) => "?".to_string(),
     };
     if args.json {
         let table: Vec<Value> = rows
@@ -211,8 +247,8 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     )?;
     outln!("turing unstable    {}", yes(cond.is_turing_unstable()))?;
     match band {
-        Some((k1, k2)) => outln!("unstable band      {k1:.6} < k² < {k2:.6}")?,
-        None => outln!("unstable band      none")?,
+        Some((k1, k2)) => outln!("band h(k²) < 0     {k1:.6} < k² < {k2:.6}")?,
+        None => outln!("band h(k²) < 0     none")?,
     }
     outln!(
         "fastest mode       k² = {:.6}, Re λ = {:.6}",
@@ -242,6 +278,12 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     for (r, e) in rows.iter().zip(&exact) {
         print_row(r, &label(e))?;
     }
+    if rows.iter().any(|r| !r.measured.settled) {
+        outln!(
+            "* not settled: the measured rate moved by more than 1e-10 (1 + |rate|) between \
+             the last two windows of the longest run"
+        )?;
+    }
     let unstable: Vec<String> = rows
         .iter()
         .zip(&exact)
@@ -270,7 +312,7 @@ fn fmt_complex(z: Complex) -> String {
 
 fn print_row(r: &ModeRow, label: &str) -> CliResult {
     outln!(
-        "{:>4} {:>10} {:>12.6} {:>12.6} {:>24} {:>13.8} {:>13.8} {:>13.8} {:>10.2e} {:>10.2e}",
+        "{:>4} {:>10} {:>12.6} {:>12.6} {:>24} {:>13.8} {:>13.8} {:>13.8} {:>10.2e} {:>10.2e}{}",
         r.index,
         label,
         r.k2_exact.unwrap_or(f64::NAN),
@@ -280,6 +322,7 @@ fn print_row(r: &ModeRow, label: &str) -> CliResult {
         r.rate_sbdf2,
         r.measured.rate,
         r.rel_diff_theory,
-        r.rel_diff_sbdf2
+        r.rel_diff_sbdf2,
+        if r.measured.settled { "" } else { " *" }
     )
 }

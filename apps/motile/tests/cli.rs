@@ -722,3 +722,100 @@ fn study_table_is_aligned() {
     }
     assert!(lines[9].starts_with("written: "), "{text}");
 }
+
+/// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode
+/// matched with its exact label, measured at the 2-SBDF rate to round-off, and the growing
+/// modes exactly the m = 2 pair.
+#[test]
+fn dispersion_json_on_the_disk() {
+    let v = json_of(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "3",
+        "--modes",
+        "8",
+        "--json",
+    ]);
+    for key in [
+        "kinetics",
+        "steady_state",
+        "jacobian",
+        "conditions",
+        "turing_unstable",
+        "band",
+        "fastest",
+        "domain",
+        "nodes",
+        "tau",
+        "modes",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["turing_unstable"], true);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 8);
+    let labels: Vec<&str> = modes.iter().map(|m| m["label"].as_str().unwrap()).collect();
+    assert_eq!(
+        labels,
+        [
+            "m=0,n=0", "m=1,n=1", "m=1,n=1", "m=2,n=1", "m=2,n=1", "m=0,n=1", "m=3,n=1", "m=3,n=1"
+        ]
+    );
+    let mut growing = Vec::new();
+    for (i, m) in modes.iter().enumerate() {
+        assert_eq!(m["measured"]["settled"], true, "mode {i}");
+        let rel = m["rel_diff_sbdf2"].as_f64().unwrap();
+        assert!(rel < 1e-8, "mode {i}: {rel}");
+        if m["measured"]["rate"].as_f64().unwrap() > 0.0 {
+            growing.push(i);
+        }
+    }
+    assert_eq!(growing, [3, 4]);
+}
+
+/// Bad dispersion arguments: one line each, no panic, no allocation of a huge trajectory.
+#[test]
+fn dispersion_bad_arguments() {
+    let base = [
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--modes",
+        "2",
+    ];
+    for (extra, needle) in [
+        (&["--tau", "0"][..], "tau"),
+        (&["--tau", "1e-300"][..], "too small"),
+        (&["--gamma", "-1"][..], "gamma"),
+        (&["--d", "nan"][..], "d"),
+        (&["--steps", "100000000000"][..], "steps"),
+        (&["--refine", "7"][..], "refine"),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        fails_with_one_line(&args, needle);
+    }
+    fails_with_one_line(&["dispersion", "schnakenberg", "--modes", "0"], "--modes");
+}
+
+/// A τ for which 2-SBDF makes damped modes grow says so on stderr.
+#[test]
+fn dispersion_warns_when_the_scheme_grows_damped_modes() {
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "2",
+        "--modes",
+        "3",
+        "--tau",
+        "0.05",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains("warning: 2-SBDF grows modes the theory damps (0, 1, 2)"),
+        "{err}"
+    );
+}

@@ -670,16 +670,26 @@ pub fn rectangle_mode_content(
     max: u32,
 ) -> Result<Vec<ModeContent>> {
     let pi = std::f64::consts::PI;
+    // cos(iπ(x − x₀)/l_x) and cos(jπ(y − y₀)/l_y) at every node, for i, j ≤ max.
+    let table = |axis: usize| -> Vec<Vec<f64>> {
+        (0..=max)
+            .map(|i| {
+                points
+                    .iter()
+                    .map(|p| (f64::from(i) * pi * (p[axis] - lower[axis]) / size[axis]).cos())
+                    .collect()
+            })
+            .collect()
+    };
+    let (cx, cy) = (table(0), table(1));
     content(points, weights, modes, |x| {
         let mut best = ((0u32, 0u32), f64::NEG_INFINITY);
         for i in 0..=max {
+            let wx: Vec<f64> = (0..x.len())
+                .map(|k| weights[k] * x[k] * cx[i as usize][k])
+                .collect();
             for j in 0..=max {
-                let mut c = 0.0;
-                for ((p, &w), &xi) in points.iter().zip(weights).zip(x) {
-                    let bx = (f64::from(i) * pi * (p[0] - lower[0]) / size[0]).cos();
-                    let by = (f64::from(j) * pi * (p[1] - lower[1]) / size[1]).cos();
-                    c += w * xi * bx * by;
-                }
+                let c: f64 = wx.iter().zip(&cy[j as usize]).map(|(a, b)| a * b).sum();
                 // ∫cos² over a side is half its length, or all of it for the constant.
                 let norm = if i == 0 { 1.0 } else { 0.5 } * if j == 0 { 1.0 } else { 0.5 };
                 let e = c * c / norm;
