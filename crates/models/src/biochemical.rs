@@ -409,8 +409,7 @@ impl BiochemicalConfig {
     /// Checks every section.
     ///
     /// # Errors
-    /// [`ModelError::Config`] naming the offending key, or the parameters' own
-    /// [`ModelError::InvalidParameter`].
+    /// [`ModelError::Config`] naming the offending key (`params.e` for the parameters).
     pub fn validate(&self) -> Result<(), ModelError> {
         if self.model != "biochemical" {
             return Err(ConfigError::Invalid {
@@ -421,7 +420,9 @@ impl BiochemicalConfig {
         }
         self.time.validate()?;
         self.numerics.validate()?;
-        self.params.validate()?;
+        self.params
+            .validate()
+            .map_err(crate::config::as_params_error)?;
         let densities = |rho_m: f64, rho_a: f64, amplitude: f64| -> Result<(), ModelError> {
             check("initial.rho_m", rho_m, Rule::NonNegative)?;
             check("initial.rho_a", rho_a, Rule::NonNegative)?;

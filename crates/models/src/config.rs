@@ -540,3 +540,20 @@ impl Default for OutputConfig {
         }
     }
 }
+
+/// A model parameter's [`ModelError::InvalidParameter`] as the configuration error of its key
+/// `params.<name>`, like every other configuration value; other errors unchanged.
+pub(crate) fn as_params_error(e: crate::ModelError) -> crate::ModelError {
+    match e {
+        crate::ModelError::InvalidParameter {
+            name,
+            value,
+            reason,
+        } => ConfigError::Invalid {
+            key: format!("params.{name}"),
+            reason: format!("{reason}, got {value}"),
+        }
+        .into(),
+        other => other,
+    }
+}

@@ -159,18 +159,9 @@ impl SchnakenbergConfig {
         }
         self.time.validate()?;
         self.numerics.validate()?;
-        self.params.validate().map_err(|e| match e {
-            ModelError::InvalidParameter {
-                name,
-                value,
-                reason,
-            } => ConfigError::Invalid {
-                key: format!("params.{name}"),
-                reason: format!("{reason}, got {value}"),
-            }
-            .into(),
-            other => other,
-        })?;
+        self.params
+            .validate()
+            .map_err(crate::config::as_params_error)?;
         match &self.initial {
             SchnakenbergInitial::Random { amplitude, .. } => {
                 check("initial.amplitude", *amplitude, Rule::NonNegative)?;

@@ -273,14 +273,6 @@ fn half_disk_start_keeps_a_high_actin_patch_and_conserves() {
     assert!(max > min + 0.1, "the actin stays non-uniform for a while");
 }
 
-fn invalid_parameter(cfg: &BiochemicalConfig) -> &'static str {
-    match BiochemicalModel::on_mesh(cfg, disk(1)) {
-        Err(ModelError::InvalidParameter { name, .. }) => name,
-        Err(e) => panic!("unexpected error {e}"),
-        Ok(_) => panic!("accepted"),
-    }
-}
-
 fn invalid_key(cfg: &BiochemicalConfig) -> String {
     match BiochemicalModel::on_mesh(cfg, disk(1)) {
         Err(ModelError::Config(motile_models::config::ConfigError::Invalid { key, .. })) => key,
@@ -340,8 +332,12 @@ fn bad_parameters_are_rejected_by_name() {
     for (name, set) in cases {
         let mut cfg = base.clone();
         set(&mut cfg.params);
-        assert_eq!(invalid_parameter(&cfg), name);
-        assert!(cfg.params.validate().is_err());
+        // The configuration names the key; the parameters' own check names the parameter.
+        assert_eq!(invalid_key(&cfg), format!("params.{name}"));
+        assert!(matches!(
+            cfg.params.validate(),
+            Err(ModelError::InvalidParameter { name: n, .. }) if n == name
+        ));
     }
     assert!(BiochemicalParams::default().validate().is_ok());
     assert!(matches!(
