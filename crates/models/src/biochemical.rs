@@ -1023,8 +1023,18 @@ impl Model for BiochemicalModel {
         self.diagnostics[9] = quadratic_form(&self.mass, &self.dm).max(0.0).sqrt() * inv_tau;
         self.diagnostics[10] = quadratic_form(&self.mass, &self.da).max(0.0).sqrt() * inv_tau;
         self.update_state_diagnostics();
-        let rho_cyt = self.diagnostics[2];
-        if rho_cyt < 0.0 {
+        let (actin, rho_cyt) = (self.diagnostics[1], self.diagnostics[2]);
+        let what = if rho_cyt < 0.0 {
+            Some(format!(
+                "the monomer pool rho_cyt = {rho_cyt:.6e} is negative (the F-actin integral \
+                 exceeds rho_tot)"
+            ))
+        } else if actin < 0.0 {
+            Some(format!("the F-actin integral {actin:.6e} is negative"))
+        } else {
+            None
+        };
+        if let Some(what) = what {
             let hint = match self.numerics.decay {
                 DecayTreatment::Explicit => "; explicit decay needs tau * e well below 1",
                 DecayTreatment::Implicit => "",
@@ -1032,10 +1042,7 @@ impl Model for BiochemicalModel {
             return Err(ModelError::Unphysical {
                 step: self.steps,
                 time: self.time(),
-                reason: format!(
-                    "the monomer pool rho_cyt = {rho_cyt:.6e} is negative (the F-actin integral \
-                     exceeds rho_tot): the time step is too large for the kinetics{hint}"
-                ),
+                reason: format!("{what}: the time step is too large for the kinetics{hint}"),
             });
         }
         let t3 = Instant::now();

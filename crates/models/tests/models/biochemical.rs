@@ -289,8 +289,9 @@ fn initial_data_error(cfg: &BiochemicalConfig) -> String {
     }
 }
 
-/// An unstable time step (explicit decay with τe = 5) drives the F-actin integral past ρ_tot
-/// within a few steps: an error naming the step, not a run of meaningless numbers.
+/// An unstable time step (explicit decay with τe = 5) makes the F-actin integral oscillate
+/// below 0 and past ρ_tot within a few steps: an error naming the step, not a run of
+/// meaningless numbers.
 #[test]
 fn a_negative_monomer_pool_stops_the_run() {
     use motile_models::biochemical::DecayTreatment;
@@ -300,18 +301,27 @@ fn a_negative_monomer_pool_stops_the_run() {
     let err = (0..10).find_map(|_| model.step().err());
     match err {
         Some(ModelError::Unphysical { step, reason, .. }) => {
-            assert!(step <= 10 && reason.contains("rho_cyt"), "{step}: {reason}");
+            // Step 4 is the first with a negative integral (−0.84 on this mesh).
+            assert_eq!(step, 4, "{reason}");
+            assert!(reason.contains("F-actin integral"), "{reason}");
             assert!(reason.contains("explicit decay"), "{reason}");
         }
         other => panic!("expected Unphysical, got {other:?}"),
     }
-    // The same step with the decay implicit (the default) is stable.
+    // Implicit decay (the default) at the thesis' τ = 2·10⁻³ runs to the same time. (At
+    // τ = 10⁻² it too fails, at step 7: the explicit polymerisation term overshoots.)
     cfg.numerics.decay = DecayTreatment::Implicit;
     let mut model = BiochemicalModel::new(&cfg).unwrap();
-    for _ in 0..10 {
+    assert!(matches!(
+        (0..10).find_map(|_| model.step().err()),
+        Some(ModelError::Unphysical { step: 7, .. })
+    ));
+    cfg.time.tau = 2e-3;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    for _ in 0..50 {
         model.step().unwrap();
     }
-    assert!(model.rho_cyt() > 0.0);
+    assert!(model.rho_cyt() > 0.0 && model.integral(model.rho_a()) > 0.0);
 }
 
 #[test]
