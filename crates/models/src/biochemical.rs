@@ -1023,14 +1023,14 @@ impl Model for BiochemicalModel {
         self.diagnostics[9] = quadratic_form(&self.mass, &self.dm).max(0.0).sqrt() * inv_tau;
         self.diagnostics[10] = quadratic_form(&self.mass, &self.da).max(0.0).sqrt() * inv_tau;
         self.update_state_diagnostics();
-        let (actin, rho_cyt) = (self.diagnostics[1], self.diagnostics[2]);
+        let (integral, rho_cyt) = (self.diagnostics[1], self.diagnostics[2]);
         let what = if rho_cyt < 0.0 {
             Some(format!(
                 "the monomer pool rho_cyt = {rho_cyt:.6e} is negative (the F-actin integral \
                  exceeds rho_tot)"
             ))
-        } else if actin < 0.0 {
-            Some(format!("the F-actin integral {actin:.6e} is negative"))
+        } else if integral < 0.0 {
+            Some(format!("the F-actin integral {integral:.6e} is negative"))
         } else {
             None
         };
