@@ -28,6 +28,21 @@ fn roundoff_tol(rate: f64) -> f64 {
     1e-8 * (1.0 + rate.abs())
 }
 
+/// Every row settled, at its mode's exact 2-SBDF rate to round-off.
+fn assert_measures_sbdf2(rows: &[ModeRow]) {
+    for r in rows {
+        assert!(
+            r.measured.settled
+                && (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
+            "mode {}: measured {} vs 2-SBDF {} ({:?})",
+            r.index,
+            r.measured.rate,
+            r.rate_sbdf2,
+            r.measured
+        );
+    }
+}
+
 fn check_rows(an: &TuringAnalysis, rows: &[ModeRow], tau: f64) {
     for r in rows {
         let lead = an
@@ -272,16 +287,7 @@ fn a_mode_the_scheme_destabilises_does_not_take_over_the_others() {
     let modes = neumann_eigenpairs(&m, &a, 6).unwrap();
     let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
     let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
-    for r in &rows {
-        assert!(
-            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
-            "mode {}: measured {} vs 2-SBDF {} (settled {})",
-            r.index,
-            r.measured.rate,
-            r.rate_sbdf2,
-            r.measured.settled
-        );
-    }
+    assert_measures_sbdf2(&rows);
     // Strongly damped modes (rates down to about −300 on the 16×16 square at τ = 10⁻³) are
     // measured as accurately as the growing ones (before, modes 24–25 measured −314.45 against
     // −317.64: the fastest mode overtook their runs after 65 steps).
@@ -290,16 +296,7 @@ fn a_mode_the_scheme_destabilises_does_not_take_over_the_others() {
     let scheme = LinearisedSbdf2::new(&an, &m, &a, 1e-3).unwrap();
     let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
     assert!(rows[29].rate_sbdf2 < -250.0, "{}", rows[29].rate_sbdf2);
-    for r in &rows {
-        assert!(r.measured.settled, "mode {}: {:?}", r.index, r.measured);
-        assert!(
-            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
-            "mode {}: measured {} vs 2-SBDF {}",
-            r.index,
-            r.measured.rate,
-            r.rate_sbdf2
-        );
-    }
+    assert_measures_sbdf2(&rows);
 }
 
 #[test]
@@ -349,23 +346,15 @@ fn unstable_set_on_the_r4_disk_is_the_m2_pair_for_gamma_29() {
 #[test]
 fn strongly_damped_modes_are_not_swamped_by_growing_ones() {
     // γ = 100, τ = 2e-3 (the thesis' step): the m = 2 modes decay at ≈ −62 while the band
-    // (20, 50) holds modes growing at ≈ +5.5; runs long enough for round-off in the growing
-    // modes to reach the projection would measure their rate instead.
+    // (20, 50) holds modes growing at ≈ +5.5; without the projection of every step onto the
+    // mode, round-off in the growing modes would take over a long run of a damped one.
     let an = schnakenberg(100.0);
     let (m, a) = q1_mass_stiffness(&unit_disk(3));
     let modes = neumann_eigenpairs(&m, &a, 16).unwrap();
     let tau = 2e-3;
     let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
     let rows = dispersion_table(&scheme, &modes, None, 400, 1e-6).unwrap();
-    for r in &rows {
-        assert!(
-            (r.measured.rate - r.rate_sbdf2).abs() <= roundoff_tol(r.rate_sbdf2),
-            "mode {}: measured {} vs 2-SBDF {}",
-            r.index,
-            r.measured.rate,
-            r.rate_sbdf2
-        );
-    }
+    assert_measures_sbdf2(&rows);
     let growing: Vec<usize> = rows
         .iter()
         .filter(|r| r.measured.rate > 0.0)
