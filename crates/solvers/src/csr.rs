@@ -31,6 +31,9 @@ pub(crate) struct Csr {
     src: Vec<usize>,
     /// Position of the diagonal entry of each row in `col_idx`, `usize::MAX` if absent.
     pub(crate) diag: Vec<usize>,
+    /// Whether the pattern is structurally symmetric: then the row-ordered entry `k` (row `i`,
+    /// column `j`) is the mirror image of faer's column-ordered entry `k` (row `j`, column `i`).
+    mirrored: bool,
 }
 
 impl Csr {
@@ -76,6 +79,12 @@ impl Csr {
                 *d = row_ptr[i] + p;
             }
         }
+        let mirrored = sym
+            .col_ptr()
+            .iter()
+            .map(|&p| p as usize)
+            .eq(row_ptr.iter().copied())
+            && sym.row_idx() == col_idx.as_slice();
         Ok(Self {
             n,
             pattern: Arc::clone(a.pattern()),
@@ -83,7 +92,47 @@ impl Csr {
             col_idx,
             src,
             diag,
+            mirrored,
         })
+    }
+
+    /// [`SparseMatrix::first_asymmetry`] of `a` (on this pattern), in one pass without searches
+    /// when the pattern is structurally symmetric: each entry below the diagonal is compared with
+    /// the entry at the same position of the row-ordered copy, its mirror image. Same result.
+    pub(crate) fn first_asymmetry(&self, a: &SparseMatrix, rel_tol: f64) -> Option<(usize, usize)> {
+        if !self.mirrored {
+            return a.first_asymmetry(rel_tol);
+        }
+        let av = a.val();
+        // √|a_ii|, so that an entry costs a product, not a square root.
+        let root: Vec<f64> = self
+            .diag
+            .iter()
+            .map(|&k| {
+                if k == usize::MAX {
+                    0.0
+                } else {
+                    av[self.src[k]].abs().sqrt()
+                }
+            })
+            .collect();
+        // Column c of faer's array holds rows col_idx[k] at the positions of row c here; the
+        // pairs are checked from their entry below the diagonal, in faer's order.
+        for c in 0..self.n {
+            let tol_c = rel_tol * root[c];
+            for k in self.row_ptr[c]..self.row_ptr[c + 1] {
+                let r = self.col_idx[k] as usize;
+                if r <= c {
+                    continue;
+                }
+                // Written so that a NaN fails too.
+                let ok = (av[k] - av[self.src[k]]).abs() <= tol_c * root[r];
+                if !ok {
+                    return Some((r, c));
+                }
+            }
+        }
+        None
     }
 
     /// The dimension.
@@ -239,6 +288,43 @@ mod tests {
         ];
         let t: Vec<_> = t.iter().map(|&(i, j, v)| Triplet::new(i, j, v)).collect();
         SparseMatrix::try_new_from_triplets(3, 3, &t).unwrap()
+    }
+
+    /// The one-pass check on a structurally symmetric pattern finds what the sparse crate's
+    /// searching check finds, entry for entry; an unsymmetric pattern falls back to it.
+    #[test]
+    fn mirrored_asymmetry_check_agrees_with_the_general_one() {
+        let mut t = Vec::new();
+        for i in 0..6usize {
+            t.push(Triplet::new(i, i, 4.0 + i as f64));
+            for j in 0..i {
+                if (i * 7 + j * 3) % 4 != 0 {
+                    let v = -((i + 2 * j) as f64) / 10.0;
+                    t.push(Triplet::new(i, j, v));
+                    t.push(Triplet::new(j, i, v));
+                }
+            }
+        }
+        let sym = SparseMatrix::try_new_from_triplets(6, 6, &t).unwrap();
+        let csr = Csr::new(&sym).unwrap();
+        assert!(csr.mirrored);
+        assert_eq!(csr.first_asymmetry(&sym, 1e-12), None);
+        for k in 0..sym.nnz() {
+            for delta in [1e-15, 1e-3, f64::NAN] {
+                let mut b = sym.clone();
+                b.val_mut()[k] += delta;
+                assert_eq!(
+                    csr.first_asymmetry(&b, 1e-12),
+                    b.first_asymmetry(1e-12),
+                    "entry {k}, delta {delta}"
+                );
+            }
+        }
+        let a = m();
+        let csr = Csr::new(&a).unwrap();
+        assert!(!csr.mirrored);
+        assert_eq!(csr.first_asymmetry(&a, 1e-12), a.first_asymmetry(1e-12));
+        assert!(a.first_asymmetry(1e-12).is_some());
     }
 
     #[test]

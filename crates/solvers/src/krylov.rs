@@ -230,9 +230,19 @@ impl LinearSolver for KrylovSolver {
     }
 
     fn update(&mut self, a: &SparseMatrix) -> Result<()> {
-        // CG on a non-symmetric matrix converges to nothing in particular, or not at all.
-        if self.kind == Kind::Cg && self.csr.same_pattern(a) {
-            crate::check_symmetric(a, a.is_symmetric(), "cg")?;
+        // CG on a non-symmetric matrix converges to nothing in particular, or not at all. The
+        // check is one pass over the entries below the diagonal (non-finite values are left to
+        // `gather`, which names them).
+        if self.kind == Kind::Cg
+            && self.csr.same_pattern(a)
+            && a.val().iter().all(|v| v.is_finite())
+            && let Some((row, col)) = self.csr.first_asymmetry(a, crate::SYMMETRY_TOLERANCE)
+        {
+            return Err(SolverError::NotSymmetric {
+                context: "cg",
+                row,
+                col,
+            });
         }
         self.csr.gather(a, &mut self.vals)?;
         self.precond.refresh(&self.csr, &self.vals)
