@@ -96,10 +96,18 @@ impl Csr {
         })
     }
 
-    /// [`SparseMatrix::first_asymmetry`] of `a` (on this pattern), in one pass without searches
-    /// when the pattern is structurally symmetric: each entry below the diagonal is compared with
-    /// the entry at the same position of the row-ordered copy, its mirror image. Same result.
-    pub(crate) fn first_asymmetry(&self, a: &SparseMatrix, rel_tol: f64) -> Option<(usize, usize)> {
+    /// [`SparseMatrix::first_asymmetry`] of `a` (on this pattern), given `vals`, its values in
+    /// row order ([`gather`](Self::gather), which already recognises an exactly symmetric matrix,
+    /// as assembled symmetric forms usually are). When the pattern is structurally symmetric the
+    /// row-ordered entry `k` is the mirror image of faer's entry `k`, so each entry below the
+    /// diagonal is compared with its mirror, in faer's order: the same result as the general
+    /// check, without its searches.
+    pub(crate) fn first_asymmetry(
+        &self,
+        a: &SparseMatrix,
+        vals: &[f64],
+        rel_tol: f64,
+    ) -> Option<(usize, usize)> {
         if !self.mirrored {
             return a.first_asymmetry(rel_tol);
         }
@@ -112,12 +120,11 @@ impl Csr {
                 if k == usize::MAX {
                     0.0
                 } else {
-                    av[self.src[k]].abs().sqrt()
+                    vals[k].abs().sqrt()
                 }
             })
             .collect();
-        // Column c of faer's array holds rows col_idx[k] at the positions of row c here; the
-        // pairs are checked from their entry below the diagonal, in faer's order.
+        // Column c of faer's array holds rows col_idx[k] at the positions of row c here.
         for c in 0..self.n {
             let tol_c = rel_tol * root[c];
             for k in self.row_ptr[c]..self.row_ptr[c + 1] {
@@ -126,7 +133,7 @@ impl Csr {
                     continue;
                 }
                 // Written so that a NaN fails too.
-                let ok = (av[k] - av[self.src[k]]).abs() <= tol_c * root[r];
+                let ok = (av[k] - vals[k]).abs() <= tol_c * root[r];
                 if !ok {
                     return Some((r, c));
                 }
@@ -152,12 +159,16 @@ impl Csr {
     }
 
     /// Checks the pattern and finiteness of `a` and copies its values in row order into `vals`.
-    pub(crate) fn gather(&self, a: &SparseMatrix, vals: &mut [f64]) -> Result<()> {
+    /// Returns whether `a` is exactly symmetric as far as this pass can tell: on a structurally
+    /// symmetric pattern every copied value equals faer's value at the same position, its
+    /// mirror image (`false` for other patterns; see [`first_asymmetry`](Self::first_asymmetry)).
+    pub(crate) fn gather(&self, a: &SparseMatrix, vals: &mut [f64]) -> Result<bool> {
         if !self.same_pattern(a) {
             return Err(SolverError::PatternChanged { what: "system" });
         }
         let av = a.val();
-        for (v, &p) in vals.iter_mut().zip(&self.src) {
+        let mut mirror_equal = true;
+        for ((v, &p), &mirror) in vals.iter_mut().zip(&self.src).zip(av) {
             let x = av[p];
             if !x.is_finite() {
                 return Err(SolverError::NonFinite {
@@ -165,9 +176,10 @@ impl Csr {
                     index: p,
                 });
             }
+            mirror_equal &= x == mirror;
             *v = x;
         }
-        Ok(())
+        Ok(self.mirrored && mirror_equal)
     }
 
     /// Entries of row `i`: column indices and the matching slice of `vals`.
@@ -308,13 +320,24 @@ mod tests {
         let sym = SparseMatrix::try_new_from_triplets(6, 6, &t).unwrap();
         let csr = Csr::new(&sym).unwrap();
         assert!(csr.mirrored);
-        assert_eq!(csr.first_asymmetry(&sym, 1e-12), None);
+        let rows = |a: &SparseMatrix| -> Vec<f64> { csr.src.iter().map(|&p| a.val()[p]).collect() };
+        assert_eq!(csr.first_asymmetry(&sym, &rows(&sym), 1e-12), None);
+        let mut v = vec![0.0; csr.nnz()];
+        assert!(csr.gather(&sym, &mut v).unwrap(), "exactly symmetric");
         for k in 0..sym.nnz() {
             for delta in [1e-15, 1e-3, f64::NAN] {
                 let mut b = sym.clone();
                 b.val_mut()[k] += delta;
+                if delta.is_finite() {
+                    let exact = csr.gather(&b, &mut v).unwrap();
+                    assert_eq!(
+                        exact,
+                        csr.src[k] == k,
+                        "entry {k}: only a diagonal change keeps it"
+                    );
+                }
                 assert_eq!(
-                    csr.first_asymmetry(&b, 1e-12),
+                    csr.first_asymmetry(&b, &rows(&b), 1e-12),
                     b.first_asymmetry(1e-12),
                     "entry {k}, delta {delta}"
                 );
@@ -323,7 +346,12 @@ mod tests {
         let a = m();
         let csr = Csr::new(&a).unwrap();
         assert!(!csr.mirrored);
-        assert_eq!(csr.first_asymmetry(&a, 1e-12), a.first_asymmetry(1e-12));
+        let mut vals = vec![0.0; csr.nnz()];
+        csr.gather(&a, &mut vals).unwrap();
+        assert_eq!(
+            csr.first_asymmetry(&a, &vals, 1e-12),
+            a.first_asymmetry(1e-12)
+        );
         assert!(a.first_asymmetry(1e-12).is_some());
     }
 

@@ -89,6 +89,9 @@ pub struct KrylovSolver {
     /// Use faer's CG loop instead of ours.
     faer_cg: bool,
     r: Vec<f64>,
+    /// Why the last [`update`](LinearSolver::update) failed, if it did: solves are refused
+    /// until an update succeeds.
+    failed_update: Option<SolverError>,
 }
 
 impl std::fmt::Debug for KrylovSolver {
@@ -163,6 +166,7 @@ impl KrylovSolver {
             cg,
             faer_cg: false,
             r: vec![0.0; n],
+            failed_update: None,
         };
         s.update(a)?;
         Ok(s)
@@ -230,25 +234,36 @@ impl LinearSolver for KrylovSolver {
     }
 
     fn update(&mut self, a: &SparseMatrix) -> Result<()> {
-        // CG on a non-symmetric matrix converges to nothing in particular, or not at all. The
-        // check is one pass over the entries below the diagonal (non-finite values are left to
-        // `gather`, which names them).
+        // Until this update succeeds the solver holds no valid matrix: `gather` may stop half
+        // way, and a refused matrix is already copied.
+        self.failed_update = Some(SolverError::InvalidConfig {
+            reason: "the last update failed; update with a valid matrix before solving",
+        });
+        let exactly_symmetric = self.csr.gather(a, &mut self.vals)?;
+        // CG on a non-symmetric matrix converges to nothing in particular, or not at all.
         if self.kind == Kind::Cg
-            && self.csr.same_pattern(a)
-            && a.val().iter().all(|v| v.is_finite())
-            && let Some((row, col)) = self.csr.first_asymmetry(a, crate::SYMMETRY_TOLERANCE)
+            && !exactly_symmetric
+            && let Some((row, col)) =
+                self.csr
+                    .first_asymmetry(a, &self.vals, crate::SYMMETRY_TOLERANCE)
         {
-            return Err(SolverError::NotSymmetric {
+            let err = SolverError::NotSymmetric {
                 context: "cg",
                 row,
                 col,
-            });
+            };
+            self.failed_update = Some(err.clone());
+            return Err(err);
         }
-        self.csr.gather(a, &mut self.vals)?;
-        self.precond.refresh(&self.csr, &self.vals)
+        self.precond.refresh(&self.csr, &self.vals)?;
+        self.failed_update = None;
+        Ok(())
     }
 
     fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<SolveInfo> {
+        if let Some(e) = &self.failed_update {
+            return Err(e.clone());
+        }
         let n = self.csr.n();
         check_len("rhs", n, b.len())?;
         check_len("solution", n, x.len())?;

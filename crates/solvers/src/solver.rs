@@ -32,6 +32,8 @@ pub trait LinearSolver {
     /// [`NotSymmetric`](crate::SolverError::NotSymmetric) for Cholesky and CG, and the factorisation or
     /// preconditioner failures ([`NotPositiveDefinite`](crate::SolverError::NotPositiveDefinite),
     /// [`Singular`](crate::SolverError::Singular), [`ZeroPivot`](crate::SolverError::ZeroPivot)).
+    /// After a failed update the solver does not solve with a half-taken matrix: solves return
+    /// an error until an update succeeds.
     fn update(&mut self, a: &SparseMatrix) -> Result<()>;
 
     /// Solves `A x = b`; on entry `x` is the initial guess of an iterative method (typically

@@ -174,6 +174,15 @@ fn not_symmetric() {
             "cholesky"
         };
         refused(s.update(&unsym), what);
+        // No solve with the refused matrix; a valid update makes the solver usable again.
+        let mut x = vec![0.0; 2];
+        refused(s.solve(&[5.0, 6.0], &mut x).map(|_| ()), what);
+        s.update(&sym).unwrap();
+        s.solve(&[5.0, 6.0], &mut x).unwrap();
+        assert!(
+            (x[0] - 1.0).abs() < 1e-9 && (x[1] - 1.0).abs() < 1e-9,
+            "{x:?}"
+        );
     }
     // Rounding-size differences pass; the methods for general matrices take the matrix.
     let nearly = sparse(
