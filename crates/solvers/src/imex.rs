@@ -378,6 +378,23 @@ impl<S: LinearSolver> ImexStepper<S> {
         Ok(info)
     }
 
+    /// Applies `f` in place to each history vector the stepper keeps — `MUⁿ`, `MU^{n−1}`, `KUⁿ`
+    /// (CNAB) and `F^{n−1}` — for a linear change of the run's state (a rescaling, a projection)
+    /// without copying it out and back through [`state`](Self::state) /
+    /// [`restore`](Self::restore). The vectors are images of states under `M` or `K`, or loads,
+    /// so `f` must be the change as it acts on those (e.g. a projection with `Mx` where the
+    /// state is projected with `x`).
+    pub fn map_history(&mut self, mut f: impl FnMut(&mut [f64])) {
+        for v in [
+            &mut self.mu,
+            &mut self.mu_old,
+            &mut self.ku,
+            &mut self.f_old,
+        ] {
+            f(v);
+        }
+    }
+
     /// The state needed to continue this run.
     pub fn state(&self) -> ImexState {
         ImexState {

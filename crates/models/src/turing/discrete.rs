@@ -434,7 +434,7 @@ impl LinearisedSbdf2 {
     /// the explicit load `F_s = M Σ_r J_sr ζ_rⁿ` (the linearised reaction assembled with the
     /// consistent mass, which is what quadrature of `J ζ_h` gives). When the amplitude leaves
     /// `[10⁻¹⁵⁰, 10¹⁵⁰]` the state and the steppers' histories are rescaled together
-    /// ([`ImexStepper::state`] / [`ImexStepper::restore`]); the scheme is linear.
+    /// ([`ImexStepper::map_history`]); the scheme is linear.
     ///
     /// The mode's span is invariant under the scheme (`A x = k_h² M x`, and the reaction is
     /// pointwise), but round-off and the eigenvector's own error (~1e-13) seed every other
@@ -522,16 +522,7 @@ impl LinearisedSbdf2 {
                 log_scale += norm.ln();
                 for (z, st) in zeta.iter_mut().zip(steppers.iter_mut()) {
                     z.iter_mut().for_each(|v| *v *= inv);
-                    let mut state = st.state();
-                    for v in [
-                        &mut state.mu,
-                        &mut state.mu_old,
-                        &mut state.ku,
-                        &mut state.f_old,
-                    ] {
-                        v.iter_mut().for_each(|w| *w *= inv);
-                    }
-                    st.restore(&state).map_err(solver_err(step))?;
+                    st.map_history(|v| v.iter_mut().for_each(|w| *w *= inv));
                 }
             }
             // Fⁿ from Uⁿ for both species before either is advanced.
@@ -550,12 +541,11 @@ impl LinearisedSbdf2 {
             for (z, st) in zeta.iter_mut().zip(steppers.iter_mut()) {
                 let c = dot(&mx, z) / xmx;
                 z.iter_mut().zip(x).for_each(|(v, &xi)| *v = c * xi);
-                let mut state = st.state();
-                for v in [&mut state.mu, &mut state.mu_old, &mut state.f_old] {
+                // (`KUⁿ`, kept by CNAB only, is an image under K = d·A, and A x = k_h² M x.)
+                st.map_history(|v| {
                     let c = dot(x, v) / xmx;
                     v.iter_mut().zip(&mx).for_each(|(w, &m)| *w = c * m);
-                }
-                st.restore(&state).map_err(solver_err(step))?;
+                });
             }
             norm = record(&zeta, log_scale, step)?;
         }

@@ -342,3 +342,53 @@ fn sbdf2_step_matches_formula() {
     assert!(crate::common::rel_err_inf(&u, &e2) < 1e-14);
     let _ = st.solver().dim();
 }
+
+/// `map_history` changes the kept history in place: doubling the state and its history gives a
+/// continued run of exactly twice the values (the scheme is linear, and doubling is exact), for
+/// every scheme; the same as going through `state` / `restore`.
+#[test]
+fn map_history_scales_the_run() {
+    let (m, k) = (full3(M0), full3(K0));
+    let f = [
+        vec![0.1, 0.2, 0.3],
+        vec![0.3, -0.1, 0.2],
+        vec![0.0, 0.5, -0.2],
+    ];
+    for scheme in [ImexScheme::Sbdf1, ImexScheme::Sbdf2, ImexScheme::Cnab] {
+        let u0 = vec![1.0, 2.0, 3.0];
+        let mut a = ImexStepper::new(scheme, 0.1, &SolverConfig::lu(), &m, &k, &u0).unwrap();
+        let (mut ua, mut ub) = (u0.clone(), u0.clone());
+        a.step_fixed(&mut ua, &f[0]).unwrap();
+        a.step_fixed(&mut ua, &f[1]).unwrap();
+        let mut b = ImexStepper::new(scheme, 0.1, &SolverConfig::lu(), &m, &k, &u0).unwrap();
+        b.step_fixed(&mut ub, &f[0]).unwrap();
+        b.step_fixed(&mut ub, &f[1]).unwrap();
+        // b: doubled in place; a: doubled through state/restore.
+        b.map_history(|v| v.iter_mut().for_each(|w| *w *= 2.0));
+        let mut s = a.state();
+        for v in [&mut s.mu, &mut s.mu_old, &mut s.ku, &mut s.f_old] {
+            v.iter_mut().for_each(|w| *w *= 2.0);
+        }
+        a.restore(&s).unwrap();
+        let f2: Vec<f64> = f[2].iter().map(|x| 2.0 * x).collect();
+        let (mut va, mut vb): (Vec<f64>, Vec<f64>) = (
+            ua.iter().map(|x| 2.0 * x).collect(),
+            ub.iter().map(|x| 2.0 * x).collect(),
+        );
+        let mut plain = ImexStepper::new(scheme, 0.1, &SolverConfig::lu(), &m, &k, &u0).unwrap();
+        let mut up = u0.clone();
+        plain.step_fixed(&mut up, &f[0]).unwrap();
+        plain.step_fixed(&mut up, &f[1]).unwrap();
+        // The old load in the history is F¹, so the doubled run continues with 2F².
+        a.step_fixed(&mut va, &f2).unwrap();
+        b.step_fixed(&mut vb, &f2).unwrap();
+        plain.step_fixed(&mut up, &f[2]).unwrap();
+        assert_eq!(va, vb, "{scheme:?}");
+        for (x, y) in vb.iter().zip(&up) {
+            assert!(
+                (x - 2.0 * y).abs() <= 1e-14 * y.abs().max(1.0),
+                "{scheme:?}: {x} vs {y}"
+            );
+        }
+    }
+}
