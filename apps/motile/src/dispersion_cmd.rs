@@ -130,7 +130,7 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     }
     let count = args.modes.min(nodes);
     if count < args.modes {
-        eprintln!(
+        errln!(
             "warning: --modes {}: the mesh has {nodes} nodes, so {count} modes are computed",
             args.modes
         );
@@ -167,7 +167,7 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
         .map(|r| r.index.to_string())
         .collect();
     if !spurious.is_empty() {
-        eprintln!(
+        errln!(
             "warning: 2-SBDF grows modes the theory damps ({}): tau = {} is too large for these \
              kinetics",
             spurious.join(", "),

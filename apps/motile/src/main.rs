@@ -82,7 +82,7 @@ fn main() -> ExitCode {
                     ExitCode::from(USAGE)
                 }
                 _ => {
-                    eprintln!("{}", usage_line(&e.to_string()));
+                    errln!("{}", usage_line(&e.to_string()));
                     ExitCode::from(USAGE)
                 }
             };
@@ -99,7 +99,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.is::<report::StdoutClosed>() => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", report::chain(e.as_ref()));
+            errln!("error: {}", report::chain(e.as_ref()));
             ExitCode::FAILURE
         }
     }

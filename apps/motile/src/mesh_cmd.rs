@@ -169,7 +169,7 @@ pub fn run(args: MeshArgs) -> CliResult {
         Which::Info(a) => {
             let read = mesh::io::read_mesh(&a.file)?;
             for w in &read.warnings {
-                eprintln!("warning: {}: {w}", a.file.display());
+                errln!("warning: {}: {w}", a.file.display());
             }
             let mut stats = statistics(&read.mesh, None);
             stats["file"] = json!(a.file.display().to_string());

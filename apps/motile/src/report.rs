@@ -56,6 +56,21 @@ macro_rules! outln {
     };
 }
 
+/// Writes one line on standard error, ignoring failure: standard error is where failures are
+/// reported, so when writing to it fails (a full disk, a closed pipe) there is nowhere left to
+/// say so, and `eprintln!` would panic. Use through `errln!`.
+pub fn write_err_line(args: std::fmt::Arguments<'_>) {
+    let mut err = std::io::stderr().lock();
+    let _ = err.write_fmt(args).and_then(|()| err.write_all(b"\n"));
+}
+
+/// `eprintln!` that does not panic when writing to standard error fails (in scope like `outln!`).
+macro_rules! errln {
+    ($($arg:tt)*) => {
+        $crate::report::write_err_line(format_args!($($arg)*))
+    };
+}
+
 /// Prints `value` as one JSON object on stdout.
 pub fn print_json(value: &serde_json::Value) -> CliResult {
     outln!("{}", serde_json::to_string(value)?)

@@ -213,7 +213,7 @@ fn execute(
         warnings,
     } = prepare(name, doc, None)?;
     for w in &warnings {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     options.out_dir = Some(out.to_path_buf());
     let resume = saved.is_some();
@@ -260,7 +260,7 @@ fn execute(
             let file = out.join(spec.file);
             if report.history.is_empty() {
                 if !quiet {
-                    eprintln!("note: {} not drawn: the run took no step", file.display());
+                    errln!("note: {} not drawn: the run took no step", file.display());
                 }
                 continue;
             }
@@ -276,7 +276,7 @@ fn execute(
             let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)
                 .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
             if !drawn && !quiet {
-                eprintln!(
+                errln!(
                     "note: {} not drawn: no {}values to plot",
                     file.display(),
                     if spec.log_y { "positive " } else { "finite " }

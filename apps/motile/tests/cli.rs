@@ -73,6 +73,49 @@ fn mesh_written_and_read_back() {
     assert!((v["centroid"][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
 }
 
+/// When writing to standard error fails (here `/dev/full`: every write is ENOSPC), warnings
+/// and errors are dropped rather than panicking: a failing command exits with status 1 (the
+/// panic of `eprintln!` was status 101), and a warning does not fail a run. (A closed stderr,
+/// `2>&-`, never failed: the standard library ignores EBADF there.)
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_stderr_does_not_panic() {
+    let full = || {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap()
+    };
+    let with_full_stderr = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_motile"))
+            .args(args)
+            .stderr(full())
+            .output()
+            .unwrap()
+    };
+    let out = with_full_stderr(&["mesh", "disk", "--refine", "-1"]);
+    assert_eq!(out.status.code(), Some(1));
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = with_full_stderr(&[
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.tau=0.3",
+        "--set",
+        "time.t_end=1",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["steps"], 3);
+}
+
 #[test]
 fn bad_arguments_give_one_line() {
     fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "non-negative");
@@ -453,6 +496,39 @@ fn resume_refuses_another_configuration() {
             "{f} differs"
         );
     }
+    // A run whose end is set by time.steps: a new t_end is ignored, and the warning says so;
+    // a new time.steps extends it.
+    let counted = dir.path().join("counted");
+    let c = counted.to_str().unwrap();
+    assert!(
+        small_run(&counted, &["--set", "time.steps=10"])
+            .status
+            .success()
+    );
+    let cfg = std::fs::read_to_string(counted.join("config.toml")).unwrap();
+    assert!(
+        cfg.contains("t_end = 0.02") && cfg.contains("steps = 10"),
+        "{cfg}"
+    );
+    let resume_counted = |extra: &[&str]| {
+        let mut args = vec!["run", "schnakenberg", "--resume", "--out", c, "--quiet"];
+        args.extend_from_slice(extra);
+        motile(&args)
+    };
+    let out = resume_counted(&["--set", "time.t_end=0.04"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(
+        err.contains(
+            "warning: time.t_end = 0.04 is ignored: time.steps = 10 ends the run at t = 0.02"
+        ),
+        "{err}"
+    );
+    let csv = std::fs::read_to_string(counted.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 11);
+    assert!(resume_counted(&["--set", "time.steps=20"]).status.success());
+    let csv = std::fs::read_to_string(counted.join("diagnostics.csv")).unwrap();
+    assert!(csv.lines().last().unwrap().starts_with("20,0.04,"), "{csv}");
     // A study preset is not resumed as a whole.
     fails_with_one_line(
         &[
@@ -713,6 +789,9 @@ fn study_table_is_aligned() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // The thesis' step counts set each run's end: no t_end to ignore, nothing to warn about.
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("warning"), "{err}");
     let text = String::from_utf8_lossy(&out.stdout);
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[1].starts_with("       tau     steps  "), "{text}");

@@ -426,6 +426,25 @@ impl TimeConfig {
         self.steps.map_or(self.t_end, |n| n as f64 * self.tau)
     }
 
+    /// With `steps` given, sets `t_end` to the end it implies (`steps · τ`), so that the resolved
+    /// configuration says where the run ends. `t_end_given` says whether the document set
+    /// `t_end` itself: if it did, to another time, the returned note says that it is ignored
+    /// (as when a run whose `config.toml` has `steps` is resumed with a new `t_end`).
+    pub fn settle_end(&mut self, t_end_given: bool) -> Option<String> {
+        let n = self.steps?;
+        let end = n as f64 * self.tau;
+        if !end.is_finite() {
+            return None;
+        }
+        let differs = (end - self.t_end).abs() > 1e-9 * self.t_end.abs().max(self.tau);
+        let before = std::mem::replace(&mut self.t_end, end);
+        (t_end_given && differs).then(|| {
+            format!(
+                "time.t_end = {before} is ignored: time.steps = {n} ends the run at t = {end} (change time.steps to end elsewhere)"
+            )
+        })
+    }
+
     /// A note when `t_end` (without `steps`) is not a whole number of steps: the run takes
     /// `round(t_end / τ)` steps and so ends at another time, which the note names.
     pub fn rounding_note(&self) -> Option<String> {

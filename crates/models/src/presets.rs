@@ -39,13 +39,8 @@ pub const PRESETS: &[Preset] = &[
         model: "schnakenberg",
         description: "Table 3.1: one run per tau in {2e-2, 1.85e-2, 1.82e-2, 1.33e-2, 1e-2, 2e-3, 1e-3} with the thesis' step counts (t ~ 10); \
                       prints steps, relative change (3.2.46) and ||(u^{n+1}-u^n)/tau|| at t = 10",
-        overrides: &[
-            "params.gamma=29",
-            "time.t_end=10",
-            "output.every=0",
-            "output.plot=false",
-        ],
-        // The thesis' step counts: N·τ is 10 to within 0.3 %.
+        overrides: &["params.gamma=29", "output.every=0", "output.plot=false"],
+        // The thesis' step counts (they set the end): N·τ is 10 to within 0.3 %.
         sweep: &[
             &["time.tau=2e-2", "time.steps=500"],
             &["time.tau=1.85e-2", "time.steps=540"],

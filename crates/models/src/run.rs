@@ -56,6 +56,12 @@ impl Config {
             Self::Biochemical(c) => &c.time,
         }
     }
+    fn time_mut(&mut self) -> &mut config::TimeConfig {
+        match self {
+            Self::Schnakenberg(c) => &mut c.time,
+            Self::Biochemical(c) => &mut c.time,
+        }
+    }
     fn to_toml(&self) -> Result<String, ModelError> {
         Ok(match self {
             Self::Schnakenberg(c) => config::to_toml(c)?,
@@ -111,13 +117,20 @@ fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Co
 ///
 /// Relative paths in the document (mesh and initial-data files) are taken relative to `base`.
 /// When `t_end` is not a whole number of steps, the warnings say how many steps the run takes
-/// and where it ends (see [`config::TimeConfig::rounding_note`]).
+/// and where it ends (see [`config::TimeConfig::rounding_note`]). With `time.steps` given,
+/// `t_end` is set to `steps · τ`, and a `t_end` the document sets to another time is named in
+/// the warnings as ignored (see [`config::TimeConfig::settle_end`]).
 ///
 /// # Errors
 /// [`ModelError::Config`] for an unknown model, unknown keys or values out of range, and the
 /// model's set-up errors.
 pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prepared, ModelError> {
-    let cfg = interpret(name, doc, base)?;
+    let t_end_given = doc
+        .get("time")
+        .and_then(|t| t.as_table())
+        .is_some_and(|t| t.contains_key("t_end"));
+    let mut cfg = interpret(name, doc, base)?;
+    let ignored = cfg.time_mut().settle_end(t_end_given);
     let resolved = cfg.to_toml()?;
     let rounding = cfg.time().rounding_note();
     let mut prepared = match cfg {
@@ -158,7 +171,9 @@ pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prep
             }
         }
     };
-    prepared.warnings.extend(rounding);
+    prepared
+        .warnings
+        .extend(ignored.into_iter().chain(rounding));
     Ok(prepared)
 }
 

@@ -265,3 +265,36 @@ fn rounded_ends_are_noted() {
     assert!(warnings(&["time.tau=1.85e-2", "time.steps=540"]).is_empty());
     assert!(warnings(&["time.t_end=0"]).is_empty());
 }
+
+/// With `time.steps` given, the resolved `t_end` is `steps · τ`, and a `t_end` set to another
+/// time is reported as ignored (it used to be dropped silently, e.g. on resume).
+#[test]
+fn steps_set_the_end_and_an_ignored_t_end_is_noted() {
+    let prepared = |sets: &[&str]| {
+        let mut doc = toml::Table::new();
+        for s in ["mesh.refine=1", "time.tau=0.5"].iter().chain(sets) {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).unwrap()
+    };
+    let p = prepared(&["time.steps=3"]);
+    assert!(p.warnings.is_empty(), "{:?}", p.warnings);
+    assert_eq!(p.options.t_end, 1.5);
+    let doc = parse_document(&p.resolved, None).unwrap();
+    assert_eq!(doc["time"]["t_end"].as_float(), Some(1.5));
+    assert_eq!(doc["time"]["steps"].as_integer(), Some(3));
+    // The same end given both ways is no contradiction.
+    assert!(
+        prepared(&["time.steps=3", "time.t_end=1.5"])
+            .warnings
+            .is_empty()
+    );
+    let p = prepared(&["time.steps=3", "time.t_end=4"]);
+    assert_eq!(
+        p.warnings,
+        [
+            "time.t_end = 4 is ignored: time.steps = 3 ends the run at t = 1.5 (change time.steps to end elsewhere)"
+        ]
+    );
+    assert_eq!(p.options.t_end, 1.5);
+}
