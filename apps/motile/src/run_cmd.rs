@@ -301,6 +301,7 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
             "time": s["time"],
             "relative_change": s["relative_change"],
             "rate_u_l2": s["rate_u_l2"],
+            "rate_u_nodal": s["rate_u_nodal"],
             "dir": dir.display().to_string(),
         }));
     }
@@ -313,26 +314,30 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
         return print_json(&table);
     }
     outln!("{}", preset.description)?;
+    // The thesis' last column is the nodal (Euclidean) norm; the L² norm is shown next to it.
     outln!(
-        "{:>10}  {:>8}  {:>9}  {:>15}  {:>18}",
+        "{:>10}  {:>8}  {:>9}  {:>15}  {:>24}  {:>24}",
         "tau",
         "steps",
         "t",
         "relative change",
-        "||(u^{n+1}-u^n)/tau||"
+        "||(u^{n+1}-u^n)/tau||_L2",
+        "|(U^{n+1}-U^n)/tau| nodal"
     )?;
     for r in &rows {
         // `serde_json::Value`'s `Display` ignores the width: format the number itself.
         let steps = r["steps"]
             .as_u64()
             .map_or_else(|| "-".to_string(), |n| n.to_string());
+        let num = |key: &str| r[key].as_f64().unwrap_or(f64::NAN);
         outln!(
-            "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>18.6e}",
-            r["tau"].as_f64().unwrap_or(f64::NAN),
+            "{:>10.3e}  {:>8}  {:>9.4}  {:>15.6e}  {:>24.6e}  {:>24.6e}",
+            num("tau"),
             steps,
-            r["time"].as_f64().unwrap_or(f64::NAN),
-            r["relative_change"].as_f64().unwrap_or(f64::NAN),
-            r["rate_u_l2"].as_f64().unwrap_or(f64::NAN)
+            num("time"),
+            num("relative_change"),
+            num("rate_u_l2"),
+            num("rate_u_nodal")
         )?;
     }
     outln!("written: {}", out.join("study.json").display())

@@ -386,7 +386,7 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
     std::fs::write(&csv_path, lines.join("\n") + "\n").unwrap();
     fails_with_one_line(
         &resume,
-        "diagnostics.csv line 4: 9 columns, the header has 10",
+        "diagnostics.csv line 4: 11 columns, the header has 12",
     );
     // The intact files resume (to the same end: nothing to do, status ok).
     std::fs::write(&csv_path, &csv).unwrap();

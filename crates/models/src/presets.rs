@@ -30,7 +30,7 @@ pub const PRESETS: &[Preset] = &[
     Preset {
         name: "schnakenberg-gamma100",
         model: "schnakenberg",
-        description: "Fig 3.6b: gamma = 100, tau = 2e-3, t = 10 on the r = 5 disk",
+        description: "Fig 3.6b: gamma = 100, tau = 2e-3, t = 10 on the r = 5 disk (still changing at t = 10, unlike the thesis' claim: see the README)",
         overrides: &["params.gamma=100", "time.tau=2e-3", "time.t_end=10"],
         sweep: &[],
     },
@@ -38,7 +38,7 @@ pub const PRESETS: &[Preset] = &[
         name: "schnakenberg-table3.1",
         model: "schnakenberg",
         description: "Table 3.1: one run per tau in {2e-2, 1.85e-2, 1.82e-2, 1.33e-2, 1e-2, 2e-3, 1e-3} with the thesis' step counts (t ~ 10); \
-                      prints steps, relative change (3.2.46) and ||(u^{n+1}-u^n)/tau|| at t = 10",
+                      prints steps, relative change (3.2.46), ||(u^{n+1}-u^n)/tau||_L2 and its nodal norm (the thesis' column) at t = 10",
         overrides: &["params.gamma=29", "output.every=0", "output.plot=false"],
         // The thesis' step counts (they set the end): N·τ is 10 to within 0.3 %.
         sweep: &[

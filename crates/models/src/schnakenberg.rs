@@ -212,7 +212,11 @@ pub struct SchnakenbergModel {
 }
 
 /// Names of the diagnostics, in CSV order.
-pub const DIAGNOSTICS: [&str; 8] = [
+///
+/// `rate_u_l2` is the thesis' `‖(u^{n+1} − uⁿ)/τ‖` as an L² norm of the finite-element function;
+/// `rate_u_nodal` is the Euclidean norm of the nodal vector `(U^{n+1} − Uⁿ)/τ`, the quantity
+/// in the last column of the thesis' Table 3.1 (about 1/h times the L² norm).
+pub const DIAGNOSTICS: [&str; 10] = [
     "rate_u_l2",
     "rate_v_l2",
     "relative_change",
@@ -221,6 +225,8 @@ pub const DIAGNOSTICS: [&str; 8] = [
     "u_max",
     "v_min",
     "v_max",
+    "rate_u_nodal",
+    "rate_v_nodal",
 ];
 
 impl SchnakenbergModel {
@@ -464,7 +470,14 @@ impl Model for SchnakenbergModel {
                 .sum();
             let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
             let (lo, hi) = extrema(x);
-            let diag = [m2.max(0.0).sqrt() * inv_tau, (sq(d) / sq(x)).sqrt(), lo, hi];
+            let d2 = sq(d);
+            let diag = [
+                m2.max(0.0).sqrt() * inv_tau,
+                (d2 / sq(x)).sqrt(),
+                lo,
+                hi,
+                d2.sqrt() * inv_tau,
+            ];
             Ok::<_, motile_solvers::SolverError>((diag, t.elapsed().as_secs_f64(), load_s))
         };
         let (su, sv) = (&mut self.stepper_u, &mut self.stepper_v);
@@ -475,7 +488,9 @@ impl Model for SchnakenbergModel {
         let (du, tu, lu) = ru.map_err(err)?;
         let (dv, tv, lv) = rv.map_err(err)?;
         self.steps += 1;
-        self.diagnostics = [du[0], dv[0], du[1], dv[1], du[2], du[3], dv[2], dv[3]];
+        self.diagnostics = [
+            du[0], dv[0], du[1], dv[1], du[2], du[3], dv[2], dv[3], du[4], dv[4],
+        ];
         let t2 = Instant::now();
         // The loads' final step and the diagnostics ran inside the parallel part; their times
         // (the slower species') are reported separately from the solves.

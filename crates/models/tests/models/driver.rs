@@ -90,14 +90,18 @@ fn resume_checks_checkpoint_and_csv() {
     std::fs::write(&ckpt, &saved).unwrap();
 
     let bad_rows = [
-        (3, "1,0.002,1,2", "line 3: 4 columns, the header has 10"),
-        (3, "2,0.004,1,2,3,4,5,6,7,8,9", "line 3: 11 columns"),
+        (3, "1,0.002,1,2", "line 3: 4 columns, the header has 12"),
+        (3, "2,0.004,1,2,3,4,5,6,7,8,9,10,11", "line 3: 13 columns"),
         (
             3,
-            "2,0.004,x,2,3,4,5,6,7,8",
+            "2,0.004,x,2,3,4,5,6,7,8,9,10",
             "line 3: not a diagnostics row",
         ),
-        (4, "5,0.01,1,2,3,4,5,6,7,8", "line 4: step 5, expected 3"),
+        (
+            4,
+            "5,0.01,1,2,3,4,5,6,7,8,9,10",
+            "line 4: step 5, expected 3",
+        ),
     ];
     for (line, row, needle) in bad_rows {
         let mut lines: Vec<&str> = table.lines().collect();

@@ -57,6 +57,97 @@ fn pattern_settles_in_the_unstable_band() {
     );
 }
 
+/// Table 3.1 on the thesis mesh (r = 5, 5185 nodes) with the thesis' step counts: τ = 2·10⁻²
+/// does not settle (relative change 0.157 in the thesis), τ = 1.82·10⁻², 1.33·10⁻² and 10⁻²
+/// reach a steady pattern (relative change 2–9·10⁻⁷ in the thesis). The thesis' last column,
+/// the nodal norm of (U^{n+1} − Uⁿ)/τ, is 1.4–1.7·10⁻³ for the settled rows there; here it is
+/// checked to be of that size (the random data differ, so the patterns do too).
+#[test]
+fn table_3_1_large_tau_fails_to_settle_small_tau_settles() {
+    let last = |tau: f64, steps: usize| {
+        let tau_s = format!("time.tau={tau:e}");
+        let cfg = config(&[&tau_s]);
+        let mut model = SchnakenbergModel::new(&cfg).unwrap();
+        let report = run(&mut model, &quiet(steps as f64 * tau), &mut |_| {}).unwrap();
+        assert_eq!(report.steps, steps);
+        let get = |k: &str| report.last(k).unwrap();
+        (
+            get("relative_change"),
+            get("rate_u_nodal"),
+            get("u_max") - get("u_min"),
+        )
+    };
+    let (rel, nodal, _) = last(2e-2, 500);
+    assert!(rel > 1e-2 && nodal > 10.0, "τ = 2e-2: {rel}, {nodal}");
+    for (tau, steps) in [(1.82e-2, 550), (1.33e-2, 750), (1e-2, 1000)] {
+        let (rel, nodal, spread) = last(tau, steps);
+        assert!(rel < 1e-6, "τ = {tau}: relative change {rel}");
+        assert!(
+            1e-3 < nodal && nodal < 3e-3,
+            "τ = {tau}: nodal rate {nodal}"
+        );
+        assert!(spread > 0.5, "τ = {tau}: no pattern (u spread {spread})");
+    }
+}
+
+/// γ = 100 on the thesis mesh (Fig 3.6b): unlike γ = 29, the pattern is still changing at
+/// t = 10 (rate 0.17 with the default seed; the README has the τ, mesh and seed checks).
+#[test]
+fn gamma_100_is_still_changing_at_t_10() {
+    let cfg = config(&["params.gamma=100"]);
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    let report = run(&mut model, &quiet(10.0), &mut |_| {}).unwrap();
+    let rate = report.last("rate_u_l2").unwrap();
+    assert!(rate > 0.05, "rate {rate}");
+    let (umin, umax) = (report.last("u_min").unwrap(), report.last("u_max").unwrap());
+    assert!(umax - umin > 0.5, "u in [{umin}, {umax}]");
+}
+
+/// The diagnostics are what their names say, computed here independently from the fields
+/// before and after a step: the L² norm √(dᵀMd)/τ, the relative change (3.2.46)
+/// √(Σd²/ΣU²), the nodal norm √(Σd²)/τ, and the extrema, for both species.
+#[test]
+fn diagnostics_are_their_definitions() {
+    let cfg = config(&["mesh.refine=2", "initial.amplitude=0.2"]);
+    let tau = cfg.time.tau;
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    for _ in 0..3 {
+        let before = [model.u().to_vec(), model.v().to_vec()];
+        model.step().unwrap();
+        let after = [model.u().to_vec(), model.v().to_vec()];
+        for (k, w) in ["u", "v"].iter().enumerate() {
+            let d: Vec<f64> = after[k]
+                .iter()
+                .zip(&before[k])
+                .map(|(a, b)| a - b)
+                .collect();
+            let sq = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>();
+            let l2 = mat_dot(model.mass(), &d, &d).sqrt() / tau;
+            let rel = (sq(&d) / sq(&after[k])).sqrt();
+            let nodal = sq(&d).sqrt() / tau;
+            let lo = after[k].iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = after[k].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let rel_key = if k == 0 {
+                "relative_change".to_string()
+            } else {
+                "relative_change_v".to_string()
+            };
+            let close = |name: &str, want: f64| {
+                let got = model.diagnostic(name).unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-12 * want.abs(),
+                    "{name}: {got} vs {want}"
+                );
+            };
+            close(&format!("rate_{w}_l2"), l2);
+            close(&rel_key, rel);
+            close(&format!("rate_{w}_nodal"), nodal);
+            close(&format!("{w}_min"), lo);
+            close(&format!("{w}_max"), hi);
+        }
+    }
+}
+
 fn mat_dot(a: &motile_fem::SparseMatrix, x: &[f64], y: &[f64]) -> f64 {
     let s = a.symbolic();
     let mut sum = 0.0;
