@@ -332,8 +332,14 @@ fn blow_up_names_the_diagnostic() {
     let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
     assert!(csv.lines().last().unwrap().starts_with("3,3,"), "{csv}");
     assert!(!csv.contains("inf") && !csv.contains("NaN"), "{csv}");
-    let summary = std::fs::read_to_string(run.join("summary.json")).unwrap();
-    assert!(summary.contains("\"failed\""), "{summary}");
+    // The summary counts the steps completed, as the CSV does, and names the failed one.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert_eq!(summary["steps"], 3);
+    assert_eq!(summary["time"], 3.0);
+    let error = summary["error"].as_str().unwrap();
+    assert!(error.contains("at step 4 (t = 4)"), "{error}");
 }
 
 /// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.

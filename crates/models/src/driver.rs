@@ -350,6 +350,7 @@ fn drive(
     let total = num_steps(options.t_end, model.tau())?;
     let start = Instant::now();
     let first = model.steps_taken();
+    let t_first = model.time();
     let names: Vec<&'static str> = model.diagnostics().iter().map(|d| d.0).collect();
     let result = (|| -> Result<(), ModelError> {
         // The initial fields, once: a run resumed from a step-0 checkpoint has them already.
@@ -399,15 +400,22 @@ fn drive(
         Ok(())
     })();
     let wall_s = start.elapsed().as_secs_f64();
+    // The last step completed: its row is the CSV's last. A step that failed after the model
+    // advanced (non-finite fields or diagnostics) is not counted; the error names it.
+    let (steps, time) = match (&result, history.last()) {
+        (Err(_), Some(&(s, t, _))) => (s, t),
+        (Err(_), None) => (first, t_first),
+        (Ok(()), _) => (model.steps_taken(), model.time()),
+    };
     let mut summary = json!({
         "model": model.name(),
         "status": if result.is_ok() { "ok" } else { "failed" },
         "cells": model.mesh().num_cells(),
         "nodes": model.mesh().num_vertices(),
         "dofs": model.num_dofs(),
-        "steps": model.steps_taken(),
+        "steps": steps,
         "t_end": options.t_end,
-        "time": model.time(),
+        "time": time,
         "tau": model.tau(),
         "wall_s": wall_s,
     });
@@ -528,7 +536,9 @@ impl Output {
     }
 
     /// Reopens the files of a run at checkpoint `step`: `kept` (the CSV up to it, from
-    /// [`read_history`]) replaces the CSV, and the `.pvd` keeps its entries up to it.
+    /// [`read_history`]) replaces the CSV, and the `.pvd` keeps its entries up to it, but for
+    /// an off-cadence data set at `step` itself (the end of the earlier run) when the run goes
+    /// on past it: that entry and its file are removed, as an uninterrupted run has neither.
     fn reopen(
         model: &dyn Model,
         options: &RunOptions,
@@ -546,10 +556,29 @@ impl Output {
             .map_err(|e| Self::io(&csv_path, e))?;
         let pvd = if options.output_every > 0 {
             let t = step as f64 * model.tau();
-            Some(PvdWriter::resume(
-                dir.join(format!("{}.pvd", model.name())),
-                t,
-            )?)
+            let path = dir.join(format!("{}.pvd", model.name()));
+            // The fields of the checkpoint's step were written off the cadence if that step
+            // ended the earlier run; an uninterrupted run continuing past it has no such data
+            // set, so it goes (entry and file) unless this run ends there too.
+            let total = num_steps(options.t_end, model.tau())?;
+            let keep_at_t = step == 0 || step == total || step.is_multiple_of(options.output_every);
+            let mut entries = motile_mesh::io::read_pvd(&path)?;
+            let dropped: Vec<String> = entries
+                .iter()
+                .filter(|e| e.time == t && !keep_at_t)
+                .map(|e| e.file.clone())
+                .collect();
+            entries.retain(|e| e.time < t || (e.time == t && keep_at_t));
+            let pvd = PvdWriter::with_entries(&path, entries)?;
+            for file in dropped {
+                let f = dir.join(&file);
+                match std::fs::remove_file(&f) {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => return Err(Self::io(&f, e)),
+                }
+            }
+            Some(pvd)
         } else {
             None
         };

@@ -232,6 +232,39 @@ fn restart_and_seed_reproducibility() {
         );
         assert!(x == y, "{f} differs after restart");
     }
+    // A finished run extended: its end (step 70) was written off the cadence of 50; the
+    // extended run has exactly the files of the uninterrupted one, byte for byte (but for
+    // summary.json's wall time).
+    let ext = dir.path().join("ext");
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    run(&mut m, &opts(&ext, 0.7), &mut |_| {}).unwrap();
+    assert!(ext.join("schnakenberg_000070.vtu").exists());
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    resume(&mut m, &opts(&ext, 2.0), &mut |_| {}).unwrap();
+    let listing = |d: &Path| {
+        let mut names: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .filter(|n| n != "summary.json")
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(listing(&ext), listing(&a));
+    for f in listing(&a) {
+        assert!(
+            std::fs::read(a.join(&f)).unwrap() == std::fs::read(ext.join(&f)).unwrap(),
+            "{f} differs after extending a finished run"
+        );
+    }
+    // Resumed to the same end, nothing is taken away.
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    let same = dir.path().join("same");
+    run(&mut m, &opts(&same, 0.7), &mut |_| {}).unwrap();
+    let before = listing(&same);
+    let mut m = SchnakenbergModel::new(&cfg).unwrap();
+    resume(&mut m, &opts(&same, 0.7), &mut |_| {}).unwrap();
+    assert_eq!(listing(&same), before);
     // Same seed, same files; another seed, other files.
     let mut m = SchnakenbergModel::new(&cfg).unwrap();
     run(&mut m, &opts(&c, 2.0), &mut |_| {}).unwrap();
