@@ -98,6 +98,19 @@ pub fn run(args: RunArgs) -> CliResult {
         let path = out.join("config.toml");
         let saved = config::read_document(&path)?;
         let mut doc = saved.clone();
+        // A new end given either way (time.t_end or time.steps) replaces the saved end, which
+        // config.toml records both ways when steps set it.
+        let sets_end = |d: &toml::Table| {
+            d.get("time")
+                .and_then(toml::Value::as_table)
+                .is_some_and(|t| t.contains_key("t_end") || t.contains_key("steps"))
+        };
+        if sets_end(&changes) {
+            if let Some(time) = doc.get_mut("time").and_then(toml::Value::as_table_mut) {
+                time.remove("t_end");
+                time.remove("steps");
+            }
+        }
         merge(&mut doc, changes);
         (doc, Some((saved, path)))
     } else {

@@ -502,8 +502,8 @@ fn resume_refuses_another_configuration() {
             "{f} differs"
         );
     }
-    // A run whose end is set by time.steps: a new t_end is ignored, and the warning says so;
-    // a new time.steps extends it.
+    // A run whose end is set by time.steps: a new end given either way replaces it, with no
+    // warning; t_end and steps given together and disagreeing get one.
     let counted = dir.path().join("counted");
     let c = counted.to_str().unwrap();
     assert!(
@@ -521,20 +521,30 @@ fn resume_refuses_another_configuration() {
         args.extend_from_slice(extra);
         motile(&args)
     };
-    let out = resume_counted(&["--set", "time.t_end=0.04"]);
+    let last_row = || {
+        let csv = std::fs::read_to_string(counted.join("diagnostics.csv")).unwrap();
+        csv.lines().last().unwrap().to_string()
+    };
+    for (extra, row) in [
+        (&["--set", "time.t_end=0.04"][..], "20,0.04,"),
+        (&["--set", "time.steps=30"][..], "30,0.06,"),
+    ] {
+        let out = resume_counted(extra);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{err}");
+        assert!(!err.contains("warning"), "{err}");
+        assert!(last_row().starts_with(row), "{}", last_row());
+    }
+    let out = resume_counted(&["--set", "time.t_end=1", "--set", "time.steps=40"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{err}");
     assert!(
         err.contains(
-            "warning: time.t_end = 0.04 is ignored: time.steps = 10 ends the run at t = 0.02"
+            "warning: time.t_end = 1 is ignored: time.steps = 40 ends the run at t = 0.08"
         ),
         "{err}"
     );
-    let csv = std::fs::read_to_string(counted.join("diagnostics.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 11);
-    assert!(resume_counted(&["--set", "time.steps=20"]).status.success());
-    let csv = std::fs::read_to_string(counted.join("diagnostics.csv")).unwrap();
-    assert!(csv.lines().last().unwrap().starts_with("20,0.04,"), "{csv}");
+    assert!(last_row().starts_with("40,0.08,"), "{}", last_row());
     // A study preset is not resumed as a whole.
     fails_with_one_line(
         &[

@@ -428,8 +428,7 @@ impl TimeConfig {
 
     /// With `steps` given, sets `t_end` to the end it implies (`steps · τ`), so that the resolved
     /// configuration says where the run ends. `t_end_given` says whether the document set
-    /// `t_end` itself: if it did, to another time, the returned note says that it is ignored
-    /// (as when a run whose `config.toml` has `steps` is resumed with a new `t_end`).
+    /// `t_end` itself: if it did, to another time, the returned note says that it is ignored.
     pub fn settle_end(&mut self, t_end_given: bool) -> Option<String> {
         let n = self.steps?;
         let end = n as f64 * self.tau;
