@@ -105,11 +105,11 @@ pub fn run(args: RunArgs) -> CliResult {
                 .and_then(toml::Value::as_table)
                 .is_some_and(|t| t.contains_key("t_end") || t.contains_key("steps"))
         };
-        if sets_end(&changes) {
-            if let Some(time) = doc.get_mut("time").and_then(toml::Value::as_table_mut) {
-                time.remove("t_end");
-                time.remove("steps");
-            }
+        if sets_end(&changes)
+            && let Some(time) = doc.get_mut("time").and_then(toml::Value::as_table_mut)
+        {
+            time.remove("t_end");
+            time.remove("steps");
         }
         merge(&mut doc, changes);
         (doc, Some((saved, path)))
