@@ -29,20 +29,35 @@ impl Default for KrylovParams {
 }
 
 impl KrylovParams {
-    /// Checks that the tolerances are finite and non-negative and not both zero.
+    /// Checks that the tolerances are finite and non-negative and not both zero, and that the
+    /// iteration cap is at least 1.
     ///
     /// # Errors
-    /// [`SolverError::InvalidConfig`] otherwise.
+    /// [`SolverError::InvalidParameter`] naming the parameter (`params.rel_tol`,
+    /// `params.abs_tol`, `params` for two zero tolerances, `params.max_iters`).
     pub fn validate(&self) -> Result<()> {
-        let ok = |t: f64| t.is_finite() && t >= 0.0;
-        if !ok(self.rel_tol) || !ok(self.abs_tol) {
-            return Err(SolverError::InvalidConfig {
-                reason: "tolerances must be finite and non-negative",
-            });
+        for (key, t) in [
+            ("params.rel_tol", self.rel_tol),
+            ("params.abs_tol", self.abs_tol),
+        ] {
+            let ok = t.is_finite() && t >= 0.0;
+            if !ok {
+                return Err(SolverError::InvalidParameter {
+                    key,
+                    reason: format!("must be finite and non-negative, got {t}"),
+                });
+            }
         }
         if self.rel_tol == 0.0 && self.abs_tol == 0.0 {
-            return Err(SolverError::InvalidConfig {
-                reason: "rel_tol and abs_tol are both zero",
+            return Err(SolverError::InvalidParameter {
+                key: "params",
+                reason: "rel_tol and abs_tol are both zero (one must be positive)".into(),
+            });
+        }
+        if self.max_iters == 0 {
+            return Err(SolverError::InvalidParameter {
+                key: "params.max_iters",
+                reason: "must be at least 1, got 0".into(),
             });
         }
         Ok(())
@@ -80,8 +95,9 @@ impl Method {
 /// solver.
 ///
 /// The default is CG with the Jacobi preconditioner, the thesis' choice for the symmetric
-/// systems `3M + 2τA`. `precond` and `params` are ignored by the direct methods,
-/// `check_residual` by the Krylov methods (which always know their residual).
+/// systems `3M + 2τA`. `precond` and `params` are ignored by the direct methods (but must be
+/// valid all the same), `check_residual` by the Krylov methods (which always know their
+/// residual).
 ///
 /// ```
 /// use motile_solvers::{KrylovParams, Method, Preconditioner, SolverConfig};
@@ -181,18 +197,18 @@ impl SolverConfig {
         Self { params, ..self }
     }
 
-    /// Checks the parameters: GMRES restart ≥ 1, SSOR ω in (0, 2), valid tolerances (Krylov
-    /// methods only).
+    /// Checks the parameters: GMRES restart ≥ 1, SSOR ω in (0, 2), valid tolerances and
+    /// iteration cap ([`KrylovParams::validate`]). The preconditioner and the tolerances are
+    /// checked for the direct methods too, which ignore them, so that a configuration is valid
+    /// or not whatever its method.
     ///
     /// # Errors
-    /// [`SolverError::InvalidConfig`] naming the offending parameter.
+    /// [`SolverError::InvalidParameter`] naming the offending parameter.
     pub fn validate(&self) -> Result<()> {
-        if self.method.is_direct() {
-            return Ok(());
-        }
         if let Method::Gmres { restart: 0 } = self.method {
-            return Err(SolverError::InvalidConfig {
-                reason: "gmres restart must be at least 1",
+            return Err(SolverError::InvalidParameter {
+                key: "method.gmres.restart",
+                reason: "must be at least 1, got 0".into(),
             });
         }
         self.precond.validate()?;

@@ -91,12 +91,25 @@ pub enum SolverError {
         /// Which matrix: `"system"`, `"mass"`, `"stiffness"`.
         what: &'static str,
     },
-    /// A parameter is out of range (GMRES restart 0, SSOR ω outside (0, 2), τ ≤ 0, a tolerance
-    /// that is negative or NaN, a restored state of another scheme).
+    /// A solver set-up that cannot be used (τ ≤ 0, a restored state of another scheme, a
+    /// direct method given to the Krylov solver).
     #[error("invalid configuration: {reason}")]
     InvalidConfig {
         /// What is wrong, in words.
         reason: &'static str,
+    },
+    /// A parameter of a [`SolverConfig`](crate::SolverConfig) is out of range (GMRES restart 0,
+    /// SSOR ω outside (0, 2), a tolerance that is negative or not finite, both tolerances zero,
+    /// an iteration cap of 0), whatever the method.
+    #[error("invalid {key}: {reason}")]
+    InvalidParameter {
+        /// The parameter as a key of the configuration's TOML form: `"params.rel_tol"`,
+        /// `"params.abs_tol"`, `"params"` (both tolerances zero), `"params.max_iters"`,
+        /// `"precond.ssor.omega"` or `"method.gmres.restart"`.
+        key: &'static str,
+        /// What it must satisfy and the value given, e.g. `must be finite and non-negative, got
+        /// -1`.
+        reason: String,
     },
     /// Memory for a factorisation or workspace could not be allocated.
     #[error("out of memory ({context})")]

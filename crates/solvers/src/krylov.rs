@@ -110,8 +110,8 @@ impl KrylovSolver {
     /// preconditioner from its values.
     ///
     /// # Errors
-    /// [`SolverError::InvalidConfig`] for a direct method, GMRES restart 0, SSOR ω outside
-    /// (0, 2) or a negative tolerance; [`SolverError::DimensionMismatch`] for a non-square
+    /// [`SolverError::InvalidConfig`] for a direct method, [`SolverError::InvalidParameter`]
+    /// for GMRES restart 0, SSOR ω outside (0, 2), a negative tolerance or `max_iters = 0`; [`SolverError::DimensionMismatch`] for a non-square
     /// matrix; the errors of [`update`](LinearSolver::update).
     pub fn new(config: &SolverConfig, a: &SparseMatrix) -> Result<Self> {
         config.validate()?;

@@ -55,13 +55,19 @@ impl Preconditioner {
     /// Checks the parameters (SSOR's ω in the open interval (0, 2)).
     ///
     /// # Errors
-    /// [`SolverError::InvalidConfig`] when ω is out of range.
+    /// [`SolverError::InvalidParameter`] with key `precond.ssor.omega` when ω is out of range.
     pub fn validate(&self) -> Result<()> {
         match *self {
-            Self::Ssor { omega } if omega.is_nan() || omega <= 0.0 || omega >= 2.0 => {
-                Err(SolverError::InvalidConfig {
-                    reason: "ssor omega must lie in (0, 2)",
-                })
+            Self::Ssor { omega } => {
+                let ok = omega > 0.0 && omega < 2.0;
+                if ok {
+                    Ok(())
+                } else {
+                    Err(SolverError::InvalidParameter {
+                        key: "precond.ssor.omega",
+                        reason: format!("must lie in (0, 2), got {omega}"),
+                    })
+                }
             }
             _ => Ok(()),
         }

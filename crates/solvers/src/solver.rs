@@ -65,7 +65,7 @@ impl<S: LinearSolver + ?Sized> LinearSolver for Box<S> {
 /// of `a` (factorisation or preconditioner computed).
 ///
 /// # Errors
-/// [`InvalidConfig`](crate::SolverError::InvalidConfig) for bad parameters,
+/// [`InvalidParameter`](crate::SolverError::InvalidParameter) for bad parameters,
 /// [`DimensionMismatch`](crate::SolverError::DimensionMismatch) for a non-square matrix, and the
 /// errors of [`LinearSolver::update`].
 ///

@@ -362,27 +362,63 @@ fn pattern_changed() {
 #[test]
 fn invalid_config() {
     let a = poisson2d(3, |_, _| 1.0);
+    let tol = |rel_tol, abs_tol, max_iters| KrylovParams {
+        rel_tol,
+        abs_tol,
+        max_iters,
+    };
     let bad = [
-        SolverConfig::gmres(0, Preconditioner::None),
-        SolverConfig::cg(Preconditioner::Ssor { omega: 2.0 }),
-        SolverConfig::cg(Preconditioner::Jacobi).with_params(KrylovParams {
-            rel_tol: -1.0,
-            ..Default::default()
-        }),
-        SolverConfig::cg(Preconditioner::Jacobi).with_params(KrylovParams {
-            rel_tol: 0.0,
-            abs_tol: 0.0,
-            max_iters: 10,
-        }),
+        (
+            SolverConfig::gmres(0, Preconditioner::None),
+            "invalid method.gmres.restart: must be at least 1, got 0",
+        ),
+        (
+            SolverConfig::cg(Preconditioner::Ssor { omega: 2.0 }),
+            "invalid precond.ssor.omega: must lie in (0, 2), got 2",
+        ),
+        (
+            SolverConfig::cg(Preconditioner::Jacobi).with_params(tol(-1.0, 0.0, 10)),
+            "invalid params.rel_tol: must be finite and non-negative, got -1",
+        ),
+        (
+            SolverConfig::cg(Preconditioner::Jacobi).with_params(tol(1e-8, f64::NAN, 10)),
+            "invalid params.abs_tol: must be finite and non-negative, got NaN",
+        ),
+        (
+            SolverConfig::cg(Preconditioner::Jacobi).with_params(tol(0.0, 0.0, 10)),
+            "invalid params: rel_tol and abs_tol are both zero (one must be positive)",
+        ),
+        // An iteration cap of 0 would fail at the first solve: refused at once.
+        (
+            SolverConfig::cg(Preconditioner::Jacobi).with_params(tol(1e-8, 0.0, 0)),
+            "invalid params.max_iters: must be at least 1, got 0",
+        ),
+        // The direct methods ignore precond and params, but they must be valid all the same.
+        (
+            SolverConfig::cholesky().with_params(tol(-1.0, 0.0, 10)),
+            "invalid params.rel_tol: must be finite and non-negative, got -1",
+        ),
+        (
+            SolverConfig::lu().with_params(tol(1e-8, -1.0, 10)),
+            "invalid params.abs_tol: must be finite and non-negative, got -1",
+        ),
+        (
+            SolverConfig {
+                precond: Preconditioner::Ssor { omega: 3.0 },
+                ..SolverConfig::cholesky()
+            },
+            "invalid precond.ssor.omega: must lie in (0, 2), got 3",
+        ),
     ];
-    for cfg in bad {
-        assert!(
-            matches!(
-                build_solver(&cfg, &a),
-                Err(SolverError::InvalidConfig { .. })
-            ),
-            "{cfg:?}"
-        );
+    for (cfg, message) in bad {
+        match build_solver(&cfg, &a) {
+            Err(e @ SolverError::InvalidParameter { .. }) => {
+                assert_eq!(e.to_string(), message, "{cfg:?}")
+            }
+            Err(e) => panic!("{cfg:?}: {e}"),
+            Ok(_) => panic!("{cfg:?} accepted"),
+        }
+        assert!(cfg.validate().is_err(), "{cfg:?}");
     }
     assert!(matches!(
         motile_solvers::KrylovSolver::new(
