@@ -133,6 +133,22 @@ fn bad_arguments_give_one_line() {
         &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],
         "nope",
     );
+    // Keys of the tagged [mesh] section and solver parameters are named in full.
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "mesh.refine=-1", "--quiet"],
+        "error: invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--set",
+            "numerics.solver.params.rel_tol=-1",
+            "--quiet",
+        ],
+        "error: invalid value for numerics.solver.params.rel_tol: must be finite and \
+         non-negative, got -1",
+    );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
     // A missing initial-data file is named once.
     let args = [

@@ -269,10 +269,8 @@ impl BiochemicalNumerics {
             ("numerics.myosin_solver", &self.myosin_solver),
             ("numerics.actin_solver", &self.actin_solver),
         ] {
-            s.validate().map_err(|e| ConfigError::Invalid {
-                key: key.into(),
-                reason: e.to_string(),
-            })?;
+            s.validate()
+                .map_err(|e| crate::config::solver_error(key, e))?;
         }
         Ok(())
     }
@@ -418,6 +416,7 @@ impl BiochemicalConfig {
             }
             .into());
         }
+        self.mesh.validate()?;
         self.time.validate()?;
         self.numerics.validate()?;
         self.params

@@ -240,10 +240,71 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
 /// # Errors
 /// [`ConfigError::Toml`] naming the offending key.
 pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -> ConfigResult<T> {
-    T::deserialize(toml::Value::Table(doc)).map_err(|e| ConfigError::Toml {
+    T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| ConfigError::Toml {
         origin: origin.map(Path::to_path_buf),
-        message: one_line(&e.to_string()),
+        message: in_tagged_section::<T>(&doc, &e).unwrap_or_else(|| one_line(&e.to_string())),
     })
+}
+
+/// The message of `e` naming the full key when the error lies in a section tagged by `kind`
+/// (`[mesh]`, `[initial]`). serde reads such a section as a whole before choosing its variant,
+/// so the parser's message names only the section (`… expected u32 in mesh`); the first key
+/// of the section that alone, with the section's `kind`, gives the same error is the one to
+/// name (`… in mesh.refine`). `None` if the error is elsewhere or no single key gives it.
+fn in_tagged_section<T: DeserializeOwned>(
+    doc: &toml::Table,
+    e: &toml::de::Error,
+) -> Option<String> {
+    let full = one_line(&e.to_string());
+    let message = one_line(e.message());
+    let mut sections = Vec::new();
+    tagged_sections(doc, &mut Vec::new(), &mut sections);
+    for path in sections {
+        let dotted = path.join(".");
+        let place = format!(" in `{dotted}`");
+        if full != format!("{message}{place}") {
+            continue;
+        }
+        let section = table_at(doc, &path)?;
+        let kind = section.get("kind")?;
+        for (key, value) in section.iter().filter(|(k, _)| *k != "kind") {
+            let mut alone = toml::Table::new();
+            alone.insert("kind".into(), kind.clone());
+            alone.insert(key.clone(), value.clone());
+            let mut trial = doc.clone();
+            *table_at_mut(&mut trial, &path)? = alone;
+            if let Err(e2) = T::deserialize(toml::Value::Table(trial))
+                && one_line(&e2.to_string()) == full
+            {
+                return Some(format!("{message} in `{dotted}.{key}`"));
+            }
+        }
+    }
+    None
+}
+
+/// The paths of the tables in `table` (at `prefix`) that have a `kind` key, depth first.
+fn tagged_sections(table: &toml::Table, prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    if table.contains_key("kind") && !prefix.is_empty() {
+        out.push(prefix.clone());
+    }
+    for (k, v) in table {
+        if let toml::Value::Table(t) = v {
+            prefix.push(k.clone());
+            tagged_sections(t, prefix, out);
+            prefix.pop();
+        }
+    }
+}
+
+fn table_at<'a>(doc: &'a toml::Table, path: &[String]) -> Option<&'a toml::Table> {
+    path.iter()
+        .try_fold(doc, |t, k| t.get(k).and_then(toml::Value::as_table))
+}
+
+fn table_at_mut<'a>(doc: &'a mut toml::Table, path: &[String]) -> Option<&'a mut toml::Table> {
+    path.iter()
+        .try_fold(doc, |t, k| t.get_mut(k).and_then(toml::Value::as_table_mut))
 }
 
 /// Serialises a configuration as TOML.
@@ -362,6 +423,69 @@ impl Default for MeshConfig {
 }
 
 impl MeshConfig {
+    /// Checks the sizes the generators need: a radius whose square is positive and finite, a
+    /// finite centre; finite corners with `upper > lower` in x and y, at least one cell each way.
+    /// (A mesh too large for memory is refused when it is built.)
+    ///
+    /// # Errors
+    /// [`ConfigError::Invalid`] naming the key (`mesh.radius`).
+    pub fn validate(&self) -> ConfigResult<()> {
+        let invalid = |key: &str, reason: String| {
+            Err(ConfigError::Invalid {
+                key: key.into(),
+                reason,
+            })
+        };
+        match self {
+            Self::Disk { radius, center, .. } => {
+                let r2 = radius * radius;
+                let ok = *radius > 0.0 && r2 > 0.0 && r2.is_finite();
+                if !ok {
+                    return invalid(
+                        "mesh.radius",
+                        format!("must be positive and finite (and so its square), got {radius}"),
+                    );
+                }
+                for c in center {
+                    check("mesh.center", *c, Rule::Finite)?;
+                }
+            }
+            Self::Rectangle {
+                lower,
+                upper,
+                cells,
+                ..
+            } => {
+                for (key, corner) in [("mesh.lower", lower), ("mesh.upper", upper)] {
+                    for c in corner {
+                        check(key, *c, Rule::Finite)?;
+                    }
+                }
+                let ok = upper[0] > lower[0] && upper[1] > lower[1];
+                if !ok {
+                    return invalid(
+                        "mesh.upper",
+                        format!(
+                            "must exceed mesh.lower = [{}, {}] in x and y, got [{}, {}]",
+                            lower[0], lower[1], upper[0], upper[1]
+                        ),
+                    );
+                }
+                if cells.contains(&0) {
+                    return invalid(
+                        "mesh.cells",
+                        format!(
+                            "need at least one cell in each direction, got [{}, {}]",
+                            cells[0], cells[1]
+                        ),
+                    );
+                }
+            }
+            Self::File { .. } => {}
+        }
+        Ok(())
+    }
+
     /// Builds the mesh (refusing one that would not fit in `bytes_limit`).
     ///
     /// # Errors
@@ -503,10 +627,24 @@ impl NumericsConfig {
                 reason: format!("must be between 1 and 10 points, got {}", self.quadrature),
             });
         }
-        self.solver.validate().map_err(|e| ConfigError::Invalid {
-            key: "numerics.solver".into(),
-            reason: e.to_string(),
-        })
+        self.solver
+            .validate()
+            .map_err(|e| solver_error("numerics.solver", e))
+    }
+}
+
+/// A solver configuration's validation error as the configuration error of its key under
+/// `section` (`numerics.solver` + `params.rel_tol`).
+pub(crate) fn solver_error(section: &str, e: motile_solvers::SolverError) -> ConfigError {
+    match e {
+        motile_solvers::SolverError::InvalidParameter { key, reason } => ConfigError::Invalid {
+            key: format!("{section}.{key}"),
+            reason,
+        },
+        other => ConfigError::Invalid {
+            key: section.into(),
+            reason: other.to_string(),
+        },
     }
 }
 

@@ -157,6 +157,7 @@ impl SchnakenbergConfig {
             }
             .into());
         }
+        self.mesh.validate()?;
         self.time.validate()?;
         self.numerics.validate()?;
         self.params

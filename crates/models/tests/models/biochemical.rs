@@ -498,6 +498,31 @@ fn configuration_documents_and_the_registry() {
     let doc: toml::Table = "[params]\nk5 = 1\n".parse().unwrap();
     let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
     assert!(err.to_string().contains("k5"), "{err}");
+    // Errors name the full key: in a tagged section, and in either solver whatever its method.
+    let doc: toml::Table = "[initial]\nkind = \"half_disk\"\nsplit_x = true\n"
+        .parse()
+        .unwrap();
+    let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "invalid configuration: invalid type: boolean `true`, expected f64 in `initial.split_x`"
+    );
+    for (text, expected) in [
+        (
+            "[numerics.actin_solver.params]\nrel_tol = -5\n",
+            "invalid value for numerics.actin_solver.params.rel_tol: must be finite and \
+             non-negative, got -5",
+        ),
+        (
+            "[numerics.myosin_solver.params]\nmax_iters = 0\n",
+            "invalid value for numerics.myosin_solver.params.max_iters: must be at least 1, got 0",
+        ),
+    ] {
+        let doc: toml::Table = text.parse().unwrap();
+        let cfg = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap();
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.to_string(), expected);
+    }
 
     assert!(motile_models::run::MODELS.contains(&"biochemical"));
     let doc: toml::Table = "[mesh]\nrefine = 1\n".parse().unwrap();

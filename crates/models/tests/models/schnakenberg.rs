@@ -334,6 +334,82 @@ fn bad_configurations() {
     assert!(msg(&["mesh.kind=torus"]).contains("torus"));
     assert!(msg(&["mesh.bogus=1"]).contains("bogus"));
     assert!(msg(&["noequals"]).contains("key=value"));
+    // The tagged sections ([mesh], [initial]) name the key, not only the section.
+    for (sets, expected) in [
+        (
+            &["mesh.refine=-1"][..],
+            "invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+        ),
+        (
+            &["initial.seed=-1"],
+            "invalid configuration: invalid value: integer `-1`, expected u64 in `initial.seed`",
+        ),
+        (
+            &["mesh.center=[1]"],
+            "invalid configuration: invalid length 1, expected an array of length 2 in \
+             `mesh.center`",
+        ),
+        (
+            &["mesh.radius=0.5", "mesh.center=[1, \"a\"]"],
+            "invalid configuration: invalid type: string \"a\", expected f64 in `mesh.center`",
+        ),
+        (
+            &[
+                "initial.kind=file",
+                "initial.path=u.vtu",
+                "initial.tolerance=\"a\"",
+            ],
+            "invalid configuration: invalid type: string \"a\", expected f64 in \
+             `initial.tolerance`",
+        ),
+        // Values the generators would refuse are configuration errors of their keys.
+        (
+            &["mesh.radius=-1"],
+            "invalid value for mesh.radius: must be positive and finite (and so its square), \
+             got -1",
+        ),
+        (
+            &["mesh.kind=rectangle", "mesh.upper=[0, 1]"],
+            "invalid value for mesh.upper: must exceed mesh.lower = [0, 0] in x and y, got [0, 1]",
+        ),
+        (
+            &["mesh.kind=rectangle", "mesh.cells=[0, 4]"],
+            "invalid value for mesh.cells: need at least one cell in each direction, got [0, 4]",
+        ),
+        // Solver parameters name their key, and are checked whatever the method (the default
+        // is Cholesky, which ignores them).
+        (
+            &[
+                "numerics.solver.method=cg",
+                "numerics.solver.params.rel_tol=-1",
+            ],
+            "invalid value for numerics.solver.params.rel_tol: must be finite and non-negative, \
+             got -1",
+        ),
+        (
+            &["numerics.solver.params.rel_tol=-1"],
+            "invalid value for numerics.solver.params.rel_tol: must be finite and non-negative, \
+             got -1",
+        ),
+        (
+            &["numerics.solver.params.abs_tol=-1"],
+            "invalid value for numerics.solver.params.abs_tol: must be finite and non-negative, \
+             got -1",
+        ),
+        (
+            &["numerics.solver.precond={ ssor = { omega = 3 } }"],
+            "invalid value for numerics.solver.precond.ssor.omega: must lie in (0, 2), got 3",
+        ),
+        (
+            &[
+                "numerics.solver.method=cg",
+                "numerics.solver.params.max_iters=0",
+            ],
+            "invalid value for numerics.solver.params.max_iters: must be at least 1, got 0",
+        ),
+    ] {
+        assert_eq!(msg(sets), expected, "{sets:?}");
+    }
     assert!(
         build(&[
             "params.gamma=100",
