@@ -133,6 +133,11 @@ fn bad_arguments_give_one_line() {
         &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],
         "nope",
     );
+    // A malformed literal is an error naming the --set, not a string.
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "params.d=[1,", "--quiet"],
+        "error: invalid override 'params.d=[1,': not a TOML value: unclosed array, expected `]`",
+    );
     // Keys of the tagged [mesh] section and solver parameters are named in full.
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "mesh.refine=-1", "--quiet"],

@@ -17,7 +17,8 @@
 //! run. Unknown keys are errors, as are non-finite numbers and values out of range. Overrides
 //! `key.path=value` are applied to the document *before* it is interpreted, so they are checked
 //! exactly like the file; the value is read as a TOML literal (`1e-3`, `true`, `[1, 2]`,
-//! `"text"`), and a bare word that is not one is taken as a string (`mesh.kind=rectangle`).
+//! `"text"`), and a bare word that is not one is taken as a string (`mesh.kind=rectangle`); a
+//! value that starts like an array, inline table or quoted string and does not parse is an error.
 //! The resolved configuration (defaults filled in) is written next to the results as
 //! `config.toml`, and running that file again reproduces the run.
 
@@ -111,8 +112,9 @@ pub fn read_document(path: &Path) -> ConfigResult<toml::Table> {
 /// Applies one override `a.b.c=value` to a document, creating tables on the way.
 ///
 /// # Errors
-/// [`ConfigError::Override`] if there is no `=`, the key is empty, or the path runs through a
-/// value that is not a table.
+/// [`ConfigError::Override`] if there is no `=`, the key is empty, the path runs through a
+/// value that is not a table, or the value starts with `[`, `{`, `"` or `'` but is not a TOML
+/// literal.
 pub fn apply_override(doc: &mut toml::Table, text: &str) -> ConfigResult<()> {
     let bad = |reason: &str| ConfigError::Override {
         text: text.into(),
@@ -126,7 +128,7 @@ pub fn apply_override(doc: &mut toml::Table, text: &str) -> ConfigResult<()> {
     if key.is_empty() || parts.iter().any(|p| p.is_empty()) {
         return Err(bad("empty key"));
     }
-    let value = parse_value(value.trim());
+    let value = parse_value(value.trim()).map_err(|reason| bad(&reason))?;
     let (last, path) = parts.split_last().ok_or_else(|| bad("empty key"))?;
     let mut table = doc;
     for p in path {
@@ -141,14 +143,19 @@ pub fn apply_override(doc: &mut toml::Table, text: &str) -> ConfigResult<()> {
     Ok(())
 }
 
-/// A TOML literal, or a string if the text is not one.
-fn parse_value(text: &str) -> toml::Value {
+/// A TOML literal, or a string if the text is a bare word that is not one. Text that starts
+/// like an array, an inline table or a quoted string (`[`, `{`, `"`, `'`) must be one: a
+/// malformed `[1,` is an error (the parser's message), not the string `"[1,"`.
+fn parse_value(text: &str) -> Result<toml::Value, String> {
     let doc = format!("v = {text}");
     match doc.parse::<toml::Table>() {
-        Ok(mut t) => t
+        Ok(mut t) => Ok(t
             .remove("v")
-            .unwrap_or_else(|| toml::Value::String(text.into())),
-        Err(_) => toml::Value::String(text.into()),
+            .unwrap_or_else(|| toml::Value::String(text.into()))),
+        Err(e) if text.starts_with(['[', '{', '"', '\'']) => {
+            Err(format!("not a TOML value: {}", one_line(e.message())))
+        }
+        Err(_) => Ok(toml::Value::String(text.into())),
     }
 }
 

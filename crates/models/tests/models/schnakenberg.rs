@@ -334,6 +334,35 @@ fn bad_configurations() {
     assert!(msg(&["mesh.kind=torus"]).contains("torus"));
     assert!(msg(&["mesh.bogus=1"]).contains("bogus"));
     assert!(msg(&["noequals"]).contains("key=value"));
+    // A value that starts like an array, inline table or quoted string must parse; a bare word
+    // that is no TOML literal is a string.
+    for (set, expected) in [
+        (
+            "params.d=[1,",
+            "invalid override 'params.d=[1,': not a TOML value: unclosed array, expected `]`",
+        ),
+        (
+            "params.d={a=",
+            "invalid override 'params.d={a=': not a TOML value: unclosed inline table, expected \
+             `}`",
+        ),
+        (
+            "params.d=\"abc",
+            "invalid override 'params.d=\"abc': not a TOML value: invalid basic string, expected \
+             `\"`",
+        ),
+        (
+            "params.d='abc",
+            "invalid override 'params.d='abc': not a TOML value: invalid literal string, \
+             expected `'`",
+        ),
+        (
+            "params.d=abc",
+            "invalid configuration: invalid type: string \"abc\", expected f64 in `params.d`",
+        ),
+    ] {
+        assert_eq!(msg(&[set]), expected);
+    }
     // The tagged sections ([mesh], [initial]) name the key, not only the section.
     for (sets, expected) in [
         (
