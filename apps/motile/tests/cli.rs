@@ -124,6 +124,18 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
     fails_with_one_line(&["mesh", "info", "/no/such/file.vtu"], "file.vtu");
     fails_with_one_line(&["mesh", "disk", "--bogus"], "bogus");
+    // An unwritable output is named as given, not by the temporary name written first.
+    fails_with_one_line(
+        &[
+            "mesh",
+            "disk",
+            "--refine",
+            "0",
+            "--out",
+            "/no/such/dir/x.vtu",
+        ],
+        "error: cannot access /no/such/dir/x.vtu: No such file or directory",
+    );
     fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],

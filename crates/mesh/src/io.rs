@@ -298,12 +298,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(f) => break (tmp, f),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
-            Err(e) => {
-                return Err(MeshError::Io {
-                    path: tmp,
-                    source: e,
-                });
-            }
+            // The error names the file asked for: the temporary name means nothing to the user.
+            Err(e) => return Err(io(e)),
         }
     };
     let written = file.write_all(bytes).and_then(|()| file.flush());

@@ -236,7 +236,15 @@ fn writer_refuses_bad_fields() {
         &[],
         VtuFormat::Binary,
     );
-    assert!(matches!(err, Err(MeshError::Io { .. })), "{err:?}");
+    // It names the file asked for, not the temporary file the write starts with.
+    let want = dir.path().join("no/such/dir.vtu");
+    match err {
+        Err(MeshError::Io { path, source }) => {
+            assert_eq!(path, want);
+            assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
