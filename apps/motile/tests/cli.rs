@@ -902,7 +902,11 @@ fn dispersion_bad_arguments() {
         (&["--tau", "1e-300"][..], "too small"),
         (&["--gamma", "-1"][..], "gamma"),
         (&["--d", "nan"][..], "d"),
-        (&["--steps", "100000000000"][..], "steps"),
+        (
+            &["--steps", "20000000"][..],
+            "error: invalid parameter steps = 20000000: must be at most 10^7 (fewer than 40 are \
+             taken as 40)",
+        ),
         (&["--refine", "7"][..], "refine"),
     ] {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();

@@ -562,14 +562,23 @@ impl LinearisedSbdf2 {
     /// faster ones.
     ///
     /// # Errors
-    /// Those of [`LinearisedSbdf2::run`] and [`measure_growth`].
+    /// [`ModelError::InvalidParameter`] for `min_steps` above [`MAX_STEPS`]; those of
+    /// [`LinearisedSbdf2::run`] and [`measure_growth`].
     pub fn measure(
         &self,
         mode: &DiscreteMode,
         min_steps: usize,
         amplitude: f64,
     ) -> Result<Measured> {
-        // Fewer than the 40 steps a measurement needs are rounded up.
+        // Fewer than the 40 steps a measurement needs are rounded up, so the only bound a
+        // caller can break is the upper one (RunParams' "between 40 and 10^7" would be untrue).
+        if min_steps > MAX_STEPS {
+            return Err(ModelError::InvalidParameter {
+                name: "steps",
+                value: min_steps as f64,
+                reason: "must be at most 10^7 (fewer than 40 are taken as 40)",
+            });
+        }
         let min_steps = min_steps.max(40);
         RunParams {
             tau: self.tau,

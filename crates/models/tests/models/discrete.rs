@@ -318,7 +318,19 @@ fn bad_inputs_are_errors() {
     let modes = neumann_eigenpairs(&m, &a, 2).unwrap();
     assert!(scheme.run(&modes[1], 10, 1e-6).is_err());
     assert!(scheme.run(&modes[1], 10_000_001, 1e-6).is_err());
-    assert!(scheme.measure(&modes[1], usize::MAX, 1e-6).is_err());
+    // measure takes fewer than 40 steps as 40, so only the upper bound is an error, and says so.
+    for steps in [10_000_001, usize::MAX] {
+        let err = scheme.measure(&modes[1], steps, 1e-6).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            format!(
+                "invalid parameter steps = {}: must be at most 10^7 (fewer than 40 are taken as \
+                 40)",
+                steps as f64
+            )
+        );
+    }
+    assert!(scheme.measure(&modes[1], 10, 1e-6).is_ok());
     let mut traj = scheme.run(&modes[1], 40, 1e-6).unwrap();
     assert!(measure_growth(&traj).is_ok());
     traj.log_norms.truncate(30);
