@@ -154,7 +154,7 @@ pub fn run(args: MeshArgs) -> CliResult {
             let needed = mesh::estimate_bytes(cells.saturating_mul(4u128.saturating_pow(refine)));
             if needed > memory_limit() {
                 return Err(format!(
-                    "a {nx}x{ny} rectangle refined {refine} times needs about {needed} bytes, more than the {} bytes available",
+                    "a {nx}x{ny} rectangle refined {refine} times needs about {needed} bytes, more than the limit of {} bytes",
                     memory_limit()
                 )
                 .into());

@@ -122,6 +122,12 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["mesh", "disk", "--refine", "40"], "bytes");
     fails_with_one_line(&["mesh", "disk", "--radius", "-1"], "radius");
     fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
+    // The refusal names the limit, as the disk's does (a fixed estimate, not what is free).
+    fails_with_one_line(
+        &["mesh", "rectangle", "--cells", "100000,100000"],
+        "error: a 100000x100000 rectangle refined 0 times needs about 4000000000000 bytes, more \
+         than the limit of ",
+    );
     fails_with_one_line(&["mesh", "info", "/no/such/file.vtu"], "file.vtu");
     fails_with_one_line(&["mesh", "disk", "--bogus"], "bogus");
     // An unwritable output is named as given, not by the temporary name written first.
