@@ -863,13 +863,14 @@ impl BiochemicalModel {
         let (m_min, m_max) = extrema(&self.rho_m);
         let (a_min, a_max) = extrema(&self.rho_a);
         let theta = self.params.actin_threshold;
-        let above: f64 = self
+        // A fold from +0, not `sum()`: the empty sum of f64 is -0, which the CSV printed as
+        // `-0` whenever no node is above the threshold.
+        let above = self
             .lumped
             .iter()
             .zip(&self.rho_a)
             .filter(|&(_, &r)| r > theta)
-            .map(|(m, _)| m)
-            .sum();
+            .fold(0.0, |s, (m, _)| s + m);
         self.diagnostics[0..9].copy_from_slice(&[
             myosin,
             actin,
@@ -888,7 +889,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-use crate::schnakenberg::extrema;
+use crate::schnakenberg::{extrema, norm_of_square};
 
 /// Initial data from the configuration, checked to be finite and non-negative.
 fn initial_data(
@@ -1019,8 +1020,8 @@ impl Model for BiochemicalModel {
             *d = x - *d;
         }
         let inv_tau = 1.0 / self.tau;
-        self.diagnostics[9] = quadratic_form(&self.mass, &self.dm).max(0.0).sqrt() * inv_tau;
-        self.diagnostics[10] = quadratic_form(&self.mass, &self.da).max(0.0).sqrt() * inv_tau;
+        self.diagnostics[9] = norm_of_square(quadratic_form(&self.mass, &self.dm)) * inv_tau;
+        self.diagnostics[10] = norm_of_square(quadratic_form(&self.mass, &self.da)) * inv_tau;
         self.update_state_diagnostics();
         let (integral, rho_cyt) = (self.diagnostics[1], self.diagnostics[2]);
         let what = if rho_cyt < 0.0 {

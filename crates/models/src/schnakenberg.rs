@@ -370,11 +370,20 @@ fn reaction_load(f: &mut [f64], gamma: f64, [c1, cm, cn]: [f64; 3], parts: [&[f6
 }
 
 /// Minimum and maximum of a field.
+/// The minimum and maximum of `x`; a zero is `+0` (a `-0` entry would print as `-0`).
 pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
-    x.iter()
+    let (lo, hi) = x
+        .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
-        })
+        });
+    (lo + 0.0, hi + 0.0)
+}
+
+/// `√q` of a squared norm `q` (a quadratic form that rounding may leave slightly negative), and
+/// `+0` for `q ≤ 0`: `(-0.0).max(0.0)` may be `-0`, whose root `-0` would print as `-0`.
+pub(crate) fn norm_of_square(q: f64) -> f64 {
+    if q > 0.0 { q.sqrt() } else { 0.0 }
 }
 
 /// `xᵀ M x` for a symmetric CSC matrix, without scratch: `Σ_j x_j Σ_{k ∈ col j} M_kj x_k`.
@@ -473,7 +482,7 @@ impl Model for SchnakenbergModel {
             let (lo, hi) = extrema(x);
             let d2 = sq(d);
             let diag = [
-                m2.max(0.0).sqrt() * inv_tau,
+                norm_of_square(m2) * inv_tau,
                 (d2 / sq(x)).sqrt(),
                 lo,
                 hi,

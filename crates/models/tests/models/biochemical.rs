@@ -480,6 +480,36 @@ fn file_initial_data_round_trip_and_missing_field() {
     assert!(reason.contains("rho_a"), "{reason}");
 }
 
+/// With no node above the threshold the area fraction is +0, not the -0 of an empty f64 sum
+/// (diagnostics.csv printed `-0`); no diagnostic is written as `-0`.
+#[test]
+fn an_empty_actin_area_fraction_is_a_positive_zero() {
+    let mut cfg = config(1, 2e-3);
+    cfg.params.actin_threshold = 10.0;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    let positive_zero = |m: &BiochemicalModel| {
+        let f = m.diagnostic("actin_area_fraction").unwrap();
+        f == 0.0 && f.is_sign_positive()
+    };
+    assert!(positive_zero(&model));
+    model.step().unwrap();
+    assert!(positive_zero(&model));
+    let dir = tempfile::tempdir().unwrap();
+    let options = motile_models::driver::RunOptions {
+        t_end: 6e-3,
+        out_dir: Some(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    motile_models::driver::run(&mut model, &options, &mut |_| {}).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    for row in rows {
+        assert!(row.split(',').all(|v| v != "-0"), "{row}");
+    }
+}
+
 #[test]
 fn configuration_documents_and_the_registry() {
     let doc: toml::Table =
