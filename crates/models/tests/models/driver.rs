@@ -27,8 +27,8 @@ fn into(dir: &Path, t_end: f64) -> RunOptions {
     }
 }
 
-const HEADER: &str =
-    "step,time,rate_u_l2,rate_v_l2,relative_change,relative_change_v,u_min,u_max,v_min,v_max";
+const HEADER: &str = "step,time,rate_u_l2,rate_v_l2,relative_change,relative_change_v,u_min,\
+                      u_max,v_min,v_max,rate_u_nodal,rate_v_nodal";
 
 /// A step whose diagnostics overflow stops the run with an error naming the step, its time and
 /// the diagnostic; its row is not written (γ = 10⁶, τ = 1: the rate overflows at step 4).
