@@ -381,9 +381,10 @@ pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
 }
 
 /// `√q` of a squared norm `q` (a quadratic form that rounding may leave slightly negative), and
-/// `+0` for `q ≤ 0`: `(-0.0).max(0.0)` may be `-0`, whose root `-0` would print as `-0`.
+/// `+0` for `q ≤ 0`: `(-0.0).max(0.0)` may be `-0`, whose root `-0` would print as `-0`. NaN
+/// stays NaN, for the driver to report.
 pub(crate) fn norm_of_square(q: f64) -> f64 {
-    if q > 0.0 { q.sqrt() } else { 0.0 }
+    if q > 0.0 || q.is_nan() { q.sqrt() } else { 0.0 }
 }
 
 /// `xᵀ M x` for a symmetric CSC matrix, without scratch: `Σ_j x_j Σ_{k ∈ col j} M_kj x_k`.
