@@ -571,6 +571,18 @@ mod tests {
     use super::*;
     use crate::kinetics::Reaction;
 
+    /// Norms and extrema never print as `-0`; a NaN norm stays NaN for the driver to report.
+    #[test]
+    fn zeros_are_positive_and_nan_stays() {
+        let positive_zero = |x: f64| x == 0.0 && x.is_sign_positive();
+        assert!(positive_zero(norm_of_square(-0.0)));
+        assert!(positive_zero(norm_of_square(-1e-300)));
+        assert_eq!(norm_of_square(4.0), 2.0);
+        assert!(norm_of_square(f64::NAN).is_nan());
+        let (lo, hi) = extrema(&[-0.0, -0.0]);
+        assert!(positive_zero(lo) && positive_zero(hi));
+    }
+
     /// The loads formed from `M𝟙`, `MUⁿ` and `N` equal the quadrature of the whole integrand
     /// `γ(a − u + u²v)`, `γ(b − u²v)` with the same rule, on the (non-affine) disk cells.
     #[test]
