@@ -213,7 +213,8 @@ pub struct BiochemicalNumerics {
     #[serde(default = "default_quadrature")]
     pub quadrature: usize,
     /// Solver of the myosin system `3M + 2τS(ρ_a)`, new values every step (default CG with
-    /// IC(0), `rel_tol = 1e-13`).
+    /// IC(0), `rel_tol = 1e-13`, and `check_residual = false` as for the actin solver: nothing
+    /// reads the residual of a direct solve).
     #[serde(default = "default_myosin_solver")]
     pub myosin_solver: SolverConfig,
     /// Solver of the constant actin system (default Cholesky, factored once, without the
@@ -235,10 +236,14 @@ fn default_actin_solver() -> SolverConfig {
     SolverConfig::cholesky().with_residual_check(false)
 }
 fn default_myosin_solver() -> SolverConfig {
-    SolverConfig::cg(Preconditioner::Ic0).with_params(KrylovParams {
-        rel_tol: 1e-13,
-        ..KrylovParams::default()
-    })
+    // check_residual only matters if the method is changed to a direct one; nothing reads the
+    // residual, so it is off as for the actin solver.
+    SolverConfig::cg(Preconditioner::Ic0)
+        .with_params(KrylovParams {
+            rel_tol: 1e-13,
+            ..KrylovParams::default()
+        })
+        .with_residual_check(false)
 }
 
 impl Default for BiochemicalNumerics {

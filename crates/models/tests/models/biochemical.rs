@@ -525,6 +525,16 @@ fn configuration_documents_and_the_registry() {
         cfg.initial,
         BiochemicalInitial::HalfDisk { split_x, rho_a, .. } if split_x == 0.25 && rho_a == 1.0
     ));
+    // Nothing reads a solve's residual: both solvers' defaults skip the residual product.
+    let resolved = motile_models::config::to_toml(&BiochemicalConfig::default()).unwrap();
+    let resolved: toml::Table = resolved.parse().unwrap();
+    for solver in ["myosin_solver", "actin_solver"] {
+        assert_eq!(
+            resolved["numerics"][solver]["check_residual"].as_bool(),
+            Some(false),
+            "{solver}"
+        );
+    }
     let doc: toml::Table = "[params]\nk5 = 1\n".parse().unwrap();
     let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
     assert!(err.to_string().contains("k5"), "{err}");
