@@ -193,6 +193,56 @@ fn bad_arguments_give_one_line() {
     );
 }
 
+/// The warnings of reading a mesh file name the file, in `motile run --mesh` as in
+/// `motile mesh info`.
+#[test]
+fn mesh_file_warnings_name_the_file() {
+    // A Gmsh 2.2 file with an unused node and a clockwise quadrangle: two warnings.
+    const MSH: &str = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n7\n10 0 0 0\n11 1 0 0\n\
+                       12 2 0 0\n13 0 1 0\n14 1 1 0\n15 2 1 0\n99 7 7 0\n$EndNodes\n\
+                       $Elements\n4\n1 15 2 0 1 99\n2 1 2 0 1 10 11\n3 3 2 1 1 10 11 14 13\n\
+                       4 3 2 1 1 11 14 15 12\n$EndElements\n";
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("two.msh");
+    std::fs::write(&file, MSH).unwrap();
+    let f = file.to_str().unwrap();
+    let info = motile(&["mesh", "info", f]);
+    assert!(info.status.success());
+    let out = dir.path().join("run");
+    let run = motile(&[
+        "run",
+        "schnakenberg",
+        "--mesh",
+        f,
+        "--set",
+        "time.steps=0",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(run.status.success(), "{run:?}");
+    let canonical = std::fs::canonicalize(&file).unwrap();
+    for (err, name) in [(&info.stderr, file), (&run.stderr, canonical)] {
+        let err = String::from_utf8_lossy(err);
+        let warnings: Vec<&str> = err.lines().collect();
+        assert_eq!(
+            warnings,
+            [
+                format!(
+                    "warning: {}: 1 node(s) used by no quadrangle dropped",
+                    name.display()
+                ),
+                format!(
+                    "warning: {}: 1 clockwise cell(s) reoriented to counter-clockwise: element 4 \
+                     (line 19)",
+                    name.display()
+                ),
+            ],
+            "{err}"
+        );
+    }
+}
+
 /// Usage errors (clap's) are one line naming what is wrong, with status 2; help and version
 /// print normally with status 0.
 #[test]

@@ -493,7 +493,9 @@ impl MeshConfig {
         Ok(())
     }
 
-    /// Builds the mesh (refusing one that would not fit in `bytes_limit`).
+    /// Builds the mesh (refusing one that would not fit in `bytes_limit`), with the warnings of
+    /// reading a mesh file, each prefixed by the file's path (`two.msh: 1 clockwise cell(s)
+    /// reoriented …`).
     ///
     /// # Errors
     /// The mesh crate's errors (invalid sizes, unreadable or invalid files, too large).
@@ -520,7 +522,13 @@ impl MeshConfig {
             }
             Self::File { path } => {
                 let read = motile_mesh::io::read_mesh(path)?;
-                Ok((read.mesh, read.warnings))
+                // The warnings do not name the file (`motile mesh info` prefixes it too).
+                let warnings = read
+                    .warnings
+                    .into_iter()
+                    .map(|w| format!("{}: {w}", path.display()))
+                    .collect();
+                Ok((read.mesh, warnings))
             }
         }
     }
