@@ -27,7 +27,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Generate, inspect and convert meshes.
+    /// Generate meshes (written as .vtu with --out) and inspect mesh files.
     Mesh(mesh_cmd::MeshArgs),
     /// Run a model: schnakenberg or biochemical.
     Run(run_cmd::RunArgs),

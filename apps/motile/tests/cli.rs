@@ -268,6 +268,13 @@ fn usage_errors_name_the_argument() {
         assert!(!out.stdout.is_empty(), "{args:?}");
         assert!(out.stderr.is_empty(), "{args:?}");
     }
+    // `motile mesh` has no convert subcommand, and its help does not promise one.
+    let help = String::from_utf8_lossy(&motile(&["mesh", "--help"]).stdout).into_owned();
+    assert!(
+        help.starts_with("Generate meshes (written as .vtu with --out) and inspect mesh files\n"),
+        "{help}"
+    );
+    assert!(!help.contains("convert"), "{help}");
 }
 
 /// Output into a closed pipe (`motile presets | head -0`) ends quietly with status 0: no
