@@ -366,7 +366,7 @@ fn bad_parameters_are_rejected_by_name() {
     assert_eq!(invalid_key(&cfg), "numerics.quadrature");
     let mut cfg = base.clone();
     cfg.numerics.myosin_solver.params.rel_tol = -1.0;
-    assert_eq!(invalid_key(&cfg), "numerics.myosin_solver");
+    assert_eq!(invalid_key(&cfg), "numerics.myosin_solver.params.rel_tol");
     let mut cfg = base;
     cfg.model = "schnakenberg".into();
     assert_eq!(invalid_key(&cfg), "model");
