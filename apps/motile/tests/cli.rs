@@ -122,8 +122,26 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(&["mesh", "disk", "--refine", "40"], "bytes");
     fails_with_one_line(&["mesh", "disk", "--radius", "-1"], "radius");
     fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
+    // The refusal names the limit, as the disk's does (a fixed estimate, not what is free).
+    fails_with_one_line(
+        &["mesh", "rectangle", "--cells", "100000,100000"],
+        "error: a 100000x100000 rectangle refined 0 times needs about 4000000000000 bytes, more \
+         than the limit of ",
+    );
     fails_with_one_line(&["mesh", "info", "/no/such/file.vtu"], "file.vtu");
     fails_with_one_line(&["mesh", "disk", "--bogus"], "bogus");
+    // An unwritable output is named as given, not by the temporary name written first.
+    fails_with_one_line(
+        &[
+            "mesh",
+            "disk",
+            "--refine",
+            "0",
+            "--out",
+            "/no/such/dir/x.vtu",
+        ],
+        "error: cannot access /no/such/dir/x.vtu: No such file or directory",
+    );
     fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
@@ -132,6 +150,27 @@ fn bad_arguments_give_one_line() {
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.nope=1", "--quiet"],
         "nope",
+    );
+    // A malformed literal is an error naming the --set, not a string.
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "params.d=[1,", "--quiet"],
+        "error: invalid override 'params.d=[1,': not a TOML value: unclosed array, expected `]`",
+    );
+    // Keys of the tagged [mesh] section and solver parameters are named in full.
+    fails_with_one_line(
+        &["run", "schnakenberg", "--set", "mesh.refine=-1", "--quiet"],
+        "error: invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--set",
+            "numerics.solver.params.rel_tol=-1",
+            "--quiet",
+        ],
+        "error: invalid value for numerics.solver.params.rel_tol: must be finite and \
+         non-negative, got -1",
     );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
     // A missing initial-data file is named once.
@@ -152,6 +191,56 @@ fn bad_arguments_give_one_line() {
         &["bench", "solvers", "--only", "nosuch"],
         "matches no solver (solvers: cg+jacobi,",
     );
+}
+
+/// The warnings of reading a mesh file name the file, in `motile run --mesh` as in
+/// `motile mesh info`.
+#[test]
+fn mesh_file_warnings_name_the_file() {
+    // A Gmsh 2.2 file with an unused node and a clockwise quadrangle: two warnings.
+    const MSH: &str = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n7\n10 0 0 0\n11 1 0 0\n\
+                       12 2 0 0\n13 0 1 0\n14 1 1 0\n15 2 1 0\n99 7 7 0\n$EndNodes\n\
+                       $Elements\n4\n1 15 2 0 1 99\n2 1 2 0 1 10 11\n3 3 2 1 1 10 11 14 13\n\
+                       4 3 2 1 1 11 14 15 12\n$EndElements\n";
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("two.msh");
+    std::fs::write(&file, MSH).unwrap();
+    let f = file.to_str().unwrap();
+    let info = motile(&["mesh", "info", f]);
+    assert!(info.status.success());
+    let out = dir.path().join("run");
+    let run = motile(&[
+        "run",
+        "schnakenberg",
+        "--mesh",
+        f,
+        "--set",
+        "time.steps=0",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(run.status.success(), "{run:?}");
+    let canonical = std::fs::canonicalize(&file).unwrap();
+    for (err, name) in [(&info.stderr, file), (&run.stderr, canonical)] {
+        let err = String::from_utf8_lossy(err);
+        let warnings: Vec<&str> = err.lines().collect();
+        assert_eq!(
+            warnings,
+            [
+                format!(
+                    "warning: {}: 1 node(s) used by no quadrangle dropped",
+                    name.display()
+                ),
+                format!(
+                    "warning: {}: 1 clockwise cell(s) reoriented to counter-clockwise: element 4 \
+                     (line 19)",
+                    name.display()
+                ),
+            ],
+            "{err}"
+        );
+    }
 }
 
 /// Usage errors (clap's) are one line naming what is wrong, with status 2; help and version
@@ -179,6 +268,13 @@ fn usage_errors_name_the_argument() {
         assert!(!out.stdout.is_empty(), "{args:?}");
         assert!(out.stderr.is_empty(), "{args:?}");
     }
+    // `motile mesh` has no convert subcommand, and its help does not promise one.
+    let help = String::from_utf8_lossy(&motile(&["mesh", "--help"]).stdout).into_owned();
+    assert!(
+        help.starts_with("Generate meshes (written as .vtu with --out) and inspect mesh files\n"),
+        "{help}"
+    );
+    assert!(!help.contains("convert"), "{help}");
 }
 
 /// Output into a closed pipe (`motile presets | head -0`) ends quietly with status 0: no
@@ -885,7 +981,11 @@ fn dispersion_bad_arguments() {
         (&["--tau", "1e-300"][..], "too small"),
         (&["--gamma", "-1"][..], "gamma"),
         (&["--d", "nan"][..], "d"),
-        (&["--steps", "100000000000"][..], "steps"),
+        (
+            &["--steps", "20000000"][..],
+            "error: invalid parameter steps = 20000000: must be at most 10^7 (fewer than 40 are \
+             taken as 40)",
+        ),
         (&["--refine", "7"][..], "refine"),
     ] {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();

@@ -213,7 +213,8 @@ pub struct BiochemicalNumerics {
     #[serde(default = "default_quadrature")]
     pub quadrature: usize,
     /// Solver of the myosin system `3M + 2τS(ρ_a)`, new values every step (default CG with
-    /// IC(0), `rel_tol = 1e-13`).
+    /// IC(0), `rel_tol = 1e-13`, and `check_residual = false` as for the actin solver: nothing
+    /// reads the residual of a direct solve).
     #[serde(default = "default_myosin_solver")]
     pub myosin_solver: SolverConfig,
     /// Solver of the constant actin system (default Cholesky, factored once, without the
@@ -235,10 +236,14 @@ fn default_actin_solver() -> SolverConfig {
     SolverConfig::cholesky().with_residual_check(false)
 }
 fn default_myosin_solver() -> SolverConfig {
-    SolverConfig::cg(Preconditioner::Ic0).with_params(KrylovParams {
-        rel_tol: 1e-13,
-        ..KrylovParams::default()
-    })
+    // check_residual only matters if the method is changed to a direct one; nothing reads the
+    // residual, so it is off as for the actin solver.
+    SolverConfig::cg(Preconditioner::Ic0)
+        .with_params(KrylovParams {
+            rel_tol: 1e-13,
+            ..KrylovParams::default()
+        })
+        .with_residual_check(false)
 }
 
 impl Default for BiochemicalNumerics {
@@ -269,10 +274,8 @@ impl BiochemicalNumerics {
             ("numerics.myosin_solver", &self.myosin_solver),
             ("numerics.actin_solver", &self.actin_solver),
         ] {
-            s.validate().map_err(|e| ConfigError::Invalid {
-                key: key.into(),
-                reason: e.to_string(),
-            })?;
+            s.validate()
+                .map_err(|e| crate::config::solver_error(key, e))?;
         }
         Ok(())
     }
@@ -418,6 +421,7 @@ impl BiochemicalConfig {
             }
             .into());
         }
+        self.mesh.validate()?;
         self.time.validate()?;
         self.numerics.validate()?;
         self.params
@@ -864,13 +868,14 @@ impl BiochemicalModel {
         let (m_min, m_max) = extrema(&self.rho_m);
         let (a_min, a_max) = extrema(&self.rho_a);
         let theta = self.params.actin_threshold;
-        let above: f64 = self
+        // A fold from +0, not `sum()`: the empty sum of f64 is -0, which the CSV printed as
+        // `-0` whenever no node is above the threshold.
+        let above = self
             .lumped
             .iter()
             .zip(&self.rho_a)
             .filter(|&(_, &r)| r > theta)
-            .map(|(m, _)| m)
-            .sum();
+            .fold(0.0, |s, (m, _)| s + m);
         self.diagnostics[0..9].copy_from_slice(&[
             myosin,
             actin,
@@ -889,7 +894,7 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-use crate::schnakenberg::extrema;
+use crate::schnakenberg::{extrema, norm_of_square};
 
 /// Initial data from the configuration, checked to be finite and non-negative.
 fn initial_data(
@@ -1020,8 +1025,8 @@ impl Model for BiochemicalModel {
             *d = x - *d;
         }
         let inv_tau = 1.0 / self.tau;
-        self.diagnostics[9] = quadratic_form(&self.mass, &self.dm).max(0.0).sqrt() * inv_tau;
-        self.diagnostics[10] = quadratic_form(&self.mass, &self.da).max(0.0).sqrt() * inv_tau;
+        self.diagnostics[9] = norm_of_square(quadratic_form(&self.mass, &self.dm)) * inv_tau;
+        self.diagnostics[10] = norm_of_square(quadratic_form(&self.mass, &self.da)) * inv_tau;
         self.update_state_diagnostics();
         let (integral, rho_cyt) = (self.diagnostics[1], self.diagnostics[2]);
         let what = if rho_cyt < 0.0 {

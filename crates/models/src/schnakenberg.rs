@@ -157,6 +157,7 @@ impl SchnakenbergConfig {
             }
             .into());
         }
+        self.mesh.validate()?;
         self.time.validate()?;
         self.numerics.validate()?;
         self.params
@@ -369,11 +370,21 @@ fn reaction_load(f: &mut [f64], gamma: f64, [c1, cm, cn]: [f64; 3], parts: [&[f6
 }
 
 /// Minimum and maximum of a field.
+/// The minimum and maximum of `x`; a zero is `+0` (a `-0` entry would print as `-0`).
 pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
-    x.iter()
+    let (lo, hi) = x
+        .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
             (lo.min(v), hi.max(v))
-        })
+        });
+    (lo + 0.0, hi + 0.0)
+}
+
+/// `√q` of a squared norm `q` (a quadratic form that rounding may leave slightly negative), and
+/// `+0` for `q ≤ 0`: `(-0.0).max(0.0)` may be `-0`, whose root `-0` would print as `-0`. NaN
+/// stays NaN, for the driver to report.
+pub(crate) fn norm_of_square(q: f64) -> f64 {
+    if q > 0.0 || q.is_nan() { q.sqrt() } else { 0.0 }
 }
 
 /// `xᵀ M x` for a symmetric CSC matrix, without scratch: `Σ_j x_j Σ_{k ∈ col j} M_kj x_k`.
@@ -472,7 +483,7 @@ impl Model for SchnakenbergModel {
             let (lo, hi) = extrema(x);
             let d2 = sq(d);
             let diag = [
-                m2.max(0.0).sqrt() * inv_tau,
+                norm_of_square(m2) * inv_tau,
                 (d2 / sq(x)).sqrt(),
                 lo,
                 hi,
@@ -559,6 +570,18 @@ impl Model for SchnakenbergModel {
 mod tests {
     use super::*;
     use crate::kinetics::Reaction;
+
+    /// Norms and extrema never print as `-0`; a NaN norm stays NaN for the driver to report.
+    #[test]
+    fn zeros_are_positive_and_nan_stays() {
+        let positive_zero = |x: f64| x == 0.0 && x.is_sign_positive();
+        assert!(positive_zero(norm_of_square(-0.0)));
+        assert!(positive_zero(norm_of_square(-1e-300)));
+        assert_eq!(norm_of_square(4.0), 2.0);
+        assert!(norm_of_square(f64::NAN).is_nan());
+        let (lo, hi) = extrema(&[-0.0, -0.0]);
+        assert!(positive_zero(lo) && positive_zero(hi));
+    }
 
     /// The loads formed from `M𝟙`, `MUⁿ` and `N` equal the quadrature of the whole integrand
     /// `γ(a − u + u²v)`, `γ(b − u²v)` with the same rule, on the (non-affine) disk cells.

@@ -366,7 +366,7 @@ fn bad_parameters_are_rejected_by_name() {
     assert_eq!(invalid_key(&cfg), "numerics.quadrature");
     let mut cfg = base.clone();
     cfg.numerics.myosin_solver.params.rel_tol = -1.0;
-    assert_eq!(invalid_key(&cfg), "numerics.myosin_solver");
+    assert_eq!(invalid_key(&cfg), "numerics.myosin_solver.params.rel_tol");
     let mut cfg = base;
     cfg.model = "schnakenberg".into();
     assert_eq!(invalid_key(&cfg), "model");
@@ -480,6 +480,36 @@ fn file_initial_data_round_trip_and_missing_field() {
     assert!(reason.contains("rho_a"), "{reason}");
 }
 
+/// With no node above the threshold the area fraction is +0, not the -0 of an empty f64 sum
+/// (diagnostics.csv printed `-0`); no diagnostic is written as `-0`.
+#[test]
+fn an_empty_actin_area_fraction_is_a_positive_zero() {
+    let mut cfg = config(1, 2e-3);
+    cfg.params.actin_threshold = 10.0;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    let positive_zero = |m: &BiochemicalModel| {
+        let f = m.diagnostic("actin_area_fraction").unwrap();
+        f == 0.0 && f.is_sign_positive()
+    };
+    assert!(positive_zero(&model));
+    model.step().unwrap();
+    assert!(positive_zero(&model));
+    let dir = tempfile::tempdir().unwrap();
+    let options = motile_models::driver::RunOptions {
+        t_end: 6e-3,
+        out_dir: Some(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    motile_models::driver::run(&mut model, &options, &mut |_| {}).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    for row in rows {
+        assert!(row.split(',').all(|v| v != "-0"), "{row}");
+    }
+}
+
 #[test]
 fn configuration_documents_and_the_registry() {
     let doc: toml::Table =
@@ -495,9 +525,44 @@ fn configuration_documents_and_the_registry() {
         cfg.initial,
         BiochemicalInitial::HalfDisk { split_x, rho_a, .. } if split_x == 0.25 && rho_a == 1.0
     ));
+    // Nothing reads a solve's residual: both solvers' defaults skip the residual product.
+    let resolved = motile_models::config::to_toml(&BiochemicalConfig::default()).unwrap();
+    let resolved: toml::Table = resolved.parse().unwrap();
+    for solver in ["myosin_solver", "actin_solver"] {
+        assert_eq!(
+            resolved["numerics"][solver]["check_residual"].as_bool(),
+            Some(false),
+            "{solver}"
+        );
+    }
     let doc: toml::Table = "[params]\nk5 = 1\n".parse().unwrap();
     let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
     assert!(err.to_string().contains("k5"), "{err}");
+    // Errors name the full key: in a tagged section, and in either solver whatever its method.
+    let doc: toml::Table = "[initial]\nkind = \"half_disk\"\nsplit_x = true\n"
+        .parse()
+        .unwrap();
+    let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "invalid configuration: invalid type: boolean `true`, expected f64 in `initial.split_x`"
+    );
+    for (text, expected) in [
+        (
+            "[numerics.actin_solver.params]\nrel_tol = -5\n",
+            "invalid value for numerics.actin_solver.params.rel_tol: must be finite and \
+             non-negative, got -5",
+        ),
+        (
+            "[numerics.myosin_solver.params]\nmax_iters = 0\n",
+            "invalid value for numerics.myosin_solver.params.max_iters: must be at least 1, got 0",
+        ),
+    ] {
+        let doc: toml::Table = text.parse().unwrap();
+        let cfg = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap();
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.to_string(), expected);
+    }
 
     assert!(motile_models::run::MODELS.contains(&"biochemical"));
     let doc: toml::Table = "[mesh]\nrefine = 1\n".parse().unwrap();
