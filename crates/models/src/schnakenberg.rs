@@ -369,8 +369,7 @@ fn reaction_load(f: &mut [f64], gamma: f64, [c1, cm, cn]: [f64; 3], parts: [&[f6
     }
 }
 
-/// Minimum and maximum of a field.
-/// The minimum and maximum of `x`; a zero is `+0` (a `-0` entry would print as `-0`).
+/// The minimum and maximum of a field; a zero is `+0` (a `-0` entry would print as `-0`).
 pub(crate) fn extrema(x: &[f64]) -> (f64, f64) {
     let (lo, hi) = x
         .iter()
