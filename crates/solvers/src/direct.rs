@@ -17,6 +17,13 @@
 //! singular matrix when factorising and a numerically singular one (non-finite solution from
 //! finite data) when solving, both as [`SolverError::Singular`].
 //!
+//! A matrix that is singular to rounding (a Neumann Laplacian, `[[1,2,3],[4,5,6],[7,8,9]]`)
+//! factorises with a pivot of rounding size, and the solve returns huge numbers. That is
+//! [`SolverError::NumericallySingular`]: at factorisation for a simplicial Cholesky factor
+//! (a pivot `L_jj²/a_jj` of the diagonally scaled matrix below `n·ε`), and at every solve
+//! with the residual check on (relative residual above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT)).
+//! With the check off, an LU or supernodal-Cholesky solve of such a matrix is not detected.
+//!
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
 //! single-right-hand-side substitution after re-laying it out by fundamental supernodes
 //! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, `u32` row indices read
@@ -230,10 +237,35 @@ impl DirectSolver {
                             }
                         }
                     })?;
-                if let (Some(sn), SymbolicCholeskyRaw::Simplicial(s)) =
-                    (self.supernodal.as_mut(), symbolic.raw())
-                {
-                    sn.refill(s.col_ptr(), l);
+                if let SymbolicCholeskyRaw::Simplicial(s) = symbolic.raw() {
+                    if let Some(sn) = self.supernodal.as_mut() {
+                        sn.refill(s.col_ptr(), l);
+                    }
+                    // Pivots of the diagonally scaled matrix Â = D^{-1/2} A D^{-1/2} (Cholesky
+                    // commutes with the scaling): L_jj²/a_jj. Each is at least λ_min(Â), and
+                    // λ_max(Â) ≥ 1, so a pivot below n·ε means κ(Â) > 1/(n·ε): no digit of the
+                    // solution is right (a singular matrix such as a pure Neumann Laplacian ends
+                    // with a pivot of rounding size instead of failing). A badly scaled but
+                    // well-conditioned Â is not refused.
+                    let cp = s.col_ptr();
+                    let diag = diagonal(&self.a);
+                    let fwd = symbolic.perm().map(|p| p.arrays().0);
+                    let ratio = (0..cp.len().saturating_sub(1))
+                        .filter_map(|j| {
+                            let orig = fwd.map_or(j, |f| f[j] as usize);
+                            let d = *l.get(cp[j] as usize)?;
+                            let a = *diag.get(orig)?;
+                            (a > 0.0).then(|| d * d / a)
+                        })
+                        .fold(f64::INFINITY, f64::min);
+                    let n = self.a.nrows() as f64;
+                    if ratio < n * f64::EPSILON {
+                        return Err(SolverError::NumericallySingular {
+                            context: "cholesky",
+                            what: "smallest pivot L_jj²/a_jj",
+                            value: ratio,
+                        });
+                    }
                 }
             }
             Factor::Lu { symbolic, numeric } => {
@@ -349,9 +381,29 @@ impl LinearSolver for DirectSolver {
         }
         let bn = norm2(b);
         let rn = norm2(&self.r);
+        let rel_residual = if bn == 0.0 { rn } else { rn / bn };
+        if rel_residual > crate::RESIDUAL_LIMIT {
+            return Err(SolverError::NumericallySingular {
+                context: self.context(),
+                what: "relative residual",
+                value: rel_residual,
+            });
+        }
         Ok(SolveInfo {
             iterations: 0,
-            rel_residual: if bn == 0.0 { rn } else { rn / bn },
+            rel_residual,
         })
     }
+}
+
+/// The diagonal of `a` (0 where none is stored).
+fn diagonal(a: &SparseMatrix) -> Vec<f64> {
+    let s = a.symbolic();
+    (0..a.ncols())
+        .map(|j| {
+            s.col_range(j)
+                .find(|&k| s.row_idx()[k] as usize == j)
+                .map_or(0.0, |k| a.val()[k])
+        })
+        .collect()
 }

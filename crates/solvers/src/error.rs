@@ -68,6 +68,21 @@ pub enum SolverError {
         /// Where: `"lu"` (structural, or numerical zero pivot) or `"cholesky"`.
         context: &'static str,
     },
+    /// A direct solver found the matrix numerically singular: so ill-conditioned that its
+    /// solution has no correct digits. Cholesky (simplicial factor): a pivot `L_jj²/a_jj` of the
+    /// diagonally scaled matrix below `n·ε`, which bounds its condition number below by
+    /// `1/(n·ε)`;
+    /// any direct solve with the residual check on: `‖b − Ax‖/‖b‖` above
+    /// [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT).
+    #[error("matrix is numerically singular ({context}): {what} = {value:e}")]
+    NumericallySingular {
+        /// Where: `"cholesky"` or `"lu"`.
+        context: &'static str,
+        /// What was measured: `"smallest pivot L_jj²/a_jj"` or `"relative residual"`.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// A preconditioner needs a non-zero pivot (diagonal entry) that is zero or missing.
     #[error("zero or missing pivot in row {row} ({context})")]
     ZeroPivot {

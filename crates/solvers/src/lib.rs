@@ -83,6 +83,12 @@ pub use motile_sparse::SparseMatrix;
 /// ~10⁻¹⁶ on that scale; an advection term or a mistaken transpose is of order one.
 pub const SYMMETRY_TOLERANCE: f64 = 1e-12;
 
+/// The largest relative residual `‖b − Ax‖/‖b‖` a direct solve may leave (when its residual
+/// check is on) before it is [`SolverError::NumericallySingular`]: a backward-stable
+/// factorisation leaves about `n·ε·κ(A)`, so more than `10⁻⁸` means a condition number past
+/// ~10⁸/(n·ε), where the solution has no correct digits.
+pub const RESIDUAL_LIMIT: f64 = 1e-8;
+
 /// [`SolverError::NotSymmetric`] unless `a` is symmetric within [`SYMMETRY_TOLERANCE`]; an
 /// exactly symmetric matrix is recognised in one pass.
 pub(crate) fn check_symmetric(

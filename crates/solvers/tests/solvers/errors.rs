@@ -244,6 +244,73 @@ fn singular() {
     );
 }
 
+/// Singular to rounding: the factorisation succeeds with a pivot of rounding size and the
+/// solve would return huge numbers (|x| ~ 1e16 before). Cholesky of [[1, 1], [1, 1 + ε]] is
+/// refused at factorisation; LU of [[1,2,3],[4,5,6],[7,8,9]] at the solve, by its residual. A badly scaled but well-conditioned matrix is not refused.
+#[test]
+fn numerically_singular() {
+    let n = 10;
+    let mut entries = Vec::new();
+    for i in 0..n {
+        let deg = if i == 0 || i == n - 1 { 1.0 } else { 2.0 };
+        entries.push((i, i, deg));
+        if i + 1 < n {
+            entries.push((i, i + 1, -1.0));
+            entries.push((i + 1, i, -1.0));
+        }
+    }
+    // Integer entries: the last pivot is exactly 0, refused as before.
+    let neumann = sparse(n, &entries);
+    assert!(matches!(
+        DirectSolver::cholesky(&neumann).err(),
+        Some(SolverError::NotPositiveDefinite {
+            context: "cholesky",
+            index: 10
+        })
+    ));
+    // [[1, 1], [1, 1 + ε]]: positive definite, but its last pivot is ε (κ ≈ 4/ε).
+    let eps = f64::EPSILON;
+    let nearly = sparse(
+        2,
+        &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0 + eps)],
+    );
+    match DirectSolver::cholesky(&nearly).err() {
+        Some(SolverError::NumericallySingular {
+            context: "cholesky",
+            value,
+            ..
+        }) => assert!(value < 2.0 * eps, "{value}"),
+        other => panic!("{other:?}"),
+    }
+    let mut nine = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            nine.push((i, j, (3 * i + j + 1) as f64));
+        }
+    }
+    let r = DirectSolver::lu(&sparse(3, &nine)).and_then(|mut s| {
+        let mut x = vec![0.0; 3];
+        s.solve(&[1.0, 0.0, 0.0], &mut x)
+    });
+    match r {
+        Err(SolverError::NumericallySingular {
+            context: "lu",
+            what: "relative residual",
+            value,
+        }) => assert!(value > 1.0, "{value}"),
+        other => panic!("{other:?}"),
+    }
+    // diag(1e-20, 1): κ = 1e20, but the scaled matrix is the identity.
+    let scaled = sparse(2, &[(0, 0, 1e-20), (1, 1, 1.0)]);
+    let mut s = DirectSolver::cholesky(&scaled).unwrap();
+    let mut x = vec![0.0; 2];
+    s.solve(&[1e-20, 2.0], &mut x).unwrap();
+    assert!(
+        (x[0] - 1.0).abs() < 1e-15 && (x[1] - 2.0).abs() < 1e-15,
+        "{x:?}"
+    );
+}
+
 #[test]
 fn zero_pivot() {
     for (pc, context) in [
