@@ -128,6 +128,8 @@ pub struct Assembler {
     num_vertices: usize,
     num_cells: usize,
     num_boundary_edges: usize,
+    /// The mesh's [`QuadMesh::connectivity_key`].
+    key: u64,
     tab: Tabulation<4>,
     edge_tab: EdgeTabulation,
     symbolic: Arc<SymbolicSparseColMat<Index>>,
@@ -263,6 +265,7 @@ impl Assembler {
             num_vertices: mesh.num_vertices(),
             num_cells: nc,
             num_boundary_edges: ne,
+            key: mesh.connectivity_key(),
             tab,
             edge_tab: EdgeTabulation::new(edge_rule),
             symbolic,
@@ -529,6 +532,12 @@ impl Assembler {
                 found_cells: mesh.num_cells(),
                 expected_vertices: self.num_vertices,
                 expected_cells: self.num_cells,
+            });
+        }
+        if mesh.connectivity_key() != self.key {
+            return Err(FemError::ConnectivityMismatch {
+                found: mesh.connectivity_key(),
+                expected: self.key,
             });
         }
         Ok(())

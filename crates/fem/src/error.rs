@@ -60,6 +60,18 @@ pub enum FemError {
         /// Cells of the mesh this was built for.
         expected_cells: usize,
     },
+    /// The mesh has the size of the one this was built for but other cells (another
+    /// [`connectivity_key`](motile_mesh::QuadMesh::connectivity_key)).
+    #[error(
+        "the mesh has the size of the one this was built for but other cells \
+         (connectivity key {found:#018x}, expected {expected:#018x}): build it for this mesh"
+    )]
+    ConnectivityMismatch {
+        /// The key of the mesh passed.
+        found: u64,
+        /// The key of the mesh this was built for.
+        expected: u64,
+    },
     /// A matrix does not have the sparsity pattern of the assembler it is given to.
     #[error(
         "the matrix ({rows}x{cols}, {nonzeros} nonzeros) does not have this assembler's sparsity pattern"

@@ -37,6 +37,8 @@ const NODES_PER_TASK: usize = 1024;
 pub struct FieldLoad {
     tab: Tabulation<4>,
     num_vertices: usize,
+    /// The mesh's [`QuadMesh::connectivity_key`].
+    key: u64,
     /// `jxw[c·Q + q]`.
     jxw: Vec<f64>,
     /// The owner-computes tasks.
@@ -54,6 +56,7 @@ impl FieldLoad {
             jxw: vec![0.0; mesh.num_cells() * tab.len()],
             tab,
             num_vertices: mesh.num_vertices(),
+            key: mesh.connectivity_key(),
             tasks: Tasks::new(mesh, NODES_PER_TASK),
         };
         load.update_geometry(mesh)?;
@@ -178,6 +181,12 @@ impl FieldLoad {
                 found_cells: mesh.num_cells(),
                 expected_vertices: self.num_vertices,
                 expected_cells: self.jxw.len() / nq,
+            });
+        }
+        if mesh.connectivity_key() != self.key {
+            return Err(FemError::ConnectivityMismatch {
+                found: mesh.connectivity_key(),
+                expected: self.key,
             });
         }
         Ok(())

@@ -118,6 +118,18 @@ pub enum MeshError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The mesh has the size of the one an object (an ALE mover) was built for but other cells
+    /// (another [`QuadMesh::connectivity_key`](crate::QuadMesh::connectivity_key)).
+    #[error(
+        "the mesh has the size of the one this was built for but other cells \
+         (connectivity key {found:#018x}, expected {expected:#018x})"
+    )]
+    ConnectivityMismatch {
+        /// The key of the mesh passed.
+        found: u64,
+        /// The key of the mesh this was built for.
+        expected: u64,
+    },
     /// A nodal field has the wrong length.
     #[error("{what} has {found} entries, but the mesh has {expected} vertices")]
     LengthMismatch {

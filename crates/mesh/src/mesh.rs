@@ -41,6 +41,17 @@ pub struct QuadMesh {
     pub(crate) reference: Vec<Point2<f64>>,
     pub(crate) cells: Vec<[usize; 4]>,
     pub(crate) topology: Topology,
+    /// [`QuadMesh::connectivity_key`], computed once (the cells never change).
+    pub(crate) key: u64,
+}
+
+/// A 64-bit hash of the vertex count and the cells in order (FNV-1a over their indices).
+fn connectivity_key(num_vertices: usize, cells: &[[usize; 4]]) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mix = |h: u64, x: usize| (h ^ x as u64).wrapping_mul(PRIME);
+    let h = mix(0xcbf2_9ce4_8422_2325, num_vertices);
+    let h = mix(h, cells.len());
+    cells.iter().flatten().fold(h, |h, &v| mix(h, v))
 }
 
 /// Connectivity derived from the cells once.
@@ -144,6 +155,7 @@ impl QuadMesh {
         validate_cells(&vertices, &cells, false)?;
         let topology = Topology::build(vertices.len(), &cells)?;
         Ok(Self {
+            key: connectivity_key(vertices.len(), &cells),
             reference: vertices.clone(),
             vertices,
             cells,
@@ -184,11 +196,20 @@ impl QuadMesh {
         debug_assert_eq!(vertices.len(), reference.len());
         debug_assert_eq!(cells.len(), topology.cell_edges.len());
         Self {
+            key: connectivity_key(vertices.len(), &cells),
             vertices,
             reference,
             cells,
             topology,
         }
+    }
+
+    /// A 64-bit key of the connectivity: the vertex count and the cells, in order. It does not
+    /// change when the nodes move, and two meshes with the same cells (a clone, the same file
+    /// read twice) have the same key. Objects built for one mesh's connectivity (assemblers,
+    /// loads, ALE movers) compare it to refuse a mesh that only has the same size.
+    pub fn connectivity_key(&self) -> u64 {
+        self.key
     }
 
     /// Replaces the reference coordinates (labels of material points).

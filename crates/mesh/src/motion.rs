@@ -140,6 +140,8 @@ pub struct AleMover {
     trial: Vec<Vector2<f64>>,
     /// Time step of the last successful move.
     tau: f64,
+    /// The mesh's [`QuadMesh::connectivity_key`].
+    key: u64,
 }
 
 impl AleMover {
@@ -194,6 +196,7 @@ impl AleMover {
             displacement: vec![Vector2::zeros(); n],
             trial: vec![Vector2::zeros(); n],
             tau: 0.0,
+            key: mesh.connectivity_key(),
         }
     }
 
@@ -208,7 +211,8 @@ impl AleMover {
     ///
     /// # Errors
     /// As [`QuadMesh::advance`]; additionally [`MeshError::LengthMismatch`] if the mesh is not
-    /// the one (in size) this mover was built for. On error the mesh, the displacement and the
+    /// the one (in size) this mover was built for, [`MeshError::ConnectivityMismatch`] if it has
+    /// that size but other cells. On error the mesh, the displacement and the
     /// mesh velocity of the last successful move are unchanged.
     pub fn advance(
         &mut self,
@@ -222,6 +226,12 @@ impl AleMover {
                 what: "ALE mover graph",
                 found: self.displacement.len(),
                 expected: n,
+            });
+        }
+        if mesh.connectivity_key() != self.key {
+            return Err(MeshError::ConnectivityMismatch {
+                found: mesh.connectivity_key(),
+                expected: self.key,
             });
         }
         if velocity.len() != n {

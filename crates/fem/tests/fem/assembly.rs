@@ -522,3 +522,53 @@ fn multi_task_assembly_equals_a_serial_scatter() {
         }
     }
 }
+
+/// A mesh of the same size but other cells (2×3 against 3×2 cells: same vertex, cell and
+/// boundary-edge counts) is refused by the assembler and the field load; before, `bilinear`
+/// panicked with an index out of bounds and `linear`/`FieldLoad` returned wrong sums. A clone,
+/// a moved copy and the same mesh generated again are accepted.
+#[test]
+fn a_mesh_of_the_same_size_with_other_cells_is_refused() {
+    use motile_fem::{FieldLoad, QuadratureRule};
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
+    let other = rectangle([0.0, 0.0], [1.0, 1.0], 3, 2).unwrap();
+    assert_eq!(
+        (
+            mesh.num_vertices(),
+            mesh.num_cells(),
+            mesh.num_boundary_edges()
+        ),
+        (
+            other.num_vertices(),
+            other.num_cells(),
+            other.num_boundary_edges()
+        )
+    );
+    assert_ne!(mesh.connectivity_key(), other.connectivity_key());
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let refused = |r: Result<_, FemError>| matches!(r, Err(FemError::ConnectivityMismatch { .. }));
+    assert!(refused(asm.bilinear(&other, forms::mass()).map(|_| ())));
+    assert!(refused(
+        asm.linear(&other, forms::load(|_| 1.0)).map(|_| ())
+    ));
+    let mut load = FieldLoad::new(&mesh, &QuadratureRule::gauss(2).unwrap()).unwrap();
+    let u = vec![1.0; mesh.num_vertices()];
+    let mut out = vec![0.0; mesh.num_vertices()];
+    assert!(refused(load.assemble_into(
+        &other,
+        [&u],
+        [&mut out],
+        |[u]| [u]
+    )));
+    // Same connectivity: accepted.
+    let again = rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
+    let mut moved = mesh.clone();
+    moved
+        .advance(&vec![Vector2::new(0.1, 0.0); mesh.num_vertices()], 0.1)
+        .unwrap();
+    for m in [&mesh, &again, &moved] {
+        assert_eq!(m.connectivity_key(), mesh.connectivity_key());
+        asm.bilinear(m, forms::mass()).unwrap();
+        load.assemble_into(m, [&u], [&mut out], |[u]| [u]).unwrap();
+    }
+}

@@ -207,3 +207,19 @@ proptest! {
         }
     }
 }
+
+/// An ALE mover refuses a mesh of its mesh's size with other cells (it would move it with
+/// the other mesh's vertex graph); the same mesh generated again is accepted.
+#[test]
+fn ale_refuses_a_mesh_with_other_cells() {
+    let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
+    let mut other = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 3, 2).unwrap();
+    let mut ale = AleMover::new(&mesh, AleParams::default());
+    let w = vec![Vector2::new(0.1, 0.0); mesh.num_vertices()];
+    assert!(matches!(
+        ale.advance(&mut other, &w, 0.1),
+        Err(MeshError::ConnectivityMismatch { .. })
+    ));
+    let mut again = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
+    ale.advance(&mut again, &w, 0.1).unwrap();
+}
