@@ -1120,12 +1120,19 @@ impl Model for BiochemicalModel {
     fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
         state.expect_model(self.name())?;
         let n = self.mesh.num_vertices();
-        self.rho_m.copy_from_slice(state.vector("rho_m", n)?);
-        self.rho_a.copy_from_slice(state.vector("rho_a", n)?);
-        self.diagnostics
-            .copy_from_slice(state.vector("diagnostics", DIAGNOSTICS.len())?);
+        // Everything is checked before anything changes: a refused state leaves the model as
+        // it was. (Both steppers have the same scheme and τ, so the second cannot refuse what
+        // the first accepted.)
+        let rho_m = state.finite_vector("rho_m", n)?;
+        let rho_a = state.finite_vector("rho_a", n)?;
+        let diagnostics = state.vector("diagnostics", DIAGNOSTICS.len())?;
+        state.check_stepper("stepper_m", n)?;
+        state.check_stepper("stepper_a", n)?;
         state.restore_stepper("stepper_m", &mut self.stepper_m, n, self.tau)?;
         state.restore_stepper("stepper_a", &mut self.stepper_a, n, self.tau)?;
+        self.rho_m.copy_from_slice(rho_m);
+        self.rho_a.copy_from_slice(rho_a);
+        self.diagnostics.copy_from_slice(diagnostics);
         self.steps = state.step;
         Ok(())
     }

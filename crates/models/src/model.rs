@@ -101,6 +101,34 @@ impl ModelState {
         }
         Ok(v)
     }
+    /// A named vector as [`ModelState::vector`] that must also be finite (a field).
+    ///
+    /// # Errors
+    /// As [`ModelState::vector`], and [`ModelError::Checkpoint`] naming the first non-finite
+    /// entry.
+    pub fn finite_vector(&self, name: &str, len: usize) -> Result<&[f64], ModelError> {
+        let v = self.vector(name, len)?;
+        match v.iter().position(|x| !x.is_finite()) {
+            None => Ok(v),
+            Some(i) => Err(ModelError::Checkpoint {
+                reason: format!("vector '{name}' has the non-finite entry {} at {i}", v[i]),
+            }),
+        }
+    }
+
+    /// Checks that the history stored by [`ModelState::insert_stepper`] under `prefix` is there
+    /// with vectors of length `n`, without restoring it: a model checks everything before it
+    /// changes anything, so that a refused state leaves it as it was.
+    ///
+    /// # Errors
+    /// [`ModelError::Checkpoint`] for missing or mis-sized vectors.
+    pub fn check_stepper(&self, prefix: &str, n: usize) -> Result<(), ModelError> {
+        for part in ["mu", "mu_old", "ku", "f_old"] {
+            self.vector(&format!("{prefix}.{part}"), n)?;
+        }
+        Ok(())
+    }
+
     /// Stores the history of an IMEX stepper under `prefix` (`prefix.mu`, `prefix.mu_old`,
     /// `prefix.ku`, `prefix.f_old`).
     pub fn insert_stepper<S: motile_solvers::LinearSolver>(

@@ -554,12 +554,19 @@ impl Model for SchnakenbergModel {
     fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
         state.expect_model(self.name())?;
         let n = self.mesh.num_vertices();
-        self.u.copy_from_slice(state.vector("u", n)?);
-        self.v.copy_from_slice(state.vector("v", n)?);
-        self.diagnostics
-            .copy_from_slice(state.vector("diagnostics", DIAGNOSTICS.len())?);
+        // Everything is checked before anything changes: a refused state leaves the model as
+        // it was. (Both steppers have the same scheme and τ, so the second cannot refuse what
+        // the first accepted.)
+        let u = state.finite_vector("u", n)?;
+        let v = state.finite_vector("v", n)?;
+        let diagnostics = state.vector("diagnostics", DIAGNOSTICS.len())?;
+        state.check_stepper("stepper_u", n)?;
+        state.check_stepper("stepper_v", n)?;
         state.restore_stepper("stepper_u", &mut self.stepper_u, n, self.tau)?;
         state.restore_stepper("stepper_v", &mut self.stepper_v, n, self.tau)?;
+        self.u.copy_from_slice(u);
+        self.v.copy_from_slice(v);
+        self.diagnostics.copy_from_slice(diagnostics);
         self.steps = state.step;
         Ok(())
     }

@@ -487,3 +487,40 @@ fn bad_configurations() {
         ModelError::Mesh(_)
     ));
 }
+
+/// A refused state leaves the model as it was (before, `u`, `v`, the diagnostics and the first
+/// stepper were overwritten before a missing vector of the second was noticed), and a state
+/// with a non-finite field is refused at restore rather than at the next step.
+#[test]
+fn a_refused_state_changes_nothing() {
+    let cfg = config(&["mesh.refine=1"]);
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    model.step().unwrap();
+    let saved = model.save_state();
+    let mut other = SchnakenbergModel::new(&config(&["mesh.refine=1", "initial.seed=9"])).unwrap();
+    let before = other.save_state();
+    let mut missing = saved.clone();
+    missing.vectors.remove("stepper_v.mu");
+    assert!(matches!(
+        other.restore_state(&missing),
+        Err(ModelError::Checkpoint { .. })
+    ));
+    let mut nan = saved.clone();
+    nan.vectors.get_mut("u").unwrap()[3] = f64::NAN;
+    match other.restore_state(&nan) {
+        Err(ModelError::Checkpoint { reason }) => {
+            assert!(
+                reason.contains("'u' has the non-finite entry NaN at 3"),
+                "{reason}"
+            )
+        }
+        r => panic!("{r:?}"),
+    }
+    // (Compared as text: the diagnostics before the first step are NaN.)
+    assert_eq!(format!("{:?}", other.save_state()), format!("{before:?}"));
+    // The intact state restores, and the runs continue alike.
+    other.restore_state(&saved).unwrap();
+    other.step().unwrap();
+    model.step().unwrap();
+    assert_eq!(other.u(), model.u());
+}
