@@ -85,7 +85,7 @@ impl Progress {
     pub fn seconds_left(&self) -> f64 {
         let rate = self.steps_per_second();
         if rate > 0.0 {
-            (self.total_steps - self.step) as f64 / rate
+            self.total_steps.saturating_sub(self.step) as f64 / rate
         } else {
             f64::INFINITY
         }

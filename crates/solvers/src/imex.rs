@@ -429,6 +429,18 @@ impl<S: LinearSolver> ImexStepper<S> {
                 reason: "saved state has another time step",
             });
         }
+        // A NaN start time would make every later time NaN, and a step count at the top of
+        // the range would wrap to 0 (a silent 1-SBDF restart) at the next step.
+        if !state.t0.is_finite() {
+            return Err(SolverError::InvalidConfig {
+                reason: "saved state has a non-finite start time",
+            });
+        }
+        if state.steps >= usize::MAX / 2 {
+            return Err(SolverError::InvalidConfig {
+                reason: "saved state has an impossible step count",
+            });
+        }
         let n = self.mu.len();
         for (what, v) in [
             ("state mu", &state.mu),

@@ -183,8 +183,14 @@ impl KrylovSolver {
     }
 
     /// Replaces the tolerances and iteration cap.
-    pub fn set_params(&mut self, params: KrylovParams) {
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidParameter`] as [`KrylovParams::validate`]; the parameters are
+    /// then unchanged.
+    pub fn set_params(&mut self, params: KrylovParams) -> Result<()> {
+        params.validate()?;
         self.params = params;
+        Ok(())
     }
 
     /// Runs CG through faer's loop

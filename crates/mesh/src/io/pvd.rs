@@ -65,8 +65,13 @@ impl PvdWriter {
     /// `time <= up_to` (the time of the checkpoint) and rewrites it.
     ///
     /// # Errors
-    /// Those of [`read_pvd`] and [`PvdWriter::create`].
+    /// [`MeshError::InvalidParameter`] for a non-finite `up_to` (nothing is read or written),
+    /// and those of [`read_pvd`] and [`PvdWriter::create`].
     pub fn resume(path: impl AsRef<Path>, up_to: f64) -> Result<Self> {
+        // A NaN bound would keep nothing and rewrite the file empty.
+        if !up_to.is_finite() {
+            return Err(bad_time(up_to));
+        }
         let mut entries = read_pvd(path.as_ref())?;
         entries.retain(|e| e.time <= up_to);
         Self::with_entries(path, entries)
@@ -240,7 +245,10 @@ pub fn read_pvd(path: impl AsRef<Path>) -> Result<Vec<PvdEntry>> {
                 };
                 let time = get("timestep")
                     .and_then(|t| t.trim().parse::<f64>().ok())
-                    .ok_or_else(|| parse_error(path, line, "DataSet without a valid timestep"))?;
+                    .filter(|t| t.is_finite())
+                    .ok_or_else(|| {
+                        parse_error(path, line, "DataSet without a valid (finite) timestep")
+                    })?;
                 let file =
                     get("file").ok_or_else(|| parse_error(path, line, "DataSet without a file"))?;
                 entries.push(PvdEntry { time, file });

@@ -333,6 +333,12 @@ fn pvd_collection_is_rewritten_after_each_step() {
     let resumed = PvdWriter::resume(&pvd_path, 0.2).unwrap();
     assert_eq!(resumed.entries().len(), 3);
     assert_eq!(read_pvd(&pvd_path).unwrap().len(), 3);
+    // A NaN bound is an error and leaves the file alone (it used to rewrite it empty).
+    assert!(matches!(
+        PvdWriter::resume(&pvd_path, f64::NAN),
+        Err(MeshError::InvalidParameter { .. })
+    ));
+    assert_eq!(read_pvd(&pvd_path).unwrap().len(), 3);
     // Only the collection, the extra directory and no temporary files.
     let names: Vec<String> = std::fs::read_dir(dir.path())
         .unwrap()
@@ -351,6 +357,10 @@ fn pvd_reader_refuses_bad_files() {
             "timestep",
         ),
         ("<VTKFile type=\"Collection\"><Collection>", "truncated"),
+        (
+            "<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"inf\" file=\"a.vtu\"/>",
+            "finite",
+        ),
         ("<VTKFile/>", "Collection"),
     ] {
         std::fs::write(&path, text).unwrap();

@@ -302,3 +302,17 @@ fn steps_set_the_end_and_an_ignored_t_end_is_noted() {
     );
     assert_eq!(p.options.t_end, 1.5);
 }
+
+/// Time left is never negative or wrapped, even for a step past the announced total.
+#[test]
+fn seconds_left_does_not_wrap() {
+    let p = motile_models::driver::Progress {
+        step: 5,
+        total_steps: 3,
+        time: 5.0,
+        t_end: 3.0,
+        elapsed_s: 1.0,
+        steps_this_run: 5,
+    };
+    assert_eq!(p.seconds_left(), 0.0);
+}

@@ -546,3 +546,25 @@ fn messages() {
         "cg did not converge in 7 iterations (relative residual 5e-1)"
     );
 }
+
+/// `KrylovSolver::set_params` validates like the configuration does (it used to accept any
+/// parameters) and keeps the old ones on error.
+#[test]
+fn set_params_validates() {
+    let a = poisson2d(4, |_, _| 1.0);
+    let mut s =
+        motile_solvers::KrylovSolver::new(&SolverConfig::cg(Preconditioner::Jacobi), &a).unwrap();
+    let old = *s.params();
+    let bad = KrylovParams {
+        max_iters: 0,
+        ..old
+    };
+    assert!(matches!(
+        s.set_params(bad),
+        Err(SolverError::InvalidParameter {
+            key: "params.max_iters",
+            ..
+        })
+    ));
+    assert_eq!(*s.params(), old);
+}

@@ -392,3 +392,45 @@ fn map_history_scales_the_run() {
         }
     }
 }
+
+/// A saved state with a non-finite start time or an impossible step count is refused (the
+/// count used to wrap to 0 at the next step, restarting 2-SBDF with a 1-SBDF step).
+#[test]
+fn restore_refuses_impossible_states() {
+    let k = poisson2d(4, |_, _| 1.0);
+    let n = k.nrows();
+    let mut m = k.clone();
+    m.val_mut().iter_mut().for_each(|v| *v *= 0.01);
+    let sym = k.symbolic();
+    for j in 0..n {
+        for p in sym.col_range(j) {
+            if sym.row_idx()[p] as usize == j {
+                m.val_mut()[p] += 1.0;
+            }
+        }
+    }
+    let u = vec![1.0; n];
+    let mut s = ImexStepper::new(
+        ImexScheme::Sbdf2,
+        0.1,
+        &SolverConfig::cholesky(),
+        &m,
+        &k,
+        &u,
+    )
+    .unwrap();
+    let good = s.state();
+    for bad in [
+        ImexState {
+            t0: f64::NAN,
+            ..good.clone()
+        },
+        ImexState {
+            steps: usize::MAX,
+            ..good.clone()
+        },
+    ] {
+        assert!(s.restore(&bad).is_err());
+    }
+    s.restore(&good).unwrap();
+}
