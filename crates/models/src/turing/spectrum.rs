@@ -17,19 +17,41 @@ use serde::Serialize;
 
 use crate::error::{ModelError, Result};
 
-/// `J_m(x)`, the Bessel function of the first kind of integer order `m`.
-pub fn bessel_j(m: u32, x: f64) -> f64 {
-    libm::jn(m as i32, x)
-}
+/// Orders up to this are passed to `libm::jn` (an `i32` order; `m + 1` must fit too).
+const MAX_JN_ORDER: u32 = i32::MAX as u32 - 1;
 
-/// `J_m'(x)`.
-pub fn bessel_j_prime(m: u32, x: f64) -> f64 {
-    if m == 0 {
-        -libm::j1(x)
-    } else {
-        0.5 * (libm::jn(m as i32 - 1, x) - libm::jn(m as i32 + 1, x))
+/// `J_m(x)`, the Bessel function of the first kind of integer order `m`.
+///
+/// Orders above `i32::MAX − 1` (beyond `libm::jn`) are handled only where `J_m(x)`
+/// underflows, `|x| < m/3` (there `|J_m(x)| ≤ (|x|/2)^m/m! < (e/6)^m`, far below the smallest
+/// double): the result is `0`. For such orders and `|x| ≥ m/3`, and for `x` NaN, it is NaN.
+pub fn bessel_j(m: u32, x: f64) -> f64 {
+    match i32::try_from(m) {
+        Ok(order) if m <= MAX_JN_ORDER => libm::jn(order, x),
+        _ => huge_order_j(m, x),
     }
 }
+
+/// `J_m(x)` for an order beyond `libm::jn`: zero where it underflows, else NaN.
+fn huge_order_j(m: u32, x: f64) -> f64 {
+    let underflows = x.abs() < f64::from(m) / 3.0;
+    if underflows { 0.0 } else { f64::NAN }
+}
+
+/// `J_m'(x)` (same range of orders as [`bessel_j`]).
+pub fn bessel_j_prime(m: u32, x: f64) -> f64 {
+    if m == 0 {
+        return -libm::j1(x);
+    }
+    match i32::try_from(m) {
+        Ok(order) if m <= MAX_JN_ORDER => 0.5 * (libm::jn(order - 1, x) - libm::jn(order + 1, x)),
+        _ => huge_order_j(m, x),
+    }
+}
+
+/// The longest stretch of `x` the zero scans cover: `10⁶` (about 2·10⁷ evaluations of `J_m'`,
+/// some 3·10⁵ zeros).
+pub const MAX_ZERO_SCAN: f64 = 1e6;
 
 /// The first `count` positive zeros `j'_{m,1} < j'_{m,2} < …` of `J_m'`.
 ///
@@ -38,7 +60,9 @@ pub fn bessel_j_prime(m: u32, x: f64) -> f64 {
 ///
 /// # Errors
 /// [`ModelError::BesselZero`] if a zero cannot be bracketed or refined (not expected for
-/// `m, n` up to a few hundred).
+/// `m, n` up to a few hundred); [`ModelError::InvalidParameter`] if `m` exceeds
+/// `i32::MAX − 1` or the scan for `count` zeros would be longer than [`MAX_ZERO_SCAN`]
+/// (`count` above about `2.5·10⁵`).
 pub fn bessel_jp_zeros(m: u32, count: usize) -> Result<Vec<f64>> {
     scan_zeros(m, count, f64::INFINITY)
 }
@@ -46,13 +70,30 @@ pub fn bessel_jp_zeros(m: u32, count: usize) -> Result<Vec<f64>> {
 /// All positive zeros of `J_m'` below `x_max`, ascending (as [`bessel_jp_zeros`]).
 ///
 /// # Errors
-/// As [`bessel_jp_zeros`].
+/// [`ModelError::InvalidParameter`] if `x_max` is negative, not finite or above
+/// [`MAX_ZERO_SCAN`] (a scan to it would not end, or take hours); otherwise as
+/// [`bessel_jp_zeros`].
 pub fn bessel_jp_zeros_below(m: u32, x_max: f64) -> Result<Vec<f64>> {
+    let ok = x_max.is_finite() && (0.0..=MAX_ZERO_SCAN).contains(&x_max);
+    if !ok {
+        return Err(ModelError::InvalidParameter {
+            name: "x_max",
+            value: x_max,
+            reason: "must be finite, non-negative and at most 1e6",
+        });
+    }
     scan_zeros(m, usize::MAX, x_max)
 }
 
 /// Scans `J_m'` for sign changes until `count` zeros are found or `x > x_max`.
 fn scan_zeros(m: u32, count: usize, x_max: f64) -> Result<Vec<f64>> {
+    if m > MAX_JN_ORDER {
+        return Err(ModelError::InvalidParameter {
+            name: "m",
+            value: f64::from(m),
+            reason: "Bessel order must be at most i32::MAX - 1",
+        });
+    }
     let mut zeros = Vec::new();
     let step = 0.05;
     let mut a = if m == 0 { 1.0 } else { m as f64 * 0.999 + 0.05 };
@@ -62,7 +103,15 @@ fn scan_zeros(m: u32, count: usize, x_max: f64) -> Result<Vec<f64>> {
     let cap = if bounded {
         x_max
     } else {
-        a + 4.0 * (count as f64 + 2.0) + 50.0
+        let length = 4.0 * (count as f64 + 2.0) + 50.0;
+        if length > MAX_ZERO_SCAN {
+            return Err(ModelError::InvalidParameter {
+                name: "count",
+                value: count as f64,
+                reason: "too many zeros: the scan would be longer than 1e6",
+            });
+        }
+        a + length
     };
     while zeros.len() < count {
         let b = a + step;
@@ -143,40 +192,136 @@ pub struct ExactMode {
 /// ascending (ties by `(i, j)`), starting with `k² = 0`.
 ///
 /// # Panics
-/// Panics if `lx` or `ly` is not positive.
+/// Panics if [`try_rectangle_neumann`] fails (`lx` or `ly` not positive and finite, or so
+/// extreme that an eigenvalue under- or overflows); use that for input that is not known good.
 pub fn rectangle_neumann(lx: f64, ly: f64, count: usize) -> Vec<ExactMode> {
-    assert!(lx > 0.0 && ly > 0.0, "side lengths must be positive");
+    match try_rectangle_neumann(lx, ly, count) {
+        Ok(modes) => modes,
+        Err(e) => panic!("rectangle_neumann: {e}"),
+    }
+}
+
+/// The smallest `count` Neumann eigenvalues of `[0, lx] × [0, ly]`, with multiplicity,
+/// ascending (ties by `(i, j)`), starting with `k² = 0`.
+///
+/// The modes are merged in order from the rows `i = 0, 1, …` (each ascending in `j`), so the
+/// cost is `O(count log count)` whatever the aspect ratio.
+///
+/// # Errors
+/// [`ModelError::InvalidParameter`] naming `lx` or `ly` if it is not positive and finite, or if
+/// an eigenvalue `π²(i²/l_x² + j²/l_y²)` of the list is not a finite normal number (a side so
+/// small that `k²` overflows, or so large that `π²/l²` underflows).
+pub fn try_rectangle_neumann(lx: f64, ly: f64, count: usize) -> Result<Vec<ExactMode>> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    for (name, l) in [("lx", lx), ("ly", ly)] {
+        let ok = l.is_finite() && l > 0.0;
+        if !ok {
+            return Err(ModelError::InvalidParameter {
+                name,
+                value: l,
+                reason: "side length must be positive and finite",
+            });
+        }
+    }
     let pi2 = std::f64::consts::PI * std::f64::consts::PI;
-    // All (i, j) with i, j < count cover the first `count` eigenvalues.
-    let n = count as u32 + 1;
-    let mut all: Vec<ExactMode> = (0..n)
-        .flat_map(|i| (0..n).map(move |j| (i, j)))
-        .map(|(i, j)| ExactMode {
-            k2: pi2 * ((i * i) as f64 / (lx * lx) + (j * j) as f64 / (ly * ly)),
-            first: i,
-            second: j,
-        })
-        .collect();
-    all.sort_by(|a, b| {
-        a.k2.total_cmp(&b.k2)
-            .then((a.first, a.second).cmp(&(b.first, b.second)))
-    });
-    all.truncate(count);
-    all
+    // (i/l)², not i²/l², which is 0/0 for the constant mode when l² underflows.
+    let term = |i: u32, l: f64| (f64::from(i) / l).powi(2);
+    let mode = |i: u32, j: u32| -> Result<Key> {
+        let (tx, ty) = (term(i, lx), term(j, ly));
+        for (name, l, t, idx) in [("lx", lx, tx, i), ("ly", ly, ty, j)] {
+            let ok = idx == 0 || (pi2 * t).is_finite() && pi2 * t >= f64::MIN_POSITIVE;
+            if !ok {
+                return Err(ModelError::InvalidParameter {
+                    name,
+                    value: l,
+                    reason: "side length so extreme that an eigenvalue under- or overflows",
+                });
+            }
+        }
+        let k2 = pi2 * (tx + ty);
+        if !k2.is_finite() {
+            return Err(ModelError::InvalidParameter {
+                name: "lx",
+                value: lx,
+                reason: "side lengths so small that an eigenvalue overflows",
+            });
+        }
+        Ok(Key { k2, i, j })
+    };
+    // Each (i, j) enters the heap after its predecessor — (i, j − 1), or (i − 1, 0) for j = 0 —
+    // whose k² is strictly smaller, so it is present whenever it is the least remaining.
+    let mut heap = BinaryHeap::new();
+    heap.push(Reverse(mode(0, 0)?));
+    let mut out = Vec::with_capacity(count.min(1 << 20));
+    while out.len() < count {
+        let Some(Reverse(key)) = heap.pop() else {
+            break;
+        };
+        out.push(ExactMode {
+            k2: key.k2,
+            first: key.i,
+            second: key.j,
+        });
+        if out.len() == count {
+            break;
+        }
+        if let Some(j) = key.j.checked_add(1) {
+            heap.push(Reverse(mode(key.i, j)?));
+        }
+        if key.j == 0
+            && let Some(i) = key.i.checked_add(1)
+        {
+            heap.push(Reverse(mode(i, 0)?));
+        }
+    }
+    Ok(out)
+}
+
+/// A rectangle mode ordered by `k²`, then `(i, j)`.
+#[derive(Debug, Clone, Copy)]
+struct Key {
+    k2: f64,
+    i: u32,
+    j: u32,
+}
+
+impl PartialEq for Key {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o) == std::cmp::Ordering::Equal
+    }
+}
+
+impl Eq for Key {}
+
+impl PartialOrd for Key {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for Key {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.k2
+            .total_cmp(&o.k2)
+            .then((self.i, self.j).cmp(&(o.i, o.j)))
+    }
 }
 
 /// The smallest `count` Neumann eigenvalues of the unit square, `π²(i² + j²)`, with
 /// multiplicity.
 pub fn unit_square_neumann(count: usize) -> Vec<ExactMode> {
-    rectangle_neumann(1.0, 1.0, count)
+    // Cannot fail: the sides are 1 and k² ≤ 2π²·u32::MAX² is finite.
+    try_rectangle_neumann(1.0, 1.0, count).unwrap_or_default()
 }
 
 /// The smallest `count` Neumann eigenvalues `(j'_{m,n}/R)²` of the disk of radius `radius`, with
 /// multiplicity (each `m > 0` listed twice), ascending, starting with `k² = 0` (`(0, 0)`).
 ///
 /// # Errors
-/// [`ModelError::InvalidParameter`] if `radius` is not positive and finite; the errors of
-/// [`bessel_jp_zeros`].
+/// [`ModelError::InvalidParameter`] if `radius` is not positive and finite, or so small or
+/// large that an eigenvalue `(j'_{m,n}/R)²` of the list overflows or underflows; the errors
+/// of [`bessel_jp_zeros_below`] (a `count` needing zeros beyond [`MAX_ZERO_SCAN`]).
 pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(ModelError::InvalidParameter {
@@ -197,8 +342,17 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
         // j'_{m,1} > m, so orders m ≥ x_max contribute nothing below x_max.
         while (m as f64) < x_max {
             for (n, x) in bessel_jp_zeros_below(m, x_max)?.into_iter().enumerate() {
+                let k2 = (x / radius) * (x / radius);
+                let ok = k2.is_finite() && k2 >= f64::MIN_POSITIVE;
+                if !ok {
+                    return Err(ModelError::InvalidParameter {
+                        name: "radius",
+                        value: radius,
+                        reason: "so extreme that an eigenvalue (j'/R)^2 under- or overflows",
+                    });
+                }
                 let mode = ExactMode {
-                    k2: (x / radius) * (x / radius),
+                    k2,
                     first: m,
                     second: n as u32 + 1,
                 };

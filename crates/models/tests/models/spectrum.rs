@@ -1,7 +1,9 @@
 //! Exact Neumann spectra: zeros of J_m' against tabulated values, square and disk lists.
 
+use motile_models::ModelError;
 use motile_models::turing::spectrum::{
-    bessel_j_prime, bessel_jp_zero, bessel_jp_zeros, disk_neumann, unit_square_neumann,
+    bessel_j, bessel_j_prime, bessel_jp_zero, bessel_jp_zeros, bessel_jp_zeros_below, disk_neumann,
+    rectangle_neumann, try_rectangle_neumann, unit_square_neumann,
 };
 
 /// j'_{m,n} from Abramowitz & Stegun, Table 9.5 (10 significant digits).
@@ -117,4 +119,100 @@ fn disk_unstable_modes_at_gamma_29_are_exactly_the_m2_pair() {
             (0, 2)
         ]
     );
+}
+
+#[test]
+fn zero_scans_refuse_unbounded_or_negative_limits() {
+    // A NaN or infinite bound was taken as "no bound": the scan never ended.
+    for x_max in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1.0, 1e300] {
+        let e = bessel_jp_zeros_below(0, x_max);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: "x_max", .. })),
+            "{x_max}: {e:?}"
+        );
+    }
+    assert_eq!(bessel_jp_zeros_below(0, 0.0).unwrap(), Vec::<f64>::new());
+    assert_eq!(bessel_jp_zeros_below(1, 2.0).unwrap().len(), 1);
+    for count in [usize::MAX, 1 << 40] {
+        let e = bessel_jp_zeros(0, count);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: "count", .. })),
+            "{e:?}"
+        );
+    }
+    assert!(bessel_jp_zero(0, u32::MAX).is_err());
+    let e = bessel_jp_zeros(u32::MAX, 1);
+    assert!(
+        matches!(e, Err(ModelError::InvalidParameter { name: "m", .. })),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn huge_bessel_orders_do_not_wrap() {
+    // `m as i32` wrapped u32::MAX to -1: J_{-1}(1) = -J_1(1) = -0.44.
+    for m in [u32::MAX, u32::MAX - 1, i32::MAX as u32, i32::MAX as u32 + 1] {
+        assert_eq!(bessel_j(m, 1.0), 0.0, "J_{m}(1)");
+        assert_eq!(bessel_j_prime(m, 1.0), 0.0, "J'_{m}(1)");
+        assert!(
+            bessel_j(m, 4e9).is_nan(),
+            "J_{m}(4e9) is not computable here"
+        );
+    }
+    assert!((bessel_j(1, 1.0) - 0.440_050_585_744_933_5).abs() < 1e-15);
+}
+
+#[test]
+fn degenerate_rectangles_and_disks_are_errors() {
+    for (lx, ly, name) in [
+        (0.0, 1.0, "lx"),
+        (f64::NAN, 1.0, "lx"),
+        (1.0, -1.0, "ly"),
+        (1.0, f64::INFINITY, "ly"),
+        // k² overflows (and the constant mode was 0/0 = NaN)
+        (1e-200, 1.0, "lx"),
+        // π²/l² underflows to zero
+        (1.0, 1e200, "ly"),
+    ] {
+        let e = try_rectangle_neumann(lx, ly, 3);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: n, .. }) if n == name),
+            "{lx} {ly}: {e:?}"
+        );
+    }
+    // A tiny side is fine as long as the modes asked for stay finite.
+    let one = try_rectangle_neumann(1e-200, 1.0, 1).unwrap();
+    assert_eq!(one[0].k2, 0.0);
+    for radius in [1e-170, 1e170, 0.0, f64::NAN] {
+        let e = disk_neumann(radius, 3);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: "radius", .. })),
+            "{radius}: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn rectangle_modes_are_merged_in_order() {
+    // Against the brute-force sort of all (i, j) < count.
+    let pi2 = std::f64::consts::PI.powi(2);
+    for (lx, ly) in [(1.0, 1.0), (2.0, 0.5), (0.3, 7.0), (1.0, 3.0)] {
+        let count = 40;
+        let mut all: Vec<(f64, u32, u32)> = (0..count as u32)
+            .flat_map(|i| (0..count as u32).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                let k2 = pi2 * ((f64::from(i) / lx).powi(2) + (f64::from(j) / ly).powi(2));
+                (k2, i, j)
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+        let got = rectangle_neumann(lx, ly, count);
+        assert_eq!(got.len(), count);
+        for (g, w) in got.iter().zip(&all) {
+            assert_eq!((g.first, g.second), (w.1, w.2), "{lx} {ly}");
+            assert!((g.k2 - w.0).abs() <= 1e-12 * w.0, "{lx} {ly}");
+        }
+    }
+    // Long lists no longer cost count² memory.
+    assert_eq!(unit_square_neumann(200_000).len(), 200_000);
 }
