@@ -464,10 +464,12 @@ impl TuringAnalysis {
     /// The companion matrix of 2-SBDF for the mode `k²` with step `tau` (module docs): it maps
     /// `(c^n, c^{n−1})` to `(c^{n+1}, c^n)`.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_companion(&self, k2: f64, tau: f64) -> Matrix4<f64> {
-        assert!(tau > 0.0, "tau must be positive");
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite or `k2` is not
+    /// finite; [`ModelError::NonFinite`] if an entry of the matrix is not finite (`τ·J`
+    /// overflows).
+    pub fn sbdf2_companion(&self, k2: f64, tau: f64) -> Result<Matrix4<f64>> {
+        check_mode_step(k2, tau)?;
         let j = Matrix2::new(
             self.jacobian[0][0],
             self.jacobian[0][1],
@@ -485,30 +487,43 @@ impl TuringAnalysis {
         g.fixed_view_mut::<2, 2>(0, 0).copy_from(&b1);
         g.fixed_view_mut::<2, 2>(0, 2).copy_from(&b0);
         g.fixed_view_mut::<2, 2>(2, 0).copy_from(&id);
-        g
+        if !g.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "2-SBDF companion matrix",
+                step: 0,
+            });
+        }
+        Ok(g)
     }
 
     /// The four roots of the 2-SBDF characteristic polynomial for the mode `k²`, largest modulus
     /// first.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_roots(&self, k2: f64, tau: f64) -> [Complex; 4] {
-        let ev = self.sbdf2_companion(k2, tau).complex_eigenvalues();
+    /// # Errors
+    /// As [`sbdf2_companion`](Self::sbdf2_companion); [`ModelError::NonFinite`] if a root is not
+    /// finite.
+    pub fn sbdf2_roots(&self, k2: f64, tau: f64) -> Result<[Complex; 4]> {
+        let ev = self.sbdf2_companion(k2, tau)?.complex_eigenvalues();
         let mut roots = [Complex::default(); 4];
         for (r, e) in roots.iter_mut().zip(ev.iter()) {
             *r = Complex::new(e.re, e.im);
         }
+        if !roots.iter().all(|r| r.re.is_finite() && r.im.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "2-SBDF roots",
+                step: 0,
+            });
+        }
         roots.sort_by(|a, b| b.abs().total_cmp(&a.abs()));
-        roots
+        Ok(roots)
     }
 
     /// The exact discrete growth rate of 2-SBDF for the mode `k²`: `ln|ρ_max|/τ`.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_growth_rate(&self, k2: f64, tau: f64) -> f64 {
-        self.sbdf2_roots(k2, tau)[0].abs().ln() / tau
+    /// # Errors
+    /// As [`sbdf2_roots`](Self::sbdf2_roots).
+    pub fn sbdf2_growth_rate(&self, k2: f64, tau: f64) -> Result<f64> {
+        Ok(self.sbdf2_roots(k2, tau)?[0].abs().ln() / tau)
     }
 
     /// A `k²` beyond which nothing of interest happens: past the band's end and ten times the
@@ -527,8 +542,13 @@ impl TuringAnalysis {
     /// `λ = dispersion(k2)[0]` (module docs), as a complex number (its real part is the error in
     /// the growth rate).
     ///
-    /// Returns `None` at a double root of the dispersion relation (no eigenvector basis).
-    pub fn sbdf2_leading_error(&self, k2: f64, tau: f64) -> Option<Complex> {
+    /// Returns `Ok(None)` at a double root of the dispersion relation (no eigenvector basis).
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite or `k2` is not
+    /// finite.
+    pub fn sbdf2_leading_error(&self, k2: f64, tau: f64) -> Result<Option<Complex>> {
+        check_mode_step(k2, tau)?;
         let l = self.dispersion(k2)[0];
         let m = self.mode_matrix(k2);
         let [du, dv] = self.diffusivity;
@@ -546,15 +566,35 @@ impl TuringAnalysis {
         );
         let wv = w[0].mul(v[0]).add(w[1].mul(v[1]));
         if wv.abs() <= 1e-12 * norm(&v) * norm(&w) {
-            return None;
+            return Ok(None);
         }
         let wkv = w[0]
             .mul(v[0])
             .scale(k2 * du)
             .add(w[1].mul(v[1]).scale(k2 * dv));
         let inner = l.scale(2.0 / 3.0).add(wkv.div(wv));
-        Some(l.mul(l).mul(inner).scale(-tau * tau))
+        Ok(Some(l.mul(l).mul(inner).scale(-tau * tau)))
     }
+}
+
+/// `k2` finite and `tau` positive and finite, for the 2-SBDF analysis of one mode.
+fn check_mode_step(k2: f64, tau: f64) -> Result<()> {
+    let ok = tau.is_finite() && tau > 0.0;
+    if !ok {
+        return Err(ModelError::InvalidParameter {
+            name: "tau",
+            value: tau,
+            reason: "must be positive and finite",
+        });
+    }
+    if !k2.is_finite() {
+        return Err(ModelError::InvalidParameter {
+            name: "k2",
+            value: k2,
+            reason: "must be finite",
+        });
+    }
+    Ok(())
 }
 
 /// Roots of `λ² + bλ + c = 0`, larger real part first, computed without cancellation and

@@ -827,7 +827,7 @@ pub fn dispersion_table(
             let measured = scheme.measure(mode, steps, amplitude)?;
             let lambda = analysis.dispersion(mode.k2);
             let rate_theory = lambda[0].re;
-            let rate_sbdf2 = analysis.sbdf2_growth_rate(mode.k2, tau);
+            let rate_sbdf2 = analysis.sbdf2_growth_rate(mode.k2, tau)?;
             let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
             Ok(ModeRow {
                 index,

@@ -47,6 +47,7 @@ fn check_rows(an: &TuringAnalysis, rows: &[ModeRow], tau: f64) {
     for r in rows {
         let lead = an
             .sbdf2_leading_error(r.k2_h, tau)
+            .unwrap()
             .map_or(0.0, |c| c.re.abs());
         let d_scheme = (r.measured.rate - r.rate_sbdf2).abs();
         let d_theory = (r.measured.rate - r.rate_theory).abs();
@@ -183,7 +184,7 @@ fn square_dispersion_agreement() {
         rows.iter()
             .all(|r| r.measured.spread <= 1e-10 * (1.0 + r.measured.rate.abs()))
     );
-    let rho = an.sbdf2_roots(rows[0].k2_h, tau)[0];
+    let rho = an.sbdf2_roots(rows[0].k2_h, tau).unwrap()[0];
     assert!(
         (rows[0].measured.frequency - rho.arg().abs() / tau).abs() < 1e-7,
         "{:?}",
@@ -248,7 +249,7 @@ fn measured(
     let scheme = LinearisedSbdf2::new(an, m, a, tau).unwrap();
     let steps = (t_run / tau).round() as usize;
     let rate = scheme.measure(mode, steps, 1e-6).unwrap().rate;
-    let exact = an.sbdf2_growth_rate(mode.k2, tau);
+    let exact = an.sbdf2_growth_rate(mode.k2, tau).unwrap();
     assert!(
         (rate - exact).abs() <= roundoff_tol(exact),
         "τ = {tau}: {rate} vs {exact}"
@@ -282,7 +283,7 @@ fn measured_error_shrinks_at_second_order_in_tau() {
 fn a_mode_the_scheme_destabilises_does_not_take_over_the_others() {
     let an = schnakenberg(29.0);
     let tau = 0.05;
-    assert!(an.sbdf2_growth_rate(0.0, tau) > 10.0 && an.growth_rate(0.0) < 0.0);
+    assert!(an.sbdf2_growth_rate(0.0, tau).unwrap() > 10.0 && an.growth_rate(0.0) < 0.0);
     let (m, a) = q1_mass_stiffness(&unit_disk(3));
     let modes = neumann_eigenpairs(&m, &a, 6).unwrap();
     let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();

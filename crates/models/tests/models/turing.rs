@@ -1,8 +1,8 @@
 //! The dispersion relation, Turing conditions, band, fastest mode and the 2-SBDF amplification.
 
 use approx::assert_relative_eq;
-use motile_models::Schnakenberg;
 use motile_models::turing::TuringAnalysis;
+use motile_models::{ModelError, Schnakenberg};
 
 fn schnakenberg(gamma: f64) -> TuringAnalysis {
     let k = Schnakenberg::with_gamma(gamma);
@@ -163,8 +163,8 @@ fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
         let mut prev: Option<(f64, f64)> = None;
         for i in 0..5 {
             let tau = 2e-3 / f64::from(1 << i);
-            let err = an.sbdf2_growth_rate(q, tau) - lam;
-            let lead = an.sbdf2_leading_error(q, tau).unwrap().re;
+            let err = an.sbdf2_growth_rate(q, tau).unwrap() - lam;
+            let lead = an.sbdf2_leading_error(q, tau).unwrap().unwrap().re;
             // The leading term predicts the error up to a relative O(|λ|τ): the mismatch halves
             // with τ (or is already below 0.1 %) and is below 3 % at τ = 1.25e-4 (at k² = 0, λ = −2.9 ± 28.85i, the real part
             // of λ³ is suppressed by cos(3 arg λ) = 0.29, so the next term shows more there).
@@ -183,4 +183,42 @@ fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
             prev = Some((err, mismatch));
         }
     }
+}
+
+#[test]
+fn sbdf2_analysis_refuses_a_bad_step_or_wavenumber() {
+    // tau = 0 or NaN hit an assert; tau = -1 gave a leading error for a step that cannot exist.
+    let an = schnakenberg(29.0);
+    for tau in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let named_tau = |e: motile_models::ModelError| {
+            matches!(e, ModelError::InvalidParameter { name: "tau", .. })
+        };
+        assert!(
+            named_tau(an.sbdf2_companion(1.0, tau).unwrap_err()),
+            "{tau}"
+        );
+        assert!(named_tau(an.sbdf2_roots(1.0, tau).unwrap_err()), "{tau}");
+        assert!(
+            named_tau(an.sbdf2_growth_rate(1.0, tau).unwrap_err()),
+            "{tau}"
+        );
+        assert!(
+            named_tau(an.sbdf2_leading_error(1.0, tau).unwrap_err()),
+            "{tau}"
+        );
+    }
+    for k2 in [f64::NAN, f64::INFINITY] {
+        let e = an.sbdf2_growth_rate(k2, 1e-3).unwrap_err();
+        assert!(
+            matches!(e, ModelError::InvalidParameter { name: "k2", .. }),
+            "{e:?}"
+        );
+        assert!(an.sbdf2_leading_error(k2, 1e-3).is_err());
+    }
+    // tau·J overflows.
+    assert!(matches!(
+        an.sbdf2_growth_rate(1.0, 1e308).unwrap_err(),
+        ModelError::NonFinite { .. }
+    ));
+    assert!(an.sbdf2_growth_rate(1.0, 1e-3).unwrap().is_finite());
 }
