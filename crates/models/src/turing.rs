@@ -272,8 +272,11 @@ impl TuringAnalysis {
     /// From a steady state and the Jacobian there.
     ///
     /// # Errors
-    /// [`ModelError::InvalidParameter`] if a diffusivity is not positive and finite,
-    /// [`ModelError::NonFinite`] if the state or the Jacobian is not finite.
+    /// [`ModelError::InvalidParameter`] if a diffusivity is not positive and finite, or the
+    /// two are so extreme that `d_u d_v` underflows or `d_u d_v (d_u + d_v)²` overflows;
+    /// [`ModelError::NonFinite`] if the state or the Jacobian is not finite, or the Turing
+    /// conditions, the unstable band or the fastest mode are (entries of `J` and `D` so extreme
+    /// that these overflow).
     pub fn new(
         steady_state: [f64; 2],
         jacobian: [[f64; 2]; 2],
@@ -298,11 +301,52 @@ impl TuringAnalysis {
                 step: 0,
             });
         }
-        Ok(Self {
+        // The dispersion formulas divide by p = d_u d_v and multiply p by s² = (d_u + d_v)²:
+        // refuse diffusivities for which these are not finite normal numbers ([5e-324, 1] gave
+        // the band (0, ∞) and a NaN fastest mode).
+        let [du, dv] = diffusivity;
+        let (s, p) = (du + dv, du * dv);
+        if p < f64::MIN_POSITIVE {
+            let (name, value) = if du <= dv { ("d_u", du) } else { ("d_v", dv) };
+            return Err(ModelError::InvalidParameter {
+                name,
+                value,
+                reason: "diffusivities so small that d_u d_v underflows",
+            });
+        }
+        if !(p * s * s).is_finite() {
+            let (name, value) = if du >= dv { ("d_u", du) } else { ("d_v", dv) };
+            return Err(ModelError::InvalidParameter {
+                name,
+                value,
+                reason: "diffusivities so large that d_u d_v (d_u + d_v)^2 overflows",
+            });
+        }
+        let analysis = Self {
             steady_state,
             jacobian,
             diffusivity,
-        })
+        };
+        // With extreme Jacobian entries the band or the fastest mode can still overflow.
+        let c = analysis.conditions();
+        let band_ok = analysis
+            .unstable_band()
+            .is_none_or(|(a, b)| a.is_finite() && b.is_finite());
+        let fastest = analysis.fastest_growing();
+        let ok = [c.trace, c.determinant, c.kappa, c.discriminant]
+            .iter()
+            .all(|x| x.is_finite())
+            && band_ok
+            && fastest.k2.is_finite()
+            && fastest.rate.is_finite();
+        if !ok {
+            return Err(ModelError::NonFinite {
+                what: "dispersion relation (unstable band or fastest mode): the jacobian and \
+                       diffusivities are too extreme",
+                step: 0,
+            });
+        }
+        Ok(analysis)
     }
 
     /// The Turing conditions (3.2.25)–(3.2.26).
@@ -399,11 +443,17 @@ impl TuringAnalysis {
 
     fn analytic_fastest(&self, q1: f64, q2: f64) -> Option<FastestMode> {
         let c = self.conditions();
-        let [du, dv] = self.diffusivity;
+        // In the variable q̂ = d̄ q with D = d̄ D̂, d̄ = max(d_u, d_v), the quadratic keeps its
+        // form with D̂ in place of D (divided through by d̄²), so its coefficients, and the test
+        // for a vanishing leading one, do not depend on the scale of D (with d ~ 1e-100 the
+        // leading coefficient ~ d⁴ underflowed).
+        let dbar = self.diffusivity[0].max(self.diffusivity[1]);
+        let [du, dv] = self.diffusivity.map(|d| d / dbar);
         let (s, p) = (du + dv, du * dv);
+        let kappa = c.kappa / dbar;
         let qa = p * (4.0 * p - s * s);
-        let qb = 2.0 * p * (s * c.trace - 2.0 * c.kappa);
-        let qc = c.kappa * c.kappa - s * c.kappa * c.trace + s * s * c.determinant;
+        let qb = 2.0 * p * (s * c.trace - 2.0 * kappa);
+        let qc = kappa * kappa - s * kappa * c.trace + s * s * c.determinant;
         let mut roots = Vec::with_capacity(2);
         if qa.abs() > 1e-14 * (qb.abs() + qc.abs()) {
             let disc = qb * qb - 4.0 * qa * qc;
@@ -417,6 +467,7 @@ impl TuringAnalysis {
         }
         roots
             .into_iter()
+            .map(|q| q / dbar)
             .filter(|q| *q > q1 && *q < q2)
             .map(|k2| FastestMode {
                 k2,

@@ -222,3 +222,37 @@ fn sbdf2_analysis_refuses_a_bad_step_or_wavenumber() {
     ));
     assert!(an.sbdf2_growth_rate(1.0, 1e-3).unwrap().is_finite());
 }
+
+#[test]
+fn diffusivities_whose_products_under_or_overflow_are_refused() {
+    let j = [[0.8 * 29.0, 29.0], [-1.8 * 29.0, -29.0]];
+    let u = [1.0, 0.9];
+    // [5e-324, 1] gave the band (0, inf) and a NaN fastest mode.
+    for (d, name) in [
+        ([5e-324, 1.0], "d_u"),
+        ([1.0, 1e-310], "d_v"),
+        ([1e-170, 1e-170], "d_u"),
+        ([1e200, 1.0], "d_u"),
+        ([1.0, 1e120], "d_v"),
+    ] {
+        let e = TuringAnalysis::new(u, j, d).unwrap_err();
+        assert!(
+            matches!(e, ModelError::InvalidParameter { name: n, .. } if n == name),
+            "{d:?}: {e:?}"
+        );
+    }
+    // Extreme but representable: results finite, and the band scales as 1/d.
+    for scale in [1e-100, 1e-20, 1e20, 1e60] {
+        let an = TuringAnalysis::new(u, j, [scale, 10.0 * scale]).unwrap();
+        let (q1, q2) = an.unstable_band().unwrap();
+        assert_relative_eq!(q1 * scale, 29.0 / 5.0, max_relative = 1e-12);
+        assert_relative_eq!(q2 * scale, 29.0 / 2.0, max_relative = 1e-12);
+        let f = an.fastest_growing();
+        assert!(f.k2.is_finite() && f.rate.is_finite(), "{scale}: {f:?}");
+        assert_relative_eq!(f.k2 * scale, 0.31854 * 29.0, max_relative = 1e-4);
+    }
+    // A jacobian so large that the band overflows.
+    let big = [[0.8e300, 1e300], [-1.8e300, -1e300]];
+    let e = TuringAnalysis::new(u, big, [1e-10, 1e-9]).unwrap_err();
+    assert!(matches!(e, ModelError::NonFinite { .. }), "{e:?}");
+}
