@@ -70,8 +70,13 @@ fn check_square(what: &'static str, mat: &SparseMatrix, n: usize) -> Result<()> 
 ///
 /// # Errors
 /// [`ModelError::DimensionMismatch`] if the matrices are not square of the same size,
-/// [`ModelError::TooManyModes`] if `count > n`, [`ModelError::Factorisation`] if `M` is not
-/// positive definite, [`ModelError::Eigensolver`] if the eigensolver fails.
+/// [`ModelError::TooManyModes`] if `count > n`, [`ModelError::NonFinite`] if an entry of `M`
+/// or `A` is not finite, [`ModelError::InvalidParameter`] naming `"mass matrix"` or
+/// `"stiffness matrix"` (its value the difference `a_ij − a_ji` of the first offending pair) if
+/// `M` or `A` is not symmetric to [`motile_solvers::SYMMETRY_TOLERANCE`] on the `√(a_ii a_jj)`
+/// scale (the method would otherwise return the eigenvalues of the symmetrised pencil),
+/// [`ModelError::Factorisation`] if `M` is not positive definite, [`ModelError::Eigensolver`]
+/// if the eigensolver fails.
 pub fn neumann_eigenpairs(
     m: &SparseMatrix,
     a: &SparseMatrix,
@@ -85,6 +90,21 @@ pub fn neumann_eigenpairs(
             requested: count,
             available: n,
         });
+    }
+    for (what, mat) in [("mass matrix", m), ("stiffness matrix", a)] {
+        if !mat.val().iter().all(|v| v.is_finite()) {
+            return Err(ModelError::NonFinite { what, step: 0 });
+        }
+        if let Some((i, j)) = mat.first_asymmetry(motile_solvers::SYMMETRY_TOLERANCE) {
+            // In range: the matrix is square (checked above), so (i, j) is an entry position.
+            let dense = mat.as_ref().to_dense();
+            let value = dense[(i, j)] - dense[(j, i)];
+            return Err(ModelError::InvalidParameter {
+                name: what,
+                value,
+                reason: "must be symmetric: a_ij - a_ji exceeds 1e-12 sqrt(a_ii a_jj)",
+            });
+        }
     }
     let par = faer::get_global_parallelism();
     let md = m.as_ref().to_dense();
@@ -320,16 +340,48 @@ fn estimate(traj: &ModeTrajectory, from: usize, to: usize) -> Result<(f64, f64, 
 /// its spread against the quarter before.
 ///
 /// # Errors
-/// [`ModelError::InvalidParameter`] if the trajectory has fewer than 40 steps,
-/// [`ModelError::NonFinite`] if the fit produces a non-finite rate.
+/// [`ModelError::DimensionMismatch`] if `directions` and `log_norms` differ in length,
+/// [`ModelError::InvalidParameter`] if the trajectory has fewer than 40 steps or `tau` is not
+/// positive and finite, [`ModelError::NonFinite`] if a direction or log-norm is not finite or
+/// the fit produces a non-finite rate.
 pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
+    if traj.directions.len() != traj.log_norms.len() {
+        return Err(ModelError::DimensionMismatch {
+            what: "trajectory directions (against log_norms)",
+            expected: traj.log_norms.len(),
+            found: traj.directions.len(),
+        });
+    }
     let steps = traj.log_norms.len().saturating_sub(1);
-    if steps < 40 || traj.directions.len() != traj.log_norms.len() {
+    if steps < 40 {
         return Err(ModelError::InvalidParameter {
             name: "steps",
             value: steps as f64,
             reason: "need at least 40 recorded steps",
         });
+    }
+    let ok = traj.tau.is_finite() && traj.tau > 0.0;
+    if !ok {
+        return Err(ModelError::InvalidParameter {
+            name: "tau",
+            value: traj.tau,
+            reason: "must be positive and finite",
+        });
+    }
+    // A NaN direction reached nalgebra's SVD, which panics on it.
+    for (what, finite) in [
+        (
+            "trajectory directions",
+            traj.directions.iter().flatten().all(|v| v.is_finite()),
+        ),
+        (
+            "trajectory log_norms",
+            traj.log_norms.iter().all(|v| v.is_finite()),
+        ),
+    ] {
+        if !finite {
+            return Err(ModelError::NonFinite { what, step: 0 });
+        }
     }
     let (q2, q3) = (steps / 2, 3 * steps / 4);
     let (r_prev, f_prev, _, _) = estimate(traj, q2, q3)?;
@@ -444,9 +496,14 @@ impl LinearisedSbdf2 {
     /// steppers' histories (`MUⁿ`, `MU^{n−1}`, `F^{n−1}`) alike with `Mx`: the recorded amplitudes
     /// are what the scheme computes in the mode, without the rest.
     ///
+    /// `mode.k2` must be the eigenvalue of `mode.vector` (`A x = k_h² M x`): it selects the
+    /// initial direction `e` and is not checked against the vector (a wrong one is the
+    /// caller's business; the run then measures something else).
+    ///
     /// # Errors
     /// [`ModelError::DimensionMismatch`] if `mode` has the wrong length,
-    /// [`ModelError::InvalidParameter`] for `steps < 40` or a bad amplitude,
+    /// [`ModelError::InvalidParameter`] for `steps < 40`, a bad amplitude or a non-finite
+    /// `mode.k2`, [`ModelError::NonFinite`] for a non-finite entry of `mode.vector`,
     /// [`ModelError::Solver`] if a stepper fails (for example `M` and `A` on different
     /// patterns), [`ModelError::NonFinite`] if the amplitude becomes non-finite.
     pub fn run(&self, mode: &DiscreteMode, steps: usize, amplitude: f64) -> Result<ModeTrajectory> {
@@ -457,13 +514,7 @@ impl LinearisedSbdf2 {
         }
         .validate()?;
         let n = self.mass.nrows();
-        if mode.vector.len() != n {
-            return Err(ModelError::DimensionMismatch {
-                what: "mode vector",
-                expected: n,
-                found: mode.vector.len(),
-            });
-        }
+        check_mode(mode, n)?;
         let x = &mode.vector;
         let mut mx = vec![0.0; n];
         spmv(&self.mass, x, &mut mx);
@@ -561,9 +612,12 @@ impl LinearisedSbdf2 {
     /// ([`run`](Self::run)), so a long run of a strongly damped mode is not overtaken by
     /// faster ones.
     ///
+    /// As for [`run`](Self::run), `mode.k2` must be the eigenvalue of `mode.vector`.
+    ///
     /// # Errors
     /// [`ModelError::InvalidParameter`] for `min_steps` above [`MAX_STEPS`]; those of
-    /// [`LinearisedSbdf2::run`] and [`measure_growth`].
+    /// [`LinearisedSbdf2::run`] (a non-finite `k2` or vector, a vector of the wrong length) and
+    /// [`measure_growth`].
     pub fn measure(
         &self,
         mode: &DiscreteMode,
@@ -753,6 +807,31 @@ pub fn match_modes(
             Some(exact[k])
         })
         .collect()
+}
+
+/// A mode of length `n` with a finite eigenvalue and finite entries.
+fn check_mode(mode: &DiscreteMode, n: usize) -> Result<()> {
+    if mode.vector.len() != n {
+        return Err(ModelError::DimensionMismatch {
+            what: "mode vector",
+            expected: n,
+            found: mode.vector.len(),
+        });
+    }
+    if !mode.k2.is_finite() {
+        return Err(ModelError::InvalidParameter {
+            name: "k2",
+            value: mode.k2,
+            reason: "the mode's eigenvalue must be finite",
+        });
+    }
+    if !mode.vector.iter().all(|v| v.is_finite()) {
+        return Err(ModelError::NonFinite {
+            what: "mode vector",
+            step: 0,
+        });
+    }
+    Ok(())
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -430,3 +430,132 @@ fn modes_are_matched_by_their_content() {
     let short = [[0.0, 0.0]];
     assert!(disk_mode_content(&short, &w, [0.0, 0.0], &modes, 2).is_err());
 }
+
+#[test]
+fn measure_growth_refuses_malformed_trajectories() {
+    use motile_models::ModelError;
+    use motile_models::turing::discrete::ModeTrajectory;
+    let traj = |tau: f64, dir: [f64; 2], log: f64| ModeTrajectory {
+        tau,
+        directions: vec![dir; 41],
+        log_norms: (0..41).map(|n| log + 0.01 * f64::from(n)).collect(),
+    };
+    let good = measure_growth(&traj(1.0, [0.6, 0.8], 0.0)).unwrap();
+    assert!((good.rate - 0.01).abs() < 1e-12, "{good:?}");
+    // A NaN direction panicked inside nalgebra's SVD ("Singular value was NaN").
+    for t in [
+        traj(1.0, [f64::NAN, 0.0], 0.0),
+        traj(1.0, [0.0, f64::INFINITY], 0.0),
+    ] {
+        let e = measure_growth(&t).unwrap_err();
+        assert!(matches!(e, ModelError::NonFinite { .. }), "{e:?}");
+    }
+    let mut t = traj(1.0, [0.6, 0.8], 0.0);
+    t.log_norms[20] = f64::NAN;
+    assert!(matches!(
+        measure_growth(&t),
+        Err(ModelError::NonFinite { .. })
+    ));
+    // tau = -1 gave the rate with its sign flipped.
+    for tau in [-1.0, 0.0, f64::NAN, f64::INFINITY] {
+        let e = measure_growth(&traj(tau, [0.6, 0.8], 0.0)).unwrap_err();
+        assert!(
+            matches!(e, ModelError::InvalidParameter { name: "tau", .. }),
+            "{tau}: {e:?}"
+        );
+    }
+    let mut t = traj(1.0, [0.6, 0.8], 0.0);
+    t.directions.pop();
+    assert!(matches!(
+        measure_growth(&t),
+        Err(ModelError::DimensionMismatch { .. })
+    ));
+}
+
+#[test]
+fn neumann_eigenpairs_refuses_non_symmetric_matrices() {
+    use motile_models::ModelError;
+    let (m, a) = q1_mass_stiffness(&unit_square(4));
+    // The position of an off-diagonal entry of column 0.
+    let off = {
+        let sym = a.symbolic();
+        sym.col_range(0).find(|&p| sym.row_idx()[p] != 0).unwrap()
+    };
+    let perturbed = |mat: &motile_fem::SparseMatrix, by: f64| {
+        let mut b = mat.clone();
+        b.val_mut()[off] *= 1.0 + by;
+        b
+    };
+    // Rounding-level asymmetry passes.
+    assert!(neumann_eigenpairs(&perturbed(&m, 1e-15), &perturbed(&a, 1e-15), 3).is_ok());
+    // An order-one one was symmetrised away and the pencil's eigenvalues returned.
+    let e = neumann_eigenpairs(&m, &perturbed(&a, 0.5), 3).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::InvalidParameter {
+                name: "stiffness matrix",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let e = neumann_eigenpairs(&perturbed(&m, 0.5), &a, 3).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::InvalidParameter {
+                name: "mass matrix",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let mut nan = a.clone();
+    nan.val_mut()[off] = f64::NAN;
+    assert!(matches!(
+        neumann_eigenpairs(&m, &nan, 3),
+        Err(ModelError::NonFinite { .. })
+    ));
+}
+
+#[test]
+fn mode_runs_refuse_non_finite_modes() {
+    use motile_models::ModelError;
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_square(4));
+    let n = m.nrows();
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, 1e-3).unwrap();
+    // k2 = NaN ran and reported a settled rate.
+    let e = scheme
+        .measure(
+            &DiscreteMode {
+                k2: f64::NAN,
+                vector: vec![0.5; n],
+            },
+            40,
+            1e-6,
+        )
+        .unwrap_err();
+    assert!(
+        matches!(e, ModelError::InvalidParameter { name: "k2", .. }),
+        "{e:?}"
+    );
+    let mut vector = vec![0.5; n];
+    vector[3] = f64::NAN;
+    let e = scheme
+        .measure(&DiscreteMode { k2: 1.0, vector }, 40, 1e-6)
+        .unwrap_err();
+    assert!(matches!(e, ModelError::NonFinite { .. }), "{e:?}");
+    let e = scheme
+        .measure(
+            &DiscreteMode {
+                k2: 1.0,
+                vector: vec![0.5; 4],
+            },
+            40,
+            1e-6,
+        )
+        .unwrap_err();
+    assert!(matches!(e, ModelError::DimensionMismatch { .. }), "{e:?}");
+}
