@@ -272,8 +272,11 @@ impl TuringAnalysis {
     /// From a steady state and the Jacobian there.
     ///
     /// # Errors
-    /// [`ModelError::InvalidParameter`] if a diffusivity is not positive and finite,
-    /// [`ModelError::NonFinite`] if the state or the Jacobian is not finite.
+    /// [`ModelError::InvalidParameter`] if a diffusivity is not positive and finite, or the
+    /// two are so extreme that `d_u d_v` underflows or `d_u d_v (d_u + d_v)²` overflows;
+    /// [`ModelError::NonFinite`] if the state or the Jacobian is not finite, or the Turing
+    /// conditions, the unstable band or the fastest mode are (entries of `J` and `D` so extreme
+    /// that these overflow).
     pub fn new(
         steady_state: [f64; 2],
         jacobian: [[f64; 2]; 2],
@@ -298,11 +301,52 @@ impl TuringAnalysis {
                 step: 0,
             });
         }
-        Ok(Self {
+        // The dispersion formulas divide by p = d_u d_v and multiply p by s² = (d_u + d_v)²:
+        // refuse diffusivities for which these are not finite normal numbers ([5e-324, 1] gave
+        // the band (0, ∞) and a NaN fastest mode).
+        let [du, dv] = diffusivity;
+        let (s, p) = (du + dv, du * dv);
+        if p < f64::MIN_POSITIVE {
+            let (name, value) = if du <= dv { ("d_u", du) } else { ("d_v", dv) };
+            return Err(ModelError::InvalidParameter {
+                name,
+                value,
+                reason: "diffusivities so small that d_u d_v underflows",
+            });
+        }
+        if !(p * s * s).is_finite() {
+            let (name, value) = if du >= dv { ("d_u", du) } else { ("d_v", dv) };
+            return Err(ModelError::InvalidParameter {
+                name,
+                value,
+                reason: "diffusivities so large that d_u d_v (d_u + d_v)^2 overflows",
+            });
+        }
+        let analysis = Self {
             steady_state,
             jacobian,
             diffusivity,
-        })
+        };
+        // With extreme Jacobian entries the band or the fastest mode can still overflow.
+        let c = analysis.conditions();
+        let band_ok = analysis
+            .unstable_band()
+            .is_none_or(|(a, b)| a.is_finite() && b.is_finite());
+        let fastest = analysis.fastest_growing();
+        let ok = [c.trace, c.determinant, c.kappa, c.discriminant]
+            .iter()
+            .all(|x| x.is_finite())
+            && band_ok
+            && fastest.k2.is_finite()
+            && fastest.rate.is_finite();
+        if !ok {
+            return Err(ModelError::NonFinite {
+                what: "dispersion relation (unstable band or fastest mode): the jacobian and \
+                       diffusivities are too extreme",
+                step: 0,
+            });
+        }
+        Ok(analysis)
     }
 
     /// The Turing conditions (3.2.25)–(3.2.26).
@@ -399,11 +443,17 @@ impl TuringAnalysis {
 
     fn analytic_fastest(&self, q1: f64, q2: f64) -> Option<FastestMode> {
         let c = self.conditions();
-        let [du, dv] = self.diffusivity;
+        // In the variable q̂ = d̄ q with D = d̄ D̂, d̄ = max(d_u, d_v), the quadratic keeps its
+        // form with D̂ in place of D (divided through by d̄²), so its coefficients, and the test
+        // for a vanishing leading one, do not depend on the scale of D (with d ~ 1e-100 the
+        // leading coefficient ~ d⁴ underflowed).
+        let dbar = self.diffusivity[0].max(self.diffusivity[1]);
+        let [du, dv] = self.diffusivity.map(|d| d / dbar);
         let (s, p) = (du + dv, du * dv);
+        let kappa = c.kappa / dbar;
         let qa = p * (4.0 * p - s * s);
-        let qb = 2.0 * p * (s * c.trace - 2.0 * c.kappa);
-        let qc = c.kappa * c.kappa - s * c.kappa * c.trace + s * s * c.determinant;
+        let qb = 2.0 * p * (s * c.trace - 2.0 * kappa);
+        let qc = kappa * kappa - s * kappa * c.trace + s * s * c.determinant;
         let mut roots = Vec::with_capacity(2);
         if qa.abs() > 1e-14 * (qb.abs() + qc.abs()) {
             let disc = qb * qb - 4.0 * qa * qc;
@@ -417,6 +467,7 @@ impl TuringAnalysis {
         }
         roots
             .into_iter()
+            .map(|q| q / dbar)
             .filter(|q| *q > q1 && *q < q2)
             .map(|k2| FastestMode {
                 k2,
@@ -464,10 +515,12 @@ impl TuringAnalysis {
     /// The companion matrix of 2-SBDF for the mode `k²` with step `tau` (module docs): it maps
     /// `(c^n, c^{n−1})` to `(c^{n+1}, c^n)`.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_companion(&self, k2: f64, tau: f64) -> Matrix4<f64> {
-        assert!(tau > 0.0, "tau must be positive");
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite or `k2` is not
+    /// finite; [`ModelError::NonFinite`] if an entry of the matrix is not finite (`τ·J`
+    /// overflows).
+    pub fn sbdf2_companion(&self, k2: f64, tau: f64) -> Result<Matrix4<f64>> {
+        check_mode_step(k2, tau)?;
         let j = Matrix2::new(
             self.jacobian[0][0],
             self.jacobian[0][1],
@@ -485,30 +538,43 @@ impl TuringAnalysis {
         g.fixed_view_mut::<2, 2>(0, 0).copy_from(&b1);
         g.fixed_view_mut::<2, 2>(0, 2).copy_from(&b0);
         g.fixed_view_mut::<2, 2>(2, 0).copy_from(&id);
-        g
+        if !g.iter().all(|x| x.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "2-SBDF companion matrix",
+                step: 0,
+            });
+        }
+        Ok(g)
     }
 
     /// The four roots of the 2-SBDF characteristic polynomial for the mode `k²`, largest modulus
     /// first.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_roots(&self, k2: f64, tau: f64) -> [Complex; 4] {
-        let ev = self.sbdf2_companion(k2, tau).complex_eigenvalues();
+    /// # Errors
+    /// As [`sbdf2_companion`](Self::sbdf2_companion); [`ModelError::NonFinite`] if a root is not
+    /// finite.
+    pub fn sbdf2_roots(&self, k2: f64, tau: f64) -> Result<[Complex; 4]> {
+        let ev = self.sbdf2_companion(k2, tau)?.complex_eigenvalues();
         let mut roots = [Complex::default(); 4];
         for (r, e) in roots.iter_mut().zip(ev.iter()) {
             *r = Complex::new(e.re, e.im);
         }
+        if !roots.iter().all(|r| r.re.is_finite() && r.im.is_finite()) {
+            return Err(ModelError::NonFinite {
+                what: "2-SBDF roots",
+                step: 0,
+            });
+        }
         roots.sort_by(|a, b| b.abs().total_cmp(&a.abs()));
-        roots
+        Ok(roots)
     }
 
     /// The exact discrete growth rate of 2-SBDF for the mode `k²`: `ln|ρ_max|/τ`.
     ///
-    /// # Panics
-    /// Panics if `tau` is not positive.
-    pub fn sbdf2_growth_rate(&self, k2: f64, tau: f64) -> f64 {
-        self.sbdf2_roots(k2, tau)[0].abs().ln() / tau
+    /// # Errors
+    /// As [`sbdf2_roots`](Self::sbdf2_roots).
+    pub fn sbdf2_growth_rate(&self, k2: f64, tau: f64) -> Result<f64> {
+        Ok(self.sbdf2_roots(k2, tau)?[0].abs().ln() / tau)
     }
 
     /// A `k²` beyond which nothing of interest happens: past the band's end and ten times the
@@ -527,8 +593,13 @@ impl TuringAnalysis {
     /// `λ = dispersion(k2)[0]` (module docs), as a complex number (its real part is the error in
     /// the growth rate).
     ///
-    /// Returns `None` at a double root of the dispersion relation (no eigenvector basis).
-    pub fn sbdf2_leading_error(&self, k2: f64, tau: f64) -> Option<Complex> {
+    /// Returns `Ok(None)` at a double root of the dispersion relation (no eigenvector basis).
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] if `tau` is not positive and finite or `k2` is not
+    /// finite.
+    pub fn sbdf2_leading_error(&self, k2: f64, tau: f64) -> Result<Option<Complex>> {
+        check_mode_step(k2, tau)?;
         let l = self.dispersion(k2)[0];
         let m = self.mode_matrix(k2);
         let [du, dv] = self.diffusivity;
@@ -546,15 +617,35 @@ impl TuringAnalysis {
         );
         let wv = w[0].mul(v[0]).add(w[1].mul(v[1]));
         if wv.abs() <= 1e-12 * norm(&v) * norm(&w) {
-            return None;
+            return Ok(None);
         }
         let wkv = w[0]
             .mul(v[0])
             .scale(k2 * du)
             .add(w[1].mul(v[1]).scale(k2 * dv));
         let inner = l.scale(2.0 / 3.0).add(wkv.div(wv));
-        Some(l.mul(l).mul(inner).scale(-tau * tau))
+        Ok(Some(l.mul(l).mul(inner).scale(-tau * tau)))
     }
+}
+
+/// `k2` finite and `tau` positive and finite, for the 2-SBDF analysis of one mode.
+fn check_mode_step(k2: f64, tau: f64) -> Result<()> {
+    let ok = tau.is_finite() && tau > 0.0;
+    if !ok {
+        return Err(ModelError::InvalidParameter {
+            name: "tau",
+            value: tau,
+            reason: "must be positive and finite",
+        });
+    }
+    if !k2.is_finite() {
+        return Err(ModelError::InvalidParameter {
+            name: "k2",
+            value: k2,
+            reason: "must be finite",
+        });
+    }
+    Ok(())
 }
 
 /// Roots of `λ² + bλ + c = 0`, larger real part first, computed without cancellation and
