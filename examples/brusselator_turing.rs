@@ -67,7 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let stiff = asm.bilinear(&mesh, forms::laplace())?;
     let count = 12;
     let modes = neumann_eigenpairs(&m, &stiff, count)?;
-    let exact: Vec<f64> = rectangle_neumann(side, side, count)
+    let exact: Vec<f64> = rectangle_neumann(side, side, count)?
         .iter()
         .map(|e| e.k2)
         .collect();

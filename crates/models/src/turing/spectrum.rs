@@ -191,19 +191,6 @@ pub struct ExactMode {
 /// The smallest `count` Neumann eigenvalues of `[0, lx] × [0, ly]`, with multiplicity,
 /// ascending (ties by `(i, j)`), starting with `k² = 0`.
 ///
-/// # Panics
-/// Panics if [`try_rectangle_neumann`] fails (`lx` or `ly` not positive and finite, or so
-/// extreme that an eigenvalue under- or overflows); use that for input that is not known good.
-pub fn rectangle_neumann(lx: f64, ly: f64, count: usize) -> Vec<ExactMode> {
-    match try_rectangle_neumann(lx, ly, count) {
-        Ok(modes) => modes,
-        Err(e) => panic!("rectangle_neumann: {e}"),
-    }
-}
-
-/// The smallest `count` Neumann eigenvalues of `[0, lx] × [0, ly]`, with multiplicity,
-/// ascending (ties by `(i, j)`), starting with `k² = 0`.
-///
 /// The modes are merged in order from the rows `i = 0, 1, …` (each ascending in `j`), so the
 /// cost is `O(count log count)` whatever the aspect ratio.
 ///
@@ -211,7 +198,7 @@ pub fn rectangle_neumann(lx: f64, ly: f64, count: usize) -> Vec<ExactMode> {
 /// [`ModelError::InvalidParameter`] naming `lx` or `ly` if it is not positive and finite, or if
 /// an eigenvalue `π²(i²/l_x² + j²/l_y²)` of the list is not a finite normal number (a side so
 /// small that `k²` overflows, or so large that `π²/l²` underflows).
-pub fn try_rectangle_neumann(lx: f64, ly: f64, count: usize) -> Result<Vec<ExactMode>> {
+pub fn rectangle_neumann(lx: f64, ly: f64, count: usize) -> Result<Vec<ExactMode>> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
     for (name, l) in [("lx", lx), ("ly", ly)] {
@@ -312,7 +299,7 @@ impl Ord for Key {
 /// multiplicity.
 pub fn unit_square_neumann(count: usize) -> Vec<ExactMode> {
     // Cannot fail: the sides are 1 and k² ≤ 2π²·u32::MAX² is finite.
-    try_rectangle_neumann(1.0, 1.0, count).unwrap_or_default()
+    rectangle_neumann(1.0, 1.0, count).unwrap_or_default()
 }
 
 /// The smallest `count` Neumann eigenvalues `(j'_{m,n}/R)²` of the disk of radius `radius`, with

@@ -3,7 +3,7 @@
 use motile_models::ModelError;
 use motile_models::turing::spectrum::{
     bessel_j, bessel_j_prime, bessel_jp_zero, bessel_jp_zeros, bessel_jp_zeros_below, disk_neumann,
-    rectangle_neumann, try_rectangle_neumann, unit_square_neumann,
+    rectangle_neumann, unit_square_neumann,
 };
 
 /// j'_{m,n} from Abramowitz & Stegun, Table 9.5 (10 significant digits).
@@ -174,14 +174,14 @@ fn degenerate_rectangles_and_disks_are_errors() {
         // π²/l² underflows to zero
         (1.0, 1e200, "ly"),
     ] {
-        let e = try_rectangle_neumann(lx, ly, 3);
+        let e = rectangle_neumann(lx, ly, 3);
         assert!(
             matches!(e, Err(ModelError::InvalidParameter { name: n, .. }) if n == name),
             "{lx} {ly}: {e:?}"
         );
     }
     // A tiny side is fine as long as the modes asked for stay finite.
-    let one = try_rectangle_neumann(1e-200, 1.0, 1).unwrap();
+    let one = rectangle_neumann(1e-200, 1.0, 1).unwrap();
     assert_eq!(one[0].k2, 0.0);
     for radius in [1e-170, 1e170, 0.0, f64::NAN] {
         let e = disk_neumann(radius, 3);
@@ -206,7 +206,7 @@ fn rectangle_modes_are_merged_in_order() {
             })
             .collect();
         all.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-        let got = rectangle_neumann(lx, ly, count);
+        let got = rectangle_neumann(lx, ly, count).unwrap();
         assert_eq!(got.len(), count);
         for (g, w) in got.iter().zip(&all) {
             assert_eq!((g.first, g.second), (w.1, w.2), "{lx} {ly}");
