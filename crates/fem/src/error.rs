@@ -72,6 +72,15 @@ pub enum FemError {
         /// The key of the mesh this was built for.
         expected: u64,
     },
+    /// An explicit quadrature rule has a point outside the reference square `[0, 1]²` or a
+    /// weight or coordinate that is not finite.
+    #[error("quadrature point {index}: {reason}")]
+    InvalidRule {
+        /// The point.
+        index: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// A matrix does not have the sparsity pattern of the assembler it is given to.
     #[error(
         "the matrix ({rows}x{cols}, {nonzeros} nonzeros) does not have this assembler's sparsity pattern"

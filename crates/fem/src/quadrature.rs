@@ -158,9 +158,13 @@ impl QuadratureRule {
     }
     /// A rule from explicit points in `[0, 1]²` and weights.
     ///
+    /// Weights may be negative (some rules have such), but must be finite; the points must lie
+    /// in the closed reference square, where the Q1 map and shape functions are defined.
+    ///
     /// # Errors
     /// [`FemError::LengthMismatch`] if the lengths differ, [`FemError::InvalidOrder`] if there
-    /// are no points.
+    /// are no points, [`FemError::InvalidRule`] for a point outside `[0, 1]²` or a non-finite
+    /// coordinate or weight.
     pub fn from_points(points: Vec<Point2<f64>>, weights: Vec<f64>) -> Result<Self> {
         if weights.len() != points.len() {
             return Err(FemError::LengthMismatch {
@@ -171,6 +175,17 @@ impl QuadratureRule {
         }
         if points.is_empty() {
             return Err(FemError::InvalidOrder { order: 0 });
+        }
+        for (index, (p, &w)) in points.iter().zip(&weights).enumerate() {
+            let inside = (0.0..=1.0).contains(&p.x) && (0.0..=1.0).contains(&p.y);
+            let reason = if !w.is_finite() {
+                format!("weight {w} is not finite")
+            } else if !inside {
+                format!("({}, {}) is not in the reference square [0, 1]²", p.x, p.y)
+            } else {
+                continue;
+            };
+            return Err(FemError::InvalidRule { index, reason });
         }
         Ok(Self { points, weights })
     }

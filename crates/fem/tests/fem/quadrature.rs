@@ -76,3 +76,39 @@ fn order_zero_is_refused() {
     assert!(EdgeRule::gauss(0).is_err());
     assert_eq!(QuadratureRule::gauss(3).unwrap().len(), 9);
 }
+
+/// An explicit rule is validated: a NaN weight used to give a mass matrix of NaN entries
+/// without an error, and points outside the reference square were accepted.
+#[test]
+fn explicit_rules_are_validated() {
+    use motile_fem::FemError;
+    use motile_mesh::Point2;
+    let centre = || vec![Point2::new(0.5, 0.5)];
+    assert!(QuadratureRule::from_points(centre(), vec![1.0]).is_ok());
+    // A negative weight is allowed (some rules have them).
+    assert!(
+        QuadratureRule::from_points(
+            vec![Point2::new(0.5, 0.5), Point2::new(0.0, 1.0)],
+            vec![2.0, -1.0]
+        )
+        .is_ok()
+    );
+    for (points, weights, index, needle) in [
+        (centre(), vec![f64::NAN], 0, "weight NaN is not finite"),
+        (
+            vec![Point2::new(0.5, 0.5), Point2::new(1.5, 0.5)],
+            vec![0.5, 0.5],
+            1,
+            "(1.5, 0.5) is not in the reference square",
+        ),
+        (vec![Point2::new(f64::NAN, 0.5)], vec![1.0], 0, "(NaN, 0.5)"),
+    ] {
+        match QuadratureRule::from_points(points, weights) {
+            Err(FemError::InvalidRule { index: i, reason }) => {
+                assert_eq!(i, index);
+                assert!(reason.contains(needle), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
