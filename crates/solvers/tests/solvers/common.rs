@@ -5,6 +5,24 @@ use faer::prelude::*;
 use faer::sparse::Triplet;
 use motile_solvers::SparseMatrix;
 
+/// `scale · a + shift · I` on the pattern of `a` (which must store its diagonal): a mass-like
+/// matrix sharing the stiffness matrix's pattern, as the IMEX stepper requires.
+pub fn scaled_plus_identity(a: &SparseMatrix, scale: f64, shift: f64) -> SparseMatrix {
+    let mut m = a.clone();
+    let sym = a.symbolic();
+    for j in 0..a.ncols() {
+        for p in sym.col_range(j) {
+            let diag = if sym.row_idx()[p] as usize == j {
+                shift
+            } else {
+                0.0
+            };
+            m.val_mut()[p] = scale * a.val()[p] + diag;
+        }
+    }
+    m
+}
+
 /// A sparse matrix from `(row, col, value)` triplets (duplicates summed).
 pub fn sparse(n: usize, entries: &[(usize, usize, f64)]) -> SparseMatrix {
     let t: Vec<_> = entries

@@ -6,7 +6,7 @@ use motile_solvers::{
     SparseMatrix,
 };
 
-use crate::common::{Lcg, matvec, poisson2d, sparse};
+use crate::common::{Lcg, matvec, poisson2d, scaled_plus_identity, sparse};
 
 fn full3(a: [[f64; 3]; 3]) -> SparseMatrix {
     let mut t = Vec::new();
@@ -229,21 +229,7 @@ fn fixed_matrix_fast_path_factorises_once() {
 fn save_restore_is_bit_for_bit() {
     let k = poisson2d(12, |x, y| 1.0 + x * y);
     let n = k.nrows();
-    let mass = |t: f64| {
-        let mut m = k.clone();
-        for v in m.val_mut() {
-            *v *= 0.01 * (1.0 + 0.5 * t);
-        }
-        let sym = k.symbolic();
-        for j in 0..n {
-            for p in sym.col_range(j) {
-                if sym.row_idx()[p] as usize == j {
-                    m.val_mut()[p] += 1.0 + 0.1 * t;
-                }
-            }
-        }
-        m
-    };
+    let mass = |t: f64| scaled_plus_identity(&k, 0.01 * (1.0 + 0.5 * t), 1.0 + 0.1 * t);
     let load = |u: &[f64]| -> Vec<f64> { u.iter().map(|v| v - v * v * v).collect() };
     let u0 = Lcg(3).vec(n);
     let cases = [
@@ -398,18 +384,8 @@ fn map_history_scales_the_run() {
 #[test]
 fn restore_refuses_impossible_states() {
     let k = poisson2d(4, |_, _| 1.0);
-    let n = k.nrows();
-    let mut m = k.clone();
-    m.val_mut().iter_mut().for_each(|v| *v *= 0.01);
-    let sym = k.symbolic();
-    for j in 0..n {
-        for p in sym.col_range(j) {
-            if sym.row_idx()[p] as usize == j {
-                m.val_mut()[p] += 1.0;
-            }
-        }
-    }
-    let u = vec![1.0; n];
+    let m = scaled_plus_identity(&k, 0.01, 1.0);
+    let u = vec![1.0; k.nrows()];
     let mut s = ImexStepper::new(
         ImexScheme::Sbdf2,
         0.1,
