@@ -82,6 +82,33 @@ pub enum MeshError {
         /// Number of boundary edges through it.
         count: usize,
     },
+    /// Two boundary edges meet (cross, touch or overlap) where they should not: the mesh
+    /// overlaps itself or its boundary touches itself.
+    #[error(
+        "the boundary meets itself: boundary edges ({}, {}) and ({}, {}) have a point in common",
+        first[0], first[1], second[0], second[1]
+    )]
+    BoundaryIntersection {
+        /// The vertices of one of the edges.
+        first: [usize; 2],
+        /// The vertices of the other.
+        second: [usize; 2],
+    },
+    /// The cells cover part of the plane more than once (or, impossibly for valid cells, not
+    /// at all) next to a boundary edge, although the boundary does not meet itself: the mesh
+    /// winds round a point more than once.
+    #[error(
+        "the cells overlap: the plane next to boundary edge ({}, {}) of cell {cell} is covered {cover} times",
+        edge[0], edge[1]
+    )]
+    Overlap {
+        /// The cell that owns the edge.
+        cell: usize,
+        /// The edge's vertices.
+        edge: [usize; 2],
+        /// How many times the cells cover the point next to it.
+        cover: i64,
+    },
     /// A vertex belongs to no cell.
     #[error("vertex {vertex} belongs to no cell")]
     UnusedVertex {
@@ -152,6 +179,10 @@ pub enum MeshError {
         /// The determinant the move would produce.
         jacobian: f64,
     },
+    /// A node motion would make the mesh overlap itself ([`MeshError::BoundaryIntersection`] or
+    /// [`MeshError::Overlap`] on the moved nodes).
+    #[error("moving the nodes would make the mesh overlap itself ({0}); the mesh was not moved")]
+    OverlapByMotion(Box<MeshError>),
     /// A velocity or time step is not finite.
     #[error("the motion has a non-finite {what} (at vertex {vertex})")]
     NonFiniteMotion {

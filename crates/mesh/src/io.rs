@@ -375,7 +375,15 @@ pub(crate) fn build_mesh(
             | MeshError::RepeatedVertex { cell, .. }
             | MeshError::DegenerateCell { cell, .. }
             | MeshError::Clockwise { cell }
-            | MeshError::Disconnected { cell, .. } => cell_place(*cell),
+            | MeshError::Disconnected { cell, .. }
+            | MeshError::Overlap { cell, .. } => cell_place(*cell),
+            MeshError::BoundaryIntersection { first, second } => format!(
+                "boundary edges from {} to {} and from {} to {}",
+                vertex_place(first[0]),
+                vertex_place(first[1]),
+                vertex_place(second[0]),
+                vertex_place(second[1])
+            ),
             MeshError::DuplicateCell { first, second } => {
                 format!("{} and {}", cell_place(*first), cell_place(*second))
             }

@@ -35,6 +35,7 @@ pub mod io;
 mod mesh;
 mod motion;
 mod order;
+mod overlap;
 mod refine;
 mod shape;
 

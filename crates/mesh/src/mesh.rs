@@ -4,6 +4,7 @@
 use nalgebra::{Point2, Vector2};
 
 use crate::error::{MeshError, Result};
+use crate::overlap::find_overlap;
 
 /// Marker for "no cell" in [`QuadMesh::edge_cells`].
 pub const NO_CELL: usize = usize::MAX;
@@ -141,7 +142,9 @@ impl QuadMesh {
     /// [`MeshError::RepeatedVertex`], [`MeshError::Clockwise`] (a cell whose corners are all
     /// negative), [`MeshError::DegenerateCell`], [`MeshError::DuplicateCell`],
     /// [`MeshError::NonManifoldEdge`], [`MeshError::NonManifoldVertex`],
-    /// [`MeshError::UnusedVertex`] or [`MeshError::Disconnected`].
+    /// [`MeshError::UnusedVertex`], [`MeshError::Disconnected`], or, for a mesh that overlaps
+    /// itself, [`MeshError::BoundaryIntersection`] or [`MeshError::Overlap`] (see
+    /// [`QuadMesh::check_overlap`]).
     ///
     /// # Examples
     /// ```
@@ -154,6 +157,9 @@ impl QuadMesh {
     pub fn new(vertices: Vec<Point2<f64>>, cells: Vec<[usize; 4]>) -> Result<Self> {
         validate_cells(&vertices, &cells, false)?;
         let topology = Topology::build(vertices.len(), &cells)?;
+        if let Some(e) = find_overlap(&topology.boundary, &cells, |v| vertices[v]) {
+            return Err(e);
+        }
         Ok(Self {
             key: connectivity_key(vertices.len(), &cells),
             reference: vertices.clone(),
@@ -210,6 +216,31 @@ impl QuadMesh {
     /// loads, ALE movers) compare it to refuse a mesh that only has the same size.
     pub fn connectivity_key(&self) -> u64 {
         self.key
+    }
+
+    /// Checks that the mesh does not overlap itself at its current coordinates: no two boundary
+    /// edges meet except consecutive ones at their common vertex, and no point of the plane is
+    /// covered by the cells more than once (a mesh winding twice round a point, or folded over
+    /// itself). [`QuadMesh::new`] and node motion ([`QuadMesh::advance`]) check this; the
+    /// generators build meshes that pass it. Exact orientation predicates, about linear time in
+    /// the number of boundary edges.
+    ///
+    /// # Errors
+    /// [`MeshError::BoundaryIntersection`] naming two boundary edges that meet, or
+    /// [`MeshError::Overlap`] naming a boundary edge next to which the cells cover the plane
+    /// more than once.
+    ///
+    /// # Examples
+    /// ```
+    /// use motile_mesh::disk;
+    /// disk([0.0, 0.0].into(), 1.0, 3)?.check_overlap()?;
+    /// # Ok::<(), motile_mesh::MeshError>(())
+    /// ```
+    pub fn check_overlap(&self) -> Result<()> {
+        match find_overlap(&self.topology.boundary, &self.cells, |v| self.vertices[v]) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 
     /// Replaces the reference coordinates (labels of material points).

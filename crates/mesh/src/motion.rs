@@ -18,6 +18,7 @@ use nalgebra::Vector2;
 
 use crate::error::{MeshError, Result};
 use crate::mesh::{QuadMesh, first_degenerate_cell};
+use crate::overlap::find_overlap;
 
 impl QuadMesh {
     /// Moves every node: `x ← x + τ w`. All or nothing.
@@ -26,7 +27,8 @@ impl QuadMesh {
     /// [`MeshError::LengthMismatch`] if `velocity` does not have one entry per vertex,
     /// [`MeshError::NonFiniteMotion`] for a non-finite velocity or time step, and
     /// [`MeshError::InvertedByMotion`] naming the first cell (lowest index) the move would invert
-    /// or degenerate. On error the mesh is unchanged.
+    /// or degenerate, and [`MeshError::OverlapByMotion`] if the moved mesh would overlap itself
+    /// (see [`QuadMesh::check_overlap`]). On error the mesh is unchanged.
     ///
     /// # Examples
     /// ```
@@ -80,7 +82,8 @@ impl QuadMesh {
         self.advance(displacement, 1.0)
     }
 
-    /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell.
+    /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell, and that the
+    /// moved mesh does not overlap itself.
     fn check_displacement(&self, d: impl Fn(usize) -> Vector2<f64> + Sync) -> Result<()> {
         match first_degenerate_cell(&self.cells, |v| self.vertices[v] + d(v)) {
             Some((cell, corner, jacobian)) => Err(MeshError::InvertedByMotion {
@@ -88,7 +91,12 @@ impl QuadMesh {
                 corner,
                 jacobian,
             }),
-            None => Ok(()),
+            None => match find_overlap(&self.topology.boundary, &self.cells, |v| {
+                self.vertices[v] + d(v)
+            }) {
+                Some(e) => Err(MeshError::OverlapByMotion(Box::new(e))),
+                None => Ok(()),
+            },
         }
     }
 }

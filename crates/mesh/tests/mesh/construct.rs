@@ -176,3 +176,113 @@ fn topology_of_a_grid() {
     }
     assert!(m.is_boundary_vertex(0) && !m.is_boundary_vertex(5));
 }
+
+/// A strip of `n` cells round the origin between radii 1 and 2, turning by `turn` radians in
+/// all (4π: it winds twice round the origin).
+fn wound_strip(n: usize, turn: f64) -> (Vec<Point2<f64>>, Vec<[usize; 4]>) {
+    let at = |r: f64, k: usize| {
+        let t = turn * k as f64 / n as f64;
+        Point2::new(r * t.cos(), r * t.sin())
+    };
+    // Vertex 2k on radius 1, 2k + 1 on radius 2; the strip closes up after n cells.
+    let v: Vec<_> = (0..n).flat_map(|k| [at(1.0, k), at(2.0, k)]).collect();
+    let c = (0..n)
+        .map(|k| {
+            let j = (k + 1) % n;
+            [2 * k, 2 * k + 1, 2 * j + 1, 2 * j]
+        })
+        .collect();
+    (v, c)
+}
+
+#[test]
+fn an_annulus_is_embedded_and_a_doubly_wound_strip_is_refused() {
+    use std::f64::consts::PI;
+    // Wound once, the strip is an annulus: two boundary loops, the inner one clockwise.
+    let (v, c) = wound_strip(12, 2.0 * PI);
+    let annulus = QuadMesh::new(v, c).unwrap();
+    assert_eq!(annulus.num_boundary_edges(), 24);
+    annulus.check_overlap().unwrap();
+    // Wound twice, with an odd number of cells the chords of the two turns cross; with an even
+    // number the second turn's vertices lie on the first's. Every cell is convex and
+    // counter-clockwise and the topology is an annulus's, so only the overlap check refuses
+    // them.
+    for n in [19, 20] {
+        let (v, c) = wound_strip(n, 4.0 * PI);
+        let err = QuadMesh::new(v, c).unwrap_err();
+        assert!(
+            matches!(err, MeshError::BoundaryIntersection { .. }),
+            "{n}: {err}"
+        );
+        assert!(err.to_string().contains("boundary meets itself"), "{err}");
+    }
+}
+
+/// A U of seven unit cells: a bottom row of three, and arms of two cells above its ends. The
+/// right arm's upper nodes (y ≥ 2) are moved left by `shift`.
+fn u_shape(shift: f64) -> (Vec<Point2<f64>>, Vec<[usize; 4]>) {
+    let mut v = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    let mut id = |x: usize, y: usize| {
+        *index.entry((x, y)).or_insert_with(|| {
+            let dx = if x >= 2 && y >= 2 { shift } else { 0.0 };
+            v.push(Point2::new(x as f64 - dx, y as f64));
+            v.len() - 1
+        })
+    };
+    let mut c = Vec::new();
+    for x in 0..3 {
+        c.push([id(x, 0), id(x + 1, 0), id(x + 1, 1), id(x, 1)]);
+    }
+    for y in 1..3 {
+        c.push([id(0, y), id(1, y), id(1, y + 1), id(0, y + 1)]);
+        c.push([id(2, y), id(3, y), id(3, y + 1), id(2, y + 1)]);
+    }
+    (v, c)
+}
+
+#[test]
+fn a_mesh_whose_arms_overlap_is_refused() {
+    let (v, c) = u_shape(0.0);
+    QuadMesh::new(v, c).unwrap().check_overlap().unwrap();
+    // Moved left by 1.5, the right arm's top cell covers part of the left arm's; every cell is
+    // still convex and counter-clockwise.
+    let (v, c) = u_shape(1.5);
+    let err = QuadMesh::new(v, c).unwrap_err();
+    assert!(
+        matches!(err, MeshError::BoundaryIntersection { .. }),
+        "{err}"
+    );
+    // By 0.75 the arms are 0.25 apart: a valid mesh.
+    let (v, c) = u_shape(0.75);
+    QuadMesh::new(v, c).unwrap();
+}
+
+#[test]
+fn a_move_that_makes_the_mesh_overlap_itself_is_refused() {
+    let (v, c) = u_shape(0.0);
+    let mut mesh = QuadMesh::new(v, c).unwrap();
+    let before = mesh.vertices().to_vec();
+    // The same move as above, as a displacement: refused, and the mesh stays where it was.
+    let d: Vec<_> = before
+        .iter()
+        .map(|p| {
+            if p.x >= 2.0 && p.y >= 2.0 {
+                motile_mesh::Vector2::new(-1.5, 0.0)
+            } else {
+                motile_mesh::Vector2::zeros()
+            }
+        })
+        .collect();
+    let err = mesh.displace(&d).unwrap_err();
+    assert!(matches!(err, MeshError::OverlapByMotion(_)), "{err}");
+    assert!(err.to_string().contains("the mesh was not moved"), "{err}");
+    assert_eq!(mesh.vertices(), &before[..]);
+    // Half as far is allowed.
+    let half: Vec<_> = d.iter().map(|d| d * 0.5).collect();
+    mesh.displace(&half).unwrap();
+    assert_eq!(
+        mesh.vertices()[before.len() - 1].x,
+        before[before.len() - 1].x - 0.75
+    );
+}

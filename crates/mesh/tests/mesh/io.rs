@@ -1277,3 +1277,33 @@ fn reads_vtk_written_files() {
         "{m}"
     );
 }
+
+#[test]
+fn a_gmsh_mesh_that_overlaps_itself_names_the_nodes() {
+    // A strip of 19 quadrangles winding twice round the origin between radii 1 and 2.
+    let n = 19;
+    let mut text = format!("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n{}\n", 2 * n);
+    for k in 0..n {
+        let t = 4.0 * std::f64::consts::PI * k as f64 / n as f64;
+        for (i, r) in [1.0, 2.0].into_iter().enumerate() {
+            let tag = 2 * k + i + 1;
+            text += &format!("{tag} {} {} 0\n", r * t.cos(), r * t.sin());
+        }
+    }
+    text += &format!("$EndNodes\n$Elements\n{n}\n");
+    for k in 0..n {
+        let j = (k + 1) % n;
+        let (a, b, c, d) = (2 * k + 1, 2 * k + 2, 2 * j + 2, 2 * j + 1);
+        text += &format!("{} 3 2 1 1 {a} {b} {c} {d}\n", k + 1);
+    }
+    text += "$EndElements\n";
+    let err = msh(&text).unwrap_err();
+    assert!(
+        matches!(&err, MeshError::InvalidMeshFile { error, .. }
+            if matches!(**error, MeshError::BoundaryIntersection { .. })),
+        "{err}"
+    );
+    let m = err.to_string();
+    assert!(m.contains("boundary edges from node "), "{m}");
+    assert!(m.contains("the boundary meets itself"), "{m}");
+}

@@ -1,0 +1,240 @@
+//! Whether a mesh overlaps itself: its boundary must not meet itself, and the cells must cover
+//! every point of the plane at most once.
+//!
+//! Every cell is positively oriented (checked separately), so the cells map the mesh onto the
+//! plane as an orientation-preserving local homeomorphism away from the vertices (a branched
+//! cover at an interior vertex whose cells go round it more than once). For a point `p` off the
+//! boundary the number of cells covering it, with multiplicity, is then the total winding number
+//! `c(p)` of the boundary loops (domain to the left of each edge) around `p`. The mesh is
+//! embedded exactly when
+//! 1. no two boundary edges meet, except consecutive ones at their shared vertex (and those
+//!    not folded back onto each other), and
+//! 2. `c(p) ≤ 1` everywhere.
+//!
+//! Given (1), the loops are disjoint simple closed curves and `c` is constant on each piece of
+//! the plane they bound, changing by one across a loop (higher on its left, the mesh's side).
+//! If `c` exceeded 1 somewhere, the piece where it is largest would have every loop bounding it
+//! on its left, so the point just left of any edge of such a loop would have `c ≥ 2`. Checking
+//! one point just inside each loop therefore checks (2).
+//!
+//! Orientation tests are exact (adaptive-precision predicates of the `robust` crate), so
+//! touching and collinear edges are decided without a tolerance. Candidate pairs of edges come
+//! from a uniform grid over the boundary's bounding box, so the check costs about linear time in
+//! the number of boundary edges for meshes whose boundary edges have similar lengths.
+
+use nalgebra::Point2;
+use robust::{Coord, orient2d};
+
+use crate::error::MeshError;
+use crate::mesh::BoundaryEdge;
+
+fn orient(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> f64 {
+    let k = |p: Point2<f64>| Coord { x: p.x, y: p.y };
+    orient2d(k(a), k(b), k(c))
+}
+
+/// Whether `q`, collinear with `a` and `b`, lies on the closed segment `ab`.
+fn on_segment(a: Point2<f64>, b: Point2<f64>, q: Point2<f64>) -> bool {
+    a.x.min(b.x) <= q.x && q.x <= a.x.max(b.x) && a.y.min(b.y) <= q.y && q.y <= a.y.max(b.y)
+}
+
+/// Whether the closed segments `ab` and `cd` have a point in common.
+fn segments_meet(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>, d: Point2<f64>) -> bool {
+    // Disjoint bounding boxes (most candidate pairs): no exact test needed.
+    if a.x.max(b.x) < c.x.min(d.x)
+        || c.x.max(d.x) < a.x.min(b.x)
+        || a.y.max(b.y) < c.y.min(d.y)
+        || c.y.max(d.y) < a.y.min(b.y)
+    {
+        return false;
+    }
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on_segment(c, d, a))
+        || (d2 == 0.0 && on_segment(c, d, b))
+        || (d3 == 0.0 && on_segment(a, b, c))
+        || (d4 == 0.0 && on_segment(a, b, d))
+}
+
+/// Whether consecutive edges `a → b → c` fold back onto each other (`c` on the ray from `b`
+/// through `a`), the only way two edges that share a vertex can overlap.
+fn folds_back(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> bool {
+    orient(a, b, c) == 0.0 && (a - b).dot(&(c - b)) > 0.0
+}
+
+/// The first overlap found of the mesh with boundary edges `boundary` and cells `cells`, its
+/// vertices placed at `point(v)`: [`MeshError::BoundaryIntersection`] or [`MeshError::Overlap`].
+/// The boundary must be closed loops (every boundary vertex on exactly two boundary edges, one
+/// arriving and one leaving), as [`QuadMesh`](crate::QuadMesh) guarantees.
+pub(crate) fn find_overlap(
+    boundary: &[BoundaryEdge],
+    cells: &[[usize; 4]],
+    point: impl Fn(usize) -> Point2<f64>,
+) -> Option<MeshError> {
+    let nb = boundary.len();
+    if nb == 0 {
+        return None;
+    }
+    let ends: Vec<[Point2<f64>; 2]> = boundary
+        .iter()
+        .map(|e| [point(e.vertices[0]), point(e.vertices[1])])
+        .collect();
+    if let Some(e) = crossing(boundary, &ends) {
+        return Some(e);
+    }
+    // Loops: follow each edge to the one leaving its end vertex.
+    let mut leaving = std::collections::HashMap::with_capacity(nb);
+    for (i, e) in boundary.iter().enumerate() {
+        leaving.insert(e.vertices[0], i);
+    }
+    let mut seen = vec![false; nb];
+    for start in 0..nb {
+        if seen[start] {
+            continue;
+        }
+        let mut i = start;
+        while !seen[i] {
+            seen[i] = true;
+            match leaving.get(&boundary[i].vertices[1]) {
+                Some(&next) => i = next,
+                None => break,
+            }
+        }
+        // A point just inside the mesh next to this loop's first edge: from the edge's midpoint
+        // a millionth of the way towards the centroid of its (convex) cell.
+        let e = &boundary[start];
+        let [a, b] = ends[start];
+        let mid = Point2::from((a.coords + b.coords) * 0.5);
+        let centroid = Point2::from(
+            cells[e.cell]
+                .iter()
+                .fold(nalgebra::Vector2::zeros(), |s, &v| s + point(v).coords)
+                * 0.25,
+        );
+        let p = mid + (centroid - mid) * 1e-6;
+        let cover = winding(&ends, p);
+        if cover != 1 {
+            return Some(MeshError::Overlap {
+                cell: e.cell,
+                edge: e.vertices,
+                cover,
+            });
+        }
+    }
+    None
+}
+
+/// The first pair of boundary edges that meet where they should not.
+fn crossing(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]]) -> Option<MeshError> {
+    let nb = boundary.len();
+    let (mut lo, mut hi) = (ends[0][0], ends[0][0]);
+    for p in ends.iter().flatten() {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    // About one edge per grid cell: ⌈√nb⌉ cells a side.
+    let side = ((nb as f64).sqrt().ceil() as usize).clamp(1, 4096);
+    let span = |l: f64, h: f64| if h > l { h - l } else { 1.0 };
+    let (sx, sy) = (span(lo.x, hi.x), span(lo.y, hi.y));
+    let index = |x: f64, l: f64, s: f64| (((x - l) / s * side as f64) as usize).min(side - 1);
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
+    for (i, [a, b]) in ends.iter().enumerate() {
+        let (x0, x1) = (index(a.x.min(b.x), lo.x, sx), index(a.x.max(b.x), lo.x, sx));
+        let (y0, y1) = (index(a.y.min(b.y), lo.y, sy), index(a.y.max(b.y), lo.y, sy));
+        for gy in y0..=y1 {
+            for gx in x0..=x1 {
+                grid[gy * side + gx].push(i as u32);
+            }
+        }
+    }
+    let error = |i: usize, j: usize| MeshError::BoundaryIntersection {
+        first: boundary[i.min(j)].vertices,
+        second: boundary[i.max(j)].vertices,
+    };
+    for bucket in &grid {
+        for (k, &i) in bucket.iter().enumerate() {
+            let (i, [a, b]) = (i as usize, ends[i as usize]);
+            for &j in &bucket[k + 1..] {
+                let (j, [c, d]) = (j as usize, ends[j as usize]);
+                let (vi, vj) = (boundary[i].vertices, boundary[j].vertices);
+                let bad = if vi[1] == vj[0] {
+                    folds_back(a, b, d)
+                } else if vj[1] == vi[0] {
+                    folds_back(c, d, b)
+                } else {
+                    segments_meet(a, b, c, d)
+                };
+                if bad {
+                    return Some(error(i, j));
+                }
+            }
+        }
+    }
+    None
+}
+
+/// The winding number of the closed boundary `ends` (a union of loops) around `p` (Sunday's
+/// crossing rule with exact orientation).
+fn winding(ends: &[[Point2<f64>; 2]], p: Point2<f64>) -> i64 {
+    let mut w = 0;
+    for &[a, b] in ends {
+        if a.y <= p.y {
+            if b.y > p.y && orient(a, b, p) > 0.0 {
+                w += 1;
+            }
+        } else if b.y <= p.y && orient(a, b, p) < 0.0 {
+            w -= 1;
+        }
+    }
+    w
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point2<f64> {
+        Point2::new(x, y)
+    }
+
+    #[test]
+    fn winding_numbers() {
+        let sq = [p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)];
+        let loop_of = |pts: &[Point2<f64>]| -> Vec<[Point2<f64>; 2]> {
+            (0..pts.len())
+                .map(|k| [pts[k], pts[(k + 1) % pts.len()]])
+                .collect()
+        };
+        let ccw = loop_of(&sq);
+        let mut cw = loop_of(&sq);
+        cw.iter_mut().for_each(|e| e.swap(0, 1));
+        let inside = p(0.5, 0.25);
+        assert_eq!(winding(&ccw, inside), 1);
+        assert_eq!(winding(&cw, inside), -1);
+        assert_eq!(winding(&ccw, p(1.5, 0.5)), 0);
+        // At the height of a vertex: the half-open rule counts the crossing once.
+        assert_eq!(winding(&ccw, p(0.5, 0.0 + 1e-300)), 1);
+        let twice: Vec<_> = ccw.iter().chain(&ccw).copied().collect();
+        assert_eq!(winding(&twice, inside), 2);
+    }
+
+    #[test]
+    fn segment_tests_are_exact() {
+        let (a, b) = (p(0.0, 0.0), p(1.0, 0.0));
+        // Crossing, touching at an end, collinear overlap, collinear apart, parallel apart.
+        assert!(segments_meet(a, b, p(0.5, -1.0), p(0.5, 1.0)));
+        assert!(segments_meet(a, b, p(1.0, 0.0), p(2.0, 1.0)));
+        assert!(segments_meet(a, b, p(0.5, 0.0), p(2.0, 0.0)));
+        assert!(!segments_meet(a, b, p(1.5, 0.0), p(2.0, 0.0)));
+        assert!(!segments_meet(a, b, p(0.0, 1e-300), p(1.0, 1e-300)));
+        // Consecutive edges folding back onto each other, and a proper corner.
+        assert!(folds_back(a, b, p(0.5, 0.0)));
+        assert!(!folds_back(a, b, p(2.0, 0.0)));
+        assert!(!folds_back(a, b, p(1.0, 1.0)));
+    }
+}
