@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use crate::error::{MeshError, Result};
 use crate::mesh::{BoundaryEdge, NO_CELL, QuadMesh, Topology, first_degenerate_cell};
+use crate::overlap::find_overlap;
 use crate::shape::BoundaryShape;
 
 /// Bytes a refined mesh needs per cell, for the estimate of [`estimate_bytes`] (coordinates,
@@ -42,7 +43,9 @@ impl QuadMesh {
     /// cell (index in the refined mesh) that would be inverted or degenerate, when the new
     /// boundary points do not fit the mesh: a `shape` that is not the boundary this mesh
     /// approximates (another circle, or the disk's circle after the mesh has moved), or one
-    /// that gives non-finite points. With [`Polygonal`](crate::Polygonal) every valid mesh
+    /// that gives non-finite points; [`MeshError::BoundaryIntersection`](crate::MeshError::BoundaryIntersection)
+    /// or [`MeshError::Overlap`](crate::MeshError::Overlap) if the new boundary points make the
+    /// mesh overlap itself. With [`Polygonal`](crate::Polygonal) every valid mesh
     /// refines without error (the bimedians split a convex quad into four convex quads).
     ///
     /// # Examples
@@ -134,6 +137,11 @@ impl QuadMesh {
                 edge: cell_edges[c1][3],
                 vertices: [cells[c1][3], cells[c1][0]],
             });
+        }
+        // New boundary points placed by a shape that does not fit can also fold the boundary
+        // over itself without inverting a cell.
+        if let Some(e) = find_overlap(&boundary, &cells, |v| vertices[v]) {
+            return Err(e);
         }
         let topology = Topology::from_refinement(
             vertices.len(),

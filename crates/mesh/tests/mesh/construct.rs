@@ -220,7 +220,7 @@ fn an_annulus_is_embedded_and_a_doubly_wound_strip_is_refused() {
 
 /// A U of seven unit cells: a bottom row of three, and arms of two cells above its ends. The
 /// right arm's upper nodes (y ≥ 2) are moved left by `shift`.
-fn u_shape(shift: f64) -> (Vec<Point2<f64>>, Vec<[usize; 4]>) {
+pub(crate) fn u_shape(shift: f64) -> (Vec<Point2<f64>>, Vec<[usize; 4]>) {
     let mut v = Vec::new();
     let mut index = std::collections::HashMap::new();
     let mut id = |x: usize, y: usize| {
@@ -256,33 +256,4 @@ fn a_mesh_whose_arms_overlap_is_refused() {
     // By 0.75 the arms are 0.25 apart: a valid mesh.
     let (v, c) = u_shape(0.75);
     QuadMesh::new(v, c).unwrap();
-}
-
-#[test]
-fn a_move_that_makes_the_mesh_overlap_itself_is_refused() {
-    let (v, c) = u_shape(0.0);
-    let mut mesh = QuadMesh::new(v, c).unwrap();
-    let before = mesh.vertices().to_vec();
-    // The same move as above, as a displacement: refused, and the mesh stays where it was.
-    let d: Vec<_> = before
-        .iter()
-        .map(|p| {
-            if p.x >= 2.0 && p.y >= 2.0 {
-                motile_mesh::Vector2::new(-1.5, 0.0)
-            } else {
-                motile_mesh::Vector2::zeros()
-            }
-        })
-        .collect();
-    let err = mesh.displace(&d).unwrap_err();
-    assert!(matches!(err, MeshError::OverlapByMotion(_)), "{err}");
-    assert!(err.to_string().contains("the mesh was not moved"), "{err}");
-    assert_eq!(mesh.vertices(), &before[..]);
-    // Half as far is allowed.
-    let half: Vec<_> = d.iter().map(|d| d * 0.5).collect();
-    mesh.displace(&half).unwrap();
-    assert_eq!(
-        mesh.vertices()[before.len() - 1].x,
-        before[before.len() - 1].x - 0.75
-    );
 }

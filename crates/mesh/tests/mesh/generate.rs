@@ -112,6 +112,35 @@ fn refining_with_a_shape_that_does_not_fit_is_an_error() {
     assert!(moved.refined(&Polygonal).is_ok());
 }
 
+#[test]
+fn refining_with_a_shape_that_folds_the_boundary_over_is_an_error() {
+    use motile_mesh::{BoundaryShape, QuadMesh, Vector2};
+    /// Pushes new points on the right arm's inner side (x = 1.25, 2 < y < 3) left by 0.5,
+    /// into the left arm (0 ≤ x ≤ 1); every other point stays on its chord.
+    struct Bulge;
+    impl BoundaryShape for Bulge {
+        fn project(&self, p: Point2<f64>) -> Point2<f64> {
+            if (p.x - 1.25).abs() < 1e-12 && p.y > 2.0 && p.y < 3.0 {
+                Point2::new(p.x - 0.5, p.y)
+            } else {
+                p
+            }
+        }
+        fn normal(&self, _p: Point2<f64>) -> Option<Vector2<f64>> {
+            None
+        }
+    }
+    let (v, c) = crate::construct::u_shape(0.75);
+    let mesh = QuadMesh::new(v, c).unwrap();
+    // Every child cell is still convex: only the overlap check refuses the result.
+    let err = mesh.refined(&Bulge).unwrap_err();
+    assert!(
+        matches!(err, MeshError::BoundaryIntersection { .. }),
+        "{err}"
+    );
+    mesh.refined(&Polygonal).unwrap().check_overlap().unwrap();
+}
+
 /// Refined meshes number their vertices in order of first use by the cells, so the vertices of
 /// a cell are close in memory; the geometry is that of the level-by-level numbering of single
 /// refinements, permuted.

@@ -223,3 +223,33 @@ fn ale_refuses_a_mesh_with_other_cells() {
     let mut again = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
     ale.advance(&mut again, &w, 0.1).unwrap();
 }
+
+#[test]
+fn a_move_that_makes_the_mesh_overlap_itself_is_refused() {
+    let (v, c) = crate::construct::u_shape(0.0);
+    let mut mesh = QuadMesh::new(v, c).unwrap();
+    let before = mesh.vertices().to_vec();
+    // The right arm's upper nodes moved left by 1.5 (its top cell then covers part of the left
+    // arm's) without inverting a cell: refused, and the mesh stays where it was.
+    let d: Vec<_> = before
+        .iter()
+        .map(|p| {
+            if p.x >= 2.0 && p.y >= 2.0 {
+                motile_mesh::Vector2::new(-1.5, 0.0)
+            } else {
+                motile_mesh::Vector2::zeros()
+            }
+        })
+        .collect();
+    let err = mesh.displace(&d).unwrap_err();
+    assert!(matches!(err, MeshError::OverlapByMotion(_)), "{err}");
+    assert!(err.to_string().contains("the mesh was not moved"), "{err}");
+    assert_eq!(mesh.vertices(), &before[..]);
+    // Half as far is allowed.
+    let half: Vec<_> = d.iter().map(|d| d * 0.5).collect();
+    mesh.displace(&half).unwrap();
+    assert_eq!(
+        mesh.vertices()[before.len() - 1].x,
+        before[before.len() - 1].x - 0.75
+    );
+}
