@@ -210,7 +210,7 @@ pub enum MeshError {
         /// `"vertices"` or `"cells"`.
         entities: &'static str,
     },
-    /// A field to write has an empty or repeated name.
+    /// A field to write has an empty or repeated name, or a character XML 1.0 cannot hold.
     #[error("invalid field name {name:?}: {reason}")]
     InvalidFieldName {
         /// The name.

@@ -20,6 +20,12 @@
 //!   `header_type="UInt64"`. Points are `Float64` with 3 components (z = 0); cells are `VTK_QUAD`
 //!   (type 9) with `Int64` connectivity and offsets and `UInt8` types; fields are `Float64`, and a
 //!   2-vector is written with 3 components and z = 0, as ParaView expects for vectors.
+//! - Field names (`.vtu`) and file names (`.pvd`) are XML attributes, escaped so that they read
+//!   back exactly: `<`, `>`, `&`, `'`, `"` as entities, and a tab, newline or carriage return as
+//!   a character reference (`&#9;`, `&#10;`, `&#13;`) — written literally, XML attribute-value
+//!   normalisation would turn each into a space. A name with a character XML 1.0 cannot hold at
+//!   all (another control character, U+FFFE, U+FFFF) is refused. The readers decode character
+//!   references and entities, and a malformed attribute value is a [`MeshError::Parse`].
 //! - [`VtuFormat::Ascii`] writes every `f64` in Rust's shortest round-trip form (`{:?}`), so an
 //!   ASCII file reads back bit for bit too, in VTK as well (subnormals included). A NaN or
 //!   infinity is written as `NaN`, `inf`, `-inf`, which this reader and meshio read back, but
@@ -78,6 +84,7 @@ mod gmsh;
 mod pvd;
 mod vtu;
 
+use std::borrow::Cow;
 use std::fs::OpenOptions;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -318,6 +325,53 @@ pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// `value` escaped for an XML attribute between double quotes: quick-xml's `escape` (`<`, `>`,
+/// `&`, `'`, `"` as entities, a carriage return as `&#13;`) and a tab and a line feed as `&#9;`
+/// and `&#10;`. Written literally, those three would read back as spaces (XML attribute-value
+/// normalisation); as character references they are kept, by this crate's readers and by any
+/// conforming parser (VTK's expat included).
+pub(crate) fn escape_attribute(value: &str) -> Cow<'_, str> {
+    let escaped = quick_xml::escape::escape(value);
+    if escaped.contains(['\t', '\n']) {
+        Cow::Owned(escaped.replace('\t', "&#9;").replace('\n', "&#10;"))
+    } else {
+        escaped
+    }
+}
+
+/// The first character of `value` that an XML 1.0 document cannot hold at all, neither
+/// literally nor as a character reference: a control character other than tab, line feed and
+/// carriage return, or U+FFFE, U+FFFF. Such a name is refused rather than written into a file
+/// that ParaView would reject.
+pub(crate) fn first_non_xml_char(value: &str) -> Option<char> {
+    value.chars().find(|&c| {
+        (c < ' ' && !matches!(c, '\t' | '\n' | '\r')) || matches!(c, '\u{FFFE}' | '\u{FFFF}')
+    })
+}
+
+/// The value of attribute `key` of an element, normalised as XML prescribes (character
+/// references and the predefined entities decoded, so `&#9;`, `&#10;`, `&#13;` give back a tab,
+/// a line feed and a carriage return); `None` if the element does not have it.
+///
+/// # Errors
+/// A message naming the attribute if it is malformed (an unknown entity, an invalid character
+/// reference, an `&` without `;`): such a value used to be taken as missing.
+pub(crate) fn xml_attribute(
+    e: &quick_xml::events::BytesStart<'_>,
+    key: &str,
+) -> std::result::Result<Option<String>, String> {
+    for a in e.attributes() {
+        let a = a.map_err(|err| format!("malformed attribute: {err}"))?;
+        if a.key.as_ref() == key {
+            return a
+                .normalized_value(quick_xml::XmlVersion::Implicit1_0)
+                .map(|v| Some(v.into_owned()))
+                .map_err(|err| format!("attribute {key}: {err}"));
+        }
+    }
+    Ok(None)
 }
 
 /// A parse error at a line of a file.

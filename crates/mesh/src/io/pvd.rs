@@ -1,14 +1,15 @@
 //! `.pvd` time-series collections (ParaView's `Collection` format).
 
-use std::borrow::Cow;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use quick_xml::Reader;
-use quick_xml::escape::escape;
 use quick_xml::events::Event;
 
-use super::{Field, VtuWriter, parse_error, read_file, write_atomic};
+use super::{
+    Field, VtuWriter, escape_attribute, first_non_xml_char, parse_error, read_file, write_atomic,
+    xml_attribute,
+};
 use crate::error::{MeshError, Result};
 use crate::mesh::QuadMesh;
 
@@ -80,11 +81,19 @@ impl PvdWriter {
     /// A collection with the given entries (validated and written at once).
     ///
     /// # Errors
-    /// [`MeshError::InvalidParameter`] for a non-finite time, [`MeshError::Io`] if the file
-    /// cannot be written.
+    /// [`MeshError::InvalidParameter`] for a non-finite time or a file name with a character XML
+    /// cannot hold (a control character other than tab, newline and carriage return, which are
+    /// written as character references and read back), [`MeshError::Io`] if the file cannot be
+    /// written.
     pub fn with_entries(path: impl AsRef<Path>, entries: Vec<PvdEntry>) -> Result<Self> {
         if let Some(e) = entries.iter().find(|e| !e.time.is_finite()) {
             return Err(bad_time(e.time));
+        }
+        if let Some(e) = entries
+            .iter()
+            .find(|e| first_non_xml_char(&e.file).is_some())
+        {
+            return Err(bad_file(&e.file));
         }
         let mut w = Self {
             path: path.as_ref().to_path_buf(),
@@ -119,7 +128,8 @@ impl PvdWriter {
     /// made relative. On error the entry is not kept.
     ///
     /// # Errors
-    /// [`MeshError::InvalidParameter`] for a non-finite time or a file name that is not UTF-8,
+    /// [`MeshError::InvalidParameter`] for a non-finite time, a file name that is not UTF-8 or
+    /// one with a character XML cannot hold (as for [`PvdWriter::with_entries`]),
     /// [`MeshError::Io`] if the collection cannot be written.
     pub fn add(&mut self, time: f64, file: impl AsRef<Path>) -> Result<()> {
         if !time.is_finite() {
@@ -136,6 +146,9 @@ impl PvdWriter {
         } else {
             name.replace(std::path::MAIN_SEPARATOR, "/")
         };
+        if first_non_xml_char(&name).is_some() {
+            return Err(bad_file(&name));
+        }
         self.entries.push(PvdEntry { time, file: name });
         if let Err(e) = self.flush() {
             self.entries.pop();
@@ -160,6 +173,11 @@ impl PvdWriter {
         if !time.is_finite() {
             return Err(bad_time(time));
         }
+        // Checked before the data set is written: a name the collection cannot list would
+        // leave a file that no entry refers to.
+        if first_non_xml_char(file_name).is_some() {
+            return Err(bad_file(file_name));
+        }
         let path = self.directory().join(file_name);
         writer.write(&path, mesh, fields)?;
         self.add(time, file_name)?;
@@ -178,11 +196,23 @@ impl PvdWriter {
                 self.buf,
                 "    <DataSet timestep=\"{:?}\" group=\"\" part=\"0\" file=\"{}\"/>",
                 e.time,
-                escape(e.file.as_str())
+                escape_attribute(&e.file)
             );
         }
         self.buf.push_str("  </Collection>\n</VTKFile>\n");
         write_atomic(&self.path, self.buf.as_bytes())
+    }
+}
+
+/// A file name that XML cannot hold (see [`first_non_xml_char`]); a tab, newline or carriage
+/// return is written as a character reference and read back.
+fn bad_file(file: &str) -> MeshError {
+    MeshError::InvalidParameter {
+        name: "pvd entry",
+        reason: format!(
+            "{file:?} has a control character other than tab, newline and carriage return \
+             (or U+FFFE, U+FFFF), which XML 1.0 cannot hold"
+        ),
     }
 }
 
@@ -234,23 +264,17 @@ pub fn read_pvd(path: impl AsRef<Path>) -> Result<Vec<PvdEntry>> {
             "Collection" => collection = true,
             "DataSet" => {
                 let get = |key: &str| {
-                    e.attributes()
-                        .flatten()
-                        .find(|a| a.key.as_ref() == key)
-                        .and_then(|a| {
-                            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                                .ok()
-                                .map(Cow::into_owned)
-                        })
+                    xml_attribute(&e, key)
+                        .map_err(|m| parse_error(path, line, format!("DataSet: {m}")))
                 };
-                let time = get("timestep")
+                let time = get("timestep")?
                     .and_then(|t| t.trim().parse::<f64>().ok())
                     .filter(|t| t.is_finite())
                     .ok_or_else(|| {
                         parse_error(path, line, "DataSet without a valid (finite) timestep")
                     })?;
-                let file =
-                    get("file").ok_or_else(|| parse_error(path, line, "DataSet without a file"))?;
+                let file = get("file")?
+                    .ok_or_else(|| parse_error(path, line, "DataSet without a file"))?;
                 entries.push(PvdEntry { time, file });
             }
             _ => {}

@@ -8,12 +8,12 @@ use std::path::Path;
 use base64::Engine as _;
 use base64::engine::general_purpose::STANDARD as B64;
 use nalgebra::Point2;
-use quick_xml::events::{BytesStart, Event};
-use quick_xml::{Reader, escape::escape};
+use quick_xml::Reader;
+use quick_xml::events::Event;
 
 use super::{
-    Field, FieldData, ReadField, ReadMesh, build_mesh, compact_vertices, non_planar, parse_error,
-    read_file, write_atomic,
+    Field, FieldData, ReadField, ReadMesh, build_mesh, compact_vertices, escape_attribute,
+    first_non_xml_char, non_planar, parse_error, read_file, write_atomic, xml_attribute,
 };
 use crate::error::{MeshError, Result};
 use crate::mesh::QuadMesh;
@@ -86,7 +86,9 @@ impl VtuWriter {
     ///
     /// # Errors
     /// [`MeshError::FieldLength`] if a field does not have one entry per vertex (point data) or
-    /// per cell (cell data), [`MeshError::InvalidFieldName`] for an empty or repeated name, and
+    /// per cell (cell data), [`MeshError::InvalidFieldName`] for an empty or repeated name or one
+    /// with a character XML cannot hold (a control character other than tab, newline and
+    /// carriage return, which are written as character references and read back), and
     /// [`MeshError::Io`] if the file cannot be written (the previous file, if any, is then intact).
     pub fn write(
         &mut self,
@@ -155,7 +157,7 @@ impl VtuWriter {
     fn open_array(&mut self, ty: &str, name: Option<&str>, ncomp: usize) {
         let _ = write!(self.out, "        <DataArray type=\"{ty}\"");
         if let Some(name) = name {
-            let _ = write!(self.out, " Name=\"{}\"", escape(name));
+            let _ = write!(self.out, " Name=\"{}\"", escape_attribute(name));
         }
         if ncomp != 1 {
             let _ = write!(self.out, " NumberOfComponents=\"{ncomp}\"");
@@ -255,6 +257,13 @@ fn validate_fields(mesh: &QuadMesh, fields: &[Field<'_>]) -> Result<()> {
             return Err(MeshError::InvalidFieldName {
                 name: String::new(),
                 reason: "a field needs a name",
+            });
+        }
+        if first_non_xml_char(f.name).is_some() {
+            return Err(MeshError::InvalidFieldName {
+                name: f.name.to_owned(),
+                reason: "XML 1.0 cannot hold a control character other than tab, newline and \
+                         carriage return, nor U+FFFE or U+FFFF",
             });
         }
         if fields[..i]
@@ -441,17 +450,6 @@ fn rfind(hay: &[u8], needle: &[u8]) -> Option<usize> {
     hay.windows(needle.len()).rposition(|w| w == needle)
 }
 
-fn attr(e: &BytesStart<'_>, key: &str) -> Option<String> {
-    e.attributes()
-        .flatten()
-        .find(|a| a.key.as_ref() == key)
-        .and_then(|a| {
-            a.normalized_value(quick_xml::XmlVersion::Implicit1_0)
-                .ok()
-                .map(Cow::into_owned)
-        })
-}
-
 impl<'a> Document<'a> {
     fn parse(bytes: &'a [u8], path: &Path) -> Result<Self> {
         let mut lines = LineCounter {
@@ -556,10 +554,12 @@ impl<'a> Document<'a> {
             };
             let name = e.local_name().as_ref().to_owned();
             let fail = |m: String| parse_error(path, line, m);
+            let attr =
+                |key: &str| xml_attribute(&e, key).map_err(|m| fail(format!("<{name}>: {m}")));
             match name.as_str() {
                 "VTKFile" => {
                     seen_root = true;
-                    match attr(&e, "type").as_deref() {
+                    match attr("type")?.as_deref() {
                         Some("UnstructuredGrid") => {}
                         other => {
                             return Err(fail(format!(
@@ -567,13 +567,13 @@ impl<'a> Document<'a> {
                             )));
                         }
                     }
-                    doc.layout.big_endian = attr(&e, "byte_order").as_deref() == Some("BigEndian");
-                    doc.layout.header8 = match attr(&e, "header_type").as_deref() {
+                    doc.layout.big_endian = attr("byte_order")?.as_deref() == Some("BigEndian");
+                    doc.layout.header8 = match attr("header_type")?.as_deref() {
                         None | Some("UInt32") => false,
                         Some("UInt64") => true,
                         Some(h) => return Err(fail(format!("unsupported header_type {h:?}"))),
                     };
-                    doc.layout.compressed = match attr(&e, "compressor").as_deref() {
+                    doc.layout.compressed = match attr("compressor")?.as_deref() {
                         None | Some("") => false,
                         Some("vtkZLibDataCompressor") => true,
                         Some(c) => {
@@ -589,7 +589,7 @@ impl<'a> Document<'a> {
                         return Err(fail("more than one <Piece> is not supported".into()));
                     }
                     let count = |key: &str| -> Result<usize> {
-                        attr(&e, key)
+                        attr(key)?
                             .and_then(|s| s.trim().parse().ok())
                             .ok_or_else(|| fail(format!("<Piece> lacks a valid {key}")))
                     };
@@ -605,12 +605,12 @@ impl<'a> Document<'a> {
                         // Field data (time values, names, ...) and faces of polyhedra: unused.
                         _ => break 'array,
                     };
-                    let array_name = attr(&e, "Name").unwrap_or_default();
+                    let array_name = attr("Name")?.unwrap_or_default();
                     let fail_array = |m: &str| fail(format!("DataArray {array_name:?}: {m}"));
-                    let ty = attr(&e, "type").unwrap_or_default();
+                    let ty = attr("type")?.unwrap_or_default();
                     let dtype = DType::parse(&ty)
                         .ok_or_else(|| fail_array(&format!("unsupported type {ty:?}")))?;
-                    let ncomp = match attr(&e, "NumberOfComponents") {
+                    let ncomp = match attr("NumberOfComponents")? {
                         None => 1,
                         Some(s) => s
                             .trim()
@@ -619,11 +619,11 @@ impl<'a> Document<'a> {
                             .filter(|&n| n > 0)
                             .ok_or_else(|| fail_array("invalid NumberOfComponents"))?,
                     };
-                    let encoding = match attr(&e, "format").as_deref() {
+                    let encoding = match attr("format")?.as_deref() {
                         Some("ascii") => Encoding::Ascii,
                         Some("binary") => Encoding::Binary,
                         Some("appended") => {
-                            let offset = attr(&e, "offset")
+                            let offset = attr("offset")?
                                 .and_then(|s| s.trim().parse().ok())
                                 .ok_or_else(|| fail_array("appended without a valid offset"))?;
                             Encoding::Appended(offset)

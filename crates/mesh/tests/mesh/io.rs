@@ -347,6 +347,160 @@ fn pvd_collection_is_rewritten_after_each_step() {
     assert_eq!(names.len(), 2, "{names:?}");
 }
 
+/// Field names with a tab, a newline or a carriage return round-trip: written as character
+/// references (a literal one in an attribute reads back as a space: XML attribute-value
+/// normalisation), as are markup characters and non-ASCII text. A name XML cannot hold at all
+/// (another control character) is refused.
+#[test]
+fn vtu_field_names_round_trip_exactly() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let names = [
+        "tab\there",
+        "line\nfeed",
+        "carriage\rreturn",
+        "crlf\r\nend",
+        "  spaces around  ",
+        "<&\"'>",
+        "&#9; &amp; literally",
+        "ünïcødé λ 場",
+        "all\t<&>\n\"'\r",
+    ];
+    let values: Vec<Vec<f64>> = (0..names.len())
+        .map(|k| vec![k as f64; mesh.num_vertices()])
+        .collect();
+    let fields: Vec<Field<'_>> = names
+        .iter()
+        .zip(&values)
+        .map(|(n, v)| Field::point_scalar(n, v))
+        .collect();
+    for format in [VtuFormat::Ascii, VtuFormat::Binary] {
+        let mut w = VtuWriter::new(format);
+        let bytes = w.render(&mesh, &fields).unwrap().to_vec();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        assert!(text.contains(r#"Name="tab&#9;here""#), "{text}");
+        assert!(text.contains(r#"Name="line&#10;feed""#), "{text}");
+        assert!(text.contains(r#"Name="crlf&#13;&#10;end""#), "{text}");
+        // No literal tab or carriage return anywhere, and no newline inside a tag.
+        assert!(!text.contains(['\t', '\r']));
+        assert!(
+            text.lines()
+                .all(|l| !l.contains("<DataArray") || l.ends_with('>'))
+        );
+        let read = read_vtu_bytes(&bytes, Path::new("names.vtu")).unwrap();
+        let got: Vec<&str> = read.point_fields.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(got, names, "{format:?}");
+        for (n, v) in names.iter().zip(&values) {
+            assert_eq!(read.point_scalar(n), Some(&v[..]), "{n:?}");
+        }
+    }
+    let ok = vec![0.0; mesh.num_vertices()];
+    for bad in ["bell\u{7}", "nul\u{0}", "esc\u{1b}[0m", "\u{FFFF}"] {
+        let mut w = VtuWriter::new(VtuFormat::Ascii);
+        let err = w
+            .render(&mesh, &[Field::point_scalar(bad, &ok)])
+            .map(|_| ());
+        match err {
+            Err(MeshError::InvalidFieldName { name, reason }) => {
+                assert_eq!(name, bad);
+                assert!(reason.contains("XML"), "{reason}");
+            }
+            other => panic!("{bad:?}: {other:?}"),
+        }
+    }
+}
+
+/// The reader decodes character references in names written by other tools, and a malformed
+/// attribute is an error naming it (an unknown entity used to read as a field named "").
+#[test]
+fn vtu_reader_decodes_and_checks_attributes() {
+    let quad: &[i64] = &[0, 1, 4, 3];
+    let text = vtu(
+        &TWO,
+        &[(9, quad)],
+        &[("a&#9;b&#x0A;c&#13;&lt;", &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0])],
+    );
+    let read = read_str(&text).unwrap();
+    assert_eq!(read.point_fields[0].name, "a\tb\nc\r<");
+    // A literal tab or newline is normalised to a space, as XML prescribes.
+    let read = read_str(&vtu(&TWO, &[(9, quad)], &[("a\tb\nc", &[0.0; 6])])).unwrap();
+    assert_eq!(read.point_fields[0].name, "a b c");
+    for bad in ["a&bogus;b", "a&b", "a&#xZZ;"] {
+        let err = read_str(&vtu(&TWO, &[(9, quad)], &[(bad, &[0.0; 6])])).unwrap_err();
+        let message = parse_message(&err);
+        assert!(
+            message.contains("line 6")
+                && message.contains("<DataArray>")
+                && message.contains("Name"),
+            "{bad}: {message}"
+        );
+    }
+}
+
+/// `.pvd` file names with a tab, newline or carriage return, markup characters or non-ASCII
+/// text are listed and read back exactly; a name XML cannot hold is refused before anything is
+/// written.
+#[test]
+fn pvd_file_names_round_trip_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let pvd_path = dir.path().join("names.pvd");
+    let mut pvd = PvdWriter::create(&pvd_path).unwrap();
+    let files = [
+        "tab\t.vtu",
+        "new\nline.vtu",
+        "cr\r.vtu",
+        "<&\"'>.vtu",
+        "ü λ.vtu",
+    ];
+    for (k, f) in files.iter().enumerate() {
+        pvd.add(k as f64, f).unwrap();
+    }
+    let text = std::fs::read_to_string(&pvd_path).unwrap();
+    assert!(text.contains(r#"file="tab&#9;.vtu""#), "{text}");
+    assert!(!text.contains(['\t', '\r']));
+    let read: Vec<String> = read_pvd(&pvd_path)
+        .unwrap()
+        .into_iter()
+        .map(|e| e.file)
+        .collect();
+    assert_eq!(read, files);
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+    let mut vtu = VtuWriter::new(VtuFormat::Binary);
+    for bad in ["bell\u{7}.vtu", "\u{FFFE}.vtu"] {
+        assert!(matches!(
+            pvd.add(9.0, bad),
+            Err(MeshError::InvalidParameter {
+                name: "pvd entry",
+                ..
+            })
+        ));
+        assert!(matches!(
+            pvd.write_step(9.0, bad, &mut vtu, &mesh, &[]),
+            Err(MeshError::InvalidParameter {
+                name: "pvd entry",
+                ..
+            })
+        ));
+        assert!(!dir.path().join(bad).exists());
+        let entries = vec![PvdEntry {
+            time: 0.0,
+            file: bad.into(),
+        }];
+        assert!(matches!(
+            PvdWriter::with_entries(dir.path().join("other.pvd"), entries),
+            Err(MeshError::InvalidParameter { .. })
+        ));
+    }
+    assert_eq!(read_pvd(&pvd_path).unwrap().len(), files.len());
+    // A malformed attribute is an error naming it, not a missing file name.
+    std::fs::write(
+        &pvd_path,
+        "<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"0\" file=\"a&b.vtu\"/></Collection></VTKFile>",
+    )
+    .unwrap();
+    let err = read_pvd(&pvd_path).unwrap_err();
+    assert!(err.to_string().contains("attribute file"), "{err}");
+}
+
 #[test]
 fn pvd_reader_refuses_bad_files() {
     let dir = tempfile::tempdir().unwrap();
