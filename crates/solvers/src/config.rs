@@ -121,7 +121,9 @@ pub struct SolverConfig {
     /// Direct methods: compute the true residual `‖b − A x‖₂/‖b‖₂` after every solve (one
     /// sparse product, about a fifth of a Cholesky substitution on the thesis mesh) and report
     /// it in [`SolveInfo::rel_residual`](crate::SolveInfo::rel_residual); `false` skips the
-    /// product and reports NaN ("not computed"). A non-finite solution is an error either way.
+    /// product and reports NaN ("not computed"). Either way a non-finite solution is an error,
+    /// and a numerically singular matrix is refused at factorisation (pivot test for Cholesky,
+    /// condition estimate for LU; see [`SolverError::NumericallySingular`](crate::SolverError)).
     /// Default `true`.
     pub check_residual: bool,
 }

@@ -14,15 +14,34 @@
 //! Cholesky reads only the lower triangle (`Side::Lower`); a matrix that is not symmetric to
 //! [`SYMMETRY_TOLERANCE`](crate::SYMMETRY_TOLERANCE) is [`SolverError::NotSymmetric`] and a
 //! non-positive pivot [`SolverError::NotPositiveDefinite`]. LU reports a structurally
-//! singular matrix when factorising and a numerically singular one (non-finite solution from
-//! finite data) when solving, both as [`SolverError::Singular`].
+//! singular matrix, and one with an exactly zero pivot, as [`SolverError::Singular`].
 //!
 //! A matrix that is singular to rounding (a Neumann Laplacian, `[[1,2,3],[4,5,6],[7,8,9]]`)
-//! factorises with a pivot of rounding size, and the solve returns huge numbers. That is
-//! [`SolverError::NumericallySingular`]: at factorisation for a simplicial Cholesky factor
-//! (a pivot `L_jj²/a_jj` of the diagonally scaled matrix below `n·ε`), and at every solve
-//! with the residual check on (relative residual above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT)).
-//! With the check off, an LU or supernodal-Cholesky solve of such a matrix is not detected.
+//! factorises with a pivot of rounding size, and a solve would return huge numbers. That is
+//! [`SolverError::NumericallySingular`], found **at factorisation** whether or not the residual
+//! check is on:
+//! - Cholesky (simplicial or supernodal factor): a pivot `L_jj²/a_jj` of the diagonally scaled
+//!   matrix below `n·ε`, which means `κ(D^{-1/2} A D^{-1/2}) > 1/(n·ε)`. One pass over the
+//!   diagonal of `L`.
+//! - LU: faer 0.24 exposes neither `U` nor whether it chose a simplicial or a supernodal
+//!   factor (forcing the simplicial one, whose `U` is readable, made factorisations ~10×
+//!   slower at 20,000 unknowns), so the pivots cannot be read. Instead a condition estimate
+//!   (the first step of Hager's estimator, as in LAPACK's dlacn2: one solve with `A` and one
+//!   with `Aᵀ`) bounds the condition number `κ₁` of the column-scaled matrix `A C` (every
+//!   column scaled to largest entry 1: partial pivoting does not depend on the column scaling)
+//!   from below: a bound above `1/(n·ε)` is refused, much as LAPACK's dgesvx reports a matrix
+//!   "singular to working precision" from its condition estimate. Two substitutions and one
+//!   pass over the entries per factorisation. Partial pivoting does depend on the scaling of
+//!   the rows, and so does this test: a matrix with rows of wildly different sizes (1e-20
+//!   next to 1) may be refused though its rows could be scaled to a well-conditioned one;
+//!   scale such rows before factorising.
+//!
+//! Both tests only refuse matrices whose condition number they prove too large (a badly scaled
+//! but well-conditioned matrix passes); an ill-conditioned matrix they miss is still caught by
+//! the residual check when it is on (relative residual above
+//! [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT)). Every solve, checked or not, scans its solution
+//! (O(n)): a non-finite one (overflow, or a singularity the tests missed) is
+//! [`SolverError::Singular`], never an `Ok`.
 //!
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
 //! single-right-hand-side substitution after re-laying it out by fundamental supernodes
@@ -40,12 +59,14 @@
 //! check off ([`DirectSolver::with_residual_check`], `SolverConfig::check_residual`): on the
 //! thesis system the product is about a fifth of the substitution's instructions. A non-finite
 //! solution is [`SolverError::Singular`] either way; for Cholesky, backward stability bounds
-//! the residual by a modest multiple of machine precision once the factorisation succeeded.
+//! the residual by a modest multiple of machine precision once the factorisation succeeded,
+//! and the pivot test has refused the matrices whose solution would have no correct digit.
 //! Everything runs single-threaded (`Par::Seq`), so results are bitwise reproducible.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::LltError as DenseLltError;
 use faer::sparse::linalg::LuError;
+use faer::sparse::linalg::cholesky::supernodal::SupernodalLltRef;
 use faer::sparse::linalg::cholesky::{
     LltRef, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering, factorize_symbolic_cholesky,
 };
@@ -152,7 +173,10 @@ impl DirectSolver {
         let symbolic =
             factorize_symbolic_lu(a.symbolic(), Default::default()).map_err(|_| oom("lu"))?;
         let factor_req = symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default());
-        let solve_req = symbolic.solve_in_place_scratch::<f64>(1, Par::Seq);
+        // The condition estimate after each factorisation also solves with Aᵀ.
+        let solve_req = symbolic
+            .solve_in_place_scratch::<f64>(1, Par::Seq)
+            .or(symbolic.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
         let numeric = NumericLu::new();
         Self::finish(
             a,
@@ -237,39 +261,58 @@ impl DirectSolver {
                             }
                         }
                     })?;
-                if let SymbolicCholeskyRaw::Simplicial(s) = symbolic.raw() {
-                    if let Some(sn) = self.supernodal.as_mut() {
-                        sn.refill(s.col_ptr(), l);
+                // The diagonal of L, by column of the permuted matrix.
+                let diag_l: Vec<f64> = match symbolic.raw() {
+                    SymbolicCholeskyRaw::Simplicial(s) => {
+                        if let Some(sn) = self.supernodal.as_mut() {
+                            sn.refill(s.col_ptr(), l);
+                        }
+                        // The diagonal is the first entry of each column.
+                        let cp = s.col_ptr();
+                        (0..s.ncols())
+                            .map(|j| l.get(cp[j] as usize).copied().unwrap_or(f64::NAN))
+                            .collect()
                     }
-                    // Pivots of the diagonally scaled matrix Â = D^{-1/2} A D^{-1/2} (Cholesky
-                    // commutes with the scaling): L_jj²/a_jj. Each is at least λ_min(Â), and
-                    // λ_max(Â) ≥ 1, so a pivot below n·ε means κ(Â) > 1/(n·ε): no digit of the
-                    // solution is right (a singular matrix such as a pure Neumann Laplacian ends
-                    // with a pivot of rounding size instead of failing). A badly scaled but
-                    // well-conditioned Â is not refused.
-                    let cp = s.col_ptr();
-                    let diag = diagonal(&self.a);
-                    let fwd = symbolic.perm().map(|p| p.arrays().0);
-                    let ratio = (0..cp.len().saturating_sub(1))
-                        .filter_map(|j| {
-                            let orig = fwd.map_or(j, |f| f[j] as usize);
-                            let d = *l.get(cp[j] as usize)?;
-                            let a = *diag.get(orig)?;
-                            (a > 0.0).then(|| d * d / a)
-                        })
-                        .fold(f64::INFINITY, f64::min);
-                    let n = self.a.nrows() as f64;
-                    if ratio < n * f64::EPSILON {
-                        return Err(SolverError::NumericallySingular {
-                            context: "cholesky",
-                            what: "smallest pivot L_jj²/a_jj",
-                            value: ratio,
-                        });
+                    SymbolicCholeskyRaw::Supernodal(s) => {
+                        // Each supernode is a dense block whose leading square is the
+                        // diagonal block.
+                        let factor = SupernodalLltRef::new(s, l);
+                        let mut d = Vec::with_capacity(s.ncols());
+                        for k in 0..s.n_supernodes() {
+                            let block = factor.supernode(k).val();
+                            d.extend((0..block.ncols()).map(|c| block[(c, c)]));
+                        }
+                        d
                     }
+                };
+                // Pivots of the diagonally scaled matrix Â = D^{-1/2} A D^{-1/2} (Cholesky
+                // commutes with the scaling): L_jj²/a_jj. Each is at least λ_min(Â), and
+                // λ_max(Â) ≥ 1, so a pivot below n·ε means κ(Â) > 1/(n·ε): no digit of the
+                // solution is right (a singular matrix such as a pure Neumann Laplacian ends
+                // with a pivot of rounding size instead of failing). A badly scaled but
+                // well-conditioned Â is not refused.
+                let diag = diagonal(&self.a);
+                let fwd = symbolic.perm().map(|p| p.arrays().0);
+                let ratio = diag_l
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, &d)| {
+                        let orig = fwd.map_or(j, |f| f[j] as usize);
+                        let a = *diag.get(orig)?;
+                        (a > 0.0).then(|| d * d / a)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let n = self.a.nrows() as f64;
+                if ratio < n * f64::EPSILON {
+                    return Err(SolverError::NumericallySingular {
+                        context: "cholesky",
+                        what: "smallest pivot L_jj²/a_jj",
+                        value: ratio,
+                    });
                 }
             }
             Factor::Lu { symbolic, numeric } => {
-                symbolic
+                let lu = symbolic
                     .factorize_numeric_lu::<f64>(
                         numeric,
                         self.a.as_ref(),
@@ -281,6 +324,62 @@ impl DirectSolver {
                         LuError::SymbolicSingular { .. } => SolverError::Singular { context: "lu" },
                         LuError::Generic(_) => oom("lu"),
                     })?;
+                // faer exposes neither U nor which kind of factor it chose, so the pivots
+                // cannot be read: a condition estimate from two substitutions is used instead
+                // (the first step of Hager's estimator, LAPACK's dlacn2), for the column-scaled
+                // matrix Â = A C (every column scaled to largest entry 1; partial pivoting is
+                // invariant under column scaling, as Cholesky is under the symmetric one). For
+                // B = Â⁻¹: y = Bβ with a generic β, ξ = sign(y), z = Bᵀξ; then ‖z‖∞ ≤ ‖B‖₁
+                // (each |z_j| is at most a column sum of |B|), so κ₁(Â) ≥ ‖Â‖₁·‖z‖∞. A value
+                // 1/(‖Â‖₁·‖z‖∞) below n·ε means κ₁(Â) > 1/(n·ε), as for the Cholesky pivot; a
+                // (numerically) singular matrix gives a huge z. Only a proven large condition
+                // number is refused: a matrix badly scaled by columns but well conditioned
+                // passes.
+                let Some(scales) = ColumnScales::of(&self.a) else {
+                    // A zero column.
+                    return Err(SolverError::Singular { context: "lu" });
+                };
+                let n = self.y.len();
+                // x = A⁻¹β (y = C⁻¹x has the signs of x: the scales are positive).
+                probe_rhs(&mut self.y);
+                lu.solve_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(&mut self.y, n, 1),
+                    Par::Seq,
+                    MemStack::new(&mut self.solve_buf),
+                );
+                // An exactly zero pivot gives infinities: singular, as a solve would say.
+                if self.y.iter().any(|y| !y.is_finite()) {
+                    return Err(SolverError::Singular { context: "lu" });
+                }
+                // z = Bᵀξ = A⁻ᵀ C⁻¹ sign(x).
+                for (x, c) in self.y.iter_mut().zip(&scales.col_max) {
+                    *x = c.copysign(*x);
+                }
+                lu.solve_transpose_in_place_with_conj(
+                    Conj::No,
+                    MatMut::from_column_major_slice_mut(&mut self.y, n, 1),
+                    Par::Seq,
+                    MemStack::new(&mut self.solve_buf),
+                );
+                let z = self.y.iter().fold(0.0, |m: f64, v| {
+                    if v.is_nan() {
+                        f64::INFINITY
+                    } else {
+                        m.max(v.abs())
+                    }
+                });
+                if !z.is_finite() {
+                    return Err(SolverError::Singular { context: "lu" });
+                }
+                let value = 1.0 / (scales.norm1 * z);
+                if value < n as f64 * f64::EPSILON {
+                    return Err(SolverError::NumericallySingular {
+                        context: "lu",
+                        what: "reciprocal condition estimate 1/κ₁ of the column-scaled matrix",
+                        value,
+                    });
+                }
             }
         }
         self.factored = true;
@@ -393,6 +492,55 @@ impl LinearSolver for DirectSolver {
             iterations: 0,
             rel_residual,
         })
+    }
+}
+
+/// The column scales of a matrix: `C = diag(1/col_max)` makes the largest entry of every
+/// column of `A C` 1.
+struct ColumnScales {
+    /// `max_i |a_ij|`.
+    col_max: Vec<f64>,
+    /// `‖A C‖₁` (at least 1).
+    norm1: f64,
+}
+
+impl ColumnScales {
+    /// One pass over the entries of `a`; `None` if a column is zero.
+    fn of(a: &SparseMatrix) -> Option<Self> {
+        let s = a.symbolic();
+        let vals = a.val();
+        let mut col_max = Vec::with_capacity(a.ncols());
+        let mut norm1 = 0.0f64;
+        for j in 0..a.ncols() {
+            let (mut max, mut sum) = (0.0f64, 0.0);
+            for v in &vals[s.col_range(j)] {
+                max = max.max(v.abs());
+                sum += v.abs();
+            }
+            // The values are finite (checked before every factorisation).
+            if max == 0.0 {
+                return None;
+            }
+            col_max.push(max);
+            norm1 = norm1.max(sum / max);
+        }
+        Some(Self { col_max, norm1 })
+    }
+}
+
+/// The right-hand side `β` of the LU condition estimate: fixed pseudo-random values in `[1, 2)`
+/// (splitmix64 of the index), so that it is in no particular subspace — a smooth or constant
+/// vector can lie in the range of a singular matrix (`[1, 1, 1]` does for
+/// `[[1,2,3],[4,5,6],[7,8,9]]`) and then show no growth.
+fn probe_rhs(b: &mut [f64]) {
+    for (i, b) in b.iter_mut().enumerate() {
+        let mut z = (i as u64)
+            .wrapping_add(1)
+            .wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        *b = 1.0 + (z >> 11) as f64 / (1u64 << 53) as f64;
     }
 }
 

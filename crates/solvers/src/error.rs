@@ -61,24 +61,28 @@ pub enum SolverError {
         /// Its column.
         col: usize,
     },
-    /// The sparse LU factorisation found the matrix singular, structurally or numerically
-    /// (a solve produced non-finite values from finite input).
+    /// A direct solver found the matrix singular: structurally (LU), with a zero column or
+    /// pivot (LU's condition estimate at factorisation gave infinities), or a solve produced
+    /// non-finite values from finite input.
     #[error("matrix is singular ({context})")]
     Singular {
         /// Where: `"lu"` (structural, or numerical zero pivot) or `"cholesky"`.
         context: &'static str,
     },
     /// A direct solver found the matrix numerically singular: so ill-conditioned that its
-    /// solution has no correct digits. Cholesky (simplicial factor): a pivot `L_jj²/a_jj` of the
-    /// diagonally scaled matrix below `n·ε`, which bounds its condition number below by
-    /// `1/(n·ε)`;
-    /// any direct solve with the residual check on: `‖b − Ax‖/‖b‖` above
-    /// [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT).
+    /// solution has no correct digits. At factorisation, whether or not the residual check is
+    /// on: Cholesky (simplicial or supernodal factor), a pivot `L_jj²/a_jj` of the diagonally
+    /// scaled matrix below `n·ε`, which bounds its condition number below by `1/(n·ε)`; LU, a
+    /// condition estimate (one solve with `A`, one with `Aᵀ`) that bounds the condition number
+    /// `κ₁` of the column-scaled matrix `A C` below by `1/(n·ε)`. At a solve with the residual
+    /// check on:
+    /// `‖b − Ax‖/‖b‖` above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT).
     #[error("matrix is numerically singular ({context}): {what} = {value:e}")]
     NumericallySingular {
         /// Where: `"cholesky"` or `"lu"`.
         context: &'static str,
-        /// What was measured: `"smallest pivot L_jj²/a_jj"` or `"relative residual"`.
+        /// What was measured: `"smallest pivot L_jj²/a_jj"`, `"reciprocal condition estimate
+        /// 1/κ₁ of the column-scaled matrix"` (LU) or `"relative residual"`.
         what: &'static str,
         /// Its value.
         value: f64,

@@ -8,7 +8,7 @@ use motile_solvers::{
     SolverConfig, SolverError, build_solver,
 };
 
-use crate::common::{poisson2d, sparse};
+use crate::common::{poisson2d, rel_residual, sparse};
 
 fn swap2() -> motile_solvers::SparseMatrix {
     sparse(2, &[(0, 1, 1.0), (1, 0, 1.0)])
@@ -245,8 +245,9 @@ fn singular() {
 }
 
 /// Singular to rounding: the factorisation succeeds with a pivot of rounding size and the
-/// solve would return huge numbers (|x| ~ 1e16 before). Cholesky of [[1, 1], [1, 1 + ε]] is
-/// refused at factorisation; LU of [[1,2,3],[4,5,6],[7,8,9]] at the solve, by its residual. A badly scaled but well-conditioned matrix is not refused.
+/// solve would return huge numbers (|x| ~ 1e16 before). Cholesky of [[1, 1], [1, 1 + ε]] and
+/// LU of [[1,2,3],[4,5,6],[7,8,9]] are refused at factorisation (LU used to be refused only at
+/// the solve, by its residual). A badly scaled but well-conditioned matrix is not refused.
 #[test]
 fn numerically_singular() {
     let n = 10;
@@ -288,16 +289,12 @@ fn numerically_singular() {
             nine.push((i, j, (3 * i + j + 1) as f64));
         }
     }
-    let r = DirectSolver::lu(&sparse(3, &nine)).and_then(|mut s| {
-        let mut x = vec![0.0; 3];
-        s.solve(&[1.0, 0.0, 0.0], &mut x)
-    });
-    match r {
-        Err(SolverError::NumericallySingular {
+    match DirectSolver::lu(&sparse(3, &nine)).err() {
+        Some(SolverError::NumericallySingular {
             context: "lu",
-            what: "relative residual",
             value,
-        }) => assert!(value > 1.0, "{value}"),
+            ..
+        }) => assert!(value < 3.0 * eps, "{value}"),
         other => panic!("{other:?}"),
     }
     // diag(1e-20, 1): κ = 1e20, but the scaled matrix is the identity.
@@ -309,6 +306,173 @@ fn numerically_singular() {
         (x[0] - 1.0).abs() < 1e-15 && (x[1] - 2.0).abs() < 1e-15,
         "{x:?}"
     );
+}
+
+/// The nine-matrix [[1,2,3],[4,5,6],[7,8,9]].
+fn nine() -> motile_solvers::SparseMatrix {
+    let mut t = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            t.push((i, j, (3 * i + j + 1) as f64));
+        }
+    }
+    sparse(3, &t)
+}
+
+/// `11ᵀ + δI` of size n, stored dense: faer factors it supernodally.
+fn ones_plus(n: usize, delta: f64) -> motile_solvers::SparseMatrix {
+    let mut t = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            t.push((i, j, if i == j { 1.0 + delta } else { 1.0 }));
+        }
+    }
+    sparse(n, &t)
+}
+
+/// With the residual check off (the models' default), a numerically singular matrix used to
+/// give `Ok` and a huge solution for LU (|x| ~ 1e16 for the nine-matrix). It is refused at
+/// factorisation now (by its condition estimate), and an exactly zero pivot is `Singular`
+/// there. Well-conditioned matrices, however badly scaled by columns, are not refused.
+#[test]
+fn lu_numerically_singular_with_the_residual_check_off() {
+    let eps = f64::EPSILON;
+    for check in [false, true] {
+        // LU: rounding-size pivot.
+        let lu = SolverConfig::lu().with_residual_check(check);
+        match build_solver(&lu, &nine()).err() {
+            Some(SolverError::NumericallySingular {
+                context: "lu",
+                what,
+                value,
+            }) => assert!(
+                value < 3.0 * eps && what.contains("condition"),
+                "{what}: {value}"
+            ),
+            other => panic!("check {check}: {other:?}"),
+        }
+        // LU of [[1, 1], [1, 1 + ε]] (nearly) and of a rank-one matrix (exactly zero pivot).
+        let nearly = sparse(
+            2,
+            &[(0, 0, 1.0), (0, 1, 1.0), (1, 0, 1.0), (1, 1, 1.0 + eps)],
+        );
+        assert!(matches!(
+            build_solver(&lu, &nearly).err(),
+            Some(SolverError::NumericallySingular { context: "lu", .. })
+        ));
+        let rank_one = sparse(2, &[(0, 0, 1.0), (0, 1, 2.0), (1, 0, 2.0), (1, 1, 4.0)]);
+        assert_eq!(
+            build_solver(&lu, &rank_one).err(),
+            Some(SolverError::Singular { context: "lu" })
+        );
+    }
+    // Badly scaled, well conditioned: the columns of a Poisson matrix scaled by 1e-100, 1 and
+    // 1e100 (partial pivoting, and the test, do not depend on the column scaling), and
+    // diag(1e-20, 1).
+    let p = poisson2d(8, |x, y| 1.0 + x * y);
+    let col = |j: usize| 10f64.powi(100 * ((j % 3) as i32 - 1));
+    let mut scaled = p.clone();
+    for j in 0..64 {
+        for k in p.symbolic().col_range(j) {
+            scaled.val_mut()[k] *= col(j);
+        }
+    }
+    let exact: Vec<f64> = (0..64).map(|j| (1.0 + j as f64) / col(j)).collect();
+    let mut b = vec![0.0; 64];
+    for (j, e) in exact.iter().enumerate() {
+        for k in p.symbolic().col_range(j) {
+            b[p.symbolic().row_idx()[k] as usize] += scaled.val()[k] * e;
+        }
+    }
+    let mut s = build_solver(&SolverConfig::lu().with_residual_check(false), &scaled).unwrap();
+    let mut x = vec![0.0; 64];
+    s.solve(&b, &mut x).unwrap();
+    for j in 0..64 {
+        assert!(
+            (x[j] / exact[j] - 1.0).abs() < 1e-12,
+            "{j}: {} vs {}",
+            x[j],
+            exact[j]
+        );
+    }
+    let diag = sparse(2, &[(0, 0, 1e-20), (1, 1, 1.0)]);
+    let mut s = build_solver(&SolverConfig::lu().with_residual_check(false), &diag).unwrap();
+    let mut x = vec![0.0; 2];
+    s.solve(&[1e-20, 2.0], &mut x).unwrap();
+    assert!(
+        (x[0] - 1.0).abs() < 1e-15 && (x[1] - 2.0).abs() < 1e-15,
+        "{x:?}"
+    );
+}
+
+/// A supernodal Cholesky factor (faer's choice for large or dense matrices) is pivot-tested
+/// like a simplicial one: before, only the simplicial factor was, and 11ᵀ + δI with
+/// δ = 1e-14 factorised and solved to `Ok` with the residual check off.
+#[test]
+fn supernodal_cholesky_numerically_singular() {
+    let eps = f64::EPSILON;
+    for check in [false, true] {
+        // Supernodal Cholesky: 11ᵀ + δI with δ = 1e-14 < nε has pivots ~δ (κ ~ n/δ).
+        let n = 200;
+        let a = ones_plus(n, 1e-14);
+        let symbolic = faer::sparse::linalg::cholesky::factorize_symbolic_cholesky(
+            a.symbolic(),
+            faer::Side::Lower,
+            faer::sparse::linalg::cholesky::SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .unwrap();
+        assert!(matches!(
+            symbolic.raw(),
+            faer::sparse::linalg::cholesky::SymbolicCholeskyRaw::Supernodal(_)
+        ));
+        let chol = SolverConfig::cholesky().with_residual_check(check);
+        match build_solver(&chol, &a).err() {
+            Some(SolverError::NumericallySingular {
+                context: "cholesky",
+                value,
+                ..
+            }) => assert!(value < n as f64 * eps, "{value}"),
+            other => panic!("check {check}: {other:?}"),
+        }
+        // The same matrix with δ = 1 is well conditioned (κ = n + 1) and solves.
+        let good = ones_plus(n, 1.0);
+        let mut s = build_solver(&chol, &good).unwrap();
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut x = vec![0.0; n];
+        s.solve(&b, &mut x).unwrap();
+        assert!(rel_residual(&good, &x, &b) < 1e-14);
+    }
+}
+
+/// A solve whose solution overflows (a well-conditioned matrix, so no factorisation test
+/// refuses it) is an error whether or not the residual is checked, for the simplicial and
+/// supernodal Cholesky paths and LU: the O(n) scan of every solution, the last guard behind the
+/// factorisation tests.
+#[test]
+fn a_non_finite_solution_is_an_error() {
+    let tiny = sparse(2, &[(0, 0, 1e-300), (1, 1, 1.0)]);
+    let mut big = ones_plus(200, 1.0);
+    for v in big.val_mut() {
+        *v *= 1e-10;
+    }
+    let mut huge_b = vec![1.0; 200];
+    huge_b[0] = f64::MAX;
+    for check in [false, true] {
+        for cfg in [SolverConfig::cholesky(), SolverConfig::lu()] {
+            let cfg = cfg.with_residual_check(check);
+            let mut s = build_solver(&cfg, &tiny).unwrap();
+            let mut x = vec![0.0; 2];
+            let r = s.solve(&[1e300, 1.0], &mut x);
+            assert!(matches!(r, Err(SolverError::Singular { .. })), "{r:?}");
+            // Supernodal Cholesky and (whichever) LU of the dense 200×200 matrix
+            // 1e-10·(11ᵀ + I): A⁻¹b with b_0 = f64::MAX is ~1e10·f64::MAX.
+            let mut s = build_solver(&cfg, &big).unwrap();
+            let mut x = vec![0.0; 200];
+            let r = s.solve(&huge_b, &mut x);
+            assert!(matches!(r, Err(SolverError::Singular { .. })), "{r:?}");
+        }
+    }
 }
 
 #[test]
