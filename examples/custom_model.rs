@@ -18,10 +18,13 @@
 //!   interpolated mode's own mean is O(h²), not zero, hence the ratio);
 //! - the nodal error against the exact solution at t = 0.5 is below 2e-4 (measured 9.0e-5
 //!   on the r = 4 mesh with τ = 10⁻³);
-//! - the resumed run ends with the same field, bit for bit.
+//! - the resumed run ends with the same field, bit for bit;
+//! - the checkpoint is refused by a model with another `c` (its fingerprint records `τ` and
+//!   `c` and the mesh).
 //!
 //! Usage: `cargo run --release --example custom_model [-- OUT_DIR]` (default `custom_model_out`).
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use motile::fem::{Assembler, FieldLoad, QuadratureRule, forms};
@@ -29,7 +32,7 @@ use motile::mesh::io::Field;
 use motile::mesh::{Point2, QuadMesh, disk};
 use motile::models::driver::{self, RunOptions};
 use motile::models::turing::spectrum::{bessel_j, bessel_jp_zero};
-use motile::models::{Model, ModelError, ModelState};
+use motile::models::{Fingerprint, Model, ModelError, ModelState};
 use motile::solvers::{ImexScheme, ImexStepper, SolverConfig};
 
 /// `u_t = Δu − c u` with the reaction load assembled from the field.
@@ -46,6 +49,8 @@ struct LinearDecay {
     /// The diagnostic: the mean `∫u_h / |Ω|` (after the last step; of the initial data before
     /// the first).
     mean: f64,
+    /// The mesh and parameters, saved with the state and checked when one is restored.
+    fingerprint: Fingerprint,
 }
 
 impl LinearDecay {
@@ -83,6 +88,9 @@ impl LinearDecay {
         let area = m.val().iter().sum();
         let mean = stepper.mass_products().0.iter().sum::<f64>() / area;
         let n = u.len();
+        // Everything the steps depend on but the mesh and the state (the initial data are
+        // replaced by a restored state, so they are not part of it).
+        let fingerprint = Fingerprint::new(&mesh, &BTreeMap::from([("tau", tau), ("c", c)]))?;
         Ok(Self {
             mesh,
             tau,
@@ -94,6 +102,7 @@ impl LinearDecay {
             stepper,
             area,
             mean,
+            fingerprint,
         })
     }
 }
@@ -135,10 +144,14 @@ impl Model for LinearDecay {
     fn diagnostics(&self) -> Vec<(&'static str, f64)> {
         vec![("mean_u", self.mean)]
     }
+    fn fingerprint(&self) -> Option<&Fingerprint> {
+        Some(&self.fingerprint)
+    }
     fn save_state(&self) -> ModelState {
         let mut state = ModelState {
             model: self.name().into(),
             step: self.steps,
+            fingerprint: Some(self.fingerprint.clone()),
             vectors: [
                 ("u".to_string(), self.u.clone()),
                 ("mean".to_string(), vec![self.mean]),
@@ -150,10 +163,16 @@ impl Model for LinearDecay {
         state
     }
     fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
+        // A state of another model, mesh or parameters is refused before anything changes.
+        state.expect_model(self.name())?;
+        state.expect_fingerprint(&self.fingerprint)?;
         let n = self.u.len();
-        self.u.copy_from_slice(state.vector("u", n)?);
-        self.mean = state.vector("mean", 1)?[0];
+        let u = state.finite_vector("u", n)?;
+        let mean = state.vector("mean", 1)?[0];
+        state.check_stepper("stepper", n)?;
         state.restore_stepper("stepper", &mut self.stepper, n, self.tau)?;
+        self.u.copy_from_slice(u);
+        self.mean = mean;
         self.steps = state.step;
         Ok(())
     }
@@ -212,6 +231,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &first,
         &mut |_| {},
     )?;
+    // The checkpoint belongs to c = 2: a model with another c refuses it, naming c.
+    let refused = LinearDecay::new(refine, tau, 2.5, u0)?
+        .restore_state(&driver::read_checkpoint(&part)?)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
     let mut resumed = LinearDecay::new(refine, tau, c, u0)?;
     let rest = RunOptions {
         out_dir: Some(part.clone()),
@@ -234,8 +259,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if resumed.u != model.u {
         return Err("the resumed run ends with another field".into());
     }
+    if !refused.contains("c = 2.0 there, 2.5 in this model") {
+        return Err(
+            format!("the checkpoint was not refused by a model with c = 2.5: {refused:?}").into(),
+        );
+    }
     println!(
-        "checks passed: mean to {mean_err:.1e}, nodal error {err:.1e}, resumed run bit-identical"
+        "checks passed: mean to {mean_err:.1e}, nodal error {err:.1e}, resumed run bit-identical, checkpoint refused with c = 2.5"
     );
     Ok(())
 }

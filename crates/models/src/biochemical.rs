@@ -86,7 +86,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, MeshConfig, OutputConfig, Rule, TimeConfig, check};
 use crate::error::ModelError;
-use crate::model::{Model, ModelState};
+use crate::model::{Fingerprint, Model, ModelState, RunParameters, TimeStep};
 use crate::random::UniformNoise;
 use crate::schnakenberg::quadratic_form;
 
@@ -661,6 +661,8 @@ pub struct BiochemicalModel {
     initial_actin_mean: f64,
     diagnostics: [f64; DIAGNOSTICS.len()],
     timing: StepTiming,
+    /// The mesh and parameters, recorded in and checked against checkpoints.
+    fingerprint: Fingerprint,
 }
 
 impl BiochemicalModel {
@@ -736,6 +738,14 @@ impl BiochemicalModel {
             .map_err(solver_err)?;
         let stepper_a = ImexStepper::new(scheme, tau, &numerics.actin_solver, &mass, &k_a, &rho_a)
             .map_err(solver_err)?;
+        let fingerprint = Fingerprint::new(
+            &mesh,
+            &RunParameters {
+                params: &params,
+                time: TimeStep { tau, scheme },
+                numerics: &numerics,
+            },
+        )?;
         let mut model = Self {
             params,
             numerics,
@@ -759,6 +769,7 @@ impl BiochemicalModel {
             initial_actin_mean: actin / area,
             diagnostics: [f64::NAN; DIAGNOSTICS.len()],
             timing: StepTiming::default(),
+            fingerprint,
         };
         model.update_state_diagnostics();
         model.diagnostics[11] = 0.0;
@@ -1102,10 +1113,15 @@ impl Model for BiochemicalModel {
         m
     }
 
+    fn fingerprint(&self) -> Option<&Fingerprint> {
+        Some(&self.fingerprint)
+    }
+
     fn save_state(&self) -> ModelState {
         let mut s = ModelState {
             model: self.name().into(),
             step: self.steps,
+            fingerprint: Some(self.fingerprint.clone()),
             vectors: Default::default(),
         };
         s.vectors.insert("rho_m".into(), self.rho_m.clone());
@@ -1119,6 +1135,7 @@ impl Model for BiochemicalModel {
 
     fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
         state.expect_model(self.name())?;
+        state.expect_fingerprint(&self.fingerprint)?;
         let n = self.mesh.num_vertices();
         // Everything is checked before anything changes: a refused state leaves the model as
         // it was. (Both steppers have the same scheme and τ, so the second cannot refuse what

@@ -39,4 +39,4 @@ pub mod turing;
 
 pub use error::{ModelError, Result, chain};
 pub use kinetics::{Reaction, Schnakenberg};
-pub use model::{Model, ModelState};
+pub use model::{Fingerprint, Model, ModelState};

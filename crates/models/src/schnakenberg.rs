@@ -39,7 +39,7 @@ use crate::config::{
 };
 use crate::error::ModelError;
 use crate::kinetics::Schnakenberg;
-use crate::model::{Model, ModelState};
+use crate::model::{Fingerprint, Model, ModelState, RunParameters, TimeStep};
 use crate::random::UniformNoise;
 
 /// Configuration of a Schnakenberg run (`motile run schnakenberg`); every section defaults to
@@ -210,6 +210,8 @@ pub struct SchnakenbergModel {
     steps: usize,
     diagnostics: [f64; DIAGNOSTICS.len()],
     timing: StepTiming,
+    /// The mesh and parameters, recorded in and checked against checkpoints.
+    fingerprint: Fingerprint,
 }
 
 /// Names of the diagnostics, in CSV order.
@@ -281,6 +283,14 @@ impl SchnakenbergModel {
             ImexStepper::new(scheme, tau, solver, &mass, &stiffness_v, &v).map_err(solver_err)?;
         let n = mesh.num_vertices();
         let mass_ones = mass.row_sums();
+        let fingerprint = Fingerprint::new(
+            &mesh,
+            &RunParameters {
+                params: &config.params,
+                time: TimeStep { tau, scheme },
+                numerics: &config.numerics,
+            },
+        )?;
         let mut model = Self {
             kinetics: config.params,
             mesh,
@@ -300,6 +310,7 @@ impl SchnakenbergModel {
             steps: 0,
             diagnostics: [f64::NAN; DIAGNOSTICS.len()],
             timing: StepTiming::default(),
+            fingerprint,
         };
         model.update_extrema();
         Ok(model)
@@ -536,10 +547,15 @@ impl Model for SchnakenbergModel {
         m
     }
 
+    fn fingerprint(&self) -> Option<&Fingerprint> {
+        Some(&self.fingerprint)
+    }
+
     fn save_state(&self) -> ModelState {
         let mut s = ModelState {
             model: self.name().into(),
             step: self.steps,
+            fingerprint: Some(self.fingerprint.clone()),
             vectors: Default::default(),
         };
         s.vectors.insert("u".into(), self.u.clone());
@@ -553,6 +569,7 @@ impl Model for SchnakenbergModel {
 
     fn restore_state(&mut self, state: &ModelState) -> Result<(), ModelError> {
         state.expect_model(self.name())?;
+        state.expect_fingerprint(&self.fingerprint)?;
         let n = self.mesh.num_vertices();
         // Everything is checked before anything changes: a refused state leaves the model as
         // it was. (Both steppers have the same scheme and τ, so the second cannot refuse what

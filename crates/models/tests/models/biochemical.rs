@@ -634,3 +634,58 @@ fn thesis_run_relaxes_to_the_homogeneous_state() {
     assert!(drift <= 1e-11, "myosin drift {drift:e}");
     assert!((lo - target.rho_a).abs() < 1e-6 && (hi - target.rho_a).abs() < 1e-6);
 }
+
+/// A biochemical checkpoint is refused by a model on a moved mesh (same cells: the disk of
+/// radius 1.5) or with another parameter (k3, the decay treatment, the myosin solver's
+/// tolerance), naming what differs, and leaves the model unchanged; the same configuration
+/// restores it bit for bit.
+#[test]
+fn a_checkpoint_of_another_mesh_or_parameters_is_refused() {
+    let cfg = config(1, 2e-3);
+    let mut a = BiochemicalModel::on_mesh(&cfg, disk(1)).unwrap();
+    for _ in 0..3 {
+        a.step().unwrap();
+    }
+    let saved = a.save_state();
+    let refused = |m: &mut BiochemicalModel| {
+        let before = format!("{:?}", m.save_state());
+        let reason = match m.restore_state(&saved) {
+            Err(ModelError::Checkpoint { reason }) => reason,
+            other => panic!("expected a checkpoint error, got {other:?}"),
+        };
+        assert_eq!(format!("{:?}", m.save_state()), before);
+        reason
+    };
+    let wide = motile_mesh::disk(Point2::origin(), 1.5, 1).unwrap();
+    let reason = refused(&mut BiochemicalModel::on_mesh(&cfg, wide).unwrap());
+    assert!(reason.contains("other vertex coordinates"), "{reason}");
+    let mut k3 = cfg.clone();
+    k3.params.k3 = 400.0;
+    let reason = refused(&mut BiochemicalModel::on_mesh(&k3, disk(1)).unwrap());
+    assert!(
+        reason.contains("params.k3 = 500.0 there, 400.0 in this model"),
+        "{reason}"
+    );
+    let mut decay = cfg.clone();
+    decay.numerics.decay = motile_models::biochemical::DecayTreatment::Explicit;
+    let reason = refused(&mut BiochemicalModel::on_mesh(&decay, disk(1)).unwrap());
+    assert!(
+        reason.contains("numerics.decay = \"implicit\" there, \"explicit\" in this model"),
+        "{reason}"
+    );
+    let mut tol = cfg.clone();
+    tol.numerics.myosin_solver.params.rel_tol = 1e-10;
+    let reason = refused(&mut BiochemicalModel::on_mesh(&tol, disk(1)).unwrap());
+    assert!(
+        reason.contains("numerics.myosin_solver.params.rel_tol"),
+        "{reason}"
+    );
+    let mut b = BiochemicalModel::on_mesh(&cfg, disk(1)).unwrap();
+    b.restore_state(&saved).unwrap();
+    for _ in 0..3 {
+        a.step().unwrap();
+        b.step().unwrap();
+    }
+    assert_eq!(a.rho_m(), b.rho_m());
+    assert_eq!(a.rho_a(), b.rho_a());
+}

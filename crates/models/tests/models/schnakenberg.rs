@@ -524,3 +524,137 @@ fn a_refused_state_changes_nothing() {
     model.step().unwrap();
     assert_eq!(other.u(), model.u());
 }
+
+/// The reason of a refused restore.
+fn refusal(model: &mut SchnakenbergModel, state: &motile_models::ModelState) -> String {
+    let before = format!("{:?}", model.save_state());
+    let reason = match model.restore_state(state) {
+        Err(ModelError::Checkpoint { reason }) => reason,
+        other => panic!("expected a checkpoint error, got {other:?}"),
+    };
+    // Compared as text: the diagnostics before the first step are NaN.
+    assert_eq!(format!("{:?}", model.save_state()), before, "{reason}");
+    reason
+}
+
+/// A checkpoint belongs to its mesh and parameters: restored into a model on a mesh with as
+/// many vertices but other cells, on the same cells with moved vertices, or with another γ, τ
+/// or quadrature, it is refused naming what differs (before, all of these were accepted, the
+/// first three silently continuing a run that never was), and the model is unchanged. A model
+/// of the same configuration restores it and continues bit for bit.
+#[test]
+fn a_checkpoint_of_another_mesh_or_parameters_is_refused() {
+    let rect = |upper: [f64; 2], nx, ny| motile_mesh::rectangle([0.0, 0.0], upper, nx, ny).unwrap();
+    let cfg = config(&[]);
+    let mut model = SchnakenbergModel::on_mesh(&cfg, rect([1.0, 1.0], 4, 5)).unwrap();
+    for _ in 0..3 {
+        model.step().unwrap();
+    }
+    let saved = model.save_state();
+    let fp = saved.fingerprint.as_ref().unwrap();
+    assert_eq!((fp.vertices, fp.cells), (30, 20));
+    assert_eq!(fp.parameters["params"]["gamma"], 29.0);
+    assert_eq!(fp.parameters["time"]["tau"], 2e-3);
+    // 5 × 4 cells: 30 vertices and 20 cells too, numbered otherwise.
+    let mut other = SchnakenbergModel::on_mesh(&cfg, rect([1.0, 1.0], 5, 4)).unwrap();
+    let reason = refusal(&mut other, &saved);
+    assert!(reason.contains("other cells"), "{reason}");
+    // The same cells on [0, 2] × [0, 1].
+    let mut moved = SchnakenbergModel::on_mesh(&cfg, rect([2.0, 1.0], 4, 5)).unwrap();
+    let reason = refusal(&mut moved, &saved);
+    assert!(reason.contains("other vertex coordinates"), "{reason}");
+    // One vertex moved by one unit in the last place.
+    let mesh = rect([1.0, 1.0], 4, 5);
+    let mut v = mesh.vertices().to_vec();
+    v[7].x = f64::from_bits(v[7].x.to_bits() + 1);
+    let nudged = motile_mesh::QuadMesh::new(v, mesh.cells().to_vec()).unwrap();
+    let mut nudged = SchnakenbergModel::on_mesh(&cfg, nudged).unwrap();
+    assert!(refusal(&mut nudged, &saved).contains("coordinates"));
+    // Other parameters, each named with both values.
+    for (set, says) in [
+        (
+            "params.gamma=30",
+            "params.gamma = 29.0 there, 30.0 in this model",
+        ),
+        (
+            "time.tau=0.001",
+            "time.tau = 0.002 there, 0.001 in this model",
+        ),
+        (
+            "numerics.quadrature=3",
+            "numerics.quadrature = 2 there, 3 in this model",
+        ),
+        (
+            "time.scheme=\"cnab\"",
+            "time.scheme = \"sbdf2\" there, \"cnab\" in this model",
+        ),
+    ] {
+        let mut m = SchnakenbergModel::on_mesh(&config(&[set]), rect([1.0, 1.0], 4, 5)).unwrap();
+        let reason = refusal(&mut m, &saved);
+        assert!(reason.contains(says), "{set}: {reason}");
+    }
+    // The same configuration (other initial data, which the state replaces): bit for bit.
+    let mut same =
+        SchnakenbergModel::on_mesh(&config(&["initial.seed=5"]), rect([1.0, 1.0], 4, 5)).unwrap();
+    same.restore_state(&saved).unwrap();
+    for _ in 0..4 {
+        model.step().unwrap();
+        same.step().unwrap();
+    }
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(same.u()), bits(model.u()));
+    assert_eq!(bits(same.v()), bits(model.v()));
+}
+
+/// A checkpoint written before fingerprints were recorded (no `fingerprint` key) still reads
+/// and is resumed as before, bit for bit: existing run directories stay resumable.
+#[test]
+fn a_checkpoint_without_a_fingerprint_still_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |d: &Path, t_end: f64| RunOptions {
+        t_end,
+        output_every: 5,
+        checkpoint_every: 10,
+        out_dir: Some(d.to_path_buf()),
+        ..RunOptions::default()
+    };
+    let cfg = config(&["mesh.refine=1", "time.tau=0.01"]);
+    let (whole, part) = (dir.path().join("whole"), dir.path().join("part"));
+    run(
+        &mut SchnakenbergModel::new(&cfg).unwrap(),
+        &opts(&whole, 0.3),
+        &mut |_| {},
+    )
+    .unwrap();
+    run(
+        &mut SchnakenbergModel::new(&cfg).unwrap(),
+        &opts(&part, 0.2),
+        &mut |_| {},
+    )
+    .unwrap();
+    // The checkpoint as an older motile wrote it.
+    let path = part.join("checkpoint.json");
+    let mut json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert!(json["fingerprint"]["parameters"]["params"].is_object());
+    json.as_object_mut().unwrap().remove("fingerprint");
+    std::fs::write(&path, serde_json::to_string(&json).unwrap()).unwrap();
+    let old = motile_models::driver::read_checkpoint(&part).unwrap();
+    assert!(old.fingerprint.is_none());
+    resume(
+        &mut SchnakenbergModel::new(&cfg).unwrap(),
+        &opts(&part, 0.3),
+        &mut |_| {},
+    )
+    .unwrap();
+    for f in [
+        "diagnostics.csv",
+        "schnakenberg_000030.vtu",
+        "checkpoint.json",
+    ] {
+        assert!(
+            std::fs::read(whole.join(f)).unwrap() == std::fs::read(part.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+}
