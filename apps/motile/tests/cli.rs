@@ -501,6 +501,50 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
     assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
 }
 
+/// The configuration names a mesh file, not its content: a mesh file changed after the run
+/// (here the same cells on a disk of radius 2) gives the same configuration, and the
+/// checkpoint's fingerprint refuses it, naming the coordinates; the original file resumes.
+#[test]
+fn resume_refuses_a_changed_mesh_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = dir.path().join("disk.vtu");
+    let m = mesh.to_str().unwrap();
+    let write_disk = |radius: &str| {
+        let out = motile(&[
+            "mesh", "disk", "--refine", "1", "--radius", radius, "--out", m,
+        ]);
+        assert!(out.status.success());
+    };
+    write_disk("1");
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    assert!(small_run(&run, &["--mesh", m]).status.success());
+    write_disk("2");
+    let resume = [
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--out",
+        r,
+        "--quiet",
+        "--set",
+        "time.t_end=0.04",
+    ];
+    fails_with_one_line(&resume, "other vertex coordinates");
+    // Refused before config.toml is rewritten.
+    let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();
+    assert!(cfg.contains("t_end = 0.02"), "{cfg}");
+    write_disk("1");
+    let out = motile(&resume);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 21);
+}
+
 /// `--resume` continues only the same configuration: another τ, scheme, mesh, preset or
 /// config file is an error naming the key and both values; a new end is accepted, and
 /// config.toml is rewritten so that it repeats the whole run.

@@ -10,7 +10,8 @@
 //!   `<model>.pvd` for ParaView.
 //! - `checkpoint.json` every `checkpoint_every` steps and at the end (also at step 0 when the
 //!   run takes no step): the model's full state, from which [`resume`] continues the run bit
-//!   for bit.
+//!   for bit, and the [`Fingerprint`](crate::model::Fingerprint) of its mesh and parameters,
+//!   which [`resume`] (and [`check_resumable`]) compare with the model's before restoring.
 //! - `summary.json`: the run's size, final diagnostics and wall time, with `"status": "ok"` or
 //!   `"status": "failed"` and the error.
 //!
@@ -181,8 +182,9 @@ pub fn run(
 ///
 /// # Errors
 /// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
-/// malformed `diagnostics.csv` (naming the file and line), or a checkpoint that does not match
-/// the diagnostics or lies beyond the end; and those of [`run`].
+/// checkpoint of another model, mesh or parameters (naming what differs), a malformed
+/// `diagnostics.csv` (naming the file and line), or a checkpoint that does not match the
+/// diagnostics or lies beyond the end; and those of [`run`].
 pub fn resume(
     model: &mut dyn Model,
     options: &RunOptions,
@@ -199,8 +201,10 @@ pub fn resume(
 }
 
 /// Checks what [`resume`] checks before it changes anything: that the run in
-/// `options.out_dir` has a checkpoint not beyond `options.t_end` and diagnostics that match it
-/// and `model` (header, rows, times). Returns the checkpoint's step. Only reads files.
+/// `options.out_dir` has a checkpoint of `model`'s kind, mesh and parameters (its
+/// [`Model::fingerprint`], when the model and the checkpoint have one) not beyond
+/// `options.t_end`, and diagnostics that match it and `model` (header, rows, times). Returns
+/// the checkpoint's step. Only reads files.
 ///
 /// # Errors
 /// Those of [`resume`] before it restores the model.
@@ -223,6 +227,18 @@ fn resumable(model: &dyn Model, options: &RunOptions) -> Result<Resumable, Model
             reason: "resuming needs the output directory of the run".into(),
         })?;
     let state = read_checkpoint(dir)?;
+    // What restore_state checks first, checked here too: check_resumable then refuses a
+    // checkpoint of another model, mesh or parameters before the caller changes anything.
+    let at = |e: ModelError| match e {
+        ModelError::Checkpoint { reason } => ModelError::Checkpoint {
+            reason: format!("{}: {reason}", dir.join("checkpoint.json").display()),
+        },
+        other => other,
+    };
+    state.expect_model(model.name()).map_err(at)?;
+    if let Some(fingerprint) = model.fingerprint() {
+        state.expect_fingerprint(fingerprint).map_err(at)?;
+    }
     let total = num_steps(options.t_end, model.tau())?;
     if state.step > total {
         return Err(ModelError::Checkpoint {

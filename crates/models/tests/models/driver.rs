@@ -61,7 +61,7 @@ fn non_finite_diagnostics_stop_the_run_before_their_row() {
 }
 
 /// `resume` refuses a checkpoint beyond the diagnostics or the end, a malformed CSV (naming
-/// file and line), and a model with another time step.
+/// file and line), a checkpoint of another model, and a model with another time step.
 #[test]
 fn resume_checks_checkpoint_and_csv() {
     let dir = tempfile::tempdir().unwrap();
@@ -114,13 +114,34 @@ fn resume_checks_checkpoint_and_csv() {
     assert!(reason(0.04, &mut model(&[])).contains("line 1: no header"));
     std::fs::write(&csv, table.replace("rate_u_l2", "rate")).unwrap();
     assert!(reason(0.04, &mut model(&[])).contains("line 1: header 'step,time,rate,"));
-    // Another τ: the times of the rows are not step · τ.
+    // Another τ: the checkpoint's fingerprint says so, naming the file; an older checkpoint,
+    // without a fingerprint, is refused by the times of the rows (not step · τ).
     std::fs::write(&csv, &table).unwrap();
+    let r = reason(0.04, &mut model(&["time.tau=1e-3"]));
+    assert!(
+        r.contains("checkpoint.json: the checkpoint was saved with other parameters: time.tau = 0.002 there, 0.001 in this model"),
+        "{r}"
+    );
+    let mut old: serde_json::Value = serde_json::from_str(&saved).unwrap();
+    old.as_object_mut().unwrap().remove("fingerprint");
+    std::fs::write(&ckpt, old.to_string()).unwrap();
     let r = reason(0.04, &mut model(&["time.tau=1e-3"]));
     assert!(
         r.contains("line 2: time 0.002 is not step 1 × τ = 0.001"),
         "{r}"
     );
+    // A checkpoint of another model.
+    std::fs::write(
+        &ckpt,
+        saved.replace("\"model\":\"schnakenberg\"", "\"model\":\"decay\""),
+    )
+    .unwrap();
+    let r = reason(0.04, &mut model(&[]));
+    assert!(
+        r.contains("the checkpoint is of model 'decay', not 'schnakenberg'"),
+        "{r}"
+    );
+    std::fs::write(&ckpt, &saved).unwrap();
     // Nothing was changed by the refusals: the run still resumes.
     std::fs::write(&csv, &table).unwrap();
     let check = motile_models::driver::check_resumable(&model(&[]), &into(d, 0.04));
