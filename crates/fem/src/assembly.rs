@@ -15,8 +15,14 @@
 //! A cell with `det J ≤ 0` at a quadrature point is an error naming the lowest such cell; the
 //! output's values are then unspecified. (A [`QuadMesh`] cannot hold such a cell: it refuses
 //! inverted cells on construction and every move, and `det J` of a bilinear map is affine in
-//! each reference coordinate, so positive corners mean positive everywhere.) Re-assembly
-//! overwrites the values of an existing matrix and allocates nothing.
+//! each reference coordinate, so positive corners mean positive everywhere.) So is a NaN or
+//! infinite value in the output: each task checks the entries it owns once they are summed and,
+//! only if one is not finite, computes its cells again to name the lowest cell with a
+//! non-finite element matrix or vector ([`FemError::NonFinite`]: a kernel that returned NaN, or a
+//! cell out of the range of `f64`, e.g. of side 1e-160, where `1/det J` overflows) or, if there is
+//! none, the entry where finite contributions overflow ([`FemError::NonFiniteSum`]). Boundary
+//! forms check each edge's element matrix or vector, then the sums. Re-assembly overwrites the
+//! values of an existing matrix and allocates nothing.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
@@ -32,6 +38,7 @@ use crate::SparseMatrix;
 use crate::dofs::{DofMap, Space};
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
+use crate::failure::{self, Failure, Kind, Slot, first_non_finite, position_non_finite};
 use crate::pattern::{NODES_PER_TASK, Pattern, Tasks};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{
@@ -96,6 +103,22 @@ impl Basis<8> for VecShapeFn {
 
 /// A degenerate point found while computing element matrices: `(cell or edge, point, det)`.
 type Bad = (usize, usize, f64);
+
+/// The failure of a degenerate point.
+fn degenerate((at, point, det): Bad) -> Failure {
+    Failure {
+        at,
+        kind: Kind::Degenerate { point, det },
+    }
+}
+
+/// The failure of a non-finite element matrix or vector of cell `at`.
+fn non_finite(at: usize, value: f64) -> Failure {
+    Failure {
+        at,
+        kind: Kind::NonFinite { value },
+    }
+}
 
 /// Assembles forms of one Q1 space ([`Space::Scalar`] or [`Space::Vector`]) on one mesh topology.
 ///
@@ -334,8 +357,10 @@ impl Assembler {
     ///
     /// # Errors
     /// [`FemError::WrongSpace`] for a vector assembler, [`FemError::MeshMismatch`],
-    /// [`FemError::PatternMismatch`] if `a` is not from [`Assembler::zero_matrix`], and
-    /// [`FemError::DegenerateCell`] naming the lowest cell with `det J ≤ 0` at a quadrature point
+    /// [`FemError::PatternMismatch`] if `a` is not from [`Assembler::zero_matrix`],
+    /// [`FemError::DegenerateCell`] naming the lowest cell with `det J ≤ 0` at a quadrature point,
+    /// [`FemError::NonFinite`] naming the lowest cell whose element matrix has a NaN or infinite
+    /// entry, and [`FemError::NonFiniteSum`] for an entry where finite contributions overflow
     /// (the values of `a` are then unspecified; see the module docs).
     pub fn bilinear_into<K>(
         &mut self,
@@ -419,7 +444,8 @@ impl Assembler {
     ///
     /// # Errors
     /// [`FemError::WrongSpace`], [`FemError::MeshMismatch`], [`FemError::LengthMismatch`] if
-    /// `b.len() != num_dofs()`, [`FemError::DegenerateCell`] (then `b` is unspecified).
+    /// `b.len() != num_dofs()`, [`FemError::DegenerateCell`], [`FemError::NonFinite`] and
+    /// [`FemError::NonFiniteSum`] as for [`Assembler::bilinear_into`] (then `b` is unspecified).
     pub fn linear_into<K>(&mut self, mesh: &QuadMesh, b: &mut [f64], kernel: K) -> Result<()>
     where
         K: Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync,
@@ -455,7 +481,8 @@ impl Assembler {
     /// boundary edges (e.g. a Robin term); add it to a cell matrix through the value arrays.
     ///
     /// # Errors
-    /// As [`Assembler::bilinear_into`], plus [`FemError::DegenerateEdge`].
+    /// As [`Assembler::bilinear_into`], plus [`FemError::DegenerateEdge`]; a non-finite element
+    /// matrix names the cell that owns the lowest such edge.
     pub fn boundary_bilinear_into<K>(
         &mut self,
         mesh: &QuadMesh,
@@ -487,7 +514,8 @@ impl Assembler {
     /// Overwrites `b` with `b[i] = ∮ kernel(e, φ_i) ds` (e.g. Neumann data `∮ g φ_i`).
     ///
     /// # Errors
-    /// As [`Assembler::linear_into`], plus [`FemError::DegenerateEdge`].
+    /// As [`Assembler::linear_into`], plus [`FemError::DegenerateEdge`]; a non-finite element
+    /// vector names the cell that owns the lowest such edge.
     pub fn boundary_linear_into<K>(
         &mut self,
         mesh: &QuadMesh,
@@ -667,7 +695,10 @@ impl Assembler {
     }
 
     /// Adds the element matrices `element(c)` of every cell into `mats` by the owner-computes
-    /// tasks (see the module docs), after zeroing them.
+    /// tasks (see the module docs), after zeroing them; `element` reports a degenerate cell.
+    /// Non-finite values are found by checking each task's own entries once they are summed
+    /// (see `failure`), and then traced to the lowest cell of the task with a non-finite element
+    /// matrix by computing its elements again.
     fn scatter_cells<const L: usize, const LL: usize, const P: usize, E>(
         &self,
         mesh: &QuadMesh,
@@ -684,18 +715,26 @@ impl Assembler {
         let cell_pos = &self.cell_pos;
         let cells = mesh.cells();
         let col_ptr = self.symbolic.col_ptr();
-        let bad = std::sync::Mutex::new(None::<Bad>);
+        let row_idx = self.symbolic.row_idx();
+        let bad = Slot::new(None);
         let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; P]| {
             let base = col_ptr[nc * nodes.start] as usize;
             for d in data.iter_mut() {
                 d.fill(0.0);
             }
+            // The first failing cell of this task before `end` (error path only).
+            let first_failure = |end: usize| {
+                failure::first_in_cells(self.tasks.cells(t), end, |c| {
+                    element(c).map(|acc| first_non_finite(acc.as_flattened()))
+                })
+            };
             for &c in self.tasks.cells(t) {
                 let c = c as usize;
                 let acc = match element(c) {
                     Ok(acc) => acc,
                     Err(b) => {
-                        record(&bad, b);
+                        let f = first_failure(c).unwrap_or(degenerate(b));
+                        failure::record(&bad, f);
                         return;
                     }
                 };
@@ -722,11 +761,23 @@ impl Assembler {
                     }
                 }
             }
+            for d in data.iter() {
+                if let Some((k, value)) = position_non_finite(d) {
+                    let f = first_failure(usize::MAX).unwrap_or_else(|| {
+                        // Finite contributions whose sum overflows.
+                        let index = base + k;
+                        let col = col_ptr.partition_point(|&p| p as usize <= index) - 1;
+                        Failure::sum(row_idx[index] as usize, col, value)
+                    });
+                    failure::record(&bad, f);
+                    return;
+                }
+            }
         };
         let vals = mats.map(|a| a.val_mut());
         self.tasks
             .run(&|v: usize| col_ptr[nc * v] as usize, vals, &fill);
-        into_result(bad)
+        cell_result(bad, "matrix")
     }
 
     fn cells_linear<const L: usize, S, K>(
@@ -744,24 +795,40 @@ impl Assembler {
         let nc = L / 4;
         let tab = &self.tab;
         let geometry = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
-        let bad = std::sync::Mutex::new(None::<Bad>);
+        let element = |c: usize| -> std::result::Result<[f64; L], Bad> {
+            let mut acc = [0.0; L];
+            let bad_point = for_cell_points(geometry, tab, c, |qp| {
+                let sh = S::basis(qp.values, qp.grads);
+                for (o, &s) in acc.iter_mut().zip(&sh) {
+                    *o += qp.jxw * kernel(qp, s);
+                }
+            });
+            match bad_point {
+                Some((q, det)) => Err((c, q, det)),
+                None => Ok(acc),
+            }
+        };
+        let bad = Slot::new(None);
+        // As `scatter_cells`.
         let fill = |t: usize, nodes: std::ops::Range<usize>, data: &mut [&mut [f64]; 1]| {
             let base = nc * nodes.start;
             let out = &mut *data[0];
             out.fill(0.0);
+            let first_failure = |end: usize| {
+                failure::first_in_cells(self.tasks.cells(t), end, |c| {
+                    element(c).map(|acc| first_non_finite(&acc))
+                })
+            };
             for &c in self.tasks.cells(t) {
                 let c = c as usize;
-                let mut acc = [0.0; L];
-                let degenerate = for_cell_points(geometry, tab, c, |qp| {
-                    let sh = S::basis(qp.values, qp.grads);
-                    for (o, &s) in acc.iter_mut().zip(&sh) {
-                        *o += qp.jxw * kernel(qp, s);
+                let acc = match element(c) {
+                    Ok(acc) => acc,
+                    Err(b) => {
+                        let f = first_failure(c).unwrap_or(degenerate(b));
+                        failure::record(&bad, f);
+                        return;
                     }
-                });
-                if let Some((q, det)) = degenerate {
-                    record(&bad, (c, q, det));
-                    return;
-                }
+                };
                 let nodes_c = &geometry.2[c];
                 for (a, &v) in nodes_c.iter().enumerate() {
                     if nodes.contains(&v) {
@@ -771,9 +838,13 @@ impl Assembler {
                     }
                 }
             }
+            if let Some((k, value)) = position_non_finite(out) {
+                let f = first_failure(usize::MAX).unwrap_or(Failure::sum(base + k, 0, value));
+                failure::record(&bad, f);
+            }
         };
         self.tasks.run(&|v: usize| nc * v, [b], &fill);
-        into_result(bad)
+        cell_result(bad, "vector")
     }
 
     fn edges_bilinear<const L: usize, const LL: usize, S, K>(
@@ -789,18 +860,20 @@ impl Assembler {
         self.check::<L, S>(mesh)?;
         self.check_matrix(a)?;
         let tab = &self.edge_tab;
-        let compute = |e: usize, out: &mut [f64]| -> Option<Bad> {
+        let compute = |e: usize, out: &mut [f64]| -> Option<Failure> {
             out.fill(0.0);
-            edge_points::<L, S>(mesh, tab, e, |ep, sh| {
+            let bad = edge_points::<L, S>(mesh, tab, e, |ep, sh| {
                 for j in 0..L {
                     for i in 0..L {
                         out[j * L + i] += ep.jxw * kernel(ep, sh[j], sh[i]);
                     }
                 }
-            })
+            });
+            edge_failure(e, bad, out)
         };
+        const WHAT: &str = "boundary matrix";
         if let Some(bad) = for_each_chunk(&mut self.edge_local, LL, compute) {
-            return Err(edge_error(mesh, bad));
+            return Err(bad.edge_error(WHAT, mesh.boundary_edges()[bad.at].cell));
         }
         let val = a.val_mut();
         val.fill(0.0);
@@ -812,6 +885,12 @@ impl Assembler {
             for (&k, &v) in s.iter().zip(l) {
                 val[k] += v;
             }
+        }
+        if let Some((index, value)) = position_non_finite(val) {
+            let col_ptr = self.symbolic.col_ptr();
+            let col = col_ptr.partition_point(|&p| p as usize <= index) - 1;
+            let row = self.symbolic.row_idx()[index] as usize;
+            return Err(Failure::sum(row, col, value).cell_error(WHAT));
         }
         Ok(())
     }
@@ -829,16 +908,18 @@ impl Assembler {
         self.check::<L, S>(mesh)?;
         self.check_vector(b)?;
         let tab = &self.edge_tab;
-        let compute = |e: usize, out: &mut [f64]| -> Option<Bad> {
+        let compute = |e: usize, out: &mut [f64]| -> Option<Failure> {
             out.fill(0.0);
-            edge_points::<L, S>(mesh, tab, e, |ep, sh| {
+            let bad = edge_points::<L, S>(mesh, tab, e, |ep, sh| {
                 for (o, &s) in out.iter_mut().zip(sh) {
                     *o += ep.jxw * kernel(ep, s);
                 }
-            })
+            });
+            edge_failure(e, bad, out)
         };
+        const WHAT: &str = "boundary vector";
         if let Some(bad) = for_each_chunk(&mut self.edge_local_vec, L, compute) {
-            return Err(edge_error(mesh, bad));
+            return Err(bad.edge_error(WHAT, mesh.boundary_edges()[bad.at].cell));
         }
         b.fill(0.0);
         let cells = mesh.cells();
@@ -850,6 +931,9 @@ impl Assembler {
             for (d, v) in S::dofs(&cells[be.cell]).into_iter().zip(l) {
                 b[d] += v;
             }
+        }
+        if let Some((row, value)) = position_non_finite(b) {
+            return Err(Failure::sum(row, 0, value).cell_error(WHAT));
         }
         Ok(())
     }
@@ -886,28 +970,24 @@ where
     Ok(acc)
 }
 
-/// Keeps the degenerate point of the lowest cell seen by any task.
-fn record(slot: &std::sync::Mutex<Option<Bad>>, b: Bad) {
-    // A poisoned lock only means another task panicked; the value is still meaningful.
-    let mut g = slot
-        .lock()
-        .unwrap_or_else(std::sync::PoisonError::into_inner);
-    if g.is_none_or(|old| b.0 < old.0) {
-        *g = Some(b);
+/// The error of the lowest failure the tasks of a cell assembly of a `what` left in `slot`.
+fn cell_result(slot: Slot, what: &'static str) -> Result<()> {
+    match failure::take(slot) {
+        Some(f) => Err(f.cell_error(what)),
+        None => Ok(()),
     }
 }
 
-fn into_result(slot: std::sync::Mutex<Option<Bad>>) -> Result<()> {
-    match slot
-        .into_inner()
-        .unwrap_or_else(std::sync::PoisonError::into_inner)
-    {
-        Some((cell, point, jacobian)) => Err(FemError::DegenerateCell {
-            cell,
-            point,
-            jacobian,
+/// The failure of boundary edge `e`: its degenerate point (`bad`, from [`edge_points`]) or a
+/// non-finite value of its element matrix or vector `local`.
+fn edge_failure(e: usize, bad: Option<Bad>, local: &[f64]) -> Option<Failure> {
+    match bad {
+        Some((_, usize::MAX, _)) => Some(Failure {
+            at: e,
+            kind: Kind::ZeroLength,
         }),
-        None => Ok(()),
+        Some(b) => Some(degenerate(b)),
+        None => first_non_finite(local).map(|value| non_finite(e, value)),
     }
 }
 
@@ -954,24 +1034,11 @@ fn edge_points<const L: usize, S: Basis<L>>(
     None
 }
 
-fn edge_error(mesh: &QuadMesh, (e, point, jacobian): Bad) -> FemError {
-    let cell = mesh.boundary_edges()[e].cell;
-    if point == usize::MAX {
-        FemError::DegenerateEdge { edge: e, cell }
-    } else {
-        FemError::DegenerateCell {
-            cell,
-            point,
-            jacobian,
-        }
-    }
-}
-
 /// Runs `f(i, chunk_i)` on the consecutive chunks of `data` (in parallel with the `parallel`
 /// feature) and returns the failure with the lowest index, if any.
-fn for_each_chunk<F>(data: &mut [f64], chunk: usize, f: F) -> Option<Bad>
+fn for_each_chunk<F>(data: &mut [f64], chunk: usize, f: F) -> Option<Failure>
 where
-    F: Fn(usize, &mut [f64]) -> Option<Bad> + Sync,
+    F: Fn(usize, &mut [f64]) -> Option<Failure> + Sync,
 {
     #[cfg(feature = "parallel")]
     {
@@ -979,7 +1046,7 @@ where
             .enumerate()
             .with_min_len(MIN_CELLS_PER_TASK)
             .filter_map(|(i, d)| f(i, d))
-            .min_by_key(|b| b.0)
+            .min_by_key(|b| b.at)
     }
     #[cfg(not(feature = "parallel"))]
     {
@@ -1064,7 +1131,9 @@ mod tests {
         );
         // The lowest failing index wins.
         let mut data = vec![0.0; 8];
-        let low = for_each_chunk(&mut data, 1, |i, _| (i % 3 == 2).then_some((i, 0, -1.0)));
-        assert_eq!(low.map(|b| b.0), Some(2));
+        let low = for_each_chunk(&mut data, 1, |i, _| {
+            (i % 3 == 2).then_some(degenerate((i, 0, -1.0)))
+        });
+        assert_eq!(low.map(|b| b.at), Some(2));
     }
 }

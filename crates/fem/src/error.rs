@@ -109,6 +109,36 @@ pub enum FemError {
         /// Its number of neighbours (nodes sharing a cell with it, itself included).
         neighbours: usize,
     },
+    /// An element matrix or vector has a NaN or infinite entry: the kernel returned one, or the
+    /// cell is out of the range of `f64` (a cell of side 1e-160 has `det J` ≈ 1e-320, whose
+    /// reciprocal is infinite). The lowest such cell is named; for boundary forms, the cell that
+    /// owns the lowest such edge. The output's values are then unspecified.
+    #[error(
+        "the {what} is not finite: cell {cell} contributes {value} (the kernel returned it, or \
+         the cell is too small or too large for f64)"
+    )]
+    NonFinite {
+        /// What was assembled: `"matrix"`, `"vector"`, `"boundary matrix"`, `"boundary
+        /// vector"` or `"field load"`.
+        what: &'static str,
+        /// The cell.
+        cell: usize,
+        /// The first non-finite entry of its element matrix or vector.
+        value: f64,
+    },
+    /// Every element contribution is finite but their sum at one entry overflows to ±inf. The
+    /// output's values are then unspecified.
+    #[error("entry ({row}, {col}) of the {what} overflows to {value}")]
+    NonFiniteSum {
+        /// What was assembled, as for [`FemError::NonFinite`].
+        what: &'static str,
+        /// The row (dof) of the entry.
+        row: usize,
+        /// Its column (dof); 0 for a vector.
+        col: usize,
+        /// Its value.
+        value: f64,
+    },
     /// The mesh has more cells, or the space more dofs or matrix entries, than the assembly
     /// plan's and the sparse pattern's 32-bit indices address.
     #[error("{count} {what} exceed the assembly plan's limit of {limit}")]

@@ -21,6 +21,7 @@ use motile_mesh::QuadMesh;
 
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
+use crate::failure::{self, Failure, Slot, first_non_finite, position_non_finite};
 use crate::pattern::Tasks;
 use crate::quadrature::QuadratureRule;
 use crate::values::map_gradients;
@@ -108,7 +109,10 @@ impl FieldLoad {
     ///
     /// # Errors
     /// [`FemError::MeshMismatch`] and [`FemError::LengthMismatch`] for fields or outputs that do
-    /// not have one entry per vertex.
+    /// not have one entry per vertex; [`FemError::NonFinite`] (`what: "field load"`) naming the
+    /// lowest cell whose local load is NaN or infinite (`g` returned such a value, or a field
+    /// has one), and [`FemError::NonFiniteSum`] if finite local loads sum to ±inf at a node
+    /// (`row`; `col` is the output index `s`). The outputs are then unspecified.
     pub fn assemble_into<const F: usize, const S: usize, G>(
         &mut self,
         mesh: &QuadMesh,
@@ -129,6 +133,35 @@ impl FieldLoad {
         }
         let nq = self.tab.len();
         let (tab, jxw, cells) = (&self.tab, &self.jxw, mesh.cells());
+        // The local load of cell `c` with nodes `cell`: `acc[k][s] = Σ_q JxW_{c,q} g_s(x_q) φ_k(ξ_q)`.
+        let local = |c: usize, cell: [usize; 4]| -> [[f64; S]; 4] {
+            let local: [[f64; 4]; F] = std::array::from_fn(|f| {
+                let field = fields[f];
+                [
+                    field[cell[0]],
+                    field[cell[1]],
+                    field[cell[2]],
+                    field[cell[3]],
+                ]
+            });
+            let mut acc = [[0.0; S]; 4];
+            let jxw_c = &jxw[c * nq..(c + 1) * nq];
+            for (phi, &wq) in tab.values.iter().zip(jxw_c) {
+                let at: [f64; F] = std::array::from_fn(|f| {
+                    let l = &local[f];
+                    l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]
+                });
+                let gq = g(at);
+                for (k, a) in acc.iter_mut().enumerate() {
+                    let wk = wq * phi[k];
+                    for s in 0..S {
+                        a[s] += wk * gq[s];
+                    }
+                }
+            }
+            acc
+        };
+        let bad = Slot::new(None);
         let task = |t: usize, nodes: std::ops::Range<usize>, out: &mut [&mut [f64]; S]| {
             for o in out.iter_mut() {
                 o.fill(0.0);
@@ -136,30 +169,7 @@ impl FieldLoad {
             for &c in self.tasks.cells(t) {
                 let c = c as usize;
                 let cell = cells[c];
-                let local: [[f64; 4]; F] = std::array::from_fn(|f| {
-                    let field = fields[f];
-                    [
-                        field[cell[0]],
-                        field[cell[1]],
-                        field[cell[2]],
-                        field[cell[3]],
-                    ]
-                });
-                let mut acc = [[0.0; S]; 4];
-                let jxw_c = &jxw[c * nq..(c + 1) * nq];
-                for (phi, &wq) in tab.values.iter().zip(jxw_c) {
-                    let at: [f64; F] = std::array::from_fn(|f| {
-                        let l = &local[f];
-                        l[0] * phi[0] + l[1] * phi[1] + l[2] * phi[2] + l[3] * phi[3]
-                    });
-                    let gq = g(at);
-                    for (k, a) in acc.iter_mut().enumerate() {
-                        let wk = wq * phi[k];
-                        for s in 0..S {
-                            a[s] += wk * gq[s];
-                        }
-                    }
-                }
+                let acc = local(c, cell);
                 for (k, &v) in cell.iter().enumerate() {
                     if nodes.contains(&v) {
                         for (o, &a) in out.iter_mut().zip(&acc[k]) {
@@ -168,9 +178,24 @@ impl FieldLoad {
                     }
                 }
             }
+            // The check of the assembler (see `failure`): this task's entries, then, on the
+            // error path only, its cells' local loads again.
+            for (s, o) in out.iter().enumerate() {
+                if let Some((k, value)) = position_non_finite(o) {
+                    let f = failure::first_in_cells(self.tasks.cells(t), usize::MAX, |c| {
+                        Ok(first_non_finite(local(c, cells[c]).as_flattened()))
+                    })
+                    .unwrap_or(Failure::sum(nodes.start + k, s, value));
+                    failure::record(&bad, f);
+                    return;
+                }
+            }
         };
         self.tasks.run(&|v: usize| v, out, &task);
-        Ok(())
+        match failure::take(bad) {
+            Some(f) => Err(f.cell_error("field load")),
+            None => Ok(()),
+        }
     }
 
     fn check_mesh(&self, mesh: &QuadMesh) -> Result<()> {

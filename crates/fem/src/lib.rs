@@ -23,6 +23,10 @@
 //!   `[(1−ξ)(1−η), ξ(1−η), ξη, (1−ξ)η]`; local edge `k` runs from local vertex `k` to `k + 1 mod 4`.
 //! - **Isoparametric map** with the Jacobian at every quadrature point; `det J ≤ 0` at any point
 //!   is [`FemError::DegenerateCell`] naming the cell.
+//! - **Finite results**: a NaN or infinite value in an assembled matrix or vector (a kernel
+//!   that returned one, a cell too small or too large for `f64`) is [`FemError::NonFinite`]
+//!   naming the lowest cell that contributes one, or [`FemError::NonFiniteSum`] naming the entry
+//!   where finite contributions overflow.
 //! - **Dofs**: scalar `dof = node`; vector **interleaved node-major** `dof = 2·node + c`, and
 //!   locally `2a + c` for component `c` at local vertex `a`.
 //! - **Kernels** take `(q, u, v)`: the quadrature point, the **trial** function, the **test**
@@ -62,6 +66,7 @@ mod assembly;
 mod dofs;
 mod element;
 mod error;
+mod failure;
 mod field_load;
 pub mod forms;
 mod functionals;

@@ -7,5 +7,6 @@ mod common;
 mod convergence;
 mod element;
 mod functionals;
+mod nonfinite;
 mod quadrature;
 mod viscous;
