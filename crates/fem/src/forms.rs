@@ -18,10 +18,32 @@
 //! | [`viscous_stress`] | `∫ (∇β + ∇βᵀ):∇ψ + ζ ∫ β·ψ` | vector |
 //! | [`vector_mass`] | `∫ β·ψ` | vector |
 //! | [`divergence_load`] | `∫ f_h ∇·ψ` for a nodal scalar `f_h`, linear | vector |
+//!
+//! The forms of a nodal field ([`weighted_laplace_field`], [`advection`], [`load_field`],
+//! [`divergence_load`]) take the mesh and return [`FemError::LengthMismatch`] unless the field has
+//! one entry per mesh node. If the kernel is then used on a mesh with another number of nodes
+//! (not the one it was checked against), it evaluates to NaN at every point instead of reading
+//! the field out of bounds or reading the wrong entries, and the assembly returns
+//! [`FemError::NonFinite`].
 
+use motile_mesh::QuadMesh;
 use nalgebra::{Point2, Vector2};
 
+use crate::error::{FemError, Result};
 use crate::values::{EdgePoint, QPoint, ShapeFn, VecShapeFn};
+
+/// `Ok` if `field` has one entry per node of `mesh`, else [`FemError::LengthMismatch`].
+fn check_nodal<T>(what: &'static str, field: &[T], mesh: &QuadMesh) -> Result<()> {
+    if field.len() == mesh.num_vertices() {
+        Ok(())
+    } else {
+        Err(FemError::LengthMismatch {
+            what,
+            found: field.len(),
+            expected: mesh.num_vertices(),
+        })
+    }
+}
 
 /// The mass form `∫ u v`.
 pub fn mass() -> impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + Copy {
@@ -42,27 +64,59 @@ where
     move |q, u, v| d(q) * u.grad.dot(&v.grad)
 }
 
-/// The weighted stiffness form `∫ D(ρ_h) ∇u·∇v` with `ρ_h` a nodal field interpolated at the
-/// quadrature points, e.g. the myosin diffusivity `D(ρ_a) = 1/(1 + aρ_a)` (thesis 3.2.49).
+/// The weighted stiffness form `∫ D(ρ_h) ∇u·∇v` with `ρ_h` a nodal field of `mesh` interpolated
+/// at the quadrature points, e.g. the myosin diffusivity `D(ρ_a) = 1/(1 + aρ_a)` (thesis 3.2.49).
 ///
-/// # Panics
-/// During assembly, if `field` has fewer entries than the mesh has nodes.
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `field` has one entry per node of `mesh`. (On a mesh with
+/// another number of nodes the kernel is NaN; see the module docs.)
+///
+/// # Examples
+/// ```
+/// use motile_fem::{Assembler, FemError, forms};
+/// let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 2)?;
+/// let mut asm = Assembler::scalar(&mesh)?;
+/// let rho = vec![1.0; mesh.num_vertices()];
+/// let s = asm.bilinear(&mesh, forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + r))?)?;
+/// assert_eq!(s.nrows(), 9);
+/// let short = forms::weighted_laplace_field(&mesh, &rho[1..], |r| r);
+/// assert!(matches!(short, Err(FemError::LengthMismatch { found: 8, expected: 9, .. })));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 pub fn weighted_laplace_field<'a, D>(
+    mesh: &QuadMesh,
     field: &'a [f64],
     d: D,
-) -> impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + 'a
+) -> Result<impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + use<'a, D>>
 where
     D: Fn(f64) -> f64 + Sync + 'a,
 {
-    move |q, u, v| d(q.value_of(field)) * u.grad.dot(&v.grad)
+    check_nodal("field", field, mesh)?;
+    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
+        if field.len() != q.num_vertices() {
+            return f64::NAN;
+        }
+        d(q.value_of(field)) * u.grad.dot(&v.grad)
+    })
 }
 
-/// The advection form `∫ (w·∇u) v` for a nodal velocity field `w` (one `Vector2` per node).
+/// The advection form `∫ (w·∇u) v` for a nodal velocity field `w` of `mesh` (one `Vector2` per
+/// node).
 ///
-/// # Panics
-/// During assembly, if `w` has fewer entries than the mesh has nodes.
-pub fn advection(w: &[Vector2<f64>]) -> impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + '_ {
-    move |q, u, v| q.point_value_of(w).dot(&u.grad) * v.value
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `w` has one entry per node of `mesh`. (On a mesh with
+/// another number of nodes the kernel is NaN; see the module docs.)
+pub fn advection<'a>(
+    mesh: &QuadMesh,
+    w: &'a [Vector2<f64>],
+) -> Result<impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + use<'a>> {
+    check_nodal("velocity field", w, mesh)?;
+    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
+        if w.len() != q.num_vertices() {
+            return f64::NAN;
+        }
+        q.point_value_of(w).dot(&u.grad) * v.value
+    })
 }
 
 /// The row sums of the mass matrix as a linear form, `m_i = ∫ φ_i` (since `Σ_j φ_j = 1`): the
@@ -84,12 +138,22 @@ where
     move |q, v| f(q.x()) * v.value
 }
 
-/// The load `∫ f_h v` for a nodal field `f_h` (interpolated at the quadrature points).
+/// The load `∫ f_h v` for a nodal field `f_h` of `mesh` (interpolated at the quadrature points).
 ///
-/// # Panics
-/// During assembly, if `field` has fewer entries than the mesh has nodes.
-pub fn load_field(field: &[f64]) -> impl Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync + '_ {
-    move |q, v| q.value_of(field) * v.value
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `field` has one entry per node of `mesh`. (On a mesh with
+/// another number of nodes the kernel is NaN; see the module docs.)
+pub fn load_field<'a>(
+    mesh: &QuadMesh,
+    field: &'a [f64],
+) -> Result<impl Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync + use<'a>> {
+    check_nodal("field", field, mesh)?;
+    Ok(move |q: &QPoint<'_>, v: ShapeFn| {
+        if field.len() != q.num_vertices() {
+            return f64::NAN;
+        }
+        q.value_of(field) * v.value
+    })
 }
 
 /// Neumann data `∮ g v ds` on the boundary edges.
@@ -117,11 +181,21 @@ pub fn vector_mass() -> impl Fn(&QPoint<'_>, VecShapeFn, VecShapeFn) -> f64 + Sy
     |_, u, v| u.value.dot(&v.value)
 }
 
-/// The linear form `∫ f_h ∇·ψ` of an isotropic stress `f_h I` given as a nodal scalar field
-/// (the active stress of the force balance).
+/// The linear form `∫ f_h ∇·ψ` of an isotropic stress `f_h I` given as a nodal scalar field of
+/// `mesh` (the active stress of the force balance; one entry per node, not per vector dof).
 ///
-/// # Panics
-/// During assembly, if `field` has fewer entries than the mesh has nodes.
-pub fn divergence_load(field: &[f64]) -> impl Fn(&QPoint<'_>, VecShapeFn) -> f64 + Sync + '_ {
-    move |q, v| q.value_of(field) * v.div()
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `field` has one entry per node of `mesh`. (On a mesh with
+/// another number of nodes the kernel is NaN; see the module docs.)
+pub fn divergence_load<'a>(
+    mesh: &QuadMesh,
+    field: &'a [f64],
+) -> Result<impl Fn(&QPoint<'_>, VecShapeFn) -> f64 + Sync + use<'a>> {
+    check_nodal("field", field, mesh)?;
+    Ok(move |q: &QPoint<'_>, v: VecShapeFn| {
+        if field.len() != q.num_vertices() {
+            return f64::NAN;
+        }
+        q.value_of(field) * v.div()
+    })
 }

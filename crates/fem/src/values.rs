@@ -171,14 +171,23 @@ macro_rules! field_methods {
         }
         /// The value here of a nodal scalar field (one entry per mesh node).
         ///
+        /// The length of `field` is **not** checked (this runs at every quadrature point of a
+        /// kernel): it must have one entry per node of the mesh being assembled. A longer field
+        /// (another mesh's, or a vector field's two entries per node) gives wrong values
+        /// silently, from its first entries. Check the length before assembling, as the field
+        /// forms of [`crate::forms`] do.
+        ///
         /// # Panics
-        /// If `field` has fewer entries than the largest node index of the cell.
+        /// If `field` is shorter than the largest node index of the cell plus one (so a short
+        /// field panics on the cells with the highest nodes, during assembly).
         #[inline]
         pub fn value_of(&self, field: &[f64]) -> f64 {
             let (v, n) = (self.values, self.nodes);
             field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3]
         }
         /// The physical gradient here of a nodal scalar field.
+        ///
+        /// The length of `field` is not checked: as [`Self::value_of`].
         ///
         /// # Panics
         /// As [`Self::value_of`].
@@ -189,6 +198,9 @@ macro_rules! field_methods {
         }
         /// The value here of an interleaved vector field (`field[2·node + c]`, the vector dof
         /// ordering).
+        ///
+        /// The length of `field` is not checked: it must be twice the number of mesh nodes; a
+        /// longer one gives wrong values silently (see [`Self::value_of`]).
         ///
         /// # Panics
         /// If `field` has fewer than `2·(node + 1)` entries for a node of the cell.
@@ -203,6 +215,8 @@ macro_rules! field_methods {
         }
         /// The gradient here of an interleaved vector field, `(∇β)_{rd} = ∂β_r/∂x_d`.
         ///
+        /// The length of `field` is not checked: as [`Self::vector_value_of`].
+        ///
         /// # Panics
         /// As [`Self::vector_value_of`].
         #[inline]
@@ -216,8 +230,10 @@ macro_rules! field_methods {
         }
         /// The value here of a nodal field of 2-vectors (one `Vector2` per node).
         ///
+        /// The length of `field` is not checked: as [`Self::value_of`].
+        ///
         /// # Panics
-        /// If `field` has fewer entries than the largest node index of the cell.
+        /// As [`Self::value_of`].
         #[inline]
         pub fn point_value_of(&self, field: &[Vector2<f64>]) -> Vector2<f64> {
             let (v, n) = (self.values, self.nodes);
@@ -249,6 +265,13 @@ pub struct QPoint<'a> {
 
 impl QPoint<'_> {
     field_methods!();
+
+    /// The number of nodes of the mesh this point is on (for the length checks of the field
+    /// forms).
+    #[inline]
+    pub(crate) fn num_vertices(&self) -> usize {
+        self.reference.len()
+    }
 }
 
 /// One quadrature point of a boundary edge, as a boundary kernel sees it.
@@ -419,7 +442,12 @@ impl CellValues {
     }
     /// Point `q` as a kernel sees it (mapped point, material point, field values, …).
     ///
-    /// `mesh` must be the mesh of the last `reinit` (it supplies the reference coordinates).
+    /// `mesh` must be the mesh of the last `reinit` (it supplies the reference coordinates),
+    /// and the fields given to the point's accessors must have one entry per node of it: their
+    /// lengths are not checked (see [`QPoint::value_of`]).
+    ///
+    /// # Panics
+    /// If `q >= self.len()`.
     pub fn point<'a>(&'a self, mesh: &'a QuadMesh, q: usize) -> QPoint<'a> {
         QPoint {
             cell: self.cell,

@@ -722,7 +722,8 @@ impl BiochemicalModel {
         asm.bilinear_into(
             &mesh,
             &mut s,
-            forms::weighted_laplace_field(&rho_a, |r| params.myosin_diffusivity(r)),
+            forms::weighted_laplace_field(&mesh, &rho_a, |r| params.myosin_diffusivity(r))
+                .map_err(setup)?,
         )
         .map_err(setup)?;
         let solver_err = |source| ModelError::Solver {
@@ -841,13 +842,12 @@ impl BiochemicalModel {
     fn assemble_s(&mut self) -> Result<(), ModelError> {
         let p = self.params;
         let (step, time) = self.err_at();
+        let fem = |source| ModelError::Fem { step, time, source };
+        let s = forms::weighted_laplace_field(&self.mesh, &self.rho_a, |r| p.myosin_diffusivity(r))
+            .map_err(fem)?;
         self.asm
-            .bilinear_into(
-                &self.mesh,
-                &mut self.s,
-                forms::weighted_laplace_field(&self.rho_a, |r| p.myosin_diffusivity(r)),
-            )
-            .map_err(|source| ModelError::Fem { step, time, source })
+            .bilinear_into(&self.mesh, &mut self.s, s)
+            .map_err(fem)
     }
 
     fn solve_myosin(&mut self) -> Result<(), ModelError> {

@@ -253,7 +253,7 @@ pub fn run(args: SolversBench) -> CliResult {
             .iter()
             .map(|p| args.speed * Vector2::new(-p.y, p.x))
             .collect();
-        let c = asm.bilinear(&disk, forms::advection(&w))?;
+        let c = asm.bilinear(&disk, forms::advection(&disk, &w)?)?;
         Ok((m, a, c))
     });
     let (m, a, c) = mac?;

@@ -96,7 +96,7 @@ fn weighted_and_advection_forms() {
     asm.bilinear_into(
         &mesh,
         &mut s,
-        forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + 2.0 * r)),
+        forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + 2.0 * r)).unwrap(),
     )
     .unwrap();
     for (a, b) in s.val().iter().zip(k.val()) {
@@ -104,12 +104,18 @@ fn weighted_and_advection_forms() {
     }
     // A non-constant weight: ∫ x ∇u·∇v applied to u = y is ∮-consistent: 1ᵀ S u = 0.
     let w = nodal(&mesh, |p| 1.0 + p.x);
-    asm.bilinear_into(&mesh, &mut s, forms::weighted_laplace_field(&w, |r| r))
-        .unwrap();
+    asm.bilinear_into(
+        &mesh,
+        &mut s,
+        forms::weighted_laplace_field(&mesh, &w, |r| r).unwrap(),
+    )
+    .unwrap();
     assert!(max_abs(&matvec(&s, &vec![1.0; mesh.num_vertices()])) < 1e-13);
     // Constant velocity and linear u: (A u)_i = (w·∇u) ∫ φ_i.
     let vel = vec![Vector2::new(0.3, -2.0); mesh.num_vertices()];
-    let a = asm.bilinear(&mesh, forms::advection(&vel)).unwrap();
+    let a = asm
+        .bilinear(&mesh, forms::advection(&mesh, &vel).unwrap())
+        .unwrap();
     let u = nodal(&mesh, |p| 2.0 * p.x + p.y);
     let au = matvec(&a, &u);
     let lumped = asm.linear(&mesh, forms::lumped_mass()).unwrap();
@@ -141,7 +147,9 @@ fn loads_and_boundary_forms() {
     // Load from a nodal field equals M f.
     let f = nodal(&mesh, |p| p.y.sin());
     let m = asm.bilinear(&mesh, forms::mass()).unwrap();
-    let bf = asm.linear(&mesh, forms::load_field(&f)).unwrap();
+    let bf = asm
+        .linear(&mesh, forms::load_field(&mesh, &f).unwrap())
+        .unwrap();
     for (a, b) in bf.iter().zip(matvec(&m, &f)) {
         assert_relative_eq!(*a, b, epsilon = 1e-15, max_relative = 1e-12);
     }
@@ -256,7 +264,8 @@ fn parallel_and_serial_are_bit_identical() {
             let k = asm
                 .bilinear(
                     &mesh,
-                    forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + 2.0 * r * r)),
+                    forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + 2.0 * r * r))
+                        .unwrap(),
                 )
                 .unwrap();
             let b = asm
@@ -355,10 +364,10 @@ proptest! {
         let vel: Vec<Vector2<f64>> = w.iter().map(|&(a, b)| Vector2::new(a, b)).collect();
         mesh.advance(&vel, 0.01).unwrap();
         asm.bilinear_into(&mesh, &mut m, forms::mass()).unwrap();
-        asm.bilinear_into(&mesh, &mut k, forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r))).unwrap();
+        asm.bilinear_into(&mesh, &mut k, forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + r)).unwrap()).unwrap();
         let mut fresh = Assembler::scalar(&mesh).unwrap();
         let m2 = fresh.bilinear(&mesh, forms::mass()).unwrap();
-        let k2 = fresh.bilinear(&mesh, forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r))).unwrap();
+        let k2 = fresh.bilinear(&mesh, forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + r)).unwrap()).unwrap();
         prop_assert_eq!(bits(m.val()), bits(m2.val()));
         prop_assert_eq!(bits(k.val()), bits(k2.val()));
         prop_assert!((m.val().iter().sum::<f64>() - mesh.area()).abs() < 1e-14);
@@ -391,7 +400,7 @@ fn many_matrices_in_one_pass_equal_separate_assembly() {
     let s = asm
         .bilinear(
             &mesh,
-            forms::weighted_laplace_field(&rho, |r| 1.0 / (1.0 + r)),
+            forms::weighted_laplace_field(&mesh, &rho, |r| 1.0 / (1.0 + r)).unwrap(),
         )
         .unwrap();
     let (mut m2, mut k2, mut s2) = (asm.zero_matrix(), asm.zero_matrix(), asm.zero_matrix());

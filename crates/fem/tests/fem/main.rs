@@ -6,6 +6,7 @@ mod assembly;
 mod common;
 mod convergence;
 mod element;
+mod field_forms;
 mod functionals;
 mod nonfinite;
 mod quadrature;

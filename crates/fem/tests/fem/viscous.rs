@@ -84,7 +84,7 @@ fn divergence_load_matches_boundary_flux() {
     let mut asm = Assembler::vector(&mesh).unwrap();
     let f = vec![1.5; mesh.num_vertices()];
     let mut b = asm.zero_vector();
-    asm.linear_vector_into(&mesh, &mut b, forms::divergence_load(&f))
+    asm.linear_vector_into(&mesh, &mut b, forms::divergence_load(&mesh, &f).unwrap())
         .unwrap();
     let mut c = asm.zero_vector();
     asm.boundary_linear_vector_into(&mesh, &mut c, |e, v| 1.5 * v.value.dot(&e.normal))
