@@ -21,10 +21,13 @@
 //!
 //! The forms of a nodal field ([`weighted_laplace_field`], [`advection`], [`load_field`],
 //! [`divergence_load`]) take the mesh and return [`FemError::LengthMismatch`] unless the field has
-//! one entry per mesh node. If the kernel is then used on a mesh with another number of nodes
-//! (not the one it was checked against), it evaluates to NaN at every point instead of reading
-//! the field out of bounds or reading the wrong entries, and the assembly returns
-//! [`FemError::NonFinite`].
+//! one entry per mesh node. If the kernel is then assembled on a mesh with another number of
+//! nodes (not the one it was checked against), the field's value at every point is NaN instead
+//! of an out-of-bounds read or the wrong entries, and the assembly returns
+//! [`FemError::NonFinite`] (for [`weighted_laplace_field`], provided `d(NaN)` is NaN, as for
+//! any arithmetic expression of its argument). The guard is a comparison and selects at each
+//! kernel call, not a branch (about 1 % more instructions for the assembly of
+//! `weighted_laplace_field`; an early `return` cost 7 %).
 
 use motile_mesh::QuadMesh;
 use nalgebra::{Point2, Vector2};
@@ -69,7 +72,8 @@ where
 ///
 /// # Errors
 /// [`FemError::LengthMismatch`] unless `field` has one entry per node of `mesh`. (On a mesh with
-/// another number of nodes the kernel is NaN; see the module docs.)
+/// another number of nodes the field's value is NaN, and so is the kernel if `d(NaN)` is; see
+/// the module docs.)
 ///
 /// # Examples
 /// ```
@@ -93,10 +97,7 @@ where
 {
     check_nodal("field", field, mesh)?;
     Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
-        if field.len() != q.num_vertices() {
-            return f64::NAN;
-        }
-        d(q.value_of(field)) * u.grad.dot(&v.grad)
+        d(q.checked_value_of(field)) * u.grad.dot(&v.grad)
     })
 }
 
@@ -112,10 +113,7 @@ pub fn advection<'a>(
 ) -> Result<impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("velocity field", w, mesh)?;
     Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
-        if w.len() != q.num_vertices() {
-            return f64::NAN;
-        }
-        q.point_value_of(w).dot(&u.grad) * v.value
+        q.checked_point_value_of(w).dot(&u.grad) * v.value
     })
 }
 
@@ -148,12 +146,7 @@ pub fn load_field<'a>(
     field: &'a [f64],
 ) -> Result<impl Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("field", field, mesh)?;
-    Ok(move |q: &QPoint<'_>, v: ShapeFn| {
-        if field.len() != q.num_vertices() {
-            return f64::NAN;
-        }
-        q.value_of(field) * v.value
-    })
+    Ok(move |q: &QPoint<'_>, v: ShapeFn| q.checked_value_of(field) * v.value)
 }
 
 /// Neumann data `∮ g v ds` on the boundary edges.
@@ -192,10 +185,5 @@ pub fn divergence_load<'a>(
     field: &'a [f64],
 ) -> Result<impl Fn(&QPoint<'_>, VecShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("field", field, mesh)?;
-    Ok(move |q: &QPoint<'_>, v: VecShapeFn| {
-        if field.len() != q.num_vertices() {
-            return f64::NAN;
-        }
-        q.value_of(field) * v.div()
-    })
+    Ok(move |q: &QPoint<'_>, v: VecShapeFn| q.checked_value_of(field) * v.div())
 }

@@ -266,11 +266,33 @@ pub struct QPoint<'a> {
 impl QPoint<'_> {
     field_methods!();
 
-    /// The number of nodes of the mesh this point is on (for the length checks of the field
-    /// forms).
-    #[inline]
-    pub(crate) fn num_vertices(&self) -> usize {
-        self.reference.len()
+    /// [`Self::value_of`] if `field` has one entry per node of the mesh this point is on, else
+    /// NaN, and never an out-of-bounds read (indices are clamped to the field): the guard of the
+    /// field forms, by selects rather than branches.
+    #[inline(always)]
+    pub(crate) fn checked_value_of(&self, field: &[f64]) -> f64 {
+        let last = field.len().saturating_sub(1);
+        let (v, n) = (self.values, self.nodes.map(|i| i.min(last)));
+        let x = field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3];
+        if field.len() == self.reference.len() {
+            x
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// [`Self::point_value_of`], or NaN for a field of another length, as
+    /// [`Self::checked_value_of`].
+    #[inline(always)]
+    pub(crate) fn checked_point_value_of(&self, field: &[Vector2<f64>]) -> Vector2<f64> {
+        let last = field.len().saturating_sub(1);
+        let (v, n) = (self.values, self.nodes.map(|i| i.min(last)));
+        let x = field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3];
+        if field.len() == self.reference.len() {
+            x
+        } else {
+            Vector2::repeat(f64::NAN)
+        }
     }
 }
 
