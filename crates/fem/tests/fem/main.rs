@@ -6,6 +6,8 @@ mod assembly;
 mod common;
 mod convergence;
 mod element;
+mod field_forms;
 mod functionals;
+mod nonfinite;
 mod quadrature;
 mod viscous;
