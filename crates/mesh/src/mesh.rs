@@ -221,8 +221,10 @@ impl QuadMesh {
     /// Checks that the mesh does not overlap itself at its current coordinates: no two boundary
     /// edges meet except consecutive ones at their common vertex, and no point of the plane is
     /// covered by the cells more than once (a mesh winding twice round a point, or folded over
-    /// itself). [`QuadMesh::new`] and node motion ([`QuadMesh::advance`]) check this; the
-    /// generators build meshes that pass it. Exact orientation predicates, about linear time in
+    /// itself). A boundary that only touches itself is refused too, so a domain with a slit of
+    /// zero width (a crack whose two faces have nodes at the same points, as deal.II's
+    /// `hyper_cube_slit`) is not a valid `QuadMesh`. [`QuadMesh::new`], refinement and node
+    /// motion ([`QuadMesh::advance`]) check this; the generators build meshes that pass it. Exact orientation predicates, about linear time in
     /// the number of boundary edges.
     ///
     /// # Errors
