@@ -257,3 +257,33 @@ fn a_mesh_whose_arms_overlap_is_refused() {
     let (v, c) = u_shape(0.75);
     QuadMesh::new(v, c).unwrap();
 }
+
+#[test]
+fn a_slit_of_zero_width_is_refused() {
+    // 2×2 unit squares on [0,2]², cut along y = 1 from x = 0 to the centre: the node (0, 1) is
+    // doubled, 1 for the lower cells and 9 for the upper one.
+    let v = [
+        (0.0, 0.0),
+        (0.0, 1.0),
+        (0.0, 2.0),
+        (1.0, 0.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (2.0, 2.0),
+        (0.0, 1.0),
+    ]
+    .map(|(x, y)| Point2::new(x, y))
+    .to_vec();
+    let c = vec![[0, 3, 4, 1], [3, 6, 7, 4], [4, 7, 8, 5], [9, 4, 5, 2]];
+    let err = QuadMesh::new(v.clone(), c.clone()).unwrap_err();
+    assert!(
+        matches!(err, MeshError::BoundaryIntersection { .. }),
+        "{err}"
+    );
+    // Opened by 0.1 at the mouth, the same cells are a valid mesh.
+    let mut open = v;
+    open[9].y = 1.1;
+    QuadMesh::new(open, c).unwrap();
+}
