@@ -67,6 +67,7 @@ impl QuadMesh {
             });
         }
         self.check_displacement(|v| velocity[v] * tau)?;
+        self.check_moved_overlap(velocity, tau)?;
         for (x, w) in self.vertices.iter_mut().zip(velocity) {
             *x += w * tau;
         }
@@ -82,8 +83,17 @@ impl QuadMesh {
         self.advance(displacement, 1.0)
     }
 
-    /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell, and that the
-    /// moved mesh does not overlap itself.
+    /// Checks that the mesh moved by `τ·velocity` does not overlap itself.
+    fn check_moved_overlap(&self, velocity: &[Vector2<f64>], tau: f64) -> Result<()> {
+        match find_overlap(&self.topology.boundary, &self.cells, |v| {
+            self.vertices[v] + velocity[v] * tau
+        }) {
+            Some(e) => Err(MeshError::OverlapByMotion(Box::new(e))),
+            None => Ok(()),
+        }
+    }
+
+    /// Checks that `x + d(v)` inverts no cell, returning the lowest failing cell.
     fn check_displacement(&self, d: impl Fn(usize) -> Vector2<f64> + Sync) -> Result<()> {
         match first_degenerate_cell(&self.cells, |v| self.vertices[v] + d(v)) {
             Some((cell, corner, jacobian)) => Err(MeshError::InvertedByMotion {
@@ -91,12 +101,7 @@ impl QuadMesh {
                 corner,
                 jacobian,
             }),
-            None => match find_overlap(&self.topology.boundary, &self.cells, |v| {
-                self.vertices[v] + d(v)
-            }) {
-                Some(e) => Err(MeshError::OverlapByMotion(Box::new(e))),
-                None => Ok(()),
-            },
+            None => Ok(()),
         }
     }
 }
