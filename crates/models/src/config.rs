@@ -249,8 +249,53 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
 pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -> ConfigResult<T> {
     T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| ConfigError::Toml {
         origin: origin.map(Path::to_path_buf),
-        message: in_tagged_section::<T>(&doc, &e).unwrap_or_else(|| one_line(&e.to_string())),
+        message: in_tagged_section::<T>(&doc, &e)
+            .or_else(|| in_enum_variant(&doc, &e))
+            .unwrap_or_else(|| one_line(&e.to_string())),
     })
+}
+
+/// The message of `e` with the variant named in its key when the error lies inside an
+/// externally tagged enum's table (`precond = { ssor = { omega = "x" } }`): the parser's path
+/// leaves the variant out (`… in numerics.solver.precond.omega`). Walking the document along
+/// that path, a key missing from a table that has a single key whose table holds it is the
+/// variant's (`numerics.solver.precond.ssor.omega`). `None` if the path needs no variant or
+/// does not lead through the document.
+fn in_enum_variant(doc: &toml::Table, e: &toml::de::Error) -> Option<String> {
+    let full = one_line(&e.to_string());
+    let message = one_line(e.message());
+    let path = full
+        .strip_prefix(&message)?
+        .strip_prefix(" in `")?
+        .strip_suffix('`')?;
+    let mut table = doc;
+    let mut keys: Vec<&str> = Vec::new();
+    let mut inserted = false;
+    let segments: Vec<&str> = path.split('.').collect();
+    for (i, &key) in segments.iter().enumerate() {
+        let last = i + 1 == segments.len();
+        let value = match table.get(key) {
+            Some(v) => v,
+            None => {
+                // The single variant of an externally tagged enum, holding the key.
+                let mut only = table.iter();
+                let (variant, inner) = match (only.next(), only.next()) {
+                    (Some((k, toml::Value::Table(t))), None) if t.contains_key(key) => (k, t),
+                    _ => return None,
+                };
+                keys.push(variant);
+                inserted = true;
+                inner.get(key)?
+            }
+        };
+        keys.push(key);
+        match value {
+            toml::Value::Table(t) => table = t,
+            _ if last => {}
+            _ => return None,
+        }
+    }
+    inserted.then(|| format!("{message} in `{}`", keys.join(".")))
 }
 
 /// The message of `e` naming the full key when the error lies in a section tagged by `kind`

@@ -462,6 +462,13 @@ fn bad_configurations() {
             &["numerics.solver.precond={ ssor = { omega = 3 } }"],
             "invalid value for numerics.solver.precond.ssor.omega: must lie in (0, 2), got 3",
         ),
+        // A type error inside the enum's table names the variant too (the parser's path
+        // leaves it out).
+        (
+            &["numerics.solver.precond={ ssor = { omega = \"x\" } }"],
+            "invalid configuration: invalid type: string \"x\", expected f64 in \
+             `numerics.solver.precond.ssor.omega`",
+        ),
         (
             &[
                 "numerics.solver.method=cg",
