@@ -331,8 +331,9 @@ impl QuadMesh {
     pub fn edge_cells(&self) -> &[[usize; 2]] {
         &self.topology.edge_cells
     }
-    /// Boundary edges. For meshes made by refinement of the disk they run once around the circle,
-    /// counter-clockwise and in order.
+    /// Boundary edges, as closed loops: the edges of each loop are consecutive and in order
+    /// (the domain to their left). For meshes made by refinement of the disk they run once
+    /// around the circle, counter-clockwise.
     #[inline]
     pub fn boundary_edges(&self) -> &[BoundaryEdge] {
         &self.topology.boundary

@@ -69,8 +69,9 @@ fn folds_back(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>) -> bool {
 
 /// The first overlap found of the mesh with boundary edges `boundary` and cells `cells`, its
 /// vertices placed at `point(v)`: [`MeshError::BoundaryIntersection`] or [`MeshError::Overlap`].
-/// The boundary must be closed loops (every boundary vertex on exactly two boundary edges, one
-/// arriving and one leaving), as [`QuadMesh`](crate::QuadMesh) guarantees.
+/// The boundary must be closed loops, each a contiguous run of `boundary` in order (every
+/// boundary vertex on exactly two boundary edges, one arriving and one leaving), as
+/// [`QuadMesh`](crate::QuadMesh) keeps its boundary edges.
 pub(crate) fn find_overlap(
     boundary: &[BoundaryEdge],
     cells: &[[usize; 4]],
@@ -87,22 +88,19 @@ pub(crate) fn find_overlap(
     if let Some(e) = crossing(boundary, &ends) {
         return Some(e);
     }
-    // Loops: follow each edge to the one leaving its end vertex.
-    let mut leaving = std::collections::HashMap::with_capacity(nb);
-    for (i, e) in boundary.iter().enumerate() {
-        leaving.insert(e.vertices[0], i);
-    }
-    let mut seen = vec![false; nb];
-    for start in 0..nb {
-        if seen[start] {
-            continue;
-        }
-        let mut i = start;
-        while !seen[i] {
-            seen[i] = true;
-            match leaving.get(&boundary[i].vertices[1]) {
-                Some(&next) => i = next,
-                None => break,
+    // The loops are contiguous runs of `boundary`, each closing where its last edge ends at
+    // its first edge's start (as `QuadMesh` keeps them); one probe point per loop.
+    let mut start = 0;
+    while start < nb {
+        let mut end = start;
+        while boundary[end].vertices[1] != boundary[start].vertices[0] {
+            debug_assert!(
+                end + 1 < nb && boundary[end + 1].vertices[0] == boundary[end].vertices[1],
+                "boundary edges are not in loops"
+            );
+            end += 1;
+            if end == nb {
+                break;
             }
         }
         // A point just inside the mesh next to this loop's first edge: from the edge's midpoint
@@ -125,6 +123,7 @@ pub(crate) fn find_overlap(
                 cover,
             });
         }
+        start = end + 1;
     }
     None
 }

@@ -202,6 +202,12 @@ fn an_annulus_is_embedded_and_a_doubly_wound_strip_is_refused() {
     let (v, c) = wound_strip(12, 2.0 * PI);
     let annulus = QuadMesh::new(v, c).unwrap();
     assert_eq!(annulus.num_boundary_edges(), 24);
+    // The boundary edges are two loops of 12, each contiguous and in order.
+    let b = annulus.boundary_edges();
+    for (i, e) in b.iter().enumerate() {
+        let next = if i % 12 == 11 { i - 11 } else { i + 1 };
+        assert_eq!(e.vertices[1], b[next].vertices[0], "edge {i}");
+    }
     annulus.check_overlap().unwrap();
     // Wound twice, with an odd number of cells the chords of the two turns cross; with an even
     // number the second turn's vertices lie on the first's. Every cell is convex and
