@@ -259,8 +259,10 @@ pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -
 /// externally tagged enum's table (`precond = { ssor = { omega = "x" } }`): the parser's path
 /// leaves the variant out (`… in numerics.solver.precond.omega`). Walking the document along
 /// that path, a key missing from a table that has a single key whose table holds it is the
-/// variant's (`numerics.solver.precond.ssor.omega`). `None` if the path needs no variant or
-/// does not lead through the document.
+/// variant's (`numerics.solver.precond.ssor.omega`). An unknown key inside the variant's table
+/// is reported at the enum (`unknown field `omga` … in numerics.solver.precond`); then the
+/// variant is appended (`… in numerics.solver.precond.ssor`). `None` if the path needs no
+/// variant or does not lead through the document.
 fn in_enum_variant(doc: &toml::Table, e: &toml::de::Error) -> Option<String> {
     let full = one_line(&e.to_string());
     let message = one_line(e.message());
@@ -271,6 +273,7 @@ fn in_enum_variant(doc: &toml::Table, e: &toml::de::Error) -> Option<String> {
     let mut table = doc;
     let mut keys: Vec<&str> = Vec::new();
     let mut inserted = false;
+    let mut ends_in_table = true;
     let segments: Vec<&str> = path.split('.').collect();
     for (i, &key) in segments.iter().enumerate() {
         let last = i + 1 == segments.len();
@@ -291,11 +294,27 @@ fn in_enum_variant(doc: &toml::Table, e: &toml::de::Error) -> Option<String> {
         keys.push(key);
         match value {
             toml::Value::Table(t) => table = t,
-            _ if last => {}
+            _ if last => ends_in_table = false,
             _ => return None,
         }
     }
-    inserted.then(|| format!("{message} in `{}`", keys.join(".")))
+    if !inserted {
+        // An unknown key inside the variant (`precond = { ssor = { omga = 1 } }`): the path
+        // ends at the enum, whose table holds the variant's table, which holds the key.
+        // A key of the enum's own table is unknown there, not in the variant.
+        let unknown = message.strip_prefix("unknown field `")?.split('`').next()?;
+        if !ends_in_table || table.contains_key(unknown) {
+            return None;
+        }
+        let mut only = table.iter();
+        match (only.next(), only.next()) {
+            (Some((variant, toml::Value::Table(t))), None) if t.contains_key(unknown) => {
+                keys.push(variant);
+            }
+            _ => return None,
+        }
+    }
+    Some(format!("{message} in `{}`", keys.join(".")))
 }
 
 /// The message of `e` naming the full key when the error lies in a section tagged by `kind`

@@ -66,7 +66,7 @@ impl KrylovParams {
 
 /// The linear solver method.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Method {
     /// Preconditioned conjugate gradients (symmetric positive definite matrices), faer's.
     #[default]

@@ -33,7 +33,7 @@ use crate::{Result, SolverError};
 
 /// Which preconditioner a Krylov solver uses.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Preconditioner {
     /// No preconditioning (`P = I`).
     None,

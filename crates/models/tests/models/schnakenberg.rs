@@ -469,6 +469,24 @@ fn bad_configurations() {
             "invalid configuration: invalid type: string \"x\", expected f64 in \
              `numerics.solver.precond.ssor.omega`",
         ),
+        // So does a misspelt key inside it (serde reported the missing `omega` without
+        // `deny_unknown_fields` on the enum), and in GMRES's table.
+        (
+            &["numerics.solver.precond={ ssor = { omga = 1.2 } }"],
+            "invalid configuration: unknown field `omga`, expected `omega` in \
+             `numerics.solver.precond.ssor`",
+        ),
+        (
+            &["numerics.solver.method={ gmres = { restart = 3, rstart = 2 } }"],
+            "invalid configuration: unknown field `rstart`, expected `restart` in \
+             `numerics.solver.method.gmres`",
+        ),
+        // An unknown key of the enum's own table is not put inside a variant.
+        (
+            &["numerics.solver={ x = { x = 1 } }"],
+            "invalid configuration: unknown field `x`, expected one of `method`, `precond`, \
+             `params`, `check_residual` in `numerics.solver`",
+        ),
         (
             &[
                 "numerics.solver.method=cg",
