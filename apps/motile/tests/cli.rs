@@ -801,6 +801,58 @@ fn zero_steps_and_rounded_ends() {
     assert!(out.status.success() && out.stderr.is_empty());
 }
 
+/// Too many steps are refused naming the key that set the end: `time.steps` when it is
+/// given, `time.t_end` otherwise; before anything is written.
+#[test]
+fn too_many_steps_name_the_key_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    for (set, needle) in [
+        (
+            "time.steps=10000000000000",
+            "error: invalid value for time.steps: 10000000000000 steps is too many",
+        ),
+        (
+            "time.t_end=1e13",
+            "error: invalid value for time.t_end: t_end / tau = 5000000000000000 steps is too many",
+        ),
+    ] {
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--set",
+                set,
+                "--set",
+                "mesh.refine=1",
+                "--out",
+                r,
+                "--quiet",
+            ],
+            needle,
+        );
+        assert!(!run.exists(), "{set}: the output directory was created");
+    }
+    // A τ so large that steps · τ overflows: named as time.steps too.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--set",
+            "time.steps=1000000",
+            "--set",
+            "time.tau=1e305",
+            "--set",
+            "mesh.refine=1",
+            "--out",
+            r,
+            "--quiet",
+        ],
+        "error: invalid value for time.steps: 1000000 steps of time.tau = 1e305 end at t = inf",
+    );
+}
+
 /// A run's config.toml names its mesh and initial-data files by absolute paths, so
 /// `motile run MODEL --config DIR/config.toml` repeats the run (from the same directory or
 /// any other).

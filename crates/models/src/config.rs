@@ -615,13 +615,39 @@ pub struct TimeConfig {
 }
 
 impl TimeConfig {
-    /// Checks τ > 0, t_end ≥ 0, both finite.
+    /// Checks τ > 0, t_end ≥ 0, both finite, and that the run takes at most
+    /// [`MAX_STEPS`](crate::driver::MAX_STEPS) steps to a finite end: `steps` when given, else
+    /// `t_end / τ`.
     ///
     /// # Errors
-    /// [`ConfigError::Invalid`] naming the key.
+    /// [`ConfigError::Invalid`] naming the key: `time.steps` for too many steps when `steps`
+    /// is given (it sets the end), `time.t_end` otherwise.
     pub fn validate(&self) -> ConfigResult<()> {
         check("time.tau", self.tau, Rule::Positive)?;
-        check("time.t_end", self.t_end, Rule::NonNegative)
+        check("time.t_end", self.t_end, Rule::NonNegative)?;
+        let too_many = |key: &str, reason: String| ConfigError::Invalid {
+            key: key.into(),
+            reason,
+        };
+        match self.steps {
+            Some(n) if n > crate::driver::MAX_STEPS => Err(too_many(
+                "time.steps",
+                format!(
+                    "{n} steps is too many (at most {})",
+                    crate::driver::MAX_STEPS
+                ),
+            )),
+            Some(n) if !self.end().is_finite() => Err(too_many(
+                "time.steps",
+                format!("{n} steps of time.tau = {:e} end at t = inf", self.tau),
+            )),
+            Some(_) => Ok(()),
+            None => match crate::driver::num_steps(self.t_end, self.tau) {
+                Ok(_) => Ok(()),
+                Err(crate::ModelError::Config(e)) => Err(e),
+                Err(other) => Err(too_many("time.t_end", other.to_string())),
+            },
+        }
     }
 
     /// The final time: `steps · τ` if `steps` is given, else `t_end`.

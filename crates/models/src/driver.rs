@@ -129,10 +129,14 @@ impl RunReport {
     }
 }
 
+/// The most steps a run may take (10¹²: far beyond any run that ends, and exact as an `f64`).
+pub const MAX_STEPS: usize = 1_000_000_000_000;
+
 /// Number of steps to reach `t_end` with steps of `tau`.
 ///
 /// # Errors
-/// [`ModelError::InvalidParameter`] if τ is not positive or `t_end` is negative or not finite.
+/// [`ModelError::Config`] naming `time.tau` if τ is not positive, `time.t_end` if `t_end` is
+/// negative or not finite, or the steps would be more than [`MAX_STEPS`].
 pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
     if !(tau > 0.0 && tau.is_finite()) {
         return Err(ModelError::invalid(
@@ -147,7 +151,7 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
         ));
     }
     let n = (t_end / tau).round();
-    if n > 1e12 {
+    if n > MAX_STEPS as f64 {
         return Err(ModelError::invalid(
             "time.t_end",
             format!("t_end / tau = {n} steps is too many"),
