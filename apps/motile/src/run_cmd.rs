@@ -116,7 +116,21 @@ pub fn run(args: RunArgs) -> CliResult {
     } else {
         (changes, None)
     };
-    let report = execute(&args.model, doc, &out, saved, args.quiet)?;
+    let mut failed = None;
+    let report = match execute(&args.model, doc, &out, saved, args.quiet, &mut failed) {
+        Ok(report) => report,
+        Err(e) => {
+            // A run that failed in its time loop has a summary (status "failed"): `--json`
+            // prints it as for any run, and the error follows on stderr. The error decides
+            // the exit status, even if stdout is closed.
+            if args.json
+                && let Some(summary) = &failed
+            {
+                let _ = print_json(summary);
+            }
+            return Err(e);
+        }
+    };
     let summary = &report.summary;
     if args.json {
         print_json(summary)
@@ -209,12 +223,15 @@ fn rebase_paths(doc: &mut toml::Table, base: &Path) {
 /// equal it but for the keys
 /// [`RESUME_MAY_CHANGE`](motile::models::run::RESUME_MAY_CHANGE); `config.toml` is then
 /// rewritten with `doc`, so that it reproduces the whole run.
+///
+/// A run that fails in its time loop leaves its summary (`"status": "failed"`) in `failed`.
 fn execute(
     model: &str,
     doc: toml::Table,
     out: &Path,
     saved: Option<(toml::Table, PathBuf)>,
     quiet: bool,
+    failed: &mut Option<Value>,
 ) -> CliResult<RunReport> {
     let name = model;
     let Prepared {
@@ -260,14 +277,17 @@ fn execute(
         }
     };
     let report = if resume {
-        driver::resume(model.as_mut(), &options, &mut on_progress)
+        driver::resume_summarised(model.as_mut(), &options, &mut on_progress)
     } else {
-        driver::run(model.as_mut(), &options, &mut on_progress)
+        driver::run_summarised(model.as_mut(), &options, &mut on_progress)
     };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    let report = report?;
+    let report = report.map_err(|f| {
+        *failed = f.summary.map(|s| *s);
+        f.error
+    })?;
     if plot {
         for spec in &plots {
             let file = out.join(spec.file);
@@ -306,7 +326,7 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, None, args.quiet)?;
+        let report = execute(&args.model, doc, &dir, None, args.quiet, &mut None)?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],

@@ -438,6 +438,82 @@ fn blow_up_names_the_diagnostic() {
     assert!(error.contains("at step 4 (t = 4)"), "{error}");
 }
 
+/// With `--json`, a run that fails prints its summary (`"status": "failed"`, the steps
+/// completed, the error) on stdout, as `summary.json` holds it, and the one error line on
+/// stderr; the exit status is 1. A run resumed with `--json` that fails does the same.
+#[test]
+fn failed_run_prints_its_summary_with_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    let blow_up = [
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "params.gamma=1e6",
+        "--set",
+        "time.tau=1",
+        "--quiet",
+        "--json",
+        "--out",
+        r,
+    ];
+    let check = |out: &Output, steps: u64| {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("error: non-finite diagnostic rate_u_l2 = inf at step 4 (t = 4)"),
+            "{err}"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{e}: '{}'", String::from_utf8_lossy(&out.stdout)));
+        assert_eq!(v["status"], "failed");
+        assert_eq!(v["steps"], steps);
+        assert!(v["error"].as_str().unwrap().contains("at step 4 (t = 4)"));
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
+                .unwrap();
+        let without_wall = |mut v: serde_json::Value| {
+            v.as_object_mut().unwrap().remove("wall_s");
+            v
+        };
+        assert_eq!(without_wall(v), without_wall(file));
+    };
+    let mut args = vec!["run", "schnakenberg", "--set", "time.t_end=20"];
+    args.extend_from_slice(&blow_up);
+    check(&motile(&args), 3);
+    // Resumed from a good checkpoint at step 2, the continued run fails at the same step.
+    let mut args = vec!["run", "schnakenberg", "--set", "time.t_end=2"];
+    args.extend_from_slice(&blow_up);
+    assert!(motile(&args).status.success());
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--set",
+        "time.t_end=20",
+        "--out",
+        r,
+        "--quiet",
+        "--json",
+    ]);
+    check(&out, 3);
+    // A run refused before it starts has no summary: nothing on stdout.
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--set",
+        "time.tau=-1",
+        "--out",
+        r,
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
+}
+
 /// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.
 fn small_run(dir: &std::path::Path, extra: &[&str]) -> Output {
     let mut args = vec![

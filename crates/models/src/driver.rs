@@ -166,12 +166,24 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 /// The model's errors (with step and time), non-finite fields
 /// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
-/// valid.
+/// valid. [`run_summarised`] returns that summary with the error.
 pub fn run(
     model: &mut dyn Model,
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
+    run_summarised(model, options, progress).map_err(|f| f.error)
+}
+
+/// [`run`], returning with an error the summary of the failed run.
+///
+/// # Errors
+/// Those of [`run`], as a [`RunFailure`].
+pub fn run_summarised(
+    model: &mut dyn Model,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunReport, RunFailure> {
     let mut out = Output::create(model, options)?;
     drive(model, options, &mut out, Vec::new(), true, progress)
 }
@@ -188,12 +200,25 @@ pub fn run(
 /// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
 /// checkpoint of another model, mesh or parameters (naming what differs), a malformed
 /// `diagnostics.csv` (naming the file and line), or a checkpoint that does not match the
-/// diagnostics or lies beyond the end; and those of [`run`].
+/// diagnostics or lies beyond the end; and those of [`run`]. [`resume_summarised`] returns
+/// the summary of a continued run that failed with the error.
 pub fn resume(
     model: &mut dyn Model,
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, ModelError> {
+    resume_summarised(model, options, progress).map_err(|f| f.error)
+}
+
+/// [`resume`], returning with an error the summary of the failed run.
+///
+/// # Errors
+/// Those of [`resume`], as a [`RunFailure`].
+pub fn resume_summarised(
+    model: &mut dyn Model,
+    options: &RunOptions,
+    progress: &mut dyn FnMut(&Progress),
+) -> Result<RunReport, RunFailure> {
     let Resumable {
         state,
         kept,
@@ -202,6 +227,41 @@ pub fn resume(
     model.restore_state(&state)?;
     let mut out = Output::reopen(model, options, state.step, &kept)?;
     drive(model, options, &mut out, history, false, progress)
+}
+
+/// The error of a run that failed and, if it failed in its time loop, its summary.
+///
+/// Displays as the error (its `source` is the error's), so it can be reported like one.
+#[derive(Debug)]
+pub struct RunFailure {
+    /// What went wrong.
+    pub error: ModelError,
+    /// The summary of the failed run (`"status": "failed"`, the steps completed, the error),
+    /// as written to `summary.json` (kept here even if writing it failed too); `None` when
+    /// the run failed before its time loop (no summary is written then) or only in writing
+    /// its files at the end.
+    pub summary: Option<Box<Value>>,
+}
+
+impl From<ModelError> for RunFailure {
+    fn from(error: ModelError) -> Self {
+        Self {
+            error,
+            summary: None,
+        }
+    }
+}
+
+impl std::fmt::Display for RunFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&self.error, f)
+    }
+}
+
+impl std::error::Error for RunFailure {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        self.error.source()
+    }
 }
 
 /// Checks what [`resume`] checks before it changes anything: that the run in
@@ -366,7 +426,7 @@ fn drive(
     mut history: Vec<(usize, f64, Vec<f64>)>,
     fresh: bool,
     progress: &mut dyn FnMut(&Progress),
-) -> Result<RunReport, ModelError> {
+) -> Result<RunReport, RunFailure> {
     let total = num_steps(options.t_end, model.tau())?;
     let start = Instant::now();
     let first = model.steps_taken();
@@ -453,7 +513,12 @@ fn drive(
         }
     }
     let written = out.finish(&summary);
-    result?;
+    if let Err(error) = result {
+        return Err(RunFailure {
+            error,
+            summary: Some(Box::new(summary)),
+        });
+    }
     written?;
     Ok(RunReport {
         steps: model.steps_taken(),
