@@ -320,8 +320,10 @@ fn execute(
     Ok(report)
 }
 
-/// A study preset: one run per sweep entry, then the table.
+/// A study preset: one run per sweep entry, then the table. The options may not set the
+/// swept keys.
 fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
+    preset.check_swept(&document(args, None, &[])?)?;
     let mut rows = Vec::new();
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;

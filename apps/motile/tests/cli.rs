@@ -1086,6 +1086,48 @@ fn study_table_is_aligned() {
     assert!(lines[9].starts_with("written: "), "{text}");
 }
 
+/// The Table 3.1 study's swept key, τ, cannot be set (by --set or --config): every run would
+/// have the same τ. Nothing is run then.
+#[test]
+fn study_refuses_its_swept_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let o = out.to_str().unwrap();
+    let file = dir.path().join("tau.toml");
+    std::fs::write(&file, "[time]\ntau = 0.5\n").unwrap();
+    let f = file.to_str().unwrap();
+    let study = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.steps=2",
+            "--out",
+            o,
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for extra in [
+        &["--set", "time.tau=1e-3"][..],
+        &["--set", "time={tau=1e-3}"][..],
+        &["--config", f][..],
+    ] {
+        let args = study(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(
+            &args,
+            "error: time.tau is swept by the study preset 'schnakenberg-table3.1'",
+        );
+        assert!(!out.exists(), "{extra:?}: a run was made");
+    }
+}
+
 /// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode
 /// matched with its exact label, measured at the 2-SBDF rate to round-off, and the growing
 /// modes exactly the m = 2 pair.

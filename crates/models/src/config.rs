@@ -64,6 +64,17 @@ pub enum ConfigError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A study preset's swept key is set by the user: every run would have the same value.
+    #[error(
+        "{key} is swept by the study preset '{preset}' (each of its runs has its own value): it \
+         cannot be set by --set or --config (leave out --preset to run one value)"
+    )]
+    Swept {
+        /// The dotted key.
+        key: String,
+        /// The preset.
+        preset: String,
+    },
     /// A resumed run's configuration differs from the saved run's in a key it may not change.
     #[error(
         "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
@@ -157,6 +168,19 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
         }
         Err(_) => Ok(toml::Value::String(text.into())),
     }
+}
+
+/// The value at dotted `key` (`time.tau`) in `doc`, if the document sets it.
+pub fn lookup<'a>(doc: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
+    let (path, last) = match key.rsplit_once('.') {
+        Some((path, last)) => (Some(path), last),
+        None => (None, key),
+    };
+    let table = path.map_or(Some(doc), |p| {
+        p.split('.')
+            .try_fold(doc, |t, k| t.get(k).and_then(toml::Value::as_table))
+    })?;
+    table.get(last)
 }
 
 /// Merges `over` into `base`: tables are merged key by key (recursively), other values of

@@ -1,7 +1,10 @@
 //! Named thesis scenarios: a model, a short description, and configuration overrides.
 //!
 //! A preset is applied first; a configuration file and `--set` overrides then change it. A
-//! *study* preset runs several configurations (one per value of a swept key) and tabulates them.
+//! *study* preset runs several configurations (one per value of a swept key) and tabulates them;
+//! its swept key may not be changed.
+
+use crate::config::ConfigError;
 
 /// A named scenario.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -16,6 +19,31 @@ pub struct Preset {
     pub overrides: &'static [&'static str],
     /// For a study: one run per entry, each entry a list of further overrides.
     pub sweep: &'static [&'static [&'static str]],
+    /// For a study: the keys it sweeps (each entry sets them to its own value), which a
+    /// configuration file or `--set` may not change (see [`Preset::check_swept`]). Other keys
+    /// that the entries set (the Table 3.1 `time.steps`) may be overridden for every run.
+    pub swept: &'static [&'static str],
+}
+
+impl Preset {
+    /// Checks that `doc` (the user's configuration, without the preset) sets none of the keys
+    /// this study sweeps: it would give every run the same value.
+    ///
+    /// # Errors
+    /// [`ConfigError::Swept`] naming the first such key and the preset.
+    pub fn check_swept(&self, doc: &toml::Table) -> Result<(), ConfigError> {
+        match self
+            .swept
+            .iter()
+            .find(|k| crate::config::lookup(doc, k).is_some())
+        {
+            Some(key) => Err(ConfigError::Swept {
+                key: (*key).to_string(),
+                preset: self.name.to_string(),
+            }),
+            None => Ok(()),
+        }
+    }
 }
 
 /// All presets.
@@ -26,6 +54,7 @@ pub const PRESETS: &[Preset] = &[
         description: "Figs 3.4, 3.5, 3.6a: gamma = 29, tau = 2e-3, t = 10 on the r = 5 disk (the defaults)",
         overrides: &["params.gamma=29", "time.tau=2e-3", "time.t_end=10"],
         sweep: &[],
+        swept: &[],
     },
     Preset {
         name: "schnakenberg-gamma100",
@@ -33,6 +62,7 @@ pub const PRESETS: &[Preset] = &[
         description: "Fig 3.6b: gamma = 100, tau = 2e-3, t = 10 on the r = 5 disk (still changing at t = 10, unlike the thesis' claim: see the README)",
         overrides: &["params.gamma=100", "time.tau=2e-3", "time.t_end=10"],
         sweep: &[],
+        swept: &[],
     },
     Preset {
         name: "schnakenberg-table3.1",
@@ -50,6 +80,7 @@ pub const PRESETS: &[Preset] = &[
             &["time.tau=2e-3", "time.steps=5000"],
             &["time.tau=1e-3", "time.steps=10000"],
         ],
+        swept: &["time.tau"],
     },
     Preset {
         name: "biochemical-random",
@@ -63,6 +94,7 @@ pub const PRESETS: &[Preset] = &[
             "time.t_end=6",
         ],
         sweep: &[],
+        swept: &[],
     },
     Preset {
         name: "biochemical-half-disk",
@@ -76,6 +108,7 @@ pub const PRESETS: &[Preset] = &[
             "time.t_end=6",
         ],
         sweep: &[],
+        swept: &[],
     },
 ];
 
