@@ -321,14 +321,22 @@ fn execute(
 }
 
 /// A study preset: one run per sweep entry, then the table. The options may not set the
-/// swept keys.
+/// swept keys; a run that fails is named (its directory and swept values) in the error.
 fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     preset.check_swept(&document(args, None, &[])?)?;
     let mut rows = Vec::new();
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, None, args.quiet, &mut None)?;
+        let report = execute(&args.model, doc, &dir, None, args.quiet, &mut None).map_err(|e| {
+            format!(
+                "run {} of the study {} ({}) failed: {}",
+                dir.display(),
+                preset.name,
+                preset.swept_values(extra).join(", "),
+                chain(e.as_ref())
+            )
+        })?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],

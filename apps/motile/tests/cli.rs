@@ -1128,6 +1128,36 @@ fn study_refuses_its_swept_key() {
     }
 }
 
+/// A run of a study that fails is named in the error: its directory and its τ.
+#[test]
+fn study_names_the_run_that_failed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    // γ = 10⁶ blows up the first run (τ = 2·10⁻²) at its fifth step.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "params.gamma=1e6",
+            "--set",
+            "time.steps=20",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        &format!(
+            "error: run {} of the study schnakenberg-table3.1 (time.tau=2e-2) failed: assembly \
+             failed at step 5 (t = 0.1): ",
+            out.join("run_00").display()
+        ),
+    );
+}
+
 /// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode
 /// matched with its exact label, measured at the 2-SBDF rate to round-off, and the growing
 /// modes exactly the m = 2 pair.

@@ -44,6 +44,19 @@ impl Preset {
             None => Ok(()),
         }
     }
+
+    /// The overrides of sweep entry `entry` that set the swept keys (`time.tau=2e-2`): what
+    /// tells its run from the others.
+    pub fn swept_values(&self, entry: &[&'static str]) -> Vec<&'static str> {
+        entry
+            .iter()
+            .copied()
+            .filter(|o| {
+                o.split_once('=')
+                    .is_some_and(|(k, _)| self.swept.contains(&k.trim()))
+            })
+            .collect()
+    }
 }
 
 /// All presets.
