@@ -1,6 +1,7 @@
 //! `motile bench …`: timings of the numerical kernels, as a table or one JSON object.
 
 use clap::{Args, Subcommand};
+use motile::models::config::{self, apply_override};
 
 use crate::report::CliResult;
 
@@ -38,6 +39,49 @@ fn at_least_one(s: &str) -> Result<usize, String> {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
         Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The keys a model benchmark sets itself (or that do not apply to it), with why a `--set`
+/// may not change them: the output would label another run than the one timed.
+const SET_BY_BENCH: &[(&str, &str)] = &[
+    (
+        "mesh",
+        "the benchmark runs on the unit disk refined --refine times (use --refine)",
+    ),
+    (
+        "time.steps",
+        "the benchmark takes --steps steps (use --steps)",
+    ),
+    (
+        "time.t_end",
+        "the benchmark takes --steps steps (use --steps)",
+    ),
+    ("output", "the benchmark writes no output"),
+];
+
+/// The configuration document of a model benchmark: the `--set` overrides, then
+/// `mesh.refine = refine`. An override of a key in [`SET_BY_BENCH`] is an error naming it.
+fn model_document(refine: u32, sets: &[String]) -> CliResult<toml::Table> {
+    let mut doc = toml::Table::new();
+    for s in sets {
+        apply_override(&mut doc, s)?;
+    }
+    for (key, why) in SET_BY_BENCH {
+        if let Some(value) = config::lookup(&doc, key) {
+            return Err(format!("--set {} is not allowed: {why}", first_leaf(key, value)).into());
+        }
+    }
+    apply_override(&mut doc, &format!("mesh.refine={refine}"))?;
+    Ok(doc)
+}
+
+/// The first dotted key below `key` that holds a value (`mesh.kind` in `mesh = {kind = …}`),
+/// or `key` itself.
+fn first_leaf(key: &str, value: &toml::Value) -> String {
+    match value.as_table().and_then(|t| t.iter().next()) {
+        Some((k, v)) => first_leaf(&format!("{key}.{k}"), v),
+        None => key.to_string(),
     }
 }
 

@@ -401,6 +401,62 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
     );
 }
 
+/// The model benchmarks refuse a `--set` of what they set themselves (the mesh, the steps)
+/// or do not use (output), naming the key and the option to use: the output labelled r and
+/// the steps by the options, not by what ran. Other keys still apply.
+#[test]
+fn bench_refuses_the_keys_it_sets() {
+    for bench in ["schnakenberg", "biochemical"] {
+        for (set, needle) in [
+            (
+                "mesh.refine=4",
+                "error: --set mesh.refine is not allowed: the benchmark runs on the unit disk \
+                 refined --refine times (use --refine)",
+            ),
+            ("mesh.kind=rectangle", "--set mesh.kind is not allowed"),
+            (
+                "mesh={kind=\"rectangle\"}",
+                "--set mesh.kind is not allowed",
+            ),
+            (
+                "time.steps=3",
+                "--set time.steps is not allowed: the benchmark takes --steps steps (use --steps)",
+            ),
+            ("time={t_end=1}", "--set time.t_end is not allowed"),
+            (
+                "output.every=1",
+                "--set output.every is not allowed: the benchmark writes no output",
+            ),
+        ] {
+            fails_with_one_line(
+                &[
+                    "bench", bench, "--refine", "1", "--steps", "2", "--set", set,
+                ],
+                needle,
+            );
+        }
+    }
+    let v = json_of(&[
+        "bench",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--steps",
+        "2",
+        "--set",
+        "numerics.solver.method=lu",
+        "--set",
+        "time.tau=1e-3",
+        "--json",
+    ]);
+    assert_eq!(
+        (v["refine"].as_u64(), v["cells"].as_u64()),
+        (Some(1), Some(20))
+    );
+    assert_eq!(v["steps"], 2);
+    assert_eq!(v["solver"], "Lu");
+}
+
 /// A blow-up stops at the step whose diagnostics are not finite, before writing its row.
 #[test]
 fn blow_up_names_the_diagnostic() {

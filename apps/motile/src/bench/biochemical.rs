@@ -7,7 +7,6 @@ use std::time::Instant;
 use clap::Args;
 use motile::models::Model;
 use motile::models::biochemical::{BiochemicalConfig, BiochemicalModel};
-use motile::models::config::apply_override;
 use serde_json::json;
 
 use crate::report::{CliResult, print_json};
@@ -22,7 +21,7 @@ pub struct BiochemicalBench {
     #[arg(long, default_value_t = 3000, value_parser = super::at_least_one)]
     steps: usize,
     /// Override a configuration value, e.g. --set numerics.myosin_solver.precond=jacobi
-    /// (repeatable).
+    /// (repeatable; not mesh.*, time.steps, time.t_end or output.*: use --refine and --steps).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// Print one JSON object instead of a table.
@@ -32,11 +31,7 @@ pub struct BiochemicalBench {
 
 /// Runs the benchmark.
 pub fn run(args: BiochemicalBench) -> CliResult {
-    let mut doc = toml::Table::new();
-    apply_override(&mut doc, &format!("mesh.refine={}", args.refine))?;
-    for s in &args.sets {
-        apply_override(&mut doc, s)?;
-    }
+    let doc = super::model_document(args.refine, &args.sets)?;
     let cfg = motile::models::config::interpret_over(&BiochemicalConfig::default(), doc, None)?;
     let t = Instant::now();
     let mut model = BiochemicalModel::new(&cfg)?;

@@ -12,7 +12,6 @@ use std::time::Instant;
 use clap::Args;
 use motile::fem::{Assembler, forms};
 use motile::models::Model;
-use motile::models::config::apply_override;
 use motile::models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
 use motile::solvers::DirectSolver;
 use serde_json::json;
@@ -28,7 +27,8 @@ pub struct SchnakenbergBench {
     /// Number of steps (5000 = t = 10 at τ = 2·10⁻³).
     #[arg(long, default_value_t = 5000, value_parser = super::at_least_one)]
     steps: usize,
-    /// Override a configuration value, e.g. --set numerics.solver.method=cg (repeatable).
+    /// Override a configuration value, e.g. --set numerics.solver.method=cg (repeatable; not
+    /// mesh.*, time.steps, time.t_end or output.*: use --refine and --steps).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// Print one JSON object instead of a table.
@@ -38,11 +38,7 @@ pub struct SchnakenbergBench {
 
 /// Runs the benchmark.
 pub fn run(args: SchnakenbergBench) -> CliResult {
-    let mut doc = toml::Table::new();
-    apply_override(&mut doc, &format!("mesh.refine={}", args.refine))?;
-    for s in &args.sets {
-        apply_override(&mut doc, s)?;
-    }
+    let doc = super::model_document(args.refine, &args.sets)?;
     let cfg = motile::models::config::interpret_over(&SchnakenbergConfig::default(), doc, None)?;
     let t = Instant::now();
     let mut model = SchnakenbergModel::new(&cfg)?;
