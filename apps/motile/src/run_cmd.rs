@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
 use motile::models::presets::{self, PRESETS, Preset};
-use motile::models::run::{MODELS, Prepared, check_resume, prepare};
+use motile::models::run::{MODELS, Prepared, check_complete, check_resume, prepare};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
@@ -97,6 +97,9 @@ pub fn run(args: RunArgs) -> CliResult {
         // The saved run is the base; the preset, file and options given now go over it.
         let path = out.join("config.toml");
         let saved = config::read_document(&path)?;
+        // An empty or truncated config.toml would take the defaults for what it lacks (and
+        // pass the comparison below, which fills in the same defaults): refused first.
+        check_complete(&args.model, &saved, &path)?;
         let mut doc = saved.clone();
         // A new end given either way (time.t_end or time.steps) replaces the saved end, which
         // config.toml records both ways when steps set it.

@@ -633,6 +633,55 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
     assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
 }
 
+/// A resumed run's config.toml must be a complete resolved configuration: an empty or
+/// truncated file (which would take the defaults for what it lacks, here the `.vtu` cadence)
+/// is refused, naming the file and the first missing key, before anything is written.
+#[test]
+fn resume_refuses_an_incomplete_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let config = run.join("config.toml");
+    let saved = std::fs::read_to_string(&config).unwrap();
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    let without_every: String = saved
+        .lines()
+        .filter(|l| !l.starts_with("every = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without_every, saved);
+    let cut = &saved[..saved.find("[params]").unwrap()];
+    for (text, key) in [
+        ("", "model"),
+        (without_every.as_str(), "output.every"),
+        (cut, "params.a"),
+    ] {
+        std::fs::write(&config, text).unwrap();
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--resume",
+                "--out",
+                r,
+                "--quiet",
+                "--set",
+                "time.t_end=0.04",
+            ],
+            &format!(
+                "error: {} is not the complete configuration of a run: it has no {key} ",
+                config.display()
+            ),
+        );
+        assert_eq!(std::fs::read_to_string(&config).unwrap(), text);
+        assert_eq!(
+            std::fs::read_to_string(run.join("diagnostics.csv")).unwrap(),
+            csv
+        );
+    }
+}
+
 /// The configuration names a mesh file, not its content: a mesh file changed after the run
 /// (here the same cells on a disk of radius 2) gives the same configuration, and the
 /// checkpoint's fingerprint refuses it, naming the coordinates; the original file resumes.

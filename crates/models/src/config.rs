@@ -75,6 +75,19 @@ pub enum ConfigError {
         /// The preset.
         preset: String,
     },
+    /// A saved configuration lacks a key that its resolved form has: it is not the complete
+    /// `config.toml` of a run (empty, truncated or edited), so the defaults would fill it in.
+    #[error(
+        "{} is not the complete configuration of a run: it has no {key} (a run's config.toml \
+         lists every key; was it truncated?)",
+        origin.display()
+    )]
+    Incomplete {
+        /// The first missing dotted key.
+        key: String,
+        /// The saved configuration file.
+        origin: PathBuf,
+    },
     /// A resumed run's configuration differs from the saved run's in a key it may not change.
     #[error(
         "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
@@ -245,6 +258,39 @@ pub fn first_difference(
         None
     }
     walk("", old, new, ignore)
+}
+
+/// The first key of the TOML document `full` (in the order of its text) that `doc` does not
+/// set, as a dotted key (`output.every`); `None` if `doc` sets every key of `full`.
+///
+/// # Errors
+/// [`ConfigError::Toml`] if `full` is not TOML.
+pub fn first_missing(full: &str, doc: &toml::Table) -> ConfigResult<Option<String>> {
+    use toml::de::{DeTable, DeValue};
+    fn leaves(prefix: &str, table: &DeTable<'_>, out: &mut Vec<(usize, String)>) {
+        for (k, v) in table.iter() {
+            let key = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            match v.get_ref() {
+                DeValue::Table(t) => leaves(&key, t, out),
+                _ => out.push((k.span().start, key)),
+            }
+        }
+    }
+    let parsed = DeTable::parse(full).map_err(|e| ConfigError::Toml {
+        origin: None,
+        message: one_line(&e.to_string()),
+    })?;
+    let mut keys = Vec::new();
+    leaves("", parsed.get_ref(), &mut keys);
+    keys.sort();
+    Ok(keys
+        .into_iter()
+        .map(|(_, key)| key)
+        .find(|key| lookup(doc, key).is_none()))
 }
 
 /// Interprets `doc` as `T` on top of `defaults`: the document is merged over the defaults

@@ -71,7 +71,22 @@ impl Config {
 }
 
 /// Interprets and validates a document of model `name` (relative paths rebased on `base`).
-fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Config, ModelError> {
+fn interpret(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Config, ModelError> {
+    let cfg = read_config(name, doc, base)?;
+    match &cfg {
+        Config::Schnakenberg(c) => c.validate()?,
+        Config::Biochemical(c) => c.validate()?,
+    }
+    Ok(cfg)
+}
+
+/// Interprets a document of model `name` (relative paths rebased on `base`): keys and types
+/// checked, values not validated.
+fn read_config(
+    name: &str,
+    mut doc: toml::Table,
+    base: Option<&Path>,
+) -> Result<Config, ModelError> {
     if let Some(toml::Value::String(m)) = doc.get("model")
         && m != name
     {
@@ -92,7 +107,6 @@ fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Co
                     *path = rebase(path, base);
                 }
             }
-            cfg.validate()?;
             Ok(Config::Schnakenberg(cfg))
         }
         "biochemical" => {
@@ -103,7 +117,6 @@ fn interpret(name: &str, mut doc: toml::Table, base: Option<&Path>) -> Result<Co
                     *path = rebase(path, base);
                 }
             }
-            cfg.validate()?;
             Ok(Config::Biochemical(cfg))
         }
         other => Err(ModelError::invalid(
@@ -188,19 +201,54 @@ pub const RESUME_MAY_CHANGE: &[&str] = &[
     "output.plot",
 ];
 
+/// Checks that `saved` (a run's `config.toml`, read from `origin`) is a complete resolved
+/// configuration of model `name`: setting every key that its resolved form (the defaults
+/// filled in, as [`Prepared::resolved`] writes it) has. An empty, truncated or hand-trimmed
+/// file would otherwise take the defaults for what it lacks. Values are not validated here
+/// (a truncated number may still be one).
+///
+/// # Errors
+/// [`config::ConfigError::Incomplete`] naming `origin` and the first missing key;
+/// [`config::ConfigError::Toml`] naming `origin` for unknown keys or wrong types.
+pub fn check_complete(name: &str, saved: &toml::Table, origin: &Path) -> Result<(), ModelError> {
+    let named = |e: ModelError| match e {
+        ModelError::Config(config::ConfigError::Toml {
+            origin: None,
+            message,
+        }) => config::ConfigError::Toml {
+            origin: Some(origin.to_path_buf()),
+            message,
+        }
+        .into(),
+        other => other,
+    };
+    let resolved = read_config(name, saved.clone(), None)
+        .and_then(|c| c.to_toml())
+        .map_err(named)?;
+    match config::first_missing(&resolved, saved)? {
+        None => Ok(()),
+        Some(key) => Err(config::ConfigError::Incomplete {
+            key,
+            origin: origin.to_path_buf(),
+        }
+        .into()),
+    }
+}
+
 /// Checks that `resolved` (the resolved configuration of a continued run, as in
 /// [`Prepared::resolved`]) is the configuration `saved` of the run being continued (its
 /// `config.toml`, read from `origin`) but for [`RESUME_MAY_CHANGE`].
 ///
 /// # Errors
 /// [`config::ConfigError::Resume`] naming the first key that differs and both values;
-/// [`ModelError::Config`] if `saved` is not a valid configuration of model `name`.
+/// those of [`check_complete`] if `saved` is not a complete configuration of model `name`.
 pub fn check_resume(
     name: &str,
     saved: toml::Table,
     origin: &Path,
     resolved: &str,
 ) -> Result<(), ModelError> {
+    check_complete(name, &saved, origin)?;
     let saved = interpret(name, saved, None)
         .and_then(|c| c.to_toml())
         .and_then(|text| Ok(config::parse_document(&text, Some(origin))?))?;

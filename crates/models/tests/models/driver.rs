@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use motile_models::ModelError;
-use motile_models::config::{apply_override, first_difference, interpret_over, parse_document};
+use motile_models::config::{
+    apply_override, first_difference, interpret_over, merge, parse_document,
+};
 use motile_models::driver::{RunOptions, RunReport, resume, run};
 use motile_models::run::{check_resume, prepare};
 use motile_models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
@@ -174,16 +176,36 @@ fn report_series_tolerates_short_rows() {
 /// other difference is named with both values.
 #[test]
 fn resume_compares_configurations() {
-    let saved = "model = \"schnakenberg\"\n[mesh]\nrefine = 1\n[time]\ntau = 2e-3\nt_end = 0.02\n";
-    let saved = parse_document(saved, None).unwrap();
+    let given = "model = \"schnakenberg\"\n[mesh]\nrefine = 1\n[time]\ntau = 2e-3\nt_end = 0.02\n";
+    let given = parse_document(given, None).unwrap();
+    let origin = Path::new("run/config.toml");
+    // A run's config.toml is its resolved configuration; a document lacking keys is not one.
+    let e = check_resume(
+        "schnakenberg",
+        given.clone(),
+        origin,
+        &prepare("schnakenberg", given.clone(), None)
+            .unwrap()
+            .resolved,
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "run/config.toml is not the complete configuration of a run: it has no mesh.kind (a \
+         run's config.toml lists every key; was it truncated?)"
+    );
+    let saved = prepare("schnakenberg", given, None).unwrap().resolved;
+    let saved = parse_document(&saved, None).unwrap();
+    // The changes go over the saved run, as `motile run --resume` applies them.
     let resolved = |sets: &[&str]| {
-        let mut doc = saved.clone();
+        let mut changes = toml::Table::new();
         for s in sets {
-            apply_override(&mut doc, s).unwrap();
+            apply_override(&mut changes, s).unwrap();
         }
+        let mut doc = saved.clone();
+        merge(&mut doc, changes);
         prepare("schnakenberg", doc, None).unwrap().resolved
     };
-    let origin = Path::new("run/config.toml");
     for ok in [
         &[][..],
         &["time.t_end=1"][..],
