@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
 use motile::models::presets::{self, PRESETS, Preset};
-use motile::models::run::{MODELS, Prepared, check_resume, prepare};
+use motile::models::run::{MODELS, Prepared, check_complete, check_resume, prepare};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
@@ -97,6 +97,9 @@ pub fn run(args: RunArgs) -> CliResult {
         // The saved run is the base; the preset, file and options given now go over it.
         let path = out.join("config.toml");
         let saved = config::read_document(&path)?;
+        // An empty or truncated config.toml would take the defaults for what it lacks (and
+        // pass the comparison below, which fills in the same defaults): refused first.
+        check_complete(&args.model, &saved, &path)?;
         let mut doc = saved.clone();
         // A new end given either way (time.t_end or time.steps) replaces the saved end, which
         // config.toml records both ways when steps set it.
@@ -116,7 +119,21 @@ pub fn run(args: RunArgs) -> CliResult {
     } else {
         (changes, None)
     };
-    let report = execute(&args.model, doc, &out, saved, args.quiet)?;
+    let mut failed = None;
+    let report = match execute(&args.model, doc, &out, saved, args.quiet, &mut failed) {
+        Ok(report) => report,
+        Err(e) => {
+            // A run that failed in its time loop has a summary (status "failed"): `--json`
+            // prints it as for any run, and the error follows on stderr. The error decides
+            // the exit status, even if stdout is closed.
+            if args.json
+                && let Some(summary) = &failed
+            {
+                let _ = print_json(summary);
+            }
+            return Err(e);
+        }
+    };
     let summary = &report.summary;
     if args.json {
         print_json(summary)
@@ -209,12 +226,15 @@ fn rebase_paths(doc: &mut toml::Table, base: &Path) {
 /// equal it but for the keys
 /// [`RESUME_MAY_CHANGE`](motile::models::run::RESUME_MAY_CHANGE); `config.toml` is then
 /// rewritten with `doc`, so that it reproduces the whole run.
+///
+/// A run that fails in its time loop leaves its summary (`"status": "failed"`) in `failed`.
 fn execute(
     model: &str,
     doc: toml::Table,
     out: &Path,
     saved: Option<(toml::Table, PathBuf)>,
     quiet: bool,
+    failed: &mut Option<Value>,
 ) -> CliResult<RunReport> {
     let name = model;
     let Prepared {
@@ -260,14 +280,17 @@ fn execute(
         }
     };
     let report = if resume {
-        driver::resume(model.as_mut(), &options, &mut on_progress)
+        driver::resume_summarised(model.as_mut(), &options, &mut on_progress)
     } else {
-        driver::run(model.as_mut(), &options, &mut on_progress)
+        driver::run_summarised(model.as_mut(), &options, &mut on_progress)
     };
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    let report = report?;
+    let report = report.map_err(|f| {
+        *failed = f.summary.map(|s| *s);
+        f.error
+    })?;
     if plot {
         for spec in &plots {
             let file = out.join(spec.file);
@@ -300,13 +323,23 @@ fn execute(
     Ok(report)
 }
 
-/// A study preset: one run per sweep entry, then the table.
+/// A study preset: one run per sweep entry, then the table. The options may not set the
+/// swept keys; a run that fails is named (its directory and swept values) in the error.
 fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
+    preset.check_swept(&document(args, None, &[])?)?;
     let mut rows = Vec::new();
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, None, args.quiet)?;
+        let report = execute(&args.model, doc, &dir, None, args.quiet, &mut None).map_err(|e| {
+            format!(
+                "run {} of the study {} ({}) failed: {}",
+                dir.display(),
+                preset.name,
+                preset.swept_values(extra).join(", "),
+                chain(e.as_ref())
+            )
+        })?;
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],

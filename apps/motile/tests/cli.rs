@@ -401,6 +401,62 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
     );
 }
 
+/// The model benchmarks refuse a `--set` of what they set themselves (the mesh, the steps)
+/// or do not use (output), naming the key and the option to use: the output labelled r and
+/// the steps by the options, not by what ran. Other keys still apply.
+#[test]
+fn bench_refuses_the_keys_it_sets() {
+    for bench in ["schnakenberg", "biochemical"] {
+        for (set, needle) in [
+            (
+                "mesh.refine=4",
+                "error: --set mesh.refine is not allowed: the benchmark runs on the unit disk \
+                 refined --refine times (use --refine)",
+            ),
+            ("mesh.kind=rectangle", "--set mesh.kind is not allowed"),
+            (
+                "mesh={kind=\"rectangle\"}",
+                "--set mesh.kind is not allowed",
+            ),
+            (
+                "time.steps=3",
+                "--set time.steps is not allowed: the benchmark takes --steps steps (use --steps)",
+            ),
+            ("time={t_end=1}", "--set time.t_end is not allowed"),
+            (
+                "output.every=1",
+                "--set output.every is not allowed: the benchmark writes no output",
+            ),
+        ] {
+            fails_with_one_line(
+                &[
+                    "bench", bench, "--refine", "1", "--steps", "2", "--set", set,
+                ],
+                needle,
+            );
+        }
+    }
+    let v = json_of(&[
+        "bench",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--steps",
+        "2",
+        "--set",
+        "numerics.solver.method=lu",
+        "--set",
+        "time.tau=1e-3",
+        "--json",
+    ]);
+    assert_eq!(
+        (v["refine"].as_u64(), v["cells"].as_u64()),
+        (Some(1), Some(20))
+    );
+    assert_eq!(v["steps"], 2);
+    assert_eq!(v["solver"], "Lu");
+}
+
 /// A blow-up stops at the step whose diagnostics are not finite, before writing its row.
 #[test]
 fn blow_up_names_the_diagnostic() {
@@ -436,6 +492,82 @@ fn blow_up_names_the_diagnostic() {
     assert_eq!(summary["time"], 3.0);
     let error = summary["error"].as_str().unwrap();
     assert!(error.contains("at step 4 (t = 4)"), "{error}");
+}
+
+/// With `--json`, a run that fails prints its summary (`"status": "failed"`, the steps
+/// completed, the error) on stdout, as `summary.json` holds it, and the one error line on
+/// stderr; the exit status is 1. A run resumed with `--json` that fails does the same.
+#[test]
+fn failed_run_prints_its_summary_with_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    let blow_up = [
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "params.gamma=1e6",
+        "--set",
+        "time.tau=1",
+        "--quiet",
+        "--json",
+        "--out",
+        r,
+    ];
+    let check = |out: &Output, steps: u64| {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(
+            err.starts_with("error: non-finite diagnostic rate_u_l2 = inf at step 4 (t = 4)"),
+            "{err}"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+            .unwrap_or_else(|e| panic!("{e}: '{}'", String::from_utf8_lossy(&out.stdout)));
+        assert_eq!(v["status"], "failed");
+        assert_eq!(v["steps"], steps);
+        assert!(v["error"].as_str().unwrap().contains("at step 4 (t = 4)"));
+        let file: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap())
+                .unwrap();
+        let without_wall = |mut v: serde_json::Value| {
+            v.as_object_mut().unwrap().remove("wall_s");
+            v
+        };
+        assert_eq!(without_wall(v), without_wall(file));
+    };
+    let mut args = vec!["run", "schnakenberg", "--set", "time.t_end=20"];
+    args.extend_from_slice(&blow_up);
+    check(&motile(&args), 3);
+    // Resumed from a good checkpoint at step 2, the continued run fails at the same step.
+    let mut args = vec!["run", "schnakenberg", "--set", "time.t_end=2"];
+    args.extend_from_slice(&blow_up);
+    assert!(motile(&args).status.success());
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--set",
+        "time.t_end=20",
+        "--out",
+        r,
+        "--quiet",
+        "--json",
+    ]);
+    check(&out, 3);
+    // A run refused before it starts has no summary: nothing on stdout.
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--set",
+        "time.tau=-1",
+        "--out",
+        r,
+        "--quiet",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(out.stdout.is_empty());
 }
 
 /// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.
@@ -499,6 +631,55 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(std::fs::read_to_string(&csv_path).unwrap(), csv);
+}
+
+/// A resumed run's config.toml must be a complete resolved configuration: an empty or
+/// truncated file (which would take the defaults for what it lacks, here the `.vtu` cadence)
+/// is refused, naming the file and the first missing key, before anything is written.
+#[test]
+fn resume_refuses_an_incomplete_config() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let config = run.join("config.toml");
+    let saved = std::fs::read_to_string(&config).unwrap();
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    let without_every: String = saved
+        .lines()
+        .filter(|l| !l.starts_with("every = "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(without_every, saved);
+    let cut = &saved[..saved.find("[params]").unwrap()];
+    for (text, key) in [
+        ("", "model"),
+        (without_every.as_str(), "output.every"),
+        (cut, "params.a"),
+    ] {
+        std::fs::write(&config, text).unwrap();
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--resume",
+                "--out",
+                r,
+                "--quiet",
+                "--set",
+                "time.t_end=0.04",
+            ],
+            &format!(
+                "error: {} is not the complete configuration of a run: it has no {key} ",
+                config.display()
+            ),
+        );
+        assert_eq!(std::fs::read_to_string(&config).unwrap(), text);
+        assert_eq!(
+            std::fs::read_to_string(run.join("diagnostics.csv")).unwrap(),
+            csv
+        );
+    }
 }
 
 /// The configuration names a mesh file, not its content: a mesh file changed after the run
@@ -801,6 +982,58 @@ fn zero_steps_and_rounded_ends() {
     assert!(out.status.success() && out.stderr.is_empty());
 }
 
+/// Too many steps are refused naming the key that set the end: `time.steps` when it is
+/// given, `time.t_end` otherwise; before anything is written.
+#[test]
+fn too_many_steps_name_the_key_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    for (set, needle) in [
+        (
+            "time.steps=10000000000000",
+            "error: invalid value for time.steps: 10000000000000 steps is too many",
+        ),
+        (
+            "time.t_end=1e13",
+            "error: invalid value for time.t_end: t_end / tau = 5000000000000000 steps is too many",
+        ),
+    ] {
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--set",
+                set,
+                "--set",
+                "mesh.refine=1",
+                "--out",
+                r,
+                "--quiet",
+            ],
+            needle,
+        );
+        assert!(!run.exists(), "{set}: the output directory was created");
+    }
+    // A τ so large that steps · τ overflows: named as time.steps too.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--set",
+            "time.steps=1000000",
+            "--set",
+            "time.tau=1e305",
+            "--set",
+            "mesh.refine=1",
+            "--out",
+            r,
+            "--quiet",
+        ],
+        "error: invalid value for time.steps: 1000000 steps of time.tau = 1e305 end at t = inf",
+    );
+}
+
 /// A run's config.toml names its mesh and initial-data files by absolute paths, so
 /// `motile run MODEL --config DIR/config.toml` repeats the run (from the same directory or
 /// any other).
@@ -956,6 +1189,78 @@ fn study_table_is_aligned() {
         assert_eq!(&r[10..20], "         2", "{text}");
     }
     assert!(lines[9].starts_with("written: "), "{text}");
+}
+
+/// The Table 3.1 study's swept key, τ, cannot be set (by --set or --config): every run would
+/// have the same τ. Nothing is run then.
+#[test]
+fn study_refuses_its_swept_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let o = out.to_str().unwrap();
+    let file = dir.path().join("tau.toml");
+    std::fs::write(&file, "[time]\ntau = 0.5\n").unwrap();
+    let f = file.to_str().unwrap();
+    let study = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.steps=2",
+            "--out",
+            o,
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for extra in [
+        &["--set", "time.tau=1e-3"][..],
+        &["--set", "time={tau=1e-3}"][..],
+        &["--config", f][..],
+    ] {
+        let args = study(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(
+            &args,
+            "error: time.tau is swept by the study preset 'schnakenberg-table3.1'",
+        );
+        assert!(!out.exists(), "{extra:?}: a run was made");
+    }
+}
+
+/// A run of a study that fails is named in the error: its directory and its τ.
+#[test]
+fn study_names_the_run_that_failed() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    // γ = 10⁶ blows up the first run (τ = 2·10⁻²) at its fifth step.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--preset",
+            "schnakenberg-table3.1",
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "params.gamma=1e6",
+            "--set",
+            "time.steps=20",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ],
+        &format!(
+            "error: run {} of the study schnakenberg-table3.1 (time.tau=2e-2) failed: assembly \
+             failed at step 5 (t = 0.1): ",
+            out.join("run_00").display()
+        ),
+    );
 }
 
 /// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode

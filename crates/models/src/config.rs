@@ -64,6 +64,30 @@ pub enum ConfigError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A study preset's swept key is set by the user: every run would have the same value.
+    #[error(
+        "{key} is swept by the study preset '{preset}' (each of its runs has its own value): it \
+         cannot be set by --set or --config (leave out --preset to run one value)"
+    )]
+    Swept {
+        /// The dotted key.
+        key: String,
+        /// The preset.
+        preset: String,
+    },
+    /// A saved configuration lacks a key that its resolved form has: it is not the complete
+    /// `config.toml` of a run (empty, truncated or edited), so the defaults would fill it in.
+    #[error(
+        "{} is not the complete configuration of a run: it has no {key} (a run's config.toml \
+         lists every key; was it truncated?)",
+        origin.display()
+    )]
+    Incomplete {
+        /// The first missing dotted key.
+        key: String,
+        /// The saved configuration file.
+        origin: PathBuf,
+    },
     /// A resumed run's configuration differs from the saved run's in a key it may not change.
     #[error(
         "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
@@ -159,6 +183,19 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
     }
 }
 
+/// The value at dotted `key` (`time.tau`) in `doc`, if the document sets it.
+pub fn lookup<'a>(doc: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
+    let (path, last) = match key.rsplit_once('.') {
+        Some((path, last)) => (Some(path), last),
+        None => (None, key),
+    };
+    let table = path.map_or(Some(doc), |p| {
+        p.split('.')
+            .try_fold(doc, |t, k| t.get(k).and_then(toml::Value::as_table))
+    })?;
+    table.get(last)
+}
+
 /// Merges `over` into `base`: tables are merged key by key (recursively), other values of
 /// `over` replace those of `base`. A table whose `kind` differs from the base's (a mesh
 /// `kind = "rectangle"` over the default disk) replaces it whole, since its keys differ.
@@ -221,6 +258,39 @@ pub fn first_difference(
         None
     }
     walk("", old, new, ignore)
+}
+
+/// The first key of the TOML document `full` (in the order of its text) that `doc` does not
+/// set, as a dotted key (`output.every`); `None` if `doc` sets every key of `full`.
+///
+/// # Errors
+/// [`ConfigError::Toml`] if `full` is not TOML.
+pub fn first_missing(full: &str, doc: &toml::Table) -> ConfigResult<Option<String>> {
+    use toml::de::{DeTable, DeValue};
+    fn leaves(prefix: &str, table: &DeTable<'_>, out: &mut Vec<(usize, String)>) {
+        for (k, v) in table.iter() {
+            let key = if prefix.is_empty() {
+                k.get_ref().to_string()
+            } else {
+                format!("{prefix}.{}", k.get_ref())
+            };
+            match v.get_ref() {
+                DeValue::Table(t) => leaves(&key, t, out),
+                _ => out.push((k.span().start, key)),
+            }
+        }
+    }
+    let parsed = DeTable::parse(full).map_err(|e| ConfigError::Toml {
+        origin: None,
+        message: one_line(&e.to_string()),
+    })?;
+    let mut keys = Vec::new();
+    leaves("", parsed.get_ref(), &mut keys);
+    keys.sort();
+    Ok(keys
+        .into_iter()
+        .map(|(_, key)| key)
+        .find(|key| lookup(doc, key).is_none()))
 }
 
 /// Interprets `doc` as `T` on top of `defaults`: the document is merged over the defaults
@@ -615,13 +685,39 @@ pub struct TimeConfig {
 }
 
 impl TimeConfig {
-    /// Checks τ > 0, t_end ≥ 0, both finite.
+    /// Checks τ > 0, t_end ≥ 0, both finite, and that the run takes at most
+    /// [`MAX_STEPS`](crate::driver::MAX_STEPS) steps to a finite end: `steps` when given, else
+    /// `t_end / τ`.
     ///
     /// # Errors
-    /// [`ConfigError::Invalid`] naming the key.
+    /// [`ConfigError::Invalid`] naming the key: `time.steps` for too many steps when `steps`
+    /// is given (it sets the end), `time.t_end` otherwise.
     pub fn validate(&self) -> ConfigResult<()> {
         check("time.tau", self.tau, Rule::Positive)?;
-        check("time.t_end", self.t_end, Rule::NonNegative)
+        check("time.t_end", self.t_end, Rule::NonNegative)?;
+        let too_many = |key: &str, reason: String| ConfigError::Invalid {
+            key: key.into(),
+            reason,
+        };
+        match self.steps {
+            Some(n) if n > crate::driver::MAX_STEPS => Err(too_many(
+                "time.steps",
+                format!(
+                    "{n} steps is too many (at most {})",
+                    crate::driver::MAX_STEPS
+                ),
+            )),
+            Some(n) if !self.end().is_finite() => Err(too_many(
+                "time.steps",
+                format!("{n} steps of time.tau = {:e} end at t = inf", self.tau),
+            )),
+            Some(_) => Ok(()),
+            None => match crate::driver::num_steps(self.t_end, self.tau) {
+                Ok(_) => Ok(()),
+                Err(crate::ModelError::Config(e)) => Err(e),
+                Err(other) => Err(too_many("time.t_end", other.to_string())),
+            },
+        }
     }
 
     /// The final time: `steps · τ` if `steps` is given, else `t_end`.
