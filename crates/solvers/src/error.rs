@@ -7,7 +7,12 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SolverError {
-    /// An iterative method reached its iteration cap before meeting the tolerance.
+    /// An iterative method reached its iteration cap before meeting the tolerance, or CG or
+    /// BiCGSTAB stopped on a recursively updated residual that met it while the true residual,
+    /// recomputed, exceeds it by more than
+    /// [`TRUE_RESIDUAL_MARGIN`](crate::TRUE_RESIDUAL_MARGIN): a singular, inconsistent system
+    /// (a pure Neumann problem with `∫f ≠ 0`) or a tolerance below the accuracy the matrix's
+    /// conditioning allows.
     #[error(
         "{method} did not converge in {iterations} iterations (relative residual {residual:e})"
     )]

@@ -34,8 +34,18 @@
 //!
 //! **Tolerances** (all methods): the iteration stops when `‖r‖₂ ≤ max(abs_tol, rel_tol·‖b‖₂)`.
 //! CG and BiCGSTAB test their recursively updated residual; GMRES tests the true residual. The
-//! returned [`SolveInfo::rel_residual`] is that tested residual divided by `‖b‖₂`. On
-//! [`SolverError::NotConverged`] the residual is recomputed as `‖b − A x‖₂/‖b‖₂`.
+//! recursive residual can part from the true one `b − A x`: on a singular, inconsistent system
+//! (a pure Neumann stiffness matrix with `∫f ≠ 0`) CG drives the recursive residual to `1e-10`
+//! while the true one stays `O(‖b‖)` and `x` grows to `1e14`; below the attainable accuracy of
+//! an ill-conditioned system (a tolerance under about `ε·κ(A)`) it goes on falling while the
+//! true one stagnates. So when CG (ours or faer's) or BiCGSTAB stops as converged, the true
+//! residual is **recomputed once** (one product with `A`; none when the initial guess already
+//! met the tolerance, whose residual was computed directly), and the solve is
+//! [`SolverError::NotConverged`], with the iterations and the true residual, if it exceeds
+//! [`TRUE_RESIDUAL_MARGIN`] times the threshold. GMRES already decides convergence by the true
+//! residual alone. The returned [`SolveInfo::rel_residual`] is, for every method, the true
+//! relative residual `‖b − A x‖₂/‖b‖₂` of the returned `x` (so for CG and BiCGSTAB it may
+//! exceed `rel_tol` by less than the margin); on [`SolverError::NotConverged`] too.
 //!
 //! A zero right-hand side returns `x = 0` after 0 iterations. Inputs are checked for size and
 //! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`].
@@ -60,6 +70,24 @@ use crate::{
 use bicgstab::Bicgstab;
 use cg::Cg;
 use gmres::Gmres;
+
+/// How far above the threshold `max(abs_tol, rel_tol·‖b‖₂)` the true residual `‖b − A x‖₂` of a
+/// CG or BiCGSTAB solve may be when the recursively updated residual has met it, before the
+/// solve is [`SolverError::NotConverged`] instead of `Ok` (see the module docs).
+///
+/// The two residuals legitimately differ by round-off: the recursion drifts from `b − A x` by
+/// about `ε·k·‖A‖·max‖x_j‖` over `k` iterations, and evaluating `b − A x` errs by about
+/// `ε·‖A‖‖x‖`. Solved to `rel_tol` from `1e-8` to `1e-14` (5-point Poisson on 32² and 64²
+/// grids, `I + 0.01·K`; CG, faer's CG and BiCGSTAB with no preconditioner, Jacobi and IC(0))
+/// the true residual was at most 1.51 times the threshold. A gap of ten is not round-off of a
+/// solve that reached its tolerance: it is a singular, inconsistent system (`10¹¹` times the
+/// threshold on the pure Neumann disk) or a tolerance below the accuracy the system's
+/// conditioning allows, where the recursive residual goes on falling and the true one
+/// stagnates (`10⁴`–`10⁷` times on Poisson with a `10⁶` coefficient jump at `rel_tol ≤
+/// 1e-12`; 3–13 times on the 64² grid at `1e-15`, about 5ε), and either way `x` does not meet
+/// the tolerance asked for. (GMRES, which tests the true residual, does not converge on such
+/// a system either: it runs to the iteration cap.)
+pub const TRUE_RESIDUAL_MARGIN: f64 = 10.0;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Kind {
@@ -224,6 +252,35 @@ impl KrylovSolver {
         }
     }
 
+    /// A solve whose recursive residual met the tolerance after `info.iterations` iterations,
+    /// confirmed by its true residual (one product; none after 0 iterations, whose residual
+    /// was computed directly): `Ok` with the true relative residual, or
+    /// [`SolverError::NotConverged`] with it when it exceeds [`TRUE_RESIDUAL_MARGIN`] times the
+    /// threshold.
+    fn confirm(&mut self, b: &[f64], x: &[f64], info: SolveInfo) -> Result<SolveInfo> {
+        if info.iterations == 0 {
+            return Ok(info);
+        }
+        let p = &self.params;
+        let bn = norm2(b);
+        let threshold = p.abs_tol.max(p.rel_tol * bn);
+        let rel = self.true_rel_residual(b, x);
+        let abs = if bn == 0.0 { rel } else { rel * bn };
+        // Written so that a NaN fails.
+        if abs <= TRUE_RESIDUAL_MARGIN * threshold {
+            Ok(SolveInfo {
+                iterations: info.iterations,
+                rel_residual: rel,
+            })
+        } else {
+            Err(SolverError::NotConverged {
+                method: self.method_name(),
+                iterations: info.iterations,
+                residual: rel,
+            })
+        }
+    }
+
     fn not_converged(&mut self, b: &[f64], x: &[f64], iterations: usize) -> SolverError {
         let residual = self.true_rel_residual(b, x);
         SolverError::NotConverged {
@@ -316,10 +373,11 @@ impl LinearSolver for KrylovSolver {
                     x,
                 );
                 return match res {
+                    Ok(info) => self.confirm(b, x, info),
                     Err(SolverError::NotConverged { iterations, .. }) => {
                         Err(self.not_converged(b, x, iterations))
                     }
-                    other => other,
+                    Err(e) => Err(e),
                 };
             }
             Kind::Cg => {
@@ -363,10 +421,11 @@ impl LinearSolver for KrylovSolver {
                     x,
                 );
                 return match res {
+                    Ok(info) => self.confirm(b, x, info),
                     Err(SolverError::NotConverged { iterations, .. }) => {
                         Err(self.not_converged(b, x, iterations))
                     }
-                    other => other,
+                    Err(e) => Err(e),
                 };
             }
         };
@@ -377,10 +436,14 @@ impl LinearSolver for KrylovSolver {
                 method,
                 iteration: iters.max(1),
             }),
-            Ok((iterations, rel)) if rel.is_finite() => Ok(SolveInfo {
-                iterations,
-                rel_residual: rel,
-            }),
+            Ok((iterations, rel)) if rel.is_finite() => self.confirm(
+                b,
+                x,
+                SolveInfo {
+                    iterations,
+                    rel_residual: rel,
+                },
+            ),
             Ok(_) => Err(SolverError::Breakdown {
                 method,
                 iteration: iters.max(1),

@@ -8,8 +8,9 @@
 //!   once for a sparsity pattern, [`update`](LinearSolver::update) with new values,
 //!   [`solve`](LinearSolver::solve) from an initial guess, returning [`SolveInfo`] or a typed
 //!   [`SolverError`];
-//! - Krylov methods ([`krylov`]): preconditioned CG and BiCGSTAB (faer's) and restarted
-//!   GMRES(m) (ours), with [`KrylovParams`] tolerances;
+//! - Krylov methods ([`krylov`]): preconditioned CG (motile's own loop by default, faer's on
+//!   request), BiCGSTAB and restarted GMRES(m) (motile's own), with [`KrylovParams`]
+//!   tolerances; every `Ok` reports the true residual of the returned solution;
 //! - preconditioners ([`precond`]): Jacobi, SSOR(ω), ILU(0), IC(0);
 //! - sparse direct solvers ([`direct`]): faer's Cholesky and LU, symbolic analysis reused for
 //!   the pattern, numeric factorisation reused while the values are unchanged;
@@ -71,7 +72,7 @@ pub use config::{KrylovParams, Method, SolverConfig};
 pub use direct::DirectSolver;
 pub use error::{Result, SolverError};
 pub use imex::{ImexScheme, ImexState, ImexStepper};
-pub use krylov::KrylovSolver;
+pub use krylov::{KrylovSolver, TRUE_RESIDUAL_MARGIN};
 pub use precond::Preconditioner;
 pub use solver::{LinearSolver, SolveInfo, build_solver};
 

@@ -8,9 +8,15 @@ pub struct SolveInfo {
     /// Iterations of a Krylov method (GMRES: Arnoldi steps); 0 for a direct solve or when the
     /// initial guess already met the tolerance.
     pub iterations: usize,
-    /// Final relative residual `‖b − A x‖₂ / ‖b‖₂` (for faer's CG and BiCGSTAB the recursively
-    /// updated residual, which agrees with the true one to round-off); NaN for a direct solve
-    /// with the residual check off ([`SolverConfig::check_residual`](crate::SolverConfig)).
+    /// The true relative residual `‖b − A x‖₂ / ‖b‖₂` of the returned `x` (`‖b − A x‖₂` for
+    /// `b = 0`). The Krylov methods compute it directly (GMRES, which decides convergence by
+    /// it, and CG and BiCGSTAB after 0 iterations) or recompute it once at the end (CG, motile's
+    /// or faer's, and BiCGSTAB, which iterate on a recursively updated residual that can part
+    /// from the true one; a true residual above
+    /// [`TRUE_RESIDUAL_MARGIN`](crate::TRUE_RESIDUAL_MARGIN) times the tolerance is
+    /// [`NotConverged`](crate::SolverError::NotConverged), so it is at most that many times
+    /// `rel_tol`). A direct solve computes it with its residual check on, and reports NaN with
+    /// it off ([`SolverConfig::check_residual`](crate::SolverConfig)).
     pub rel_residual: f64,
 }
 

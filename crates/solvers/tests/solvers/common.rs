@@ -58,6 +58,28 @@ pub fn poisson2d(m: usize, coef: impl Fn(f64, f64) -> f64) -> SparseMatrix {
     sparse(m * m, &t)
 }
 
+/// The pure Neumann 5-point graph Laplacian on an `m × m` grid (each row: the number of
+/// neighbours on the diagonal, −1 for each neighbour): symmetric positive semi-definite,
+/// singular, its kernel the constants.
+pub fn neumann2d(m: usize) -> SparseMatrix {
+    let id = |i: usize, j: usize| i + m * j;
+    let mut t = Vec::new();
+    for j in 0..m {
+        for i in 0..m {
+            let mut diag = 0.0;
+            for (di, dj) in [(-1isize, 0isize), (1, 0), (0, -1), (0, 1)] {
+                let (ni, nj) = (i as isize + di, j as isize + dj);
+                if ni >= 0 && nj >= 0 && (ni as usize) < m && (nj as usize) < m {
+                    t.push((id(i, j), id(ni as usize, nj as usize), -1.0));
+                    diag += 1.0;
+                }
+            }
+            t.push((id(i, j), id(i, j), diag));
+        }
+    }
+    sparse(m * m, &t)
+}
+
 /// A deterministic pseudo-random sequence in [−1, 1) (64-bit LCG, fixed seed).
 pub struct Lcg(pub u64);
 impl Lcg {

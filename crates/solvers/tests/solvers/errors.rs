@@ -4,8 +4,8 @@
 //! for the machine.
 
 use motile_solvers::{
-    DirectSolver, ImexScheme, ImexStepper, KrylovParams, LinearSolver, Method, Preconditioner,
-    SolverConfig, SolverError, build_solver,
+    DirectSolver, ImexScheme, ImexStepper, KrylovParams, KrylovSolver, LinearSolver, Method,
+    Preconditioner, SolverConfig, SolverError, build_solver,
 };
 
 use crate::common::{poisson2d, rel_residual, sparse};
@@ -41,6 +41,38 @@ fn not_converged() {
                 assert!(residual > 1e-3 && residual < 10.0, "{cfg:?}: {residual}");
             }
             other => panic!("{cfg:?}: {other:?}"),
+        }
+    }
+}
+
+/// CG tests its recursively updated residual. On a singular, inconsistent system (the pure
+/// Neumann grid Laplacian with `Σb ≠ 0`) that residual can fall to the tolerance while the true
+/// one stays above `‖b‖` and `x` grows to ~10¹⁷: motile's CG (m = 10) and faer's (m = 16)
+/// used to return such an `x` as `Ok` with the recursive residual (the audit's pure Neumann
+/// FE disk: reported 9.9e-11, true 48). The true residual is recomputed at convergence:
+/// `NotConverged`, well before the iteration cap, with the true residual.
+#[test]
+fn cg_on_a_singular_inconsistent_system_is_not_converged() {
+    for (m, faer) in [(10, false), (16, true)] {
+        let a = crate::common::neumann2d(m);
+        let n = m * m;
+        let b: Vec<f64> = (0..n).map(|k| 1.0 + (k % m) as f64 / m as f64).collect();
+        let mut s = KrylovSolver::new(&SolverConfig::cg(Preconditioner::None), &a).unwrap();
+        s.set_faer_cg(faer);
+        let mut x = vec![0.0; n];
+        match s.solve(&b, &mut x) {
+            Err(SolverError::NotConverged {
+                method: "cg",
+                iterations,
+                residual,
+            }) => {
+                assert!(iterations < 1000, "m = {m}: {iterations}");
+                // Worse than x = 0. (At |x| ~ 1e17 the residual b − Ax is itself rounding
+                // noise of size ε‖A‖‖x‖, so only its size is checked.)
+                assert!(residual > 1.0, "m = {m}: {residual}");
+                assert!(rel_residual(&a, &x, &b) > 1.0, "m = {m}");
+            }
+            other => panic!("m = {m}, faer {faer}: {other:?}"),
         }
     }
 }

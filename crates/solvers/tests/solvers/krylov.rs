@@ -171,6 +171,99 @@ fn gmres_restarts_report_true_residual() {
     approx::assert_relative_eq!(info.rel_residual, res, max_relative = 1e-6);
 }
 
+/// CG (motile's and faer's) and BiCGSTAB stop on a recursively updated residual but report the
+/// true one of the returned `x`, recomputed at convergence. The claim behind
+/// `TRUE_RESIDUAL_MARGIN` (10): on these systems, solved to `rel_tol` from 1e-8 to 1e-14, the
+/// true residual is at most 1.51 times the tolerance, so none is refused. Below the accuracy
+/// the conditioning allows (Poisson with a 10⁶ coefficient jump, κ ≈ 10⁹, at `rel_tol`
+/// 1e-13) the recursive residual goes on falling while the true one stagnates near 1e-9:
+/// `NotConverged` with that residual, long before the iteration cap (before, `Ok` with a
+/// residual reported 10⁴ times too small).
+#[test]
+fn cg_and_bicgstab_report_the_true_residual() {
+    let systems = [
+        crate::common::poisson2d(32, |_, _| 1.0),
+        crate::common::poisson2d(64, |_, _| 1.0),
+        crate::common::scaled_plus_identity(&crate::common::poisson2d(64, |_, _| 1.0), 0.01, 1.0),
+    ];
+    let solvers = |cfg: SolverConfig, a: &SparseMatrix| -> Vec<Box<dyn LinearSolver + Send>> {
+        let mut out = vec![build_solver(&cfg, a).unwrap()];
+        if cfg.method == motile_solvers::Method::Cg {
+            let mut f = motile_solvers::KrylovSolver::new(&cfg, a).unwrap();
+            f.set_faer_cg(true);
+            out.push(Box::new(f));
+        }
+        out
+    };
+    for a in &systems {
+        let n = a.nrows();
+        let b = crate::common::Lcg(7).vec(n);
+        for rel_tol in [1e-8, 1e-10, 1e-12, 1e-13, 1e-14] {
+            let params = KrylovParams {
+                rel_tol,
+                abs_tol: 0.0,
+                max_iters: 5000,
+            };
+            for pc in [
+                Preconditioner::None,
+                Preconditioner::Jacobi,
+                Preconditioner::Ic0,
+            ] {
+                for cfg in [SolverConfig::cg(pc), SolverConfig::bicgstab(pc)] {
+                    let cfg = cfg.with_params(params);
+                    for mut s in solvers(cfg, a) {
+                        let mut x = vec![0.0; n];
+                        let info = s.solve(&b, &mut x).unwrap();
+                        let res = rel_residual(a, &x, &b);
+                        approx::assert_relative_eq!(info.rel_residual, res, max_relative = 1e-6);
+                        assert!(res <= 1.51 * rel_tol, "{cfg:?}: {res:e}");
+                    }
+                }
+            }
+        }
+    }
+    let jump = crate::common::poisson2d(64, |x, y| {
+        if (x - 0.5).abs() < 0.25 && (y - 0.5).abs() < 0.25 {
+            1e6
+        } else {
+            1.0
+        }
+    });
+    let b = crate::common::Lcg(7).vec(jump.nrows());
+    let params = KrylovParams {
+        rel_tol: 1e-13,
+        abs_tol: 0.0,
+        max_iters: 5000,
+    };
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        for mut s in solvers(cfg.with_params(params), &jump) {
+            let mut x = vec![0.0; jump.nrows()];
+            match s.solve(&b, &mut x) {
+                Err(motile_solvers::SolverError::NotConverged {
+                    iterations,
+                    residual,
+                    ..
+                }) => {
+                    assert!(iterations < 1000, "{cfg:?}: {iterations}");
+                    assert!(
+                        residual > 1e4 * 1e-13 && residual < 1e-7,
+                        "{cfg:?}: {residual:e}"
+                    );
+                    approx::assert_relative_eq!(
+                        residual,
+                        rel_residual(&jump, &x, &b),
+                        max_relative = 1e-3
+                    );
+                }
+                other => panic!("{cfg:?}: {other:?}"),
+            }
+        }
+    }
+}
+
 /// `update` with new values on the same pattern changes the solution accordingly.
 #[test]
 fn update_takes_new_values() {
