@@ -257,10 +257,70 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-/// Euclidean norm.
+/// Euclidean norm (the plain sum of squares: it overflows for entries beyond ~1e154 and
+/// underflows below ~1e-154; see [`norm2_robust`]).
 #[inline]
 pub(crate) fn norm2(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
+}
+
+/// Sums of squares in `[SAFE_SQUARES, 1/SAFE_SQUARES]` (`2^±600`) are far from overflow and
+/// from the subnormal range: squares that underflowed to 0 (entries below `2^-537`) changed
+/// such a sum by less than `n·2^-1074`, a relative `n·2^-474`.
+const SAFE_SQUARES: f64 = f64::from_bits((1023 - 600) << 52);
+
+/// `2^k` for `−1022 ≤ k ≤ 1023` (a normal number, exact).
+fn pow2(k: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&k));
+    f64::from_bits(((k + 1023) as u64) << 52)
+}
+
+/// `x · 2^k` for `|k| ≤ 2044`, in two exact multiplications (exact unless the result
+/// overflows or is subnormal).
+#[inline]
+pub(crate) fn mul_pow2(x: f64, k: i32) -> f64 {
+    let h = k / 2;
+    x * pow2(h) * pow2(k - h)
+}
+
+/// The `k` for which `2^k·a` has its largest entry in `[1, 2)` when `‖a‖₂²` is outside
+/// `[2^-600, 2^600]` (it would over- or underflow in [`norm2`], or in the Krylov
+/// recurrences that start from it), else 0. `a` must be finite; 0 for `a = 0`.
+pub(crate) fn scale_exponent(a: &[f64]) -> i32 {
+    let ss = dot(a, a);
+    if ss == 0.0 && a.iter().all(|&v| v == 0.0) {
+        return 0;
+    }
+    if ss.is_finite() && (SAFE_SQUARES..=1.0 / SAFE_SQUARES).contains(&ss) {
+        return 0;
+    }
+    let max = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // max is finite and positive: a subnormal max has log2 down to −1074, so k ≤ 1074.
+    -(max.log2().floor() as i32)
+}
+
+/// Euclidean norm without overflow or underflow: [`norm2`] when the sum of squares is safely
+/// in range, otherwise the norm of `a` scaled by a power of two (exact) and scaled back (so
+/// `‖1e200·𝟙‖` and `‖1e-200·𝟙‖` are right, not ∞ and 0). NaN if an entry is NaN, ∞ if one is
+/// infinite.
+pub(crate) fn norm2_robust(a: &[f64]) -> f64 {
+    let ss = dot(a, a);
+    if ss.is_nan() || ss.is_finite() && (SAFE_SQUARES..=1.0 / SAFE_SQUARES).contains(&ss) {
+        return ss.sqrt();
+    }
+    let max = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if max == 0.0 || !max.is_finite() {
+        return max;
+    }
+    let k = -(max.log2().floor() as i32);
+    let scaled: f64 = a
+        .iter()
+        .map(|&v| {
+            let w = mul_pow2(v, k);
+            w * w
+        })
+        .sum();
+    mul_pow2(scaled.sqrt(), -k)
 }
 
 /// The first non-finite entry of `v`, as a [`SolverError::NonFinite`] naming `what`.
@@ -287,6 +347,32 @@ pub(crate) fn check_len(what: &'static str, expected: usize, found: usize) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The robust norm is right where the plain one over- or underflows, and both agree in
+    /// range; the scale exponent brings the largest entry into [1, 2).
+    #[test]
+    fn robust_norm_and_scale_exponent() {
+        let v = [3.0, -4.0, 0.0];
+        assert_eq!(norm2_robust(&v), 5.0);
+        assert_eq!(scale_exponent(&v), 0);
+        for s in [1e300, 1e160, 1e-160, 1e-170, 1e-300, 1e-310] {
+            let w: Vec<f64> = v.iter().map(|x| x * s).collect();
+            let n = norm2_robust(&w);
+            assert!((n / (5.0 * s) - 1.0).abs() < 1e-12, "{s:e}: {n:e}");
+            let k = scale_exponent(&w);
+            assert_ne!(k, 0, "{s:e}");
+            let max = w.iter().fold(0.0f64, |m, x| m.max(mul_pow2(*x, k).abs()));
+            assert!((1.0..2.0).contains(&max), "{s:e}: {max}");
+        }
+        assert_eq!(norm2_robust(&[f64::MAX, f64::MAX]), f64::INFINITY);
+        assert_eq!(norm2_robust(&[1.0, f64::INFINITY]), f64::INFINITY);
+        assert!(norm2_robust(&[1.0, f64::NAN]).is_nan());
+        assert_eq!(norm2_robust(&[0.0, 0.0]), 0.0);
+        assert_eq!(scale_exponent(&[0.0, -0.0]), 0);
+        assert_eq!(scale_exponent(&[5e-324]), 1074);
+        assert_eq!(mul_pow2(5e-324, 1074), 1.0);
+        assert_eq!(mul_pow2(1.0, -1074), 5e-324);
+    }
     use faer::sparse::Triplet;
 
     fn m() -> SparseMatrix {

@@ -39,7 +39,9 @@
 //! Both tests only refuse matrices whose condition number they prove too large (a badly scaled
 //! but well-conditioned matrix passes); an ill-conditioned matrix they miss is still caught by
 //! the residual check when it is on (relative residual above
-//! [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT)). Every solve, checked or not, scans its solution
+//! [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT), or NaN: one that cannot be evaluated, the product
+//! `A x` overflowing, is not taken as small; the norms are scaled, so a right-hand side of any
+//! size is checked). Every solve, checked or not, scans its solution
 //! (O(n)): a non-finite one (overflow, or a singularity the tests missed) is
 //! [`SolverError::Singular`], never an `Ok`.
 //!
@@ -73,7 +75,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::lu::{NumericLu, SymbolicLu, factorize_symbolic_lu};
 use faer::{Conj, MatMut, Par, Side};
 
-use crate::csr::{check_finite, check_len, mul, norm2};
+use crate::csr::{check_finite, check_len, mul, norm2_robust};
 use crate::supernodal::Supernodal;
 use crate::{LinearSolver, Result, SolveInfo, SolverError, SparseMatrix};
 use motile_sparse::Index;
@@ -478,10 +480,14 @@ impl LinearSolver for DirectSolver {
         for (ri, bi) in self.r.iter_mut().zip(b) {
             *ri = bi - *ri;
         }
-        let bn = norm2(b);
-        let rn = norm2(&self.r);
+        // Norms that neither overflow (b·1e160 gave ∞/∞ = NaN) nor underflow (b·1e-170 gave
+        // 0, taken for a zero right-hand side).
+        let bn = norm2_robust(b);
+        let rn = norm2_robust(&self.r);
         let rel_residual = if bn == 0.0 { rn } else { rn / bn };
-        if rel_residual > crate::RESIDUAL_LIMIT {
+        // Written so that a NaN residual (an overflowing product A x) fails too.
+        let ok = rel_residual <= crate::RESIDUAL_LIMIT;
+        if !ok {
             return Err(SolverError::NumericallySingular {
                 context: self.context(),
                 what: "relative residual",

@@ -81,7 +81,8 @@ pub enum SolverError {
     /// condition estimate (one solve with `A`, one with `Aᵀ`) that bounds the condition number
     /// `κ₁` of the column-scaled matrix `A C` below by `1/(n·ε)`. At a solve with the residual
     /// check on:
-    /// `‖b − Ax‖/‖b‖` above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT).
+    /// `‖b − Ax‖/‖b‖` above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT), or NaN (the product
+    /// `A x` overflowed).
     #[error("matrix is numerically singular ({context}): {what} = {value:e}")]
     NumericallySingular {
         /// Where: `"cholesky"` or `"lu"`.

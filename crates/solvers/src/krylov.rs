@@ -48,7 +48,13 @@
 //! exceed `rel_tol` by less than the margin); on [`SolverError::NotConverged`] too.
 //!
 //! A zero right-hand side returns `x = 0` after 0 iterations. Inputs are checked for size and
-//! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`].
+//! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`]. A right-hand
+//! side whose `‖b‖₂²` would over- or underflow (`‖b‖₂` outside about `[1e-90, 1e90]`: before,
+//! `b·1e160` made the threshold ∞ and `b·1e-170` looked like a zero right-hand side, and both
+//! returned `x = 0` as converged) is solved as `2^k·b`, its largest entry in `[1, 2)`, from the
+//! guess `2^k·x` with `abs_tol` scaled alike, and the solution scaled back: scaling by a power
+//! of two is exact, so the tolerances mean what they mean at any scale. A solution that
+//! overflows when scaled back is [`SolverError::Breakdown`].
 
 pub(crate) mod bicgstab;
 pub(crate) mod cg;
@@ -61,7 +67,7 @@ use faer::matrix_free::conjugate_gradient::{
 };
 use faer::{MatMut, MatRef, Par};
 
-use crate::csr::{Csr, check_finite, check_len, norm2};
+use crate::csr::{Csr, check_finite, check_len, mul_pow2, norm2_robust, scale_exponent};
 use crate::precond::{MatOp, PrecondData, PrecondOp};
 use crate::{
     KrylovParams, LinearSolver, Method, Preconditioner, Result, SolveInfo, SolverConfig,
@@ -117,6 +123,9 @@ pub struct KrylovSolver {
     /// Use faer's CG loop instead of ours.
     faer_cg: bool,
     r: Vec<f64>,
+    /// The right-hand side scaled by a power of two, for a solve whose `‖b‖²` would over- or
+    /// underflow.
+    b_scaled: Vec<f64>,
     /// Why the last [`update`](LinearSolver::update) failed, if it did: solves are refused
     /// until an update succeeds.
     failed_update: Option<SolverError>,
@@ -194,6 +203,7 @@ impl KrylovSolver {
             cg,
             faer_cg: false,
             r: vec![0.0; n],
+            b_scaled: vec![0.0; n],
             failed_update: None,
         };
         s.update(a)?;
@@ -244,11 +254,11 @@ impl KrylovSolver {
         for (ri, bi) in self.r.iter_mut().zip(b) {
             *ri = bi - *ri;
         }
-        let bn = norm2(b);
+        let bn = norm2_robust(b);
         if bn == 0.0 {
-            norm2(&self.r)
+            norm2_robust(&self.r)
         } else {
-            norm2(&self.r) / bn
+            norm2_robust(&self.r) / bn
         }
     }
 
@@ -257,12 +267,17 @@ impl KrylovSolver {
     /// was computed directly): `Ok` with the true relative residual, or
     /// [`SolverError::NotConverged`] with it when it exceeds [`TRUE_RESIDUAL_MARGIN`] times the
     /// threshold.
-    fn confirm(&mut self, b: &[f64], x: &[f64], info: SolveInfo) -> Result<SolveInfo> {
+    fn confirm(
+        &mut self,
+        b: &[f64],
+        x: &[f64],
+        p: &KrylovParams,
+        info: SolveInfo,
+    ) -> Result<SolveInfo> {
         if info.iterations == 0 {
             return Ok(info);
         }
-        let p = &self.params;
-        let bn = norm2(b);
+        let bn = norm2_robust(b);
         let threshold = p.abs_tol.max(p.rel_tol * bn);
         let rel = self.true_rel_residual(b, x);
         let abs = if bn == 0.0 { rel } else { rel * bn };
@@ -332,7 +347,47 @@ impl LinearSolver for KrylovSolver {
         check_len("solution", n, x.len())?;
         check_finite("rhs", b)?;
         check_finite("initial guess", x)?;
-        let p = &self.params;
+        let k = scale_exponent(b);
+        if k == 0 {
+            return self.run(b, x, self.params);
+        }
+        // ‖b‖² would over- or underflow (b·1e160, b·1e-170): the threshold would be ∞ or the
+        // right-hand side look zero, and x = 0 be returned as converged. Solve the same system
+        // for 2^k·b instead, whose largest entry is in [1, 2): scaling by a power of two is
+        // exact, and so is scaling the solution back.
+        let mut bs = std::mem::take(&mut self.b_scaled);
+        for (s, &v) in bs.iter_mut().zip(b) {
+            *s = mul_pow2(v, k);
+        }
+        for v in x.iter_mut() {
+            *v = mul_pow2(*v, k);
+        }
+        if x.iter().any(|v| !v.is_finite()) {
+            // An initial guess 2^1000 times larger than the solution is no guess.
+            x.fill(0.0);
+        }
+        let mut params = self.params;
+        params.abs_tol = mul_pow2(params.abs_tol, k).min(f64::MAX);
+        let res = self.run(&bs, x, params);
+        self.b_scaled = bs;
+        for v in x.iter_mut() {
+            *v = mul_pow2(*v, -k);
+        }
+        match res {
+            // The solution itself overflows.
+            Ok(info) if x.iter().any(|v| !v.is_finite()) => Err(SolverError::Breakdown {
+                method: self.method_name(),
+                iteration: info.iterations.max(1),
+            }),
+            other => other,
+        }
+    }
+}
+
+impl KrylovSolver {
+    /// [`LinearSolver::solve`] after its checks, with the parameters `p`.
+    fn run(&mut self, b: &[f64], x: &mut [f64], p: KrylovParams) -> Result<SolveInfo> {
+        let n = self.csr.n();
         let method = self.method_name();
         let op = MatOp {
             csr: &self.csr,
@@ -354,7 +409,7 @@ impl LinearSolver for KrylovSolver {
                 return g.solve(
                     |x, y| op.csr.spmv(op.vals, x, y),
                     |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
-                    p,
+                    &p,
                     b,
                     x,
                 );
@@ -368,12 +423,12 @@ impl LinearSolver for KrylovSolver {
                 let res = w.solve(
                     |x, y| op.csr.spmv(op.vals, x, y),
                     |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
-                    p,
+                    &p,
                     b,
                     x,
                 );
                 return match res {
-                    Ok(info) => self.confirm(b, x, info),
+                    Ok(info) => self.confirm(b, x, &p, info),
                     Err(SolverError::NotConverged { iterations, .. }) => {
                         Err(self.not_converged(b, x, iterations))
                     }
@@ -416,12 +471,12 @@ impl LinearSolver for KrylovSolver {
                 let res = w.solve(
                     |x, y| op.csr.spmv(op.vals, x, y),
                     |x| pc.data.apply_in_place(pc.csr, pc.vals, x),
-                    p,
+                    &p,
                     b,
                     x,
                 );
                 return match res {
-                    Ok(info) => self.confirm(b, x, info),
+                    Ok(info) => self.confirm(b, x, &p, info),
                     Err(SolverError::NotConverged { iterations, .. }) => {
                         Err(self.not_converged(b, x, iterations))
                     }
@@ -439,6 +494,7 @@ impl LinearSolver for KrylovSolver {
             Ok((iterations, rel)) if rel.is_finite() => self.confirm(
                 b,
                 x,
+                &p,
                 SolveInfo {
                     iterations,
                     rel_residual: rel,

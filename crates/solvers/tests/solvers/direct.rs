@@ -22,6 +22,66 @@ fn cholesky_and_lu_match_dense() {
     }
 }
 
+/// The residual check works at any scale of `b`: with `b·1e160` its norm overflowed (the
+/// relative residual came out 0 or NaN) and with `b·1e-170` it underflowed to 0 (taken for a
+/// zero right-hand side), and whatever came out passed the limit. And a residual that cannot
+/// be evaluated — `A x` overflowing for a matrix of size 1e300 — is refused, not passed as NaN.
+#[test]
+fn the_residual_check_works_at_any_scale() {
+    use motile_solvers::SolverError;
+    let a = poisson2d(12, |x, y| 1.0 + x + 2.0 * y);
+    let b: Vec<f64> = (0..144).map(|i| (i as f64).cos()).collect();
+    for mut s in [
+        DirectSolver::cholesky(&a).unwrap(),
+        DirectSolver::lu(&a).unwrap(),
+    ] {
+        let mut x = vec![0.0; 144];
+        let reference = s.solve(&b, &mut x).unwrap().rel_residual;
+        for scale in [1e300, 1e160, 1e-170, 1e-300] {
+            let bs: Vec<f64> = b.iter().map(|v| v * scale).collect();
+            let info = s.solve(&bs, &mut x).unwrap();
+            assert!(
+                info.rel_residual > 0.0 && info.rel_residual < 1e-14,
+                "{scale:e}: {info:?}"
+            );
+            assert!(info.rel_residual < 10.0 * reference, "{scale:e}: {info:?}");
+        }
+    }
+    // A = 1e300·[[1, 1], [1, 1 + 1e-12]] (κ ≈ 4e12, not refused by the factorisation tests),
+    // x = [1e9, −1e9], b = A x = [0, −1e297]: Cholesky's substitutions (L of size 1e150) are
+    // finite, but A x overflows. (LU's back substitution with U, of A's size, overflows as the
+    // product does: `Singular`.)
+    let big = sparse(
+        2,
+        &[
+            (0, 0, 1e300),
+            (0, 1, 1e300),
+            (1, 0, 1e300),
+            (1, 1, 1e300 * (1.0 + 1e-12)),
+        ],
+    );
+    let b = [0.0, -1e297];
+    {
+        let mut s = DirectSolver::cholesky(&big).unwrap();
+        let mut x = vec![0.0; 2];
+        match s.solve(&b, &mut x) {
+            Err(SolverError::NumericallySingular {
+                what: "relative residual",
+                value,
+                ..
+            }) => assert!(value.is_nan(), "{value}"),
+            other => panic!("{other:?}"),
+        }
+        // With the check off the (finite) solution is returned.
+        let mut s = s.with_residual_check(false);
+        s.solve(&b, &mut x).unwrap();
+        assert!(
+            (x[0] / 1e9 - 1.0).abs() < 1e-3 && (x[1] / 1e9 + 1.0).abs() < 1e-3,
+            "{x:?}"
+        );
+    }
+}
+
 /// With the residual check off the solution is the same, bit for bit, and the residual is
 /// reported as not computed (NaN); `SolverConfig::check_residual` reaches the built solver, and
 /// a configuration without the key keeps the check on.

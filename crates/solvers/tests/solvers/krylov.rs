@@ -264,6 +264,70 @@ fn cg_and_bicgstab_report_the_true_residual() {
     }
 }
 
+/// A right-hand side of extreme size is solved, not returned as `x = 0`: with `‖b‖²`
+/// overflowing (`b·1e160`) the threshold was ∞ and CG and BiCGSTAB returned `x = 0` as `Ok`
+/// (GMRES `Breakdown`); with it underflowing (`b·1e-170`) all three took `b` for zero. Every
+/// method now returns the solution of the unscaled system times the scale, with its residual
+/// and iterations; `abs_tol` keeps its meaning at that scale.
+#[test]
+fn extreme_right_hand_sides_are_solved() {
+    let a =
+        crate::common::scaled_plus_identity(&crate::common::poisson2d(16, |_, _| 1.0), 1.0, 1.0);
+    let b = crate::common::Lcg(3).vec(256);
+    let mut faer_cg =
+        motile_solvers::KrylovSolver::new(&SolverConfig::cg(Preconditioner::Jacobi), &a).unwrap();
+    faer_cg.set_faer_cg(true);
+    let solvers: Vec<(&str, Box<dyn LinearSolver + Send>)> = vec![
+        (
+            "cg",
+            build_solver(&SolverConfig::cg(Preconditioner::Jacobi), &a).unwrap(),
+        ),
+        ("faer cg", Box::new(faer_cg)),
+        (
+            "gmres",
+            build_solver(&SolverConfig::gmres(30, Preconditioner::Jacobi), &a).unwrap(),
+        ),
+        (
+            "bicgstab",
+            build_solver(&SolverConfig::bicgstab(Preconditioner::Jacobi), &a).unwrap(),
+        ),
+    ];
+    for (name, mut s) in solvers {
+        let mut x_ref = vec![0.0; 256];
+        let reference = s.solve(&b, &mut x_ref).unwrap();
+        for scale in [1e300, 1e160, 1e-170, 1e-300] {
+            let bs: Vec<f64> = b.iter().map(|v| v * scale).collect();
+            let mut x = vec![0.0; 256];
+            let info = s
+                .solve(&bs, &mut x)
+                .unwrap_or_else(|e| panic!("{name} {scale:e}: {e}"));
+            assert!(
+                info.iterations.abs_diff(reference.iterations) <= 1,
+                "{name} {scale:e}: {info:?} vs {reference:?}"
+            );
+            approx::assert_relative_eq!(
+                info.rel_residual,
+                reference.rel_residual,
+                max_relative = 1e-3
+            );
+            let unscaled: Vec<f64> = x.iter().map(|v| v / scale).collect();
+            assert!(rel_err_inf(&unscaled, &x_ref) < 1e-9, "{name} {scale:e}");
+            assert!(rel_residual(&a, &unscaled, &b) < 1e-9, "{name} {scale:e}");
+        }
+    }
+    // ‖b‖ = 1e-170·‖b₀‖ is below abs_tol = 1e-8: x = 0 meets the tolerance as asked.
+    let p = KrylovParams {
+        rel_tol: 1e-10,
+        abs_tol: 1e-8,
+        max_iters: 100,
+    };
+    let mut s = build_solver(&SolverConfig::cg(Preconditioner::Jacobi).with_params(p), &a).unwrap();
+    let tiny: Vec<f64> = b.iter().map(|v| v * 1e-170).collect();
+    let mut x = vec![0.0; 256];
+    let info = s.solve(&tiny, &mut x).unwrap();
+    assert_eq!((info.iterations, info.rel_residual), (0, 1.0));
+}
+
 /// `update` with new values on the same pattern changes the solution accordingly.
 #[test]
 fn update_takes_new_values() {
