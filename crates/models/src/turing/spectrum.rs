@@ -302,13 +302,39 @@ pub fn unit_square_neumann(count: usize) -> Vec<ExactMode> {
     rectangle_neumann(1.0, 1.0, count).unwrap_or_default()
 }
 
+/// The number of disk Neumann modes (with multiplicity, the constant included) with
+/// `j'_{m,n} ≤ x`, by Weyl's law with the Neumann boundary term: `N(x) ≈ x²/4 + x/2` (the area
+/// `π` times `x²/4π`, plus the perimeter `2π` times `x/4π`); the remainder is `O(x^{2/3})`.
+/// This is its inverse: the `x` below which about `count` modes lie.
+fn weyl_disk_inverse(count: usize) -> f64 {
+    (1.0 + 4.0 * count as f64).sqrt() - 1.0
+}
+
+/// The largest `x` to which [`disk_neumann`] scans: the scans of the orders `m < x`, each from
+/// `m` to `x`, cover `Σ (x − m) ≈ x²/2` in all, which must stay within [`MAX_ZERO_SCAN`]:
+/// `x ≤ √(2·MAX_ZERO_SCAN) ≈ 1414`, where about `5·10⁵` modes lie.
+fn disk_scan_limit() -> f64 {
+    (2.0 * MAX_ZERO_SCAN).sqrt()
+}
+
 /// The smallest `count` Neumann eigenvalues `(j'_{m,n}/R)²` of the disk of radius `radius`, with
 /// multiplicity (each `m > 0` listed twice), ascending, starting with `k² = 0` (`(0, 0)`).
 ///
+/// The zeros of every order are scanned once, up to the `x` where Weyl's law
+/// (`N(x) ≈ x²/4 + x/2` modes with `j' ≤ x`) puts `count` modes plus a margin of a few zero
+/// spacings, so about `count` modes are collected (before, the bound grew by factors of 1.5
+/// from 8 and every order was rescanned each time, collecting up to 2.25 times too many).
+/// Should the remainder of Weyl's law leave fewer than `count` below it, the scan is repeated
+/// to a bound 5 % higher.
+///
 /// # Errors
 /// [`ModelError::InvalidParameter`] if `radius` is not positive and finite, or so small or
-/// large that an eigenvalue `(j'_{m,n}/R)²` of the list overflows or underflows; the errors
-/// of [`bessel_jp_zeros_below`] (a `count` needing zeros beyond [`MAX_ZERO_SCAN`]).
+/// large that an eigenvalue `(j'_{m,n}/R)²` of the list overflows or underflows;
+/// [`ModelError::InvalidParameter`] naming `count`, before anything is computed, if the modes
+/// asked for reach beyond `x = √(2·MAX_ZERO_SCAN) ≈ 1414` (by Weyl's law, `count` above about
+/// `5·10⁵`): the scans of all orders below `x` would cover more than [`MAX_ZERO_SCAN`] (before,
+/// `usize::MAX` ran until killed and `4·10⁵` took minutes); the errors of
+/// [`bessel_jp_zeros_below`].
 pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(ModelError::InvalidParameter {
@@ -317,14 +343,25 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
             reason: "must be positive and finite",
         });
     }
-    // Zeros of J_m' up to x_max; enlarge x_max until `count` eigenvalues lie below it.
-    let mut x_max = 8.0_f64;
+    let limit = disk_scan_limit();
+    // A margin of a few zero spacings (π) covers the O(x^{2/3}) remainder of Weyl's law.
+    let estimate = weyl_disk_inverse(count);
+    if estimate > limit {
+        return Err(ModelError::InvalidParameter {
+            name: "count",
+            value: count as f64,
+            reason: "too many disk modes: the zeros would have to be scanned beyond \
+                     sqrt(2 * MAX_ZERO_SCAN) ~ 1414 (about 5e5 modes)",
+        });
+    }
+    let mut x_max = (estimate * 1.01 + 8.0).min(limit);
     loop {
-        let mut all = vec![ExactMode {
+        let mut all = Vec::with_capacity(count.saturating_add(64).min(1 << 24));
+        all.push(ExactMode {
             k2: 0.0,
             first: 0,
             second: 0,
-        }];
+        });
         let mut m = 0u32;
         // j'_{m,1} > m, so orders m ≥ x_max contribute nothing below x_max.
         while (m as f64) < x_max {
@@ -358,6 +395,14 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
             all.truncate(count);
             return Ok(all);
         }
-        x_max *= 1.5;
+        if x_max >= limit {
+            return Err(ModelError::InvalidParameter {
+                name: "count",
+                value: count as f64,
+                reason: "too many disk modes: the zeros would have to be scanned beyond \
+                         sqrt(2 * MAX_ZERO_SCAN) ~ 1414 (about 5e5 modes)",
+            });
+        }
+        x_max = (x_max * 1.05).min(limit);
     }
 }

@@ -121,6 +121,50 @@ fn disk_unstable_modes_at_gamma_29_are_exactly_the_m2_pair() {
     );
 }
 
+/// Weyl's law, which `disk_neumann` uses to choose how far to scan: the number of modes with
+/// `j' ≤ x` (with multiplicity, the constant included) is `x²/4 + x/2` to within `x^{2/3}`
+/// (measured up to x = 400: within 0.4·x^{2/3}), far inside the margin of
+/// `0.01x + 8` in `x` (`x/2·(0.01x + 8)` modes) the scan adds.
+#[test]
+fn disk_mode_counts_follow_weyls_law() {
+    for x in [10.0f64, 20.0, 50.0, 100.0, 200.0] {
+        let mut n = 1usize;
+        let mut m = 0u32;
+        while f64::from(m) < x {
+            let zeros = bessel_jp_zeros_below(m, x).unwrap().len();
+            n += if m == 0 { zeros } else { 2 * zeros };
+            m += 1;
+        }
+        let weyl = x * x / 4.0 + x / 2.0;
+        assert!(
+            (n as f64 - weyl).abs() <= x.powf(2.0 / 3.0),
+            "x = {x}: {n} vs {weyl}"
+        );
+    }
+    // How far the scan went does not show in the list: a short one is a prefix of a longer.
+    let short = disk_neumann(1.0, 300).unwrap();
+    let long = disk_neumann(1.0, 3000).unwrap();
+    assert_eq!((short.len(), long.len()), (300, 3000));
+    assert_eq!(short[..], long[..300]);
+}
+
+/// A count whose modes lie beyond what the zero scans may cover (`x ≈ 1414`, about 5·10⁵
+/// modes, where the scans of all orders add up to `MAX_ZERO_SCAN`) is refused at once:
+/// `usize::MAX` used to run until killed (the bound grew by 1.5 and every mode below it was
+/// collected, ~10¹¹ modes before any limit was met), and 6·10⁵ to take minutes.
+#[test]
+fn disk_lists_too_long_to_compute_are_refused_at_once() {
+    for count in [usize::MAX, u32::MAX as usize, 600_000] {
+        let t = std::time::Instant::now();
+        let e = disk_neumann(1.0, count);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: "count", .. })),
+            "{count}: {e:?}"
+        );
+        assert!(t.elapsed().as_secs_f64() < 1.0, "{count}");
+    }
+}
+
 #[test]
 fn zero_scans_refuse_unbounded_or_negative_limits() {
     // A NaN or infinite bound was taken as "no bound": the scan never ended.
