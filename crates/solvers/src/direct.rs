@@ -9,7 +9,10 @@
 //! new values bit for bit with the values last factorised (one pass over `nnz` doubles, far
 //! cheaper than a factorisation) and refactorises only if any differs. A fixed-domain model can
 //! therefore call `update` every step and pay for one factorisation per run;
-//! [`DirectSolver::factorizations`] counts them.
+//! [`DirectSolver::factorizations`] counts them. A refused update (another pattern, a
+//! non-finite value, a failed factorisation) makes every solve an error until an update
+//! succeeds, as [`LinearSolver::update`] documents: the factor of the previous matrix is never
+//! used in place of the refused one.
 //!
 //! Cholesky reads only the lower triangle (`Side::Lower`); a matrix that is not symmetric to
 //! [`SYMMETRY_TOLERANCE`](crate::SYMMETRY_TOLERANCE) is [`SolverError::NotSymmetric`] and a
@@ -109,6 +112,9 @@ pub struct DirectSolver {
     r: Vec<f64>,
     /// Scratch of the simplicial solve: the permuted right-hand side.
     y: Vec<f64>,
+    /// Why the last [`update`](LinearSolver::update) failed, if it did: solves are refused
+    /// until an update succeeds (the factor is of the previous matrix, or of none).
+    failed_update: Option<SolverError>,
     /// For a simplicial `L`: its supernodal layout for the solves (structure found once in
     /// [`DirectSolver::cholesky`], values refilled after every factorisation).
     supernodal: Option<Supernodal>,
@@ -210,6 +216,7 @@ impl DirectSolver {
             r: vec![0.0; a.nrows()],
             y: vec![0.0; a.nrows()],
             supernodal,
+            failed_update: None,
         };
         check_finite("matrix", a.val())?;
         s.factorize()?;
@@ -403,10 +410,19 @@ impl LinearSolver for DirectSolver {
     }
 
     fn update(&mut self, a: &SparseMatrix) -> Result<()> {
+        // A refused matrix leaves the factor of the previous one, which must not be used: the
+        // caller asked to solve with `a` (the Krylov solvers refuse likewise).
+        let refused = SolverError::InvalidConfig {
+            reason: "the last update failed; update with a valid matrix before solving",
+        };
         if !self.a.same_pattern(a) {
+            self.failed_update = Some(refused);
             return Err(SolverError::PatternChanged { what: "system" });
         }
-        check_finite("matrix", a.val())?;
+        if let Err(e) = check_finite("matrix", a.val()) {
+            self.failed_update = Some(refused);
+            return Err(e);
+        }
         let same = self
             .a
             .val()
@@ -414,14 +430,21 @@ impl LinearSolver for DirectSolver {
             .zip(a.val())
             .all(|(x, y)| x.to_bits() == y.to_bits());
         if same && self.factored {
+            self.failed_update = None;
             return Ok(());
         }
         self.a.val_mut().copy_from_slice(a.val());
         self.symmetric = self.a.is_symmetric();
-        self.factorize()
+        // A failed factorisation is refused again by every solve, with its own error.
+        let res = self.factorize();
+        self.failed_update = res.as_ref().err().cloned();
+        res
     }
 
     fn solve(&mut self, b: &[f64], x: &mut [f64]) -> Result<SolveInfo> {
+        if let Some(e) = &self.failed_update {
+            return Err(e.clone());
+        }
         let n = self.a.nrows();
         check_len("rhs", n, b.len())?;
         check_len("solution", n, x.len())?;

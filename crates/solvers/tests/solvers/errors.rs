@@ -622,6 +622,71 @@ fn pattern_changed() {
     );
 }
 
+/// After a failed update no solver solves with its previous matrix, as `LinearSolver::update`
+/// documents: Cholesky and LU used to go on solving with the old factor after an update with a
+/// NaN or on another pattern (the Krylov solvers already refused). Every solve is an error
+/// until an update succeeds, with the old matrix (nothing to refactorise) or a new one; after
+/// a failed factorisation the error is the factorisation's.
+#[test]
+fn a_failed_update_refuses_solves_until_one_succeeds() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let mut nan = a.clone();
+    nan.val_mut()[4] = f64::NAN;
+    let other = sparse(9, &(0..9).map(|i| (i, i, 1.0)).collect::<Vec<_>>());
+    let mut twice = a.clone();
+    for v in twice.val_mut() {
+        *v *= 2.0;
+    }
+    let b = [1.0; 9];
+    for cfg in [
+        SolverConfig::cholesky(),
+        SolverConfig::lu(),
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(5, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut x_a = vec![0.0; 9];
+        s.solve(&b, &mut x_a).unwrap();
+        for bad in [&nan, &other] {
+            assert!(s.update(bad).is_err(), "{cfg:?}");
+            let mut x = vec![0.0; 9];
+            assert!(
+                matches!(
+                    s.solve(&b, &mut x),
+                    Err(SolverError::InvalidConfig { reason }) if reason.contains("last update failed")
+                ),
+                "{cfg:?}"
+            );
+            // Back to the old matrix.
+            s.update(&a).unwrap();
+            let mut x = vec![0.0; 9];
+            s.solve(&b, &mut x).unwrap();
+            assert!(crate::common::rel_err_inf(&x, &x_a) < 1e-8, "{cfg:?}");
+            // A failure, then a new matrix.
+            assert!(s.update(bad).is_err(), "{cfg:?}");
+            s.update(&twice).unwrap();
+            s.solve(&b, &mut x).unwrap();
+            let half: Vec<f64> = x_a.iter().map(|v| v / 2.0).collect();
+            assert!(crate::common::rel_err_inf(&x, &half) < 1e-8, "{cfg:?}");
+            s.update(&a).unwrap();
+        }
+    }
+    // A factorisation that fails refuses every solve with its error.
+    let mut indefinite = a.clone();
+    for v in indefinite.val_mut() {
+        *v = -*v;
+    }
+    let mut s = build_solver(&SolverConfig::cholesky(), &a).unwrap();
+    let e = s.update(&indefinite).unwrap_err();
+    assert!(
+        matches!(e, SolverError::NotPositiveDefinite { .. }),
+        "{e:?}"
+    );
+    let mut x = vec![0.0; 9];
+    assert_eq!(s.solve(&b, &mut x), Err(e));
+}
+
 #[test]
 fn invalid_config() {
     let a = poisson2d(3, |_, _| 1.0);
