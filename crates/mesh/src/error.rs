@@ -130,9 +130,9 @@ pub enum MeshError {
         "a mesh of {cells} cells needs about {bytes_needed} bytes, more than the limit of {bytes_limit} bytes"
     )]
     TooLarge {
-        /// Number of cells requested.
+        /// Number of cells requested (`u128::MAX` if it overflows).
         cells: u128,
-        /// Estimated memory use.
+        /// Estimated memory use (`u128::MAX` if it overflows).
         bytes_needed: u128,
         /// The limit it exceeds.
         bytes_limit: u128,

@@ -164,7 +164,8 @@ impl QuadMesh {
     ///
     /// # Errors
     /// [`crate::MeshError::TooLarge`] if the result would exceed `bytes_limit` by
-    /// [`estimate_bytes`], before anything is allocated.
+    /// [`estimate_bytes`], or its cell count or size overflows `u128` (whatever the limit,
+    /// `u128::MAX` included), before anything is allocated.
     pub fn refined_times(
         &self,
         shape: &dyn BoundaryShape,
@@ -183,19 +184,21 @@ impl QuadMesh {
     }
 }
 
-/// Refuses a refinement whose result would not fit in `bytes_limit`.
+/// Refuses a refinement whose result would not fit in `bytes_limit`, or whose cell count or
+/// size does not even fit in a `u128` (refused whatever the limit: before, the size saturated
+/// to `u128::MAX`, which passed a limit of `u128::MAX`).
 pub(crate) fn check_size(cells: u128, times: u32, bytes_limit: u128) -> Result<()> {
     let factor = 4u128.checked_pow(times);
     let total = factor.and_then(|f| f.checked_mul(cells));
-    let bytes = total.map_or(u128::MAX, estimate_bytes);
-    if bytes > bytes_limit {
-        return Err(crate::MeshError::TooLarge {
+    let bytes = total.and_then(|t| t.checked_mul(BYTES_PER_CELL));
+    match bytes {
+        Some(b) if b <= bytes_limit => Ok(()),
+        _ => Err(crate::MeshError::TooLarge {
             cells: total.unwrap_or(u128::MAX),
-            bytes_needed: bytes,
+            bytes_needed: bytes.unwrap_or(u128::MAX),
             bytes_limit,
-        });
+        }),
     }
-    Ok(())
 }
 
 /// New point positions: old vertices, edge midpoints, cell centres.

@@ -73,6 +73,37 @@ fn bad_disk_parameters() {
     assert!(disk(Point2::origin(), 1e150, 1).is_ok());
 }
 
+/// A refinement whose cell count or size overflows `u128` is refused whatever the limit: the
+/// size used to saturate to `u128::MAX`, which passed a limit of `u128::MAX`, and
+/// `refined_times(&Polygonal, 100, u128::MAX)` ran out of memory instead of returning
+/// `TooLarge`.
+#[test]
+fn an_overflowing_refinement_is_refused_whatever_the_limit() {
+    let m = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    // 9·4⁶¹ cells fit a u128 but their 400 bytes each do not; 9·4¹⁰⁰ cells do not; 4^u32::MAX
+    // does not.
+    for (times, cells) in [(61, Some(9 * 4u128.pow(61))), (100, None), (u32::MAX, None)] {
+        for limit in [u128::MAX, u128::MAX - 1] {
+            match m.refined_times(&Polygonal, times, limit) {
+                Err(MeshError::TooLarge {
+                    cells: c,
+                    bytes_needed,
+                    bytes_limit,
+                }) => {
+                    assert_eq!(c, cells.unwrap_or(u128::MAX), "{times}");
+                    assert_eq!((bytes_needed, bytes_limit), (u128::MAX, limit), "{times}");
+                }
+                other => panic!("{times}, {limit}: {other:?}"),
+            }
+        }
+        let e = motile_mesh::disk_with_limit(Point2::origin(), 1.0, times, u128::MAX);
+        assert!(
+            matches!(e, Err(MeshError::TooLarge { .. })),
+            "{times}: {e:?}"
+        );
+    }
+}
+
 /// A shape that does not describe the mesh's boundary makes refinement put boundary points
 /// where children invert or collapse: an error naming the child, not a broken mesh.
 #[test]
