@@ -106,14 +106,40 @@ impl QuadMesh {
     }
 }
 
-/// Parameters of the ALE smoothing.
+/// Parameters of the ALE smoothing, checked by [`AleParams::validate`] when an [`AleMover`] is
+/// built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AleParams {
-    /// Maximum number of relaxation sweeps.
+    /// Maximum number of relaxation sweeps, at least 1.
     pub max_sweeps: usize,
     /// Stop when the largest change of a sweep is below `tolerance` times the largest boundary
-    /// displacement.
+    /// displacement; finite and non-negative (0 runs all `max_sweeps`).
     pub tolerance: f64,
+}
+
+impl AleParams {
+    /// Checks that `max_sweeps` is at least 1 (with none, the interior would not move at all,
+    /// and the move would report a relative change of 0, as if converged) and that `tolerance`
+    /// is finite and non-negative (a NaN one silently ran every sweep).
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidParameter`] naming `max_sweeps` or `tolerance`.
+    pub fn validate(&self) -> Result<()> {
+        if self.max_sweeps == 0 {
+            return Err(MeshError::InvalidParameter {
+                name: "max_sweeps",
+                reason: "must be at least 1, got 0".into(),
+            });
+        }
+        let ok = self.tolerance.is_finite() && self.tolerance >= 0.0;
+        if !ok {
+            return Err(MeshError::InvalidParameter {
+                name: "tolerance",
+                reason: format!("must be finite and non-negative, got {}", self.tolerance),
+            });
+        }
+        Ok(())
+    }
 }
 
 impl Default for AleParams {
@@ -128,7 +154,8 @@ impl Default for AleParams {
 /// What an ALE move did.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AleInfo {
-    /// Relaxation sweeps performed.
+    /// Relaxation sweeps performed: at least 1, except 0 when the boundary does not move
+    /// (its extension, zero, is then exact and `relative_change` is 0).
     pub sweeps: usize,
     /// Largest change of the last sweep relative to the largest boundary displacement.
     pub relative_change: f64,
@@ -159,7 +186,11 @@ pub struct AleMover {
 
 impl AleMover {
     /// Builds the mover for `mesh`'s topology.
-    pub fn new(mesh: &QuadMesh, params: AleParams) -> Self {
+    ///
+    /// # Errors
+    /// [`MeshError::InvalidParameter`] for invalid `params` ([`AleParams::validate`]).
+    pub fn new(mesh: &QuadMesh, params: AleParams) -> Result<Self> {
+        params.validate()?;
         let n = mesh.num_vertices();
         let mut offsets = vec![0usize; n + 1];
         for &[a, b] in mesh.edges() {
@@ -200,7 +231,7 @@ impl AleMover {
         // Jacobi spectral radius is about `1 − (2.4/L)²/4`, whose optimal SOR factor is
         // `2 / (1 + 1.7/L)`; a smaller value is safe (any 0 < ω < 2 converges).
         let omega = 2.0 / (1.0 + 2.0 / layers.max(1) as f64);
-        Self {
+        Ok(Self {
             params,
             offsets,
             neighbours,
@@ -210,7 +241,7 @@ impl AleMover {
             trial: vec![Vector2::zeros(); n],
             tau: 0.0,
             key: mesh.connectivity_key(),
-        }
+        })
     }
 
     /// Moves the mesh: boundary nodes by `τ w`, interior nodes by the discrete harmonic

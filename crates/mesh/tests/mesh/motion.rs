@@ -85,7 +85,8 @@ fn ale_follows_the_boundary_and_smooths_the_interior() {
             max_sweeps: 2000,
             tolerance: 1e-10,
         },
-    );
+    )
+    .unwrap();
     let info = ale.advance(&mut m, &w, 0.01).unwrap();
     assert!(info.relative_change < 1e-10, "{info:?}");
     // The harmonic extension of a translation is that translation.
@@ -121,7 +122,7 @@ fn ale_extends_the_boundary_motion_only() {
             })
             .collect()
     };
-    let mut ale = AleMover::new(&m0, AleParams::default());
+    let mut ale = AleMover::new(&m0, AleParams::default()).unwrap();
     let mut m = m0.clone();
     let info = ale
         .advance(&mut m, &interior_fast(Vector2::zeros()), 1.0)
@@ -200,12 +201,77 @@ proptest! {
             }
             Err(e) => prop_assert!(false, "unexpected error {e}"),
         }
-        let mut ale = AleMover::new(&before, AleParams::default());
+        let mut ale = AleMover::new(&before, AleParams::default()).unwrap();
         let mut m2 = before.clone();
         if ale.advance(&mut m2, &w, tau).is_err() {
             prop_assert_eq!(&m2, &before);
         }
     }
+}
+
+/// ALE parameters are checked when the mover is built: with `max_sweeps = 0` no interior node
+/// moved (0 of 305 on the r = 3 disk under a translation) and the move reported a relative
+/// change of 0, as if converged; a NaN tolerance silently ran every sweep.
+#[test]
+fn ale_parameters_are_validated() {
+    let mesh = disk(Point2::origin(), 1.0, 3).unwrap();
+    for (params, name, says) in [
+        (
+            AleParams {
+                max_sweeps: 0,
+                ..AleParams::default()
+            },
+            "max_sweeps",
+            "must be at least 1, got 0",
+        ),
+        (
+            AleParams {
+                tolerance: f64::NAN,
+                ..AleParams::default()
+            },
+            "tolerance",
+            "must be finite and non-negative, got NaN",
+        ),
+        (
+            AleParams {
+                tolerance: -1e-6,
+                ..AleParams::default()
+            },
+            "tolerance",
+            "got -0.000001",
+        ),
+        (
+            AleParams {
+                tolerance: f64::INFINITY,
+                ..AleParams::default()
+            },
+            "tolerance",
+            "got inf",
+        ),
+    ] {
+        match AleMover::new(&mesh, params) {
+            Err(MeshError::InvalidParameter { name: n, reason }) => {
+                assert_eq!(n, name, "{params:?}");
+                assert!(reason.contains(says), "{params:?}: {reason}");
+            }
+            other => panic!("{params:?}: {other:?}"),
+        }
+        assert!(params.validate().is_err());
+    }
+    // One sweep and a zero tolerance are valid: a sweep runs and moves the interior.
+    let mut ale = AleMover::new(
+        &mesh,
+        AleParams {
+            max_sweeps: 1,
+            tolerance: 0.0,
+        },
+    )
+    .unwrap();
+    let mut m = mesh.clone();
+    let w = vec![Vector2::new(0.1, 0.0); m.num_vertices()];
+    let info = ale.advance(&mut m, &w, 0.1).unwrap();
+    assert_eq!(info.sweeps, 1);
+    assert!(info.relative_change > 0.0, "{info:?}");
 }
 
 /// An ALE mover refuses a mesh of its mesh's size with other cells (it would move it with
@@ -214,7 +280,7 @@ proptest! {
 fn ale_refuses_a_mesh_with_other_cells() {
     let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 3).unwrap();
     let mut other = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 3, 2).unwrap();
-    let mut ale = AleMover::new(&mesh, AleParams::default());
+    let mut ale = AleMover::new(&mesh, AleParams::default()).unwrap();
     let w = vec![Vector2::new(0.1, 0.0); mesh.num_vertices()];
     assert!(matches!(
         ale.advance(&mut other, &w, 0.1),
