@@ -76,10 +76,20 @@ impl DofMap {
         self.num_cells
     }
     /// The dof of component `c` at `node` (`node` for scalar spaces, where `c` must be 0).
+    ///
+    /// # Panics
+    /// If `node >= num_nodes()` or `c >= space().components()` (the dof would be out of range,
+    /// or, for a `c` too large, another node's).
     #[inline]
     pub fn dof(&self, node: usize, c: usize) -> usize {
-        debug_assert!(c < self.space.components());
-        node * self.space.components() + c
+        let nc = self.space.components();
+        assert!(
+            node < self.num_nodes && c < nc,
+            "dof of node {node}, component {c}: the {} space has {} nodes and {nc} component(s)",
+            self.space.name(),
+            self.num_nodes
+        );
+        node * nc + c
     }
     /// The dofs of `cell` in local order (local vertex `a`, component `c` at position
     /// `a·components + c`).
@@ -92,5 +102,42 @@ impl DofMap {
             .iter()
             .flat_map(|&v| (0..nc).map(move |c| v * nc + c))
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> QuadMesh {
+        motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap()
+    }
+
+    #[test]
+    fn dofs_are_node_major() {
+        let (s, v) = (DofMap::scalar(&square()), DofMap::vector(&square()));
+        assert_eq!((s.dof(0, 0), s.dof(8, 0)), (0, 8));
+        assert_eq!((v.dof(0, 1), v.dof(4, 0), v.dof(8, 1)), (1, 8, 17));
+    }
+
+    /// A component out of range used to be checked only by a debug assertion: in release
+    /// `DofMap::scalar(&m).dof(0, 2)` returned 2, the dof of node 2.
+    #[test]
+    #[should_panic(expected = "dof of node 0, component 2")]
+    fn a_component_out_of_range_panics() {
+        DofMap::scalar(&square()).dof(0, 2);
+    }
+
+    #[test]
+    #[should_panic(expected = "component 2: the vector space has 9 nodes and 2 component(s)")]
+    fn a_vector_component_out_of_range_panics() {
+        DofMap::vector(&square()).dof(3, 2);
+    }
+
+    /// Node 9 of a 9-node mesh: for the vector space dof 18, past the last (17).
+    #[test]
+    #[should_panic(expected = "dof of node 9, component 0")]
+    fn a_node_out_of_range_panics() {
+        DofMap::vector(&square()).dof(9, 0);
     }
 }
