@@ -292,14 +292,16 @@ impl ModelState {
     }
 
     /// Checks that the history stored by [`ModelState::insert_stepper`] under `prefix` is there
-    /// with vectors of length `n`, without restoring it: a model checks everything before it
-    /// changes anything, so that a refused state leaves it as it was.
+    /// with finite vectors of length `n`, without restoring it: a model checks everything
+    /// before it changes anything, so that a refused state leaves it as it was. (Before, a
+    /// non-finite entry was noticed only by the stepper's restore, after the model's first
+    /// stepper had been restored.)
     ///
     /// # Errors
-    /// [`ModelError::Checkpoint`] for missing or mis-sized vectors.
+    /// [`ModelError::Checkpoint`] for missing, mis-sized or non-finite vectors.
     pub fn check_stepper(&self, prefix: &str, n: usize) -> Result<(), ModelError> {
         for part in ["mu", "mu_old", "ku", "f_old"] {
-            self.vector(&format!("{prefix}.{part}"), n)?;
+            self.finite_vector(&format!("{prefix}.{part}"), n)?;
         }
         Ok(())
     }
@@ -323,8 +325,10 @@ impl ModelState {
     /// state's step; `n` is the length of each vector and `tau` the time step (for errors).
     ///
     /// # Errors
-    /// [`ModelError::Checkpoint`] for missing or mis-sized vectors, [`ModelError::Solver`] if
-    /// the stepper refuses the state (another scheme or time step).
+    /// [`ModelError::Checkpoint`] for missing or mis-sized vectors, and when the stepper
+    /// refuses the state (a non-finite vector, a step count no run reaches such as
+    /// `usize::MAX`, another scheme or time step), with the stepper's reason. The stepper is
+    /// then unchanged.
     pub fn restore_stepper<S: motile_solvers::LinearSolver>(
         &self,
         prefix: &str,
@@ -338,12 +342,17 @@ impl ModelState {
         saved.mu_old = self.vector(&format!("{prefix}.mu_old"), n)?.to_vec();
         saved.ku = self.vector(&format!("{prefix}.ku"), n)?.to_vec();
         saved.f_old = self.vector(&format!("{prefix}.f_old"), n)?.to_vec();
+        // The saved state does not fit this stepper: a bad checkpoint, not a failed step (the
+        // error used to be ModelError::Solver with the checkpoint's bogus step and time).
         stepper
             .restore(&saved)
-            .map_err(|source| ModelError::Solver {
-                step: self.step,
-                time: self.step as f64 * tau,
-                source,
+            .map_err(|source| ModelError::Checkpoint {
+                reason: format!(
+                    "the time-stepper history '{prefix}' saved at step {} (t = {}) is refused: \
+                     {source}",
+                    self.step,
+                    self.step as f64 * tau
+                ),
             })
     }
 

@@ -635,6 +635,34 @@ fn thesis_run_relaxes_to_the_homogeneous_state() {
     assert!((lo - target.rho_a).abs() < 1e-6 && (hi - target.rho_a).abs() < 1e-6);
 }
 
+/// As for Schnakenberg: a step count no run reaches or a NaN in the second stepper's history
+/// is a checkpoint error (it was `ModelError::Solver`, with the bogus step and time, or after
+/// the first stepper had been restored) and leaves the model unchanged.
+#[test]
+fn a_stepper_history_that_is_refused_is_a_checkpoint_error() {
+    let cfg = config(1, 2e-3);
+    let mut a = BiochemicalModel::on_mesh(&cfg, disk(1)).unwrap();
+    a.step().unwrap();
+    let saved = a.save_state();
+    let mut b = BiochemicalModel::on_mesh(&cfg, disk(1)).unwrap();
+    let mut huge = saved.clone();
+    huge.step = usize::MAX;
+    let mut nan = saved.clone();
+    nan.vectors.get_mut("stepper_a.f_old").unwrap()[1] = f64::NAN;
+    for (state, says) in [
+        (&huge, "impossible step count"),
+        (&nan, "'stepper_a.f_old' has the non-finite entry NaN at 1"),
+    ] {
+        let before = format!("{:?}", b.save_state());
+        match b.restore_state(state) {
+            Err(ModelError::Checkpoint { reason }) => assert!(reason.contains(says), "{reason}"),
+            other => panic!("expected a checkpoint error, got {other:?}"),
+        }
+        assert_eq!(format!("{:?}", b.save_state()), before);
+    }
+    b.restore_state(&saved).unwrap();
+}
+
 /// A biochemical checkpoint is refused by a model on a moved mesh (same cells: the disk of
 /// radius 1.5) or with another parameter (k3, the decay treatment, the myosin solver's
 /// tolerance), naming what differs, and leaves the model unchanged; the same configuration

@@ -562,6 +562,35 @@ fn refusal(model: &mut SchnakenbergModel, state: &motile_models::ModelState) -> 
     reason
 }
 
+/// A stepper history the stepper refuses is a checkpoint error and changes nothing: a step
+/// count no run reaches (`usize::MAX`) used to be `ModelError::Solver` with that bogus step and
+/// its time (3.69e16), and a NaN in the second stepper's history was noticed only after the
+/// first stepper had been restored (and was `ModelError::Solver` too).
+#[test]
+fn a_stepper_history_that_is_refused_is_a_checkpoint_error() {
+    let cfg = config(&["mesh.refine=1"]);
+    let mut model = SchnakenbergModel::new(&cfg).unwrap();
+    model.step().unwrap();
+    let saved = model.save_state();
+    let mut other = SchnakenbergModel::new(&cfg).unwrap();
+    let mut huge = saved.clone();
+    huge.step = usize::MAX;
+    let reason = refusal(&mut other, &huge);
+    assert!(
+        reason.contains("'stepper_u' saved at step 18446744073709551615")
+            && reason.contains("impossible step count"),
+        "{reason}"
+    );
+    let mut nan = saved.clone();
+    nan.vectors.get_mut("stepper_v.mu").unwrap()[2] = f64::NAN;
+    let reason = refusal(&mut other, &nan);
+    assert!(
+        reason.contains("'stepper_v.mu' has the non-finite entry NaN at 2"),
+        "{reason}"
+    );
+    other.restore_state(&saved).unwrap();
+}
+
 /// A checkpoint belongs to its mesh and parameters: restored into a model on a mesh with as
 /// many vertices but other cells, on the same cells with moved vertices, or with another γ, τ
 /// or quadrature, it is refused naming what differs (before, all of these were accepted, the
