@@ -240,9 +240,18 @@ impl<S: LinearSolver> ImexStepper<S> {
     }
 
     /// Sets the initial time `t⁰` (default 0); [`time`](Self::time) is `t⁰ + steps·τ`.
-    pub fn with_initial_time(mut self, t0: f64) -> Self {
+    ///
+    /// # Errors
+    /// [`SolverError::InvalidConfig`] for a non-finite `t0`, as [`restore`](Self::restore)
+    /// refuses one (every later time would be NaN or infinite).
+    pub fn with_initial_time(mut self, t0: f64) -> Result<Self> {
+        if !t0.is_finite() {
+            return Err(SolverError::InvalidConfig {
+                reason: "the initial time must be finite",
+            });
+        }
         self.t0 = t0;
-        self
+        Ok(self)
     }
 
     /// The scheme.

@@ -410,3 +410,35 @@ fn restore_refuses_impossible_states() {
     }
     s.restore(&good).unwrap();
 }
+
+/// A non-finite initial time is refused when it is set, as `restore` refuses it (it used to be
+/// accepted, and `time()` was NaN from then on); a finite one is kept.
+#[test]
+fn a_non_finite_initial_time_is_refused() {
+    let k = poisson2d(4, |_, _| 1.0);
+    let m = scaled_plus_identity(&k, 0.01, 1.0);
+    let u = vec![1.0; k.nrows()];
+    let stepper = || {
+        ImexStepper::new(
+            ImexScheme::Sbdf2,
+            0.1,
+            &SolverConfig::cholesky(),
+            &m,
+            &k,
+            &u,
+        )
+        .unwrap()
+    };
+    for t0 in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        assert!(
+            matches!(
+                stepper().with_initial_time(t0),
+                Err(motile_solvers::SolverError::InvalidConfig { .. })
+            ),
+            "{t0}"
+        );
+    }
+    let s = stepper().with_initial_time(-2.5).unwrap();
+    assert_eq!(s.time(), -2.5);
+    assert_eq!(s.state().t0, -2.5);
+}
