@@ -7,6 +7,13 @@
 //! - [`fem`]: Q1 elements, quadrature, assembly and norms (`motile-fem`).
 //! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
 //! - [`models`]: reaction kinetics, Turing analysis and dispersion validation (`motile-models`).
+//!
+//! and the two crates its public API takes types from, at the versions motile uses, so that a
+//! crate depending on `motile` alone needs neither as a dependency of its own:
+//! - [`faer`]: the sparse matrices ([`sparse::SparseMatrix`] views, triplets) and faer's own
+//!   solvers on them;
+//! - [`toml`]: the configuration documents ([`toml::Table`]) of [`models::config`] and
+//!   [`models::run`].
 
 /// Q1 finite elements: quadrature, dof maps, assembly, standard forms, norms.
 pub use motile_fem as fem;
@@ -17,3 +24,9 @@ pub use motile_models as models;
 pub use motile_solvers as solvers;
 /// The sparse matrix type: compressed sparse columns with a shared pattern.
 pub use motile_sparse as sparse;
+
+/// toml, the crate of the configuration documents (re-exported from `motile-models`).
+pub use motile_models::toml;
+/// faer, the linear-algebra crate of motile's sparse matrices (re-exported from
+/// `motile-sparse`).
+pub use motile_sparse::faer;

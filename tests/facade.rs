@@ -56,3 +56,37 @@ fn a_model_steps_through_the_facade() {
     );
     assert!(u_min.is_finite() && u_max.is_finite() && u_min > 0.0 && u_max < 2.0);
 }
+
+/// The facade re-exports the crates its API takes types from: `motile::toml` for the
+/// configuration documents (`toml::Table`) and `motile::faer` for the matrices, so a crate
+/// depending on `motile` alone needs neither (before, it had to add `toml` and `faer` at
+/// matching versions itself).
+#[test]
+fn toml_and_faer_come_with_the_facade() {
+    use motile::faer;
+    use motile::models::config::{apply_override, interpret_over};
+    let mut doc = motile::toml::Table::new();
+    apply_override(&mut doc, "mesh.refine=2").unwrap();
+    let cfg = interpret_over(&SchnakenbergConfig::default(), doc, None).unwrap();
+    assert!(matches!(
+        cfg.mesh,
+        motile::models::config::MeshConfig::Disk { refine: 2, .. }
+    ));
+    let a = motile::sparse::SparseMatrix::try_new_from_triplets(
+        2,
+        2,
+        &[
+            faer::sparse::Triplet::new(0, 0, 2.0),
+            faer::sparse::Triplet::new(1, 1, 4.0),
+        ],
+    )
+    .unwrap();
+    let lu = a.as_ref().sp_lu().unwrap();
+    let mut x = vec![2.0, 2.0];
+    faer::linalg::solvers::SolveCore::solve_in_place_with_conj(
+        &lu,
+        faer::Conj::No,
+        faer::MatMut::from_column_major_slice_mut(&mut x, 2, 1),
+    );
+    assert_eq!(x, [1.0, 0.5]);
+}

@@ -43,7 +43,7 @@
 //! # Example
 //! Solve `−Δu + u = f` with natural boundary conditions on the unit square, `u = cos πx cos πy`:
 //! ```
-//! use motile_fem::{Assembler, QuadratureRule, forms, l2_error, linear_combination_into};
+//! use motile_fem::{Assembler, QuadratureRule, faer, forms, l2_error, linear_combination_into};
 //! use std::f64::consts::PI;
 //! let mesh = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 16, 16)?;
 //! let mut asm = Assembler::scalar(&mesh)?;
@@ -87,3 +87,6 @@ pub use quadrature::{EdgeRule, MAX_ORDER, QuadratureRule, gauss_legendre};
 pub use values::{CellValues, EdgePoint, EdgeValues, QPoint, ShapeFn, VecShapeFn};
 
 pub use motile_sparse::SparseMatrix;
+/// The faer crate of [`SparseMatrix`] (re-exported from `motile-sparse`), for its sparse and
+/// dense solvers on assembled matrices, as in the crate example.
+pub use motile_sparse::faer;

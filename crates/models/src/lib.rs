@@ -40,3 +40,8 @@ pub mod turing;
 pub use error::{ModelError, Result, chain};
 pub use kinetics::{Reaction, Schnakenberg};
 pub use model::{Fingerprint, Model, ModelState};
+/// The toml crate of the configuration API ([`config::parse_document`],
+/// [`config::apply_override`], [`config::interpret_over`] and [`run`] take and return
+/// [`toml::Table`]), re-exported so that a user builds those documents with the version
+/// motile uses, without depending on toml itself.
+pub use toml;

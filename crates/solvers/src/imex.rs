@@ -99,7 +99,7 @@ pub struct ImexState {
 /// # Examples
 /// Heat equation `U' = −K U` with a 1×1 "mesh":
 /// ```
-/// use faer::sparse::Triplet;
+/// use motile_solvers::faer::sparse::Triplet;
 /// use motile_solvers::SparseMatrix;
 /// use motile_solvers::{ImexScheme, ImexStepper, SolverConfig};
 /// let one = |v: f64| SparseMatrix::try_new_from_triplets(

@@ -20,7 +20,7 @@
 //! # Example
 //! Solve a 1D Poisson problem by CG with IC(0), then by Cholesky:
 //! ```
-//! use faer::sparse::Triplet;
+//! use motile_solvers::faer::sparse::Triplet;
 //! use motile_solvers::SparseMatrix;
 //! use motile_solvers::{build_solver, LinearSolver, Preconditioner, SolverConfig};
 //!
@@ -77,6 +77,9 @@ pub use precond::Preconditioner;
 pub use solver::{LinearSolver, SolveInfo, build_solver};
 
 pub use motile_sparse::SparseMatrix;
+/// The faer crate of [`SparseMatrix`] (re-exported from `motile-sparse`), e.g. for
+/// [`Triplet`](faer::sparse::Triplet) when building a matrix.
+pub use motile_sparse::faer;
 
 /// How far from symmetric a matrix given to Cholesky or CG may be:
 /// `|a_ij − a_ji| ≤ SYMMETRY_TOLERANCE · √(|a_ii| |a_jj|)` (see

@@ -77,7 +77,7 @@ impl<S: LinearSolver + ?Sized> LinearSolver for Box<S> {
 ///
 /// # Examples
 /// ```
-/// use faer::sparse::Triplet;
+/// use motile_solvers::faer::sparse::Triplet;
 /// use motile_solvers::SparseMatrix;
 /// use motile_solvers::{build_solver, LinearSolver, Preconditioner, SolverConfig};
 /// let a = SparseMatrix::try_new_from_triplets(

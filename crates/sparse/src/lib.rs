@@ -29,6 +29,10 @@
 
 use std::sync::Arc;
 
+/// The faer crate this matrix type is built on (re-exported so that a user calls faer's
+/// algorithms — `as_ref().sp_lu()`, the views, [`Triplet`] — with the version motile uses,
+/// without depending on faer itself).
+pub use faer;
 pub use faer::sparse::{
     SparseColMat, SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef, Triplet,
 };
