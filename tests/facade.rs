@@ -90,3 +90,58 @@ fn toml_and_faer_come_with_the_facade() {
     );
     assert_eq!(x, [1.0, 0.5]);
 }
+
+/// The audit's pure Neumann Poisson problem: the stiffness matrix of the r = 3 disk (singular,
+/// the constants in its kernel) with the load of `sin 3x + y²` (`∫f ≠ 0`, so no solution).
+/// CG used to return `Ok` (Jacobi: 2800 iterations, reported residual 9.9e-11, true 48,
+/// `|x|` = 1e14; likewise with no preconditioner and IC(0)); GMRES, BiCGSTAB and the direct
+/// solvers already refused it. Now every solver and preconditioner does, CG with the true
+/// residual it left. With a mass term the system is regular, and CG solves it.
+#[test]
+fn no_solver_accepts_the_pure_neumann_disk() {
+    use motile::fem::forms;
+    use motile::solvers::{KrylovSolver, Preconditioner, SolverConfig, SolverError, build_solver};
+    let mesh = disk(Point2::origin(), 1.0, 3).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let k = asm.bilinear(&mesh, forms::laplace()).unwrap();
+    let b = asm
+        .linear(&mesh, forms::load(|p| (3.0 * p.x).sin() + p.y * p.y))
+        .unwrap();
+    let n = b.len();
+    for pc in [
+        Preconditioner::None,
+        Preconditioner::Jacobi,
+        Preconditioner::Ic0,
+    ] {
+        for faer in [false, true] {
+            let mut cg = KrylovSolver::new(&SolverConfig::cg(pc), &k).unwrap();
+            cg.set_faer_cg(faer);
+            let mut x = vec![0.0; n];
+            match cg.solve(&b, &mut x) {
+                Err(SolverError::NotConverged { residual, .. }) => {
+                    assert!(residual > 1.0, "{pc:?}, faer {faer}: {residual}")
+                }
+                Err(SolverError::NotPositiveDefinite { .. } | SolverError::Breakdown { .. }) => {}
+                other => panic!("{pc:?}, faer {faer}: {other:?}"),
+            }
+        }
+    }
+    for cfg in [
+        SolverConfig::gmres(30, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &k).unwrap();
+        let mut x = vec![0.0; n];
+        assert!(s.solve(&b, &mut x).is_err(), "{cfg:?}");
+    }
+    for cfg in [SolverConfig::cholesky(), SolverConfig::lu()] {
+        assert!(build_solver(&cfg, &k).is_err(), "{cfg:?}");
+    }
+    let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+    let mut a = asm.zero_matrix();
+    linear_combination_into(&mut a, &[(1.0, &m), (1.0, &k)]).unwrap();
+    let mut s = build_solver(&SolverConfig::cg(Preconditioner::Jacobi), &a).unwrap();
+    let mut x = vec![0.0; n];
+    let info = s.solve(&b, &mut x).unwrap();
+    assert!(info.rel_residual < 1e-9, "{info:?}");
+}
