@@ -7,7 +7,12 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SolverError {
-    /// An iterative method reached its iteration cap before meeting the tolerance.
+    /// An iterative method reached its iteration cap before meeting the tolerance, or CG or
+    /// BiCGSTAB stopped on a recursively updated residual that met it while the true residual,
+    /// recomputed, exceeds it by more than
+    /// [`TRUE_RESIDUAL_MARGIN`](crate::TRUE_RESIDUAL_MARGIN): a singular, inconsistent system
+    /// (a pure Neumann problem with `∫f ≠ 0`) or a tolerance below the accuracy the matrix's
+    /// conditioning allows.
     #[error(
         "{method} did not converge in {iterations} iterations (relative residual {residual:e})"
     )]
@@ -76,7 +81,8 @@ pub enum SolverError {
     /// condition estimate (one solve with `A`, one with `Aᵀ`) that bounds the condition number
     /// `κ₁` of the column-scaled matrix `A C` below by `1/(n·ε)`. At a solve with the residual
     /// check on:
-    /// `‖b − Ax‖/‖b‖` above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT).
+    /// `‖b − Ax‖/‖b‖` above [`RESIDUAL_LIMIT`](crate::RESIDUAL_LIMIT), or NaN (the product
+    /// `A x` overflowed).
     #[error("matrix is numerically singular ({context}): {what} = {value:e}")]
     NumericallySingular {
         /// Where: `"cholesky"` or `"lu"`.

@@ -4,8 +4,8 @@
 //! for the machine.
 
 use motile_solvers::{
-    DirectSolver, ImexScheme, ImexStepper, KrylovParams, LinearSolver, Method, Preconditioner,
-    SolverConfig, SolverError, build_solver,
+    DirectSolver, ImexScheme, ImexStepper, KrylovParams, KrylovSolver, LinearSolver, Method,
+    Preconditioner, SolverConfig, SolverError, build_solver,
 };
 
 use crate::common::{poisson2d, rel_residual, sparse};
@@ -41,6 +41,38 @@ fn not_converged() {
                 assert!(residual > 1e-3 && residual < 10.0, "{cfg:?}: {residual}");
             }
             other => panic!("{cfg:?}: {other:?}"),
+        }
+    }
+}
+
+/// CG tests its recursively updated residual. On a singular, inconsistent system (the pure
+/// Neumann grid Laplacian with `Σb ≠ 0`) that residual can fall to the tolerance while the true
+/// one stays above `‖b‖` and `x` grows to ~10¹⁷: motile's CG (m = 10) and faer's (m = 16)
+/// used to return such an `x` as `Ok` with the recursive residual (the audit's pure Neumann
+/// FE disk: reported 9.9e-11, true 48). The true residual is recomputed at convergence:
+/// `NotConverged`, well before the iteration cap, with the true residual.
+#[test]
+fn cg_on_a_singular_inconsistent_system_is_not_converged() {
+    for (m, faer) in [(10, false), (16, true)] {
+        let a = crate::common::neumann2d(m);
+        let n = m * m;
+        let b: Vec<f64> = (0..n).map(|k| 1.0 + (k % m) as f64 / m as f64).collect();
+        let mut s = KrylovSolver::new(&SolverConfig::cg(Preconditioner::None), &a).unwrap();
+        s.set_faer_cg(faer);
+        let mut x = vec![0.0; n];
+        match s.solve(&b, &mut x) {
+            Err(SolverError::NotConverged {
+                method: "cg",
+                iterations,
+                residual,
+            }) => {
+                assert!(iterations < 1000, "m = {m}: {iterations}");
+                // Worse than x = 0. (At |x| ~ 1e17 the residual b − Ax is itself rounding
+                // noise of size ε‖A‖‖x‖, so only its size is checked.)
+                assert!(residual > 1.0, "m = {m}: {residual}");
+                assert!(rel_residual(&a, &x, &b) > 1.0, "m = {m}");
+            }
+            other => panic!("m = {m}, faer {faer}: {other:?}"),
         }
     }
 }
@@ -588,6 +620,71 @@ fn pattern_changed() {
         st.step(&other, &a, &mut u, &[0.0; 9]),
         Err(SolverError::PatternChanged { what: "mass" })
     );
+}
+
+/// After a failed update no solver solves with its previous matrix, as `LinearSolver::update`
+/// documents: Cholesky and LU used to go on solving with the old factor after an update with a
+/// NaN or on another pattern (the Krylov solvers already refused). Every solve is an error
+/// until an update succeeds, with the old matrix (nothing to refactorise) or a new one; after
+/// a failed factorisation the error is the factorisation's.
+#[test]
+fn a_failed_update_refuses_solves_until_one_succeeds() {
+    let a = poisson2d(3, |_, _| 1.0);
+    let mut nan = a.clone();
+    nan.val_mut()[4] = f64::NAN;
+    let other = sparse(9, &(0..9).map(|i| (i, i, 1.0)).collect::<Vec<_>>());
+    let mut twice = a.clone();
+    for v in twice.val_mut() {
+        *v *= 2.0;
+    }
+    let b = [1.0; 9];
+    for cfg in [
+        SolverConfig::cholesky(),
+        SolverConfig::lu(),
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(5, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut x_a = vec![0.0; 9];
+        s.solve(&b, &mut x_a).unwrap();
+        for bad in [&nan, &other] {
+            assert!(s.update(bad).is_err(), "{cfg:?}");
+            let mut x = vec![0.0; 9];
+            assert!(
+                matches!(
+                    s.solve(&b, &mut x),
+                    Err(SolverError::InvalidConfig { reason }) if reason.contains("last update failed")
+                ),
+                "{cfg:?}"
+            );
+            // Back to the old matrix.
+            s.update(&a).unwrap();
+            let mut x = vec![0.0; 9];
+            s.solve(&b, &mut x).unwrap();
+            assert!(crate::common::rel_err_inf(&x, &x_a) < 1e-8, "{cfg:?}");
+            // A failure, then a new matrix.
+            assert!(s.update(bad).is_err(), "{cfg:?}");
+            s.update(&twice).unwrap();
+            s.solve(&b, &mut x).unwrap();
+            let half: Vec<f64> = x_a.iter().map(|v| v / 2.0).collect();
+            assert!(crate::common::rel_err_inf(&x, &half) < 1e-8, "{cfg:?}");
+            s.update(&a).unwrap();
+        }
+    }
+    // A factorisation that fails refuses every solve with its error.
+    let mut indefinite = a.clone();
+    for v in indefinite.val_mut() {
+        *v = -*v;
+    }
+    let mut s = build_solver(&SolverConfig::cholesky(), &a).unwrap();
+    let e = s.update(&indefinite).unwrap_err();
+    assert!(
+        matches!(e, SolverError::NotPositiveDefinite { .. }),
+        "{e:?}"
+    );
+    let mut x = vec![0.0; 9];
+    assert_eq!(s.solve(&b, &mut x), Err(e));
 }
 
 #[test]
