@@ -1058,3 +1058,57 @@ fn dispersion_warns_when_the_scheme_grows_damped_modes() {
         "{err}"
     );
 }
+
+/// A NaN or infinite value in `--initial` data is refused when the file is read, naming the
+/// file, the field, the value and the line, as a value that is not a number is (it was found
+/// only by the first linear solve, as "non-finite value in initial data at index 0").
+#[test]
+fn initial_data_must_be_finite() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = small_run(
+        &run,
+        &["--set", "output.format=ascii", "--set", "time.t_end=0"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(run.join("schnakenberg_000000.vtu")).unwrap();
+    let start = text.find("Name=\"u\"").unwrap();
+    let first = start + text[start..].find('\n').unwrap() + 1;
+    let line = text[..start].lines().count();
+    for bad in ["nan", "inf", "-inf", "abc"] {
+        let mut edited = text.clone();
+        let value = first + edited[first..].find(|c: char| !c.is_whitespace()).unwrap();
+        let end = value + edited[value..].find(char::is_whitespace).unwrap();
+        edited.replace_range(value..end, bad);
+        let file = dir.path().join(format!("{bad}.vtu"));
+        std::fs::write(&file, edited).unwrap();
+        let f = file.to_str().unwrap();
+        let what = if bad == "abc" {
+            "(\"abc\") is not a number".to_string()
+        } else {
+            "is not finite".to_string()
+        };
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--quiet",
+                "--set",
+                "mesh.refine=1",
+                "--set",
+                "time.t_end=0.004",
+                "--initial",
+                f,
+                "--out",
+                dir.path().join("e").to_str().unwrap(),
+            ],
+            &format!(
+                "error: invalid initial data: {f}: line {line}: DataArray \"u\": value 0 {what}"
+            ),
+        );
+    }
+}

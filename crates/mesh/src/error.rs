@@ -259,6 +259,17 @@ pub enum MeshError {
         /// The point fields the file has.
         available: Vec<String>,
     },
+    /// A field asked for as finite (initial data) has a NaN or infinite value.
+    #[error("line {line}: DataArray {name:?}: value {index} is not finite")]
+    NonFiniteField {
+        /// The field's name.
+        name: String,
+        /// The index of the value in the file's array (as in the messages on values that are
+        /// not numbers: entry × components + component).
+        index: usize,
+        /// The line of the field's `DataArray` element.
+        line: usize,
+    },
     /// A mesh file whose mesh is invalid, naming the place in the file (VTK cell index, Gmsh
     /// element tag and line, node).
     #[error("{path}: {place}: {error}")]

@@ -182,6 +182,18 @@ pub struct ReadField {
     pub num_components: usize,
     /// The values, `values[num_components * entry + component]`.
     pub values: Vec<f64>,
+    /// Where the first NaN or infinite value among `values` is in the file: its index in the
+    /// file's array and the line of the array (`None` if all are finite).
+    pub(crate) non_finite: Option<NonFiniteAt>,
+}
+
+/// Where a field's first non-finite value is in the file it was read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct NonFiniteAt {
+    /// The value's index in the file's array.
+    pub(crate) index: usize,
+    /// The line of the array's element.
+    pub(crate) line: usize,
 }
 
 impl ReadField {
@@ -246,6 +258,24 @@ impl ReadMesh {
                 components: 1,
                 available: self.point_fields.iter().map(|f| f.name.clone()).collect(),
             })
+    }
+
+    /// The scalar point field called `name`, all of whose values must be finite (initial data:
+    /// a NaN read from a file would otherwise surface later, far from the file).
+    ///
+    /// # Errors
+    /// As [`ReadMesh::require_point_scalar`], and [`MeshError::NonFiniteField`] naming the
+    /// field, the index of its first NaN or infinite value in the file and the line.
+    pub fn require_finite_point_scalar(&self, name: &str) -> Result<&[f64]> {
+        let values = self.require_point_scalar(name)?;
+        match self.point_field(name).and_then(|f| f.non_finite) {
+            Some(at) => Err(MeshError::NonFiniteField {
+                name: name.to_owned(),
+                index: at.index,
+                line: at.line,
+            }),
+            None => Ok(values),
+        }
     }
 }
 

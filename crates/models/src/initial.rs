@@ -10,8 +10,9 @@ use crate::error::ModelError;
 /// the vertices of `mesh`, matching nodes by position within `tolerance`.
 ///
 /// # Errors
-/// [`ModelError::InitialData`] if the file cannot be read, lacks a field, has a different
-/// number of nodes, or a node of `mesh` has no node of the file within `tolerance`.
+/// [`ModelError::InitialData`] if the file cannot be read, lacks a field, has a NaN or infinite
+/// value in one (naming the field, the value's index in the file and the line), has a
+/// different number of nodes, or a node of `mesh` has no node of the file within `tolerance`.
 pub fn read_nodal_fields(
     path: &Path,
     mesh: &QuadMesh,
@@ -36,7 +37,7 @@ pub fn read_nodal_fields(
     let mut out = Vec::with_capacity(names.len());
     for name in names {
         let values = read
-            .require_point_scalar(name)
+            .require_finite_point_scalar(name)
             .map_err(|e| bad(format!("{}: {}", path.display(), crate::error::chain(&e))))?;
         // map[i] = index in the file of mesh vertex i.
         out.push(map.iter().map(|&j| values[j]).collect());

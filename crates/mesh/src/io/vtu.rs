@@ -12,8 +12,9 @@ use quick_xml::Reader;
 use quick_xml::events::Event;
 
 use super::{
-    Field, FieldData, ReadField, ReadMesh, build_mesh, compact_vertices, escape_attribute,
-    first_non_xml_char, non_planar, parse_error, read_file, write_atomic, xml_attribute,
+    Field, FieldData, NonFiniteAt, ReadField, ReadMesh, build_mesh, compact_vertices,
+    escape_attribute, first_non_xml_char, non_planar, parse_error, read_file, write_atomic,
+    xml_attribute,
 };
 use crate::error::{MeshError, Result};
 use crate::mesh::QuadMesh;
@@ -918,6 +919,22 @@ impl<'a> Document<'a> {
             };
             let all = self.floats(a, n.saturating_mul(a.ncomp), path)?;
             let m = a.ncomp;
+            // The first non-finite value of the entries kept, numbered as in the file.
+            let non_finite = if all.iter().all(|x| x.is_finite()) {
+                None
+            } else {
+                let mut used = vec![index.len() == n; n];
+                for &o in index.iter() {
+                    used[o] = true;
+                }
+                all.iter()
+                    .enumerate()
+                    .find(|&(i, x)| !x.is_finite() && used[i / m.max(1)])
+                    .map(|(i, _)| NonFiniteAt {
+                        index: i,
+                        line: a.line,
+                    })
+            };
             let values = if index.len() == n {
                 all
             } else {
@@ -930,6 +947,7 @@ impl<'a> Document<'a> {
                 name: a.name.clone(),
                 num_components: m,
                 values,
+                non_finite,
             });
         }
         let (mesh, reoriented) = build_mesh(

@@ -702,6 +702,45 @@ fn crafted_vtu_valid_with_lines_and_unused_points() {
     assert_eq!(read_str(&off).unwrap().mesh.num_vertices(), 6);
 }
 
+/// Point data may hold NaN or infinity (`point_scalar` reads them), but not where finite
+/// values are required: `require_finite_point_scalar` names the field, the value's index in the
+/// file and the line of its array; a non-finite value of a dropped point does not count.
+#[test]
+fn crafted_vtu_non_finite_point_data() {
+    let mut pts = TWO.to_vec();
+    pts.insert(2, [5.0, 5.0]); // unused point 2: dropped with its value
+    let cells: [(u8, &[i64]); 2] = [(9, &[0, 1, 5, 4]), (9, &[1, 3, 6, 5])];
+    let good = vtu(
+        &pts,
+        &cells,
+        &[("u", &[0.0, 1.0, f64::NAN, 3.0, 4.0, 5.0, 6.0])],
+    );
+    let read = read_str(&good).unwrap();
+    assert_eq!(
+        read.require_finite_point_scalar("u").unwrap(),
+        [0.0, 1.0, 3.0, 4.0, 5.0, 6.0]
+    );
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let text = vtu(
+            &pts,
+            &cells,
+            &[
+                ("v", &[0.0; 7]),
+                ("u", &[0.0, 1.0, f64::NAN, 3.0, bad, 5.0, bad]),
+            ],
+        );
+        let read = read_str(&text).unwrap();
+        assert!(!read.point_scalar("u").unwrap()[3].is_finite());
+        assert!(read.require_finite_point_scalar("v").is_ok());
+        let err = read.require_finite_point_scalar("u").unwrap_err();
+        assert!(matches!(err, MeshError::NonFiniteField { .. }), "{err}");
+        assert_eq!(
+            err.to_string(),
+            "line 9: DataArray \"u\": value 4 is not finite"
+        );
+    }
+}
+
 #[test]
 fn crafted_vtu_errors() {
     let good = vtu(
