@@ -41,6 +41,24 @@ fn at_least_one(s: &str) -> Result<usize, String> {
     }
 }
 
+/// Parses a time step: positive and finite (a τ of 0 benchmarks the mass matrix alone).
+fn positive_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(_) => Err("must be positive and finite".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Parses a finite number (a NaN would only surface as an assembly error).
+fn finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err("must be finite".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
 /// Runs a benchmark.
 pub fn run(args: BenchArgs) -> CliResult {
     match args.which {

@@ -1112,3 +1112,49 @@ fn initial_data_must_be_finite() {
         );
     }
 }
+
+/// `bench solvers` checks its numbers up front, as usage errors naming the option: τ > 0 and
+/// finite (τ = 0 benchmarked the mass matrix alone), a finite speed (NaN gave an assembly
+/// error that named no option); finite options whose systems overflow are refused by name.
+#[test]
+fn bench_solvers_checks_its_numbers() {
+    let base = ["bench", "solvers", "--refine", "1", "--repeats", "1"];
+    for (extra, needle) in [
+        (
+            &["--tau", "0"][..],
+            "error: invalid value '0' for '--tau <TAU>': must be positive and finite",
+        ),
+        (&["--tau", "-1"][..], "invalid value '-1' for '--tau <TAU>'"),
+        (
+            &["--tau", "nan"][..],
+            "invalid value 'nan' for '--tau <TAU>'",
+        ),
+        (
+            &["--tau", "inf"][..],
+            "invalid value 'inf' for '--tau <TAU>'",
+        ),
+        (
+            &["--speed", "nan"][..],
+            "error: invalid value 'nan' for '--speed <SPEED>': must be finite",
+        ),
+        (
+            &["--speed", "-inf"][..],
+            "invalid value '-inf' for '--speed <SPEED>'",
+        ),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        assert_eq!(motile(&args).status.code(), Some(2), "{args:?}");
+        fails_with_one_line(&args, needle);
+    }
+    let mut args = base.to_vec();
+    args.extend(["--tau", "1e308", "--json"]);
+    fails_with_one_line(
+        &args,
+        "error: the system 3M+2tauA is not finite with --tau ",
+    );
+    // A negative speed turns the other way: a valid benchmark.
+    let mut args = base.to_vec();
+    args.extend(["--speed", "-100", "--only", "lu", "--json"]);
+    let v = json_of(&args);
+    assert_eq!(v["speed"], -100.0);
+}

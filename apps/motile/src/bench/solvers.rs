@@ -33,11 +33,12 @@ pub struct SolversBench {
     /// Refinement of the unit disk (5: 5120 cells, 7: 81 920, 9: 1 310 720).
     #[arg(long, default_value_t = 5)]
     refine: u32,
-    /// Time step τ in `3M + 2τA` and `M + τ(A + C)`.
-    #[arg(long, default_value_t = 2e-3)]
+    /// Time step τ > 0 in `3M + 2τA` and `M + τ(A + C)`.
+    #[arg(long, default_value_t = 2e-3, value_parser = super::positive_finite, allow_hyphen_values = true)]
     tau: f64,
-    /// Speed s of the rotation `w = s(−y, x)` in the advection matrix.
-    #[arg(long, default_value_t = 100.0)]
+    /// Speed s of the rotation `w = s(−y, x)` in the advection matrix (finite; negative turns
+    /// the other way).
+    #[arg(long, default_value_t = 100.0, value_parser = super::finite, allow_hyphen_values = true)]
     speed: f64,
     /// Repetitions of each timed operation; the minimum and median are reported.
     #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
@@ -260,6 +261,16 @@ pub fn run(args: SolversBench) -> CliResult {
     let n = m.nrows();
     let sym = combine(&[(3.0, &m), (2.0 * tau, &a)]);
     let nonsym = combine(&[(1.0, &m), (tau, &a), (tau, &c)]);
+    // Each option finite, the systems can still overflow (τ = 1e300 and s = 1e300).
+    for (name, matrix) in [(s, &sym), (ns, &nonsym)] {
+        if !matrix.val().iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "the system {name} is not finite with --tau {tau} and --speed {}: use smaller values",
+                args.speed
+            )
+            .into());
+        }
+    }
     let u0: Vec<f64> = disk
         .vertices()
         .iter()
