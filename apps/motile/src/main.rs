@@ -13,6 +13,7 @@ mod report;
 
 mod bench;
 mod dispersion_cmd;
+mod files;
 mod mesh_cmd;
 mod plot;
 mod run_cmd;

@@ -235,7 +235,7 @@ fn execute(
         check_resume(name, saved, &path, &resolved)?;
         driver::check_resumable(model.as_ref(), &options)?;
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    crate::files::create_dir(out)?;
     motile::mesh::io::write_atomic(&out.join("config.toml"), resolved.as_bytes())?;
     let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
         let bar =

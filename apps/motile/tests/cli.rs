@@ -1158,3 +1158,66 @@ fn bench_solvers_checks_its_numbers() {
     let v = json_of(&args);
     assert_eq!(v["speed"], -100.0);
 }
+
+/// I/O errors say what was attempted: a missing diagnostics.csv of a resumed run cannot be
+/// *read* (it said "cannot write"), and an --out that is a file is not a directory (it said
+/// "cannot create x.txt: File exists").
+#[test]
+fn io_errors_say_what_was_attempted() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    assert!(small_run(&run, &[]).status.success());
+    let csv = run.join("diagnostics.csv");
+    std::fs::remove_file(&csv).unwrap();
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--resume",
+            "--out",
+            run.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "time.t_end=0.04",
+        ],
+        &format!(
+            "error: cannot read {}: No such file or directory",
+            csv.display()
+        ),
+    );
+    let file = dir.path().join("x.txt");
+    std::fs::write(&file, "text").unwrap();
+    let out = small_run(&file, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: cannot create directory {}: it exists and is not a directory",
+            file.display()
+        )
+    );
+    // A study's runs go below --out, here below a file.
+    let study = [
+        "run",
+        "schnakenberg",
+        "--preset",
+        "schnakenberg-table3.1",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.steps=1",
+        "--out",
+        file.to_str().unwrap(),
+        "--quiet",
+    ];
+    fails_with_one_line(
+        &study,
+        &format!(
+            "error: cannot create directory {}: {} exists and is not a directory",
+            file.join("run_00").display(),
+            file.display()
+        ),
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");
+}

@@ -268,7 +268,7 @@ fn read_history(
     step: usize,
 ) -> Result<(String, History), ModelError> {
     let csv_path = dir.join("diagnostics.csv");
-    let text = std::fs::read_to_string(&csv_path).map_err(|e| ModelError::Io {
+    let text = std::fs::read_to_string(&csv_path).map_err(|e| ModelError::Read {
         path: csv_path.clone(),
         source: e,
     })?;

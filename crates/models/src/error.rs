@@ -154,6 +154,15 @@ pub enum ModelError {
         /// What is wrong.
         reason: String,
     },
+    /// A file of an earlier run (to resume it) cannot be read.
+    #[error("cannot read {path}")]
+    Read {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
     /// An output file cannot be written.
     #[error("cannot write {path}")]
     Io {
