@@ -29,7 +29,7 @@ enum Which {
 #[derive(Args, Debug)]
 struct Output {
     /// Write the mesh as VTK XML (.vtu) with cell data `area`, `diameter`, `min_jacobian`.
-    #[arg(long, value_name = "FILE.vtu")]
+    #[arg(long, value_name = "FILE.vtu", value_parser = vtu_path)]
     out: Option<PathBuf>,
     /// Write the .vtu in ASCII instead of binary.
     #[arg(long, requires = "out")]
@@ -79,6 +79,21 @@ struct InfoArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// A path ending in `.vtu` (any case), the only format written: a mesh written as `x.txt`
+/// would not be read back (`motile mesh info` chooses the reader by extension).
+fn vtu_path(s: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    let is_vtu = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
+    if is_vtu {
+        Ok(path)
+    } else {
+        Err("the file name must end in .vtu (meshes are written as VTK XML)".into())
+    }
 }
 
 fn parse_pair(s: &str) -> Result<(f64, f64), String> {

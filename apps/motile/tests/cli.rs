@@ -1221,3 +1221,56 @@ fn io_errors_say_what_was_attempted() {
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");
 }
+
+/// `mesh … --out` must name a .vtu (any case), checked before the mesh is built: a mesh
+/// written as x.txt was refused by `mesh info x.txt`. A directory given as a mesh file is
+/// named as one (it was "unknown extension").
+#[test]
+fn mesh_files_are_checked_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let txt = dir.path().join("x.txt");
+    let t = txt.to_str().unwrap();
+    for args in [
+        &["mesh", "disk", "--refine", "1", "--out", t][..],
+        &["mesh", "rectangle", "--out", t][..],
+        &[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ][..],
+    ] {
+        assert_eq!(motile(args).status.code(), Some(2), "{args:?}");
+        fails_with_one_line(
+            args,
+            "for '--out <FILE.vtu>': the file name must end in .vtu (meshes are written as VTK XML)",
+        );
+    }
+    assert!(!txt.exists());
+    let upper = dir.path().join("X.VTU");
+    let u = upper.to_str().unwrap();
+    assert!(
+        motile(&["mesh", "disk", "--refine", "1", "--out", u])
+            .status
+            .success()
+    );
+    assert_eq!(json_of(&["mesh", "info", u, "--json"])["cells"], 20);
+    let d = dir.path().to_str().unwrap();
+    let is_dir = format!("{d} is a directory, not a mesh file");
+    fails_with_one_line(&["mesh", "info", d], &is_dir);
+    let out = dir.path().join("run");
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--mesh",
+            d,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &is_dir,
+    );
+}

@@ -283,9 +283,16 @@ impl ReadMesh {
 /// ([`read_msh`]).
 ///
 /// # Errors
-/// [`MeshError::InvalidParameter`] for another extension, else those of the reader.
+/// [`MeshError::InvalidParameter`] for a directory or another extension, else those of the
+/// reader.
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<ReadMesh> {
     let path = path.as_ref();
+    if path.is_dir() {
+        return Err(MeshError::InvalidParameter {
+            name: "mesh file",
+            reason: format!("{} is a directory, not a mesh file", path.display()),
+        });
+    }
     match path
         .extension()
         .and_then(|e| e.to_str())
