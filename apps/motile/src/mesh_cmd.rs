@@ -228,14 +228,15 @@ pub fn statistics(m: &QuadMesh, shape: Option<&dyn BoundaryShape>) -> Value {
     v
 }
 
-fn finish(m: &QuadMesh, stats: Value, output: &Output) -> CliResult {
+fn finish(m: &QuadMesh, mut stats: Value, output: &Output) -> CliResult {
     if let Some(path) = &output.out {
         write(m, path, output.ascii)?;
+        stats["written"] = json!(path.display().to_string());
     }
     if output.json {
         print_json(&stats)
     } else {
-        print_table(&stats, output.out.as_deref())
+        print_table(&stats)
     }
 }
 
@@ -287,7 +288,7 @@ fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
     Ok(())
 }
 
-fn print_table(stats: &Value, out: Option<&Path>) -> CliResult {
+fn print_table(stats: &Value) -> CliResult {
     let Some(obj) = stats.as_object() else {
         return Ok(());
     };
@@ -299,9 +300,6 @@ fn print_table(stats: &Value, out: Option<&Path>) -> CliResult {
             other => other.to_string(),
         };
         outln!("{k:<width$}  {shown}")?;
-    }
-    if let Some(p) = out {
-        outln!("{:<width$}  {}", "written", p.display())?;
     }
     Ok(())
 }

@@ -71,6 +71,18 @@ fn mesh_written_and_read_back() {
     let v = json_of(&["mesh", "info", f, "--json"]);
     assert_eq!(v["cells"], 320);
     assert!((v["centroid"][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
+    assert!(v.get("written").is_none());
+    // The JSON names the file written, as the table does.
+    let args = ["mesh", "disk", "--refine", "1", "--out", f];
+    let v = json_of(&[&args[..], &["--json"]].concat());
+    assert_eq!(v["written"], f);
+    let table = motile(&args);
+    let text = String::from_utf8_lossy(&table.stdout);
+    let last = text.lines().last().unwrap();
+    assert!(
+        last.starts_with("written ") && last.ends_with(&format!("  {f}")),
+        "{text}"
+    );
 }
 
 /// When writing to standard error fails (here `/dev/full`: every write is ENOSPC), warnings
