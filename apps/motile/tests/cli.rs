@@ -185,6 +185,21 @@ fn bad_arguments_give_one_line() {
          non-negative, got -1",
     );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+    // A seed beyond TOML's integers says the range (not "invalid type: string, expected u64").
+    fails_with_one_line(
+        &[
+            "run",
+            "biochemical",
+            "--set",
+            "initial.kind=half_disk",
+            "--set",
+            "initial.seed=18446744073709551615",
+            "--quiet",
+        ],
+        "error: invalid configuration: seed 18446744073709551615 is too large: a seed is an \
+         integer from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer) in \
+         `initial.seed`",
+    );
     // A missing initial-data file is named once.
     let args = [
         "run",

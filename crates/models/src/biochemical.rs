@@ -343,7 +343,10 @@ pub enum BiochemicalInitial {
     /// `[−amplitude, amplitude]` at every node from a seeded generator (ChaCha8; myosin first).
     Random {
         /// Seed of the generator.
-        #[serde(default = "default_seed")]
+        #[serde(
+            default = "default_seed",
+            deserialize_with = "crate::config::deserialize_seed"
+        )]
         seed: u64,
         /// Mean myosin.
         #[serde(default = "one")]
@@ -358,7 +361,10 @@ pub enum BiochemicalInitial {
     /// `ρ_a = rho_a` at nodes with `x > split_x` and 0 elsewhere; myosin random about `rho_m`.
     HalfDisk {
         /// Seed of the generator of the myosin noise.
-        #[serde(default = "default_seed")]
+        #[serde(
+            default = "default_seed",
+            deserialize_with = "crate::config::deserialize_seed"
+        )]
         seed: u64,
         /// Mean myosin.
         #[serde(default = "one")]
@@ -447,9 +453,10 @@ impl BiochemicalConfig {
                 rho_m,
                 rho_a,
                 amplitude,
-                ..
+                seed,
             } => {
                 densities(*rho_m, *rho_a, *amplitude)?;
+                crate::config::check_seed("initial.seed", *seed)?;
                 if *amplitude > *rho_a {
                     return Err(ModelError::invalid(
                         "initial.amplitude",
@@ -465,9 +472,10 @@ impl BiochemicalConfig {
                 rho_a,
                 amplitude,
                 split_x,
-                ..
+                seed,
             } => {
                 densities(*rho_m, *rho_a, *amplitude)?;
+                crate::config::check_seed("initial.seed", *seed)?;
                 check("initial.split_x", *split_x, Rule::Finite)?;
             }
             BiochemicalInitial::File { tolerance, .. } => {

@@ -432,6 +432,75 @@ pub enum Rule {
     NonNegative,
 }
 
+/// The largest seed of the random initial data: 2⁶³ − 1, the largest TOML integer (TOML
+/// integers are 64-bit signed, so a larger seed could not be written to `config.toml`).
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// What a seed must be, for messages.
+const SEED_RANGE: &str = "a seed is an integer from 0 to 9223372036854775807 (2^63 - 1, the \
+                          largest TOML integer)";
+
+/// Reads a seed: an integer in `0..=MAX_SEED`. A larger one (given with `--set`, the parser
+/// takes it for a bare word) or a negative one is an error saying the range, not serde's
+/// `invalid type: string "…", expected u64`.
+///
+/// # Errors
+/// The deserializer's error for anything else.
+pub(crate) fn deserialize_seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    struct Seed;
+    impl serde::de::Visitor<'_> for Seed {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("an integer seed from 0 to 9223372036854775807 (2^63 - 1)")
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::custom(format!("seed {v} is negative: {SEED_RANGE}")))
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u64, E> {
+            if v <= MAX_SEED {
+                Ok(v)
+            } else {
+                Err(E::custom(format!("seed {v} is too large: {SEED_RANGE}")))
+            }
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<u64, E> {
+            // An integer out of range as TOML cannot hold it (a quoted one in range is a
+            // string like any other).
+            let digits = v.strip_prefix(['+', '-']).unwrap_or(v);
+            let integer = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+            let small = digits
+                .parse::<u128>()
+                .is_ok_and(|n| n <= u128::from(MAX_SEED));
+            if integer && !small {
+                let what = if v.starts_with('-') {
+                    "negative"
+                } else {
+                    "too large"
+                };
+                Err(E::custom(format!("seed {v} is {what}: {SEED_RANGE}")))
+            } else {
+                Err(E::invalid_type(serde::de::Unexpected::Str(v), &self))
+            }
+        }
+    }
+    d.deserialize_any(Seed)
+}
+
+/// Checks that `seed` (of the key `key`) is at most [`MAX_SEED`].
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming `key` and the range.
+pub fn check_seed(key: &str, seed: u64) -> ConfigResult<()> {
+    if seed <= MAX_SEED {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            key: key.into(),
+            reason: format!("{seed} is too large: {SEED_RANGE}"),
+        })
+    }
+}
+
 /// The mesh of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]

@@ -107,7 +107,10 @@ pub enum SchnakenbergInitial {
     /// `[−amplitude, amplitude]` at every node, from a seeded generator (ChaCha8).
     Random {
         /// Seed of the generator.
-        #[serde(default = "default_seed")]
+        #[serde(
+            default = "default_seed",
+            deserialize_with = "crate::config::deserialize_seed"
+        )]
         seed: u64,
         /// Half-width of the noise.
         #[serde(default = "default_amplitude")]
@@ -164,8 +167,9 @@ impl SchnakenbergConfig {
             .validate()
             .map_err(crate::config::as_params_error)?;
         match &self.initial {
-            SchnakenbergInitial::Random { amplitude, .. } => {
+            SchnakenbergInitial::Random { amplitude, seed } => {
                 check("initial.amplitude", *amplitude, Rule::NonNegative)?;
+                crate::config::check_seed("initial.seed", *seed)?;
             }
             SchnakenbergInitial::File { tolerance, .. } => {
                 check("initial.tolerance", *tolerance, Rule::Positive)?;

@@ -402,9 +402,22 @@ fn bad_configurations() {
             &["mesh.refine=-1"][..],
             "invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
         ),
+        // Seeds are TOML integers (i64): one in 2^63..2^64 given with --set was taken for a
+        // string ("invalid type: string, expected u64"); the message says the range.
         (
             &["initial.seed=-1"],
-            "invalid configuration: invalid value: integer `-1`, expected u64 in `initial.seed`",
+            "invalid configuration: seed -1 is negative: a seed is an integer from 0 to \
+             9223372036854775807 (2^63 - 1, the largest TOML integer) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=18446744073709551615"],
+            "invalid configuration: seed 18446744073709551615 is too large: a seed is an integer \
+             from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=\"12\""],
+            "invalid configuration: invalid type: string \"12\", expected an integer seed from 0 \
+             to 9223372036854775807 (2^63 - 1) in `initial.seed`",
         ),
         (
             &["mesh.center=[1]"],
@@ -497,6 +510,21 @@ fn bad_configurations() {
     ] {
         assert_eq!(msg(sets), expected, "{sets:?}");
     }
+    // The largest seed is accepted, and written back as it was read; a larger one set in code
+    // is refused by validation (config.toml could not hold it).
+    let cfg = build(&["initial.seed=9223372036854775807"]).unwrap();
+    let text = motile_models::config::to_toml(&cfg).unwrap();
+    assert!(text.contains("seed = 9223372036854775807\n"), "{text}");
+    let mut cfg = cfg;
+    cfg.initial = motile_models::schnakenberg::SchnakenbergInitial::Random {
+        seed: u64::MAX,
+        amplitude: 0.01,
+    };
+    assert_eq!(
+        motile_models::chain(&cfg.validate().unwrap_err()),
+        "invalid value for initial.seed: 18446744073709551615 is too large: a seed is an integer \
+         from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer)"
+    );
     assert!(
         build(&[
             "params.gamma=100",
