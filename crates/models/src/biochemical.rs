@@ -337,7 +337,12 @@ impl Default for BiochemicalConfig {
 
 /// Initial data of the biochemical model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    expecting = "initial data: a table with kind = \"random\", \"half_disk\" or \"file\""
+)]
 pub enum BiochemicalInitial {
     /// `ρ_m = rho_m + noise`, `ρ_a = rho_a + noise`, independent uniform noise in
     /// `[−amplitude, amplitude]` at every node from a seeded generator (ChaCha8; myosin first).

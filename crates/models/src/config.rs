@@ -247,12 +247,94 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
 /// # Errors
 /// [`ConfigError::Toml`] naming the offending key.
 pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -> ConfigResult<T> {
-    T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| ConfigError::Toml {
-        origin: origin.map(Path::to_path_buf),
-        message: in_tagged_section::<T>(&doc, &e)
+    T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| {
+        let message = in_tagged_section::<T>(&doc, &e)
             .or_else(|| in_enum_variant(&doc, &e))
-            .unwrap_or_else(|| one_line(&e.to_string())),
+            .unwrap_or_else(|| one_line(&e.to_string()));
+        ConfigError::Toml {
+            origin: origin.map(Path::to_path_buf),
+            message: in_plain_words::<T>(&doc, message),
+        }
     })
+}
+
+/// The parser's message without the Rust names it may hold: a value that is not a string where
+/// an enum's name is expected (`time.scheme = 3`, which the parser reports as `invalid type:
+/// unit variant, expected string only`; `mesh.kind = 3`, `expected variant identifier`) gets
+/// the value and the names the key takes (found by giving it a name that is none: `unknown
+/// variant …, expected one of …`); the types serde names for a table it expected (`struct
+/// TimeConfig`, `struct variant Method::Gmres`, `internally tagged enum MeshConfig`) become
+/// `a table`. (The enums of the configuration say what they take themselves, with
+/// `#[serde(expecting = …)]`.)
+fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> String {
+    let mut message = unit_variant_names::<T>(doc, &message).unwrap_or(message);
+    for (serde_name, plain) in [
+        ("struct variant ", "a table"),
+        ("internally tagged enum ", "a table with a `kind`"),
+        ("struct ", "a table"),
+        ("enum ", "a name or a table"),
+        ("variant identifier", "a name"),
+    ] {
+        let pattern = format!("expected {serde_name}");
+        while let Some(at) = message.find(&pattern) {
+            let start = at + "expected ".len();
+            let rest = &message[start + serde_name.len()..];
+            // The Rust path (`Method::Gmres`) that follows, if any.
+            let name_len = if serde_name.ends_with(' ') {
+                rest.find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                    .unwrap_or(rest.len())
+            } else {
+                0
+            };
+            let end = start + serde_name.len() + name_len;
+            message.replace_range(start..end, plain);
+        }
+    }
+    message
+}
+
+/// For the parser's `invalid type: unit variant, expected string only in `PATH`` (an enum's
+/// name that is not a string) and serde's `invalid type: …, expected variant identifier in
+/// `PATH`` (a `kind` that is not a string): the value at `PATH` and the names the key takes,
+/// or `None`.
+fn unit_variant_names<T: DeserializeOwned>(doc: &toml::Table, message: &str) -> Option<String> {
+    let rest = message.strip_prefix("invalid type: ")?;
+    let (path, unit) = if let Some(r) = rest.strip_prefix("unit variant, expected string only") {
+        (r, true)
+    } else {
+        let (_, r) = rest.split_once(", expected variant identifier")?;
+        (r, false)
+    };
+    let path = path.strip_prefix(" in `")?.strip_suffix('`')?;
+    let keys: Vec<String> = path.split('.').map(String::from).collect();
+    let (last, parents) = keys.split_last()?;
+    let value = table_at(doc, parents)?.get(last)?;
+    if !unit && matches!(value, toml::Value::String(_)) {
+        return None;
+    }
+    let mut trial = doc.clone();
+    table_at_mut(&mut trial, parents)?.insert(last.clone(), toml::Value::String("?".into()));
+    let e = T::deserialize(toml::Value::Table(trial)).err()?;
+    let names = one_line(e.message());
+    let names = names.strip_prefix("unknown variant `?`, expected ")?;
+    Some(format!(
+        "invalid type: {}, expected {names} in `{path}`",
+        unexpected(value)
+    ))
+}
+
+/// A TOML value as serde describes an unexpected one (`integer `3``).
+fn unexpected(value: &toml::Value) -> String {
+    use serde::de::Unexpected;
+    match value {
+        toml::Value::String(s) => Unexpected::Str(s).to_string(),
+        toml::Value::Integer(i) => Unexpected::Signed(*i).to_string(),
+        toml::Value::Float(x) => Unexpected::Float(*x).to_string(),
+        toml::Value::Boolean(b) => Unexpected::Bool(*b).to_string(),
+        toml::Value::Datetime(_) => "a date".into(),
+        toml::Value::Array(_) => "an array".into(),
+        toml::Value::Table(_) => "a table".into(),
+    }
 }
 
 /// The message of `e` with the variant named in its key when the error lies inside an
@@ -503,7 +585,12 @@ pub fn check_seed(key: &str, seed: u64) -> ConfigResult<()> {
 
 /// The mesh of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "lowercase",
+    deny_unknown_fields,
+    expecting = "a mesh: a table with kind = \"disk\", \"rectangle\" or \"file\""
+)]
 pub enum MeshConfig {
     /// The disk: deal.II `hyper_ball` refined `refine` times.
     Disk {

@@ -101,7 +101,12 @@ impl Default for SchnakenbergConfig {
 
 /// Initial data of the Schnakenberg model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "lowercase",
+    deny_unknown_fields,
+    expecting = "initial data: a table with kind = \"random\" or \"file\""
+)]
 pub enum SchnakenbergInitial {
     /// The homogeneous steady state `(a + b, b/(a + b)²)` plus independent uniform noise in
     /// `[−amplitude, amplitude]` at every node, from a seeded generator (ChaCha8).

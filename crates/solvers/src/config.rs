@@ -66,7 +66,11 @@ impl KrylovParams {
 
 /// The linear solver method.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    expecting = "a method: \"cg\", \"bicgstab\", \"cholesky\", \"lu\" or { gmres = { restart = M } }"
+)]
 pub enum Method {
     /// Preconditioned conjugate gradients (symmetric positive definite matrices), faer's.
     #[default]

@@ -33,7 +33,11 @@ use crate::{Result, SolverError};
 
 /// Which preconditioner a Krylov solver uses.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    expecting = "a preconditioner: \"none\", \"jacobi\", \"ilu0\", \"ic0\" or { ssor = { omega = W } }"
+)]
 pub enum Preconditioner {
     /// No preconditioning (`P = I`).
     None,

@@ -541,6 +541,86 @@ fn bad_configurations() {
     ));
 }
 
+/// Type errors name what the key takes in the configuration's words, not the Rust types
+/// serde knows (`internally tagged enum MeshConfig`, `struct variant Method::Gmres`, `struct
+/// TimeConfig`, and the parser's `unit variant, expected string only` for `scheme = 3`).
+#[test]
+fn type_errors_use_the_configuration_words() {
+    let msg = |set: &str| {
+        let mut doc = toml::Table::new();
+        apply_override(&mut doc, set).unwrap();
+        let e = interpret_over(&SchnakenbergConfig::default(), doc, None).unwrap_err();
+        motile_models::chain(&e)
+    };
+    for (set, expected) in [
+        (
+            "mesh=3",
+            "invalid type: integer `3`, expected a mesh: a table with kind = \"disk\", \
+             \"rectangle\" or \"file\" in `mesh`",
+        ),
+        (
+            "mesh.kind=3",
+            "invalid type: integer `3`, expected one of `disk`, `rectangle`, `file` in \
+             `mesh.kind`",
+        ),
+        (
+            "initial=3",
+            "invalid type: integer `3`, expected initial data: a table with kind = \"random\" \
+             or \"file\" in `initial`",
+        ),
+        (
+            "numerics.solver.method={gmres=30}",
+            "invalid type: integer `30`, expected a method: \"cg\", \"bicgstab\", \"cholesky\", \
+             \"lu\" or { gmres = { restart = M } } in `numerics.solver.method`",
+        ),
+        (
+            "numerics.solver.precond={ssor=3}",
+            "invalid type: integer `3`, expected a preconditioner: \"none\", \"jacobi\", \
+             \"ilu0\", \"ic0\" or { ssor = { omega = W } } in `numerics.solver.precond`",
+        ),
+        (
+            "numerics.solver.method=3",
+            "invalid type: integer `3`, expected one of `cg`, `gmres`, `bicgstab`, `cholesky`, \
+             `lu` in `numerics.solver.method`",
+        ),
+        (
+            "time.scheme=[1]",
+            "invalid type: an array, expected one of `sbdf1`, `sbdf2`, `cnab` in `time.scheme`",
+        ),
+        (
+            "output.format=true",
+            "invalid type: boolean `true`, expected `binary` or `ascii` in `output.format`",
+        ),
+        (
+            "time=3",
+            "invalid type: integer `3`, expected a table in `time`",
+        ),
+        (
+            "numerics.solver=3",
+            "invalid type: integer `3`, expected a table in `numerics.solver`",
+        ),
+    ] {
+        assert_eq!(
+            msg(set),
+            format!("invalid configuration: {expected}"),
+            "{set}"
+        );
+    }
+    for set in [
+        "params=3",
+        "numerics=3",
+        "output=3",
+        "numerics.solver.params=3",
+        "initial.kind=3",
+        "output.format=3",
+    ] {
+        let m = msg(set);
+        for rust in ["struct", "enum", "::", "variant identifier", "unit variant"] {
+            assert!(!m.contains(rust), "{set}: {m}");
+        }
+    }
+}
+
 /// A refused state leaves the model as it was (before, `u`, `v`, the diagnostics and the first
 /// stepper were overwritten before a missing vector of the second was noticed), and a state
 /// with a non-finite field is refused at restore rather than at the next step.
