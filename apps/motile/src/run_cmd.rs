@@ -136,6 +136,7 @@ fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResul
     for o in extra {
         apply_override(&mut doc, o)?;
     }
+    let mut with_file = None;
     if let Some(path) = &args.config {
         let file = config::read_document(path)?;
         let mut file = file;
@@ -144,6 +145,7 @@ fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResul
             rebase_paths(&mut file, base);
         }
         merge(&mut doc, file);
+        with_file = Some((doc.clone(), path));
     }
     for s in &args.sets {
         apply_override(&mut doc, s)?;
@@ -161,6 +163,10 @@ fn document(args: &RunArgs, preset: Option<&Preset>, extra: &[&str]) -> CliResul
         doc.insert("initial".into(), toml::Value::Table(t));
     }
     absolute_paths(&mut doc)?;
+    // An error of the file names it (the merged document has no origin).
+    if let Some((file, path)) = with_file {
+        motile::models::run::check_config_file(&args.model, &file, &doc, path)?;
+    }
     Ok(doc)
 }
 

@@ -1301,3 +1301,81 @@ fn mesh_files_are_checked_by_name() {
         &is_dir,
     );
 }
+
+/// Type and value errors of a --config file name the file, as its parse errors do; an error
+/// of a --set over a valid file does not, and a --set may mend a value of the file.
+#[test]
+fn config_file_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = out.to_str().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let run = |file: &str, sets: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o,
+            "--config",
+            file,
+        ];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for (name, text, message) in [
+        (
+            "value.toml",
+            "[params]\nd = -1\n",
+            "invalid value for params.d: diffusivity must be positive, got -1",
+        ),
+        (
+            "type.toml",
+            "[params]\nd = \"x\"\n",
+            "invalid type: string \"x\", expected f64 in `params.d`",
+        ),
+        (
+            "kind.toml",
+            "[mesh]\nkind = 3\n",
+            "invalid type: integer `3`, expected one of `disk`, `rectangle`, `file` in `mesh.kind`",
+        ),
+        (
+            "model.toml",
+            "model = \"biochemical\"\n",
+            "invalid value for model: the configuration is for 'biochemical', not 'schnakenberg'",
+        ),
+    ] {
+        let f = write(name, text);
+        let args = run(&f, &[]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(
+            &args,
+            &format!("error: invalid configuration {f}: {message}"),
+        );
+    }
+    let ok = write("ok.toml", "[mesh]\nrefine = 1\n[time]\nt_end = 0\n");
+    let args = run(&ok, &["params.d=-1"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    fails_with_one_line(
+        &args,
+        "error: invalid value for params.d: diffusivity must be positive, got -1",
+    );
+    let bad = dir.path().join("value.toml");
+    let args = run(
+        bad.to_str().unwrap(),
+        &["params.d=10", "mesh.refine=1", "time.t_end=0"],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = motile(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

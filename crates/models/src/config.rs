@@ -64,6 +64,15 @@ pub enum ConfigError {
         /// What is wrong with it.
         reason: String,
     },
+    /// A value out of range (or another error but a parser's) in a configuration file.
+    #[error("invalid configuration {}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: Box<ConfigError>,
+    },
     /// A resumed run's configuration differs from the saved run's in a key it may not change.
     #[error(
         "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
@@ -85,6 +94,28 @@ pub enum ConfigError {
 
 /// Result of configuration handling.
 pub type ConfigResult<T> = Result<T, ConfigError>;
+
+impl ConfigError {
+    /// The error as one of the configuration file `path`: a parser's error names the file as
+    /// its origin (`invalid configuration FILE: invalid type: …`), any other is wrapped in
+    /// [`ConfigError::InFile`] (`invalid configuration FILE: invalid value for …`).
+    pub fn in_file(self, path: &Path) -> Self {
+        match self {
+            Self::Toml {
+                origin: None,
+                message,
+            } => Self::Toml {
+                origin: Some(path.to_path_buf()),
+                message,
+            },
+            e @ (Self::Toml { .. } | Self::Read { .. } | Self::InFile { .. }) => e,
+            other => Self::InFile {
+                path: path.to_path_buf(),
+                source: Box::new(other),
+            },
+        }
+    }
+}
 
 /// Parses a TOML document (from `origin`, for messages).
 ///

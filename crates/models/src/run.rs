@@ -246,3 +246,28 @@ fn resolve_paths(mesh: &mut config::MeshConfig, base: &Path) {
         *path = rebase(path, base);
     }
 }
+
+/// Checks a configuration document of model `name` that includes the configuration file
+/// `origin`: `file` is the document up to and including the file (a preset and the file), `doc`
+/// the whole one (with the command line's overrides). When `doc` is invalid and `file` alone
+/// gives the same error, the error is the file's and names it; otherwise (a valid document, or
+/// an error of the overrides) nothing is reported here, and [`prepare`] reports it as before.
+///
+/// # Errors
+/// The error of `doc`, naming `origin` (see [`config::ConfigError::in_file`]).
+pub fn check_config_file(
+    name: &str,
+    file: &toml::Table,
+    doc: &toml::Table,
+    origin: &Path,
+) -> Result<(), ModelError> {
+    let Err(whole) = interpret(name, doc.clone(), None) else {
+        return Ok(());
+    };
+    match interpret(name, file.clone(), None) {
+        Err(ModelError::Config(e)) if e.to_string() == whole.to_string() => {
+            Err(e.in_file(origin).into())
+        }
+        _ => Ok(()),
+    }
+}
