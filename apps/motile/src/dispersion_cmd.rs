@@ -15,7 +15,7 @@ use motile::models::turing::spectrum::{ExactMode, disk_neumann, unit_square_neum
 use motile::models::turing::{Complex, TuringAnalysis};
 use serde_json::{Value, json};
 
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, Fixed, Num, print_json};
 
 /// Largest number of mesh nodes for the dense eigensolver (about 1 GB and a minute at 6000).
 const MAX_NODES: usize = 6000;
@@ -219,47 +219,51 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     let j = an.jacobian;
     outln!(
         "Schnakenberg a = {}, b = {}, d = {}, gamma = {}; diffusivities (1, {})",
-        kin.a,
-        kin.b,
-        kin.d,
-        kin.gamma,
-        kin.d
+        Num(kin.a),
+        Num(kin.b),
+        Num(kin.d),
+        Num(kin.gamma),
+        Num(kin.d)
     )?;
-    outln!("steady state       (u*, v*) = ({u}, {v})")?;
+    outln!("steady state       (u*, v*) = ({}, {})", Num(u), Num(v))?;
     outln!(
-        "jacobian           J = [[{:.6}, {:.6}], [{:.6}, {:.6}]]",
-        j[0][0],
-        j[0][1],
-        j[1][0],
-        j[1][1]
+        "jacobian           J = [[{}, {}], [{}, {}]]",
+        Fixed(j[0][0], 6),
+        Fixed(j[0][1], 6),
+        Fixed(j[1][0], 6),
+        Fixed(j[1][1], 6)
     )?;
     outln!(
-        "no diffusion       tr J = {:.6} < 0, det J = {:.6} > 0: stable {}",
-        cond.trace,
-        cond.determinant,
+        "no diffusion       tr J = {} < 0, det J = {} > 0: stable {}",
+        Fixed(cond.trace, 6),
+        Fixed(cond.determinant, 6),
         yes(cond.stable_without_diffusion)
     )?;
     outln!(
-        "with diffusion     d_v J11 + d_u J22 = {:.6} > 0, (.)² − 4 d_u d_v det J = {:.6} > 0: unstable {}",
-        cond.kappa,
-        cond.discriminant,
+        "with diffusion     d_v J11 + d_u J22 = {} > 0, (.)² − 4 d_u d_v det J = {} > 0: unstable {}",
+        Fixed(cond.kappa, 6),
+        Fixed(cond.discriminant, 6),
         yes(cond.unstable_with_diffusion)
     )?;
     outln!("turing unstable    {}", yes(cond.is_turing_unstable()))?;
     match band {
-        Some((k1, k2)) => outln!("band h(k²) < 0     {k1:.6} < k² < {k2:.6}")?,
+        Some((k1, k2)) => outln!(
+            "band h(k²) < 0     {} < k² < {}",
+            Fixed(k1, 6),
+            Fixed(k2, 6)
+        )?,
         None => outln!("band h(k²) < 0     none")?,
     }
     outln!(
-        "fastest mode       k² = {:.6}, Re λ = {:.6}",
-        fastest.k2,
-        fastest.rate
+        "fastest mode       k² = {}, Re λ = {}",
+        Fixed(fastest.k2, 6),
+        Fixed(fastest.rate, 6)
     )?;
     outln!(
         "mesh               {domain}, refine {}, {} cells, {nodes} nodes; tau = {}",
         args.refine,
         mesh.num_cells(),
-        args.tau
+        Num(args.tau)
     )?;
     outln!()?;
     outln!(
@@ -304,23 +308,23 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
 
 fn fmt_complex(z: Complex) -> String {
     if z.im == 0.0 {
-        format!("{:.6}", z.re)
+        Fixed(z.re, 6).to_string()
     } else {
-        format!("{:.4} ± {:.4}i", z.re, z.im.abs())
+        format!("{} ± {}i", Fixed(z.re, 4), Fixed(z.im.abs(), 4))
     }
 }
 
 fn print_row(r: &ModeRow, label: &str) -> CliResult {
     outln!(
-        "{:>4} {:>10} {:>12.6} {:>12.6} {:>24} {:>13.8} {:>13.8} {:>13.8} {:>10.2e} {:>10.2e}{}",
+        "{:>4} {:>10} {:>12} {:>12} {:>24} {:>13} {:>13} {:>13} {:>10.2e} {:>10.2e}{}",
         r.index,
         label,
-        r.k2_exact.unwrap_or(f64::NAN),
-        r.k2_h,
+        Fixed(r.k2_exact.unwrap_or(f64::NAN), 6),
+        Fixed(r.k2_h, 6),
         fmt_complex(r.lambda[0]),
-        r.rate_theory,
-        r.rate_sbdf2,
-        r.measured.rate,
+        Fixed(r.rate_theory, 8),
+        Fixed(r.rate_sbdf2, 8),
+        Fixed(r.measured.rate, 8),
         r.rel_diff_theory,
         r.rel_diff_sbdf2,
         if r.measured.settled { "" } else { " *" }

@@ -1379,3 +1379,87 @@ fn config_file_errors_name_the_file() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// Huge and tiny numbers are shown in scientific notation in messages and table headers
+/// (`1e300`, not 301 digits; `1e-300`, not 300 zeros); JSON prints them as they are.
+#[test]
+fn huge_and_tiny_numbers_are_short() {
+    for (radius, shown) in [
+        ("1e300", "1e300"),
+        ("1e-300", "1e-300"),
+        ("-2.5e20", "-2.5e20"),
+    ] {
+        fails_with_one_line(
+            &["mesh", "disk", "--refine", "1", "--radius", radius],
+            &format!(
+                "error: invalid parameter radius: must be positive and finite (and so its \
+                 square), got {shown}"
+            ),
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "params.d=-1e300",
+        ],
+        "error: invalid value for params.d: diffusivity must be positive, got -1e300",
+    );
+    let bench = [
+        "bench",
+        "solvers",
+        "--refine",
+        "1",
+        "--repeats",
+        "1",
+        "--only",
+        "cholesky",
+        "--tau",
+        "1e-7",
+        "--speed",
+        "1e20",
+    ];
+    let out = motile(&bench);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with(
+            "disk r = 1 (20 cells, 25 dofs, 193 nonzeros), tau = 1e-7, speed = 1e20, rel_tol = 1e-10\n"
+        ),
+        "{text}"
+    );
+    let v = json_of(&[&bench[..], &["--json"]].concat());
+    assert_eq!(v["speed"], 1e20);
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--modes",
+        "2",
+        "--steps",
+        "40",
+        "--a",
+        "1e-300",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("Schnakenberg a = 1e-300, b = 0.9, d = 10, gamma = 29;"),
+        "{text}"
+    );
+}

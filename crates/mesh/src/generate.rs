@@ -24,7 +24,10 @@ pub fn disk_coarse(center: Point2<f64>, radius: f64) -> Result<QuadMesh> {
     if !(radius > 0.0 && r2 > 0.0 && r2.is_finite()) {
         return Err(MeshError::InvalidParameter {
             name: "radius",
-            reason: format!("must be positive and finite (and so its square), got {radius}"),
+            reason: format!(
+                "must be positive and finite (and so its square), got {}",
+                crate::error::Num(radius)
+            ),
         });
     }
     if !(center.x.is_finite() && center.y.is_finite()) {

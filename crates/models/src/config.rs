@@ -27,6 +27,8 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::error::Num;
+
 /// Errors in a configuration.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -516,12 +518,14 @@ fn one_line(s: &str) -> String {
 /// [`ConfigError::Invalid`] naming `key`.
 pub fn check(key: &str, value: f64, rule: Rule) -> ConfigResult<()> {
     let reason = if !value.is_finite() {
-        Some(format!("must be finite, got {value}"))
+        Some(format!("must be finite, got {}", Num(value)))
     } else {
         match rule {
             Rule::Finite => None,
-            Rule::Positive if value <= 0.0 => Some(format!("must be positive, got {value}")),
-            Rule::NonNegative if value < 0.0 => Some(format!("must not be negative, got {value}")),
+            Rule::Positive if value <= 0.0 => Some(format!("must be positive, got {}", Num(value))),
+            Rule::NonNegative if value < 0.0 => {
+                Some(format!("must not be negative, got {}", Num(value)))
+            }
             _ => None,
         }
     };
@@ -701,7 +705,10 @@ impl MeshConfig {
                 if !ok {
                     return invalid(
                         "mesh.radius",
-                        format!("must be positive and finite (and so its square), got {radius}"),
+                        format!(
+                            "must be positive and finite (and so its square), got {}",
+                            Num(*radius)
+                        ),
                     );
                 }
                 for c in center {
@@ -725,7 +732,10 @@ impl MeshConfig {
                         "mesh.upper",
                         format!(
                             "must exceed mesh.lower = [{}, {}] in x and y, got [{}, {}]",
-                            lower[0], lower[1], upper[0], upper[1]
+                            Num(lower[0]),
+                            Num(lower[1]),
+                            Num(upper[0]),
+                            Num(upper[1])
                         ),
                     );
                 }
@@ -973,7 +983,7 @@ pub(crate) fn as_params_error(e: crate::ModelError) -> crate::ModelError {
             reason,
         } => ConfigError::Invalid {
             key: format!("params.{name}"),
-            reason: format!("{reason}, got {value}"),
+            reason: format!("{reason}, got {}", Num(value)),
         }
         .into(),
         other => other,

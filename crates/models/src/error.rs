@@ -8,7 +8,7 @@ pub type Result<T, E = ModelError> = std::result::Result<T, E>;
 #[non_exhaustive]
 pub enum ModelError {
     /// A parameter is out of its admissible range or not finite.
-    #[error("invalid parameter {name} = {value}: {reason}")]
+    #[error("invalid parameter {name} = {}: {reason}", Num(*value))]
     InvalidParameter {
         /// Name of the parameter, as in the parameter struct.
         name: &'static str,
@@ -194,4 +194,19 @@ pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
         cur = c.source();
     }
     s
+}
+
+/// A number in a message as `{}` prints it, but in scientific notation where that would be long
+/// or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
+pub(crate) struct Num(pub(crate) f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
 }

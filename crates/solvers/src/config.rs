@@ -44,7 +44,10 @@ impl KrylovParams {
             if !ok {
                 return Err(SolverError::InvalidParameter {
                     key,
-                    reason: format!("must be finite and non-negative, got {t}"),
+                    reason: format!(
+                        "must be finite and non-negative, got {}",
+                        crate::error::Num(t)
+                    ),
                 });
             }
         }

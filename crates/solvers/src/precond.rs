@@ -69,7 +69,7 @@ impl Preconditioner {
                 } else {
                     Err(SolverError::InvalidParameter {
                         key: "precond.ssor.omega",
-                        reason: format!("must lie in (0, 2), got {omega}"),
+                        reason: format!("must lie in (0, 2), got {}", crate::error::Num(omega)),
                     })
                 }
             }

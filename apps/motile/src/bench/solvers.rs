@@ -25,7 +25,7 @@ use motile::solvers::{
 };
 use serde_json::{Value, json};
 
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, Num, print_json};
 
 /// Arguments of `motile bench solvers`.
 #[derive(Args, Debug)]
@@ -265,8 +265,9 @@ pub fn run(args: SolversBench) -> CliResult {
     for (name, matrix) in [(s, &sym), (ns, &nonsym)] {
         if !matrix.val().iter().all(|v| v.is_finite()) {
             return Err(format!(
-                "the system {name} is not finite with --tau {tau} and --speed {}: use smaller values",
-                args.speed
+                "the system {name} is not finite with --tau {} and --speed {}: use smaller values",
+                Num(tau),
+                Num(args.speed)
             )
             .into());
         }
@@ -287,11 +288,12 @@ pub fn run(args: SolversBench) -> CliResult {
 
     if !args.json {
         outln!(
-            "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {tau}, speed = {}, rel_tol = {:e}",
+            "disk r = {} ({} cells, {n} dofs, {} nonzeros), tau = {}, speed = {}, rel_tol = {:e}",
             args.refine,
             disk.num_cells(),
             m.val().len(),
-            args.speed,
+            Num(tau),
+            Num(args.speed),
             params.rel_tol
         )?;
         outln!(
