@@ -84,9 +84,42 @@ pub fn run(args: DispersionArgs) -> CliResult {
     }
 }
 
+/// The number of nodes of the mesh of refinement `refine` (`None` beyond `u128`): the disk has
+/// 5·4^R cells and 2^(R+1) boundary nodes, so 5·4^R + 2^(R+1) + 1 nodes; the square has
+/// (2^(R+1) + 1)² nodes.
+fn node_count(domain: Domain, refine: u32) -> Option<u128> {
+    let side = 2u128.checked_pow(refine.checked_add(1)?)?;
+    match domain {
+        Domain::Disk => 5u128
+            .checked_mul(4u128.checked_pow(refine)?)?
+            .checked_add(side + 1),
+        Domain::Square => (side + 1).checked_mul(side + 1),
+    }
+}
+
+/// The refusal of a mesh too fine for the dense eigensolver, the same whatever the refinement:
+/// the node count (if known), the limit and the finest refinement within it.
+fn too_fine(domain: Domain, refine: u32, nodes: Option<u128>) -> crate::report::CliError {
+    let finest = (0..refine)
+        .rev()
+        .find(|&r| node_count(domain, r).is_some_and(|n| n <= MAX_NODES as u128))
+        .unwrap_or(0);
+    let nodes = nodes.map_or_else(|| "more than 10^38".to_string(), |n| n.to_string());
+    let domain = match domain {
+        Domain::Disk => "disk",
+        Domain::Square => "square",
+    };
+    format!(
+        "--refine {refine} is too fine for the dense eigensolver: the {domain} would have {nodes} \
+         nodes, its limit is {MAX_NODES} (use --refine {finest} or less)"
+    )
+    .into()
+}
+
 fn build_mesh(domain: Domain, refine: u32) -> CliResult<QuadMesh> {
-    if refine > 6 {
-        return Err(format!("--refine {refine} is too fine for the dense eigensolver").into());
+    let nodes = node_count(domain, refine);
+    if nodes.is_none_or(|n| n > MAX_NODES as u128) {
+        return Err(too_fine(domain, refine, nodes));
     }
     Ok(match domain {
         Domain::Disk => mesh::disk(Point2::origin(), 1.0, refine)?,
@@ -123,10 +156,7 @@ fn schnakenberg(args: &SchnakenbergArgs) -> CliResult {
     let mesh = build_mesh(args.domain, args.refine)?;
     let nodes = mesh.num_vertices();
     if nodes > MAX_NODES {
-        return Err(format!(
-            "{nodes} nodes exceed the dense eigensolver's limit of {MAX_NODES}: use a smaller --refine"
-        )
-        .into());
+        return Err(too_fine(args.domain, args.refine, Some(nodes as u128)));
     }
     let count = args.modes.min(nodes);
     if count < args.modes {
@@ -329,4 +359,22 @@ fn print_row(r: &ModeRow, label: &str) -> CliResult {
         r.rel_diff_sbdf2,
         if r.measured.settled { "" } else { " *" }
     )
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The node counts the limit is checked with are those of the meshes.
+    #[test]
+    fn node_count_is_that_of_the_mesh() {
+        for domain in [Domain::Disk, Domain::Square] {
+            for r in 0..=5 {
+                let nodes = build_mesh(domain, r).unwrap().num_vertices() as u128;
+                assert_eq!(node_count(domain, r), Some(nodes), "{domain:?} r = {r}");
+            }
+        }
+        assert_eq!(node_count(Domain::Disk, 200), None);
+    }
 }

@@ -1063,6 +1063,29 @@ fn dispersion_bad_arguments() {
         fails_with_one_line(&args, needle);
     }
     fails_with_one_line(&["dispersion", "schnakenberg", "--modes", "0"], "--modes");
+    // One message for the eigensolver's limit, whatever the refinement (--refine 6 and 7 had
+    // two), naming the nodes, the limit and the finest refinement within it.
+    for (domain, refine, nodes) in [
+        ("disk", "6", "20609"),
+        ("disk", "7", "82177"),
+        ("square", "6", "16641"),
+        ("disk", "200", "more than 10^38"),
+    ] {
+        fails_with_one_line(
+            &[
+                "dispersion",
+                "schnakenberg",
+                "--domain",
+                domain,
+                "--refine",
+                refine,
+            ],
+            &format!(
+                "error: --refine {refine} is too fine for the dense eigensolver: the {domain} \
+                 would have {nodes} nodes, its limit is 6000 (use --refine 5 or less)"
+            ),
+        );
+    }
 }
 
 /// A τ for which 2-SBDF makes damped modes grow says so on stderr.
