@@ -32,11 +32,12 @@ enum Which {
 }
 
 /// Parses a count of steps or repetitions: a benchmark of nothing is a user error, not a
-/// table of zeros.
+/// table of zeros (nor is a negative count a digit error).
 fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
+        Err(_) if s.parse::<i128>().is_ok() => Err("must be at least 1".into()),
         Err(e) => Err(e.to_string()),
     }
 }

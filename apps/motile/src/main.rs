@@ -6,7 +6,7 @@
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 #[macro_use]
 mod report;
@@ -66,9 +66,66 @@ fn usage_line(text: &str) -> String {
     line
 }
 
+/// The command line with every option value allowed to be a negative number (`--modes -1`,
+/// `--tau -1`), so that the option's value parser reports what is wrong with it rather than
+/// clap reporting `unexpected argument '-1' found`.
+fn command() -> clap::Command {
+    fn negative_values(cmd: clap::Command) -> clap::Command {
+        cmd.mut_args(|a| {
+            if a.get_action().takes_values() {
+                a.allow_negative_numbers(true)
+            } else {
+                a
+            }
+        })
+        .mut_subcommands(negative_values)
+    }
+    negative_values(Cli::command())
+}
+
+/// The command line parsed (as `Cli::try_parse`, with [`command`]'s negative values).
+fn parse() -> Result<Cli, clap::Error> {
+    let mut matches = command().try_get_matches()?;
+    Cli::from_arg_matches_mut(&mut matches)
+}
+
+/// A negative integer given to an option of an unsigned type: clap's message names the parse
+/// error (`invalid digit found in string` for `usize`, `-1 is not in 0..=4294967295` for
+/// `u32`), this one what is wrong (`must not be negative`).
+fn negative_count(e: &clap::Error) -> Option<String> {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    if e.kind() != ErrorKind::ValueValidation {
+        return None;
+    }
+    let source = std::error::Error::source(e)?;
+    let digit_error = source
+        .downcast_ref::<std::num::ParseIntError>()
+        .is_some_and(|p| *p.kind() == std::num::IntErrorKind::InvalidDigit);
+    let (Some(ContextValue::String(value)), Some(ContextValue::String(arg))) = (
+        e.get(ContextKind::InvalidValue),
+        e.get(ContextKind::InvalidArg),
+    ) else {
+        return None;
+    };
+    let digits = value.strip_prefix('-')?;
+    let negative = digits.bytes().all(|b| b.is_ascii_digit()) && digits.bytes().any(|b| b != b'0');
+    if !negative {
+        return None;
+    }
+    let range_error = source
+        .to_string()
+        .starts_with(&format!("{value} is not in 0..="));
+    if !(digit_error || range_error) {
+        return None;
+    }
+    Some(format!(
+        "error: invalid value '{value}' for '{arg}': must not be negative"
+    ))
+}
+
 fn main() -> ExitCode {
     // Clap's own errors are shown as one line too (help and version print as usual).
-    let cli = match Cli::try_parse() {
+    let cli = match parse() {
         Ok(cli) => cli,
         Err(e) => {
             use clap::error::ErrorKind;
@@ -83,7 +140,8 @@ fn main() -> ExitCode {
                     ExitCode::from(USAGE)
                 }
                 _ => {
-                    errln!("{}", usage_line(&e.to_string()));
+                    let line = negative_count(&e).unwrap_or_else(|| usage_line(&e.to_string()));
+                    errln!("{line}");
                     ExitCode::from(USAGE)
                 }
             };

@@ -42,8 +42,8 @@ struct Output {
 #[derive(Args, Debug)]
 struct DiskArgs {
     /// Number of global refinements (0 = the 5-cell coarse mesh; 5 = the thesis mesh).
-    #[arg(long, short, default_value_t = 5, allow_negative_numbers = true)]
-    refine: i64,
+    #[arg(long, short, default_value_t = 5)]
+    refine: u32,
     /// Radius of the disk.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     radius: f64,
@@ -63,11 +63,11 @@ struct RectangleArgs {
     #[arg(long, value_name = "X,Y", default_value = "1,1", value_parser = parse_pair, allow_hyphen_values = true)]
     upper: (f64, f64),
     /// Number of cells as NX,NY.
-    #[arg(long, value_name = "NX,NY", default_value = "10,10", value_parser = parse_counts)]
+    #[arg(long, value_name = "NX,NY", default_value = "10,10", value_parser = parse_counts, allow_hyphen_values = true)]
     cells: (usize, usize),
     /// Number of uniform refinements applied afterwards.
-    #[arg(long, short, default_value_t = 0, allow_negative_numbers = true)]
-    refine: i64,
+    #[arg(long, short, default_value_t = 0)]
+    refine: u32,
     #[command(flatten)]
     output: Output,
 }
@@ -118,15 +118,15 @@ fn parse_counts(s: &str) -> Result<(usize, usize), String> {
         return Err(format!("expected two counts NX,NY, got '{s}'"));
     };
     let parse = |t: &str| {
-        t.parse::<usize>()
-            .map_err(|_| format!("'{t}' is not a cell count"))
+        t.parse::<usize>().map_err(|_| {
+            if t.parse::<i128>().is_ok_and(|n| n < 0) {
+                format!("'{t}' is negative: a cell count must be at least 1")
+            } else {
+                format!("'{t}' is not a cell count")
+            }
+        })
     };
     Ok((parse(a)?, parse(b)?))
-}
-
-/// The refinement level as `u32`, or a readable error.
-fn refinement(r: i64) -> CliResult<u32> {
-    u32::try_from(r).map_err(|_| format!("--refine must be a non-negative integer, got {r}").into())
 }
 
 /// Memory the mesh may use: the machine's available memory if known, else the library default.
@@ -147,7 +147,7 @@ fn available_memory() -> Option<u128> {
 pub fn run(args: MeshArgs) -> CliResult {
     match args.which {
         Which::Disk(a) => {
-            let refine = refinement(a.refine)?;
+            let refine = a.refine;
             let center = Point2::new(a.center.0, a.center.1);
             let m = mesh::disk_with_limit(center, a.radius, refine, memory_limit())?;
             let circle = Circle {
@@ -163,7 +163,7 @@ pub fn run(args: MeshArgs) -> CliResult {
             finish(&m, stats, &a.output)
         }
         Which::Rectangle(a) => {
-            let refine = refinement(a.refine)?;
+            let refine = a.refine;
             let (nx, ny) = a.cells;
             let cells = (nx as u128) * (ny as u128);
             let needed = mesh::estimate_bytes(cells.saturating_mul(4u128.saturating_pow(refine)));

@@ -105,8 +105,10 @@ fn a_failing_stderr_does_not_panic() {
             .output()
             .unwrap()
     };
-    let out = with_full_stderr(&["mesh", "disk", "--refine", "-1"]);
+    let out = with_full_stderr(&["mesh", "disk", "--refine", "40"]);
     assert_eq!(out.status.code(), Some(1));
+    let out = with_full_stderr(&["mesh", "disk", "--refine", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
     let out = with_full_stderr(&[
@@ -130,7 +132,7 @@ fn a_failing_stderr_does_not_panic() {
 
 #[test]
 fn bad_arguments_give_one_line() {
-    fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "non-negative");
+    fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "must not be negative");
     fails_with_one_line(&["mesh", "disk", "--refine", "40"], "bytes");
     fails_with_one_line(&["mesh", "disk", "--radius", "-1"], "radius");
     fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
@@ -1485,4 +1487,79 @@ fn huge_and_tiny_numbers_are_short() {
         text.starts_with("Schnakenberg a = 1e-300, b = 0.9, d = 10, gamma = 29;"),
         "{text}"
     );
+}
+
+/// A negative number given to a numeric option reaches its value parser, which says what is
+/// wrong (clap said `unexpected argument '-1' found`), and every such error is a usage error
+/// with status 2 (`mesh disk --refine -1` was 1, `--refine abc` 2).
+#[test]
+fn negative_numbers_reach_the_value_parser() {
+    for (args, message) in [
+        (
+            &["mesh", "rectangle", "--cells", "-1,1"][..],
+            "error: invalid value '-1,1' for '--cells <NX,NY>': '-1' is negative: a cell count \
+             must be at least 1",
+        ),
+        (
+            &["mesh", "disk", "--refine", "-1"][..],
+            "error: invalid value '-1' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["mesh", "rectangle", "-r", "-2"][..],
+            "error: invalid value '-2' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["dispersion", "schnakenberg", "--modes", "-1"][..],
+            "error: invalid value '-1' for '--modes <MODES>': must not be negative",
+        ),
+        (
+            &["dispersion", "schnakenberg", "--steps", "-5"][..],
+            "error: invalid value '-5' for '--steps <STEPS>': must not be negative",
+        ),
+        (
+            &["bench", "solvers", "--tau", "-1"][..],
+            "error: invalid value '-1' for '--tau <TAU>': must be positive and finite",
+        ),
+        (
+            &["bench", "solvers", "--repeats", "-3"][..],
+            "error: invalid value '-3' for '--repeats <REPEATS>': must be at least 1",
+        ),
+        (
+            &["bench", "schnakenberg", "--refine", "-1"][..],
+            "error: invalid value '-1' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["bench", "biochemical", "--steps", "-1"][..],
+            "error: invalid value '-1' for '--steps <STEPS>': must be at least 1",
+        ),
+        (
+            &["mesh", "disk", "--refine", "abc"][..],
+            "error: invalid value 'abc' for '--refine <REFINE>': invalid digit found in string",
+        ),
+    ] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr).trim_end(),
+            message,
+            "{args:?}"
+        );
+    }
+    // Negative values that are valid still are (a centre, a corner, a speed).
+    let v = json_of(&[
+        "mesh", "disk", "--refine", "0", "--center", "-1,-2", "--json",
+    ]);
+    assert_eq!(v["center"], serde_json::json!([-1.0, -2.0]));
+    let v = json_of(&[
+        "mesh",
+        "rectangle",
+        "--lower",
+        "-2,-1",
+        "--upper",
+        "-1,0",
+        "--cells",
+        "1,1",
+        "--json",
+    ]);
+    assert_eq!(v["area"], 1.0);
 }
