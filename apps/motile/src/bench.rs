@@ -33,11 +33,30 @@ enum Which {
 }
 
 /// Parses a count of steps or repetitions: a benchmark of nothing is a user error, not a
-/// table of zeros.
+/// table of zeros (nor is a negative count a digit error).
 fn at_least_one(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(0) => Err("must be at least 1".into()),
         Ok(n) => Ok(n),
+        Err(_) if s.parse::<i128>().is_ok() => Err("must be at least 1".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Parses a time step: positive and finite (a τ of 0 benchmarks the mass matrix alone).
+fn positive_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Ok(_) => Err("must be positive and finite".into()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// Parses a finite number (a NaN would only surface as an assembly error).
+fn finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        Ok(_) => Err("must be finite".into()),
         Err(e) => Err(e.to_string()),
     }
 }

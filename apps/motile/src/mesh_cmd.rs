@@ -29,7 +29,7 @@ enum Which {
 #[derive(Args, Debug)]
 struct Output {
     /// Write the mesh as VTK XML (.vtu) with cell data `area`, `diameter`, `min_jacobian`.
-    #[arg(long, value_name = "FILE.vtu")]
+    #[arg(long, value_name = "FILE.vtu", value_parser = vtu_path)]
     out: Option<PathBuf>,
     /// Write the .vtu in ASCII instead of binary.
     #[arg(long, requires = "out")]
@@ -42,8 +42,8 @@ struct Output {
 #[derive(Args, Debug)]
 struct DiskArgs {
     /// Number of global refinements (0 = the 5-cell coarse mesh; 5 = the thesis mesh).
-    #[arg(long, short, default_value_t = 5, allow_negative_numbers = true)]
-    refine: i64,
+    #[arg(long, short, default_value_t = 5)]
+    refine: u32,
     /// Radius of the disk.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     radius: f64,
@@ -63,11 +63,11 @@ struct RectangleArgs {
     #[arg(long, value_name = "X,Y", default_value = "1,1", value_parser = parse_pair, allow_hyphen_values = true)]
     upper: (f64, f64),
     /// Number of cells as NX,NY.
-    #[arg(long, value_name = "NX,NY", default_value = "10,10", value_parser = parse_counts)]
+    #[arg(long, value_name = "NX,NY", default_value = "10,10", value_parser = parse_counts, allow_hyphen_values = true)]
     cells: (usize, usize),
     /// Number of uniform refinements applied afterwards.
-    #[arg(long, short, default_value_t = 0, allow_negative_numbers = true)]
-    refine: i64,
+    #[arg(long, short, default_value_t = 0)]
+    refine: u32,
     #[command(flatten)]
     output: Output,
 }
@@ -79,6 +79,21 @@ struct InfoArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+}
+
+/// A path ending in `.vtu` (any case), the only format written: a mesh written as `x.txt`
+/// would not be read back (`motile mesh info` chooses the reader by extension).
+fn vtu_path(s: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    let is_vtu = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
+    if is_vtu {
+        Ok(path)
+    } else {
+        Err("the file name must end in .vtu (meshes are written as VTK XML)".into())
+    }
 }
 
 fn parse_pair(s: &str) -> Result<(f64, f64), String> {
@@ -103,15 +118,15 @@ fn parse_counts(s: &str) -> Result<(usize, usize), String> {
         return Err(format!("expected two counts NX,NY, got '{s}'"));
     };
     let parse = |t: &str| {
-        t.parse::<usize>()
-            .map_err(|_| format!("'{t}' is not a cell count"))
+        t.parse::<usize>().map_err(|_| {
+            if t.parse::<i128>().is_ok_and(|n| n < 0) {
+                format!("'{t}' is negative: a cell count must be at least 1")
+            } else {
+                format!("'{t}' is not a cell count")
+            }
+        })
     };
     Ok((parse(a)?, parse(b)?))
-}
-
-/// The refinement level as `u32`, or a readable error.
-fn refinement(r: i64) -> CliResult<u32> {
-    u32::try_from(r).map_err(|_| format!("--refine must be a non-negative integer, got {r}").into())
 }
 
 /// Memory the mesh may use: the machine's available memory if known, else the library default.
@@ -132,7 +147,7 @@ fn available_memory() -> Option<u128> {
 pub fn run(args: MeshArgs) -> CliResult {
     match args.which {
         Which::Disk(a) => {
-            let refine = refinement(a.refine)?;
+            let refine = a.refine;
             let center = Point2::new(a.center.0, a.center.1);
             let m = mesh::disk_with_limit(center, a.radius, refine, memory_limit())?;
             let circle = Circle {
@@ -148,7 +163,7 @@ pub fn run(args: MeshArgs) -> CliResult {
             finish(&m, stats, &a.output)
         }
         Which::Rectangle(a) => {
-            let refine = refinement(a.refine)?;
+            let refine = a.refine;
             let (nx, ny) = a.cells;
             let cells = (nx as u128) * (ny as u128);
             let needed = mesh::estimate_bytes(cells.saturating_mul(4u128.saturating_pow(refine)));
@@ -213,14 +228,15 @@ pub fn statistics(m: &QuadMesh, shape: Option<&dyn BoundaryShape>) -> Value {
     v
 }
 
-fn finish(m: &QuadMesh, stats: Value, output: &Output) -> CliResult {
+fn finish(m: &QuadMesh, mut stats: Value, output: &Output) -> CliResult {
     if let Some(path) = &output.out {
         write(m, path, output.ascii)?;
+        stats["written"] = json!(path.display().to_string());
     }
     if output.json {
         print_json(&stats)
     } else {
-        print_table(&stats, output.out.as_deref())
+        print_table(&stats)
     }
 }
 
@@ -272,7 +288,7 @@ fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
     Ok(())
 }
 
-fn print_table(stats: &Value, out: Option<&Path>) -> CliResult {
+fn print_table(stats: &Value) -> CliResult {
     let Some(obj) = stats.as_object() else {
         return Ok(());
     };
@@ -284,9 +300,6 @@ fn print_table(stats: &Value, out: Option<&Path>) -> CliResult {
             other => other.to_string(),
         };
         outln!("{k:<width$}  {shown}")?;
-    }
-    if let Some(p) = out {
-        outln!("{:<width$}  {}", "written", p.display())?;
     }
     Ok(())
 }

@@ -71,6 +71,18 @@ fn mesh_written_and_read_back() {
     let v = json_of(&["mesh", "info", f, "--json"]);
     assert_eq!(v["cells"], 320);
     assert!((v["centroid"][0].as_f64().unwrap() + 1.0).abs() < 1e-12);
+    assert!(v.get("written").is_none());
+    // The JSON names the file written, as the table does.
+    let args = ["mesh", "disk", "--refine", "1", "--out", f];
+    let v = json_of(&[&args[..], &["--json"]].concat());
+    assert_eq!(v["written"], f);
+    let table = motile(&args);
+    let text = String::from_utf8_lossy(&table.stdout);
+    let last = text.lines().last().unwrap();
+    assert!(
+        last.starts_with("written ") && last.ends_with(&format!("  {f}")),
+        "{text}"
+    );
 }
 
 /// When writing to standard error fails (here `/dev/full`: every write is ENOSPC), warnings
@@ -93,8 +105,10 @@ fn a_failing_stderr_does_not_panic() {
             .output()
             .unwrap()
     };
-    let out = with_full_stderr(&["mesh", "disk", "--refine", "-1"]);
+    let out = with_full_stderr(&["mesh", "disk", "--refine", "40"]);
     assert_eq!(out.status.code(), Some(1));
+    let out = with_full_stderr(&["mesh", "disk", "--refine", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
     let out = with_full_stderr(&[
@@ -118,7 +132,7 @@ fn a_failing_stderr_does_not_panic() {
 
 #[test]
 fn bad_arguments_give_one_line() {
-    fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "non-negative");
+    fails_with_one_line(&["mesh", "disk", "--refine", "-1"], "must not be negative");
     fails_with_one_line(&["mesh", "disk", "--refine", "40"], "bytes");
     fails_with_one_line(&["mesh", "disk", "--radius", "-1"], "radius");
     fails_with_one_line(&["mesh", "rectangle", "--cells", "0,4"], "cell");
@@ -173,6 +187,21 @@ fn bad_arguments_give_one_line() {
          non-negative, got -1",
     );
     fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+    // A seed beyond TOML's integers says the range (not "invalid type: string, expected u64").
+    fails_with_one_line(
+        &[
+            "run",
+            "biochemical",
+            "--set",
+            "initial.kind=half_disk",
+            "--set",
+            "initial.seed=18446744073709551615",
+            "--quiet",
+        ],
+        "error: invalid configuration: seed 18446744073709551615 is too large: a seed is an \
+         integer from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer) in \
+         `initial.seed`",
+    );
     // A missing initial-data file is named once.
     let args = [
         "run",
@@ -1341,6 +1370,29 @@ fn dispersion_bad_arguments() {
         fails_with_one_line(&args, needle);
     }
     fails_with_one_line(&["dispersion", "schnakenberg", "--modes", "0"], "--modes");
+    // One message for the eigensolver's limit, whatever the refinement (--refine 6 and 7 had
+    // two), naming the nodes, the limit and the finest refinement within it.
+    for (domain, refine, nodes) in [
+        ("disk", "6", "20609"),
+        ("disk", "7", "82177"),
+        ("square", "6", "16641"),
+        ("disk", "200", "more than 10^38"),
+    ] {
+        fails_with_one_line(
+            &[
+                "dispersion",
+                "schnakenberg",
+                "--domain",
+                domain,
+                "--refine",
+                refine,
+            ],
+            &format!(
+                "error: --refine {refine} is too fine for the dense eigensolver: the {domain} \
+                 would have {nodes} nodes, its limit is 6000 (use --refine 5 or less)"
+            ),
+        );
+    }
 }
 
 /// A τ for which 2-SBDF makes damped modes grow says so on stderr.
@@ -1362,4 +1414,457 @@ fn dispersion_warns_when_the_scheme_grows_damped_modes() {
         err.contains("warning: 2-SBDF grows modes the theory damps (0, 1, 2)"),
         "{err}"
     );
+}
+
+/// A NaN or infinite value in `--initial` data is refused when the file is read, naming the
+/// file, the field, the value and the line, as a value that is not a number is (it was found
+/// only by the first linear solve, as "non-finite value in initial data at index 0").
+#[test]
+fn initial_data_must_be_finite() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = small_run(
+        &run,
+        &["--set", "output.format=ascii", "--set", "time.t_end=0"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(run.join("schnakenberg_000000.vtu")).unwrap();
+    let start = text.find("Name=\"u\"").unwrap();
+    let first = start + text[start..].find('\n').unwrap() + 1;
+    let line = text[..start].lines().count();
+    for bad in ["nan", "inf", "-inf", "abc"] {
+        let mut edited = text.clone();
+        let value = first + edited[first..].find(|c: char| !c.is_whitespace()).unwrap();
+        let end = value + edited[value..].find(char::is_whitespace).unwrap();
+        edited.replace_range(value..end, bad);
+        let file = dir.path().join(format!("{bad}.vtu"));
+        std::fs::write(&file, edited).unwrap();
+        let f = file.to_str().unwrap();
+        let what = if bad == "abc" {
+            "(\"abc\") is not a number".to_string()
+        } else {
+            "is not finite".to_string()
+        };
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--quiet",
+                "--set",
+                "mesh.refine=1",
+                "--set",
+                "time.t_end=0.004",
+                "--initial",
+                f,
+                "--out",
+                dir.path().join("e").to_str().unwrap(),
+            ],
+            &format!(
+                "error: invalid initial data: {f}: line {line}: DataArray \"u\": value 0 {what}"
+            ),
+        );
+    }
+}
+
+/// `bench solvers` checks its numbers up front, as usage errors naming the option: τ > 0 and
+/// finite (τ = 0 benchmarked the mass matrix alone), a finite speed (NaN gave an assembly
+/// error that named no option); finite options whose systems overflow are refused by name.
+#[test]
+fn bench_solvers_checks_its_numbers() {
+    let base = ["bench", "solvers", "--refine", "1", "--repeats", "1"];
+    for (extra, needle) in [
+        (
+            &["--tau", "0"][..],
+            "error: invalid value '0' for '--tau <TAU>': must be positive and finite",
+        ),
+        (&["--tau", "-1"][..], "invalid value '-1' for '--tau <TAU>'"),
+        (
+            &["--tau", "nan"][..],
+            "invalid value 'nan' for '--tau <TAU>'",
+        ),
+        (
+            &["--tau", "inf"][..],
+            "invalid value 'inf' for '--tau <TAU>'",
+        ),
+        (
+            &["--speed", "nan"][..],
+            "error: invalid value 'nan' for '--speed <SPEED>': must be finite",
+        ),
+        (
+            &["--speed", "-inf"][..],
+            "invalid value '-inf' for '--speed <SPEED>'",
+        ),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        assert_eq!(motile(&args).status.code(), Some(2), "{args:?}");
+        fails_with_one_line(&args, needle);
+    }
+    let mut args = base.to_vec();
+    args.extend(["--tau", "1e308", "--json"]);
+    fails_with_one_line(
+        &args,
+        "error: the system 3M+2tauA is not finite with --tau ",
+    );
+    // A negative speed turns the other way: a valid benchmark.
+    let mut args = base.to_vec();
+    args.extend(["--speed", "-100", "--only", "lu", "--json"]);
+    let v = json_of(&args);
+    assert_eq!(v["speed"], -100.0);
+}
+
+/// I/O errors say what was attempted: a missing diagnostics.csv of a resumed run cannot be
+/// *read* (it said "cannot write"), and an --out that is a file is not a directory (it said
+/// "cannot create x.txt: File exists").
+#[test]
+fn io_errors_say_what_was_attempted() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    assert!(small_run(&run, &[]).status.success());
+    let csv = run.join("diagnostics.csv");
+    std::fs::remove_file(&csv).unwrap();
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--resume",
+            "--out",
+            run.to_str().unwrap(),
+            "--quiet",
+            "--set",
+            "time.t_end=0.04",
+        ],
+        &format!(
+            "error: cannot read {}: No such file or directory",
+            csv.display()
+        ),
+    );
+    let file = dir.path().join("x.txt");
+    std::fs::write(&file, "text").unwrap();
+    let out = small_run(&file, &[]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: cannot create directory {}: it exists and is not a directory",
+            file.display()
+        )
+    );
+    // A study's runs go below --out, here below a file.
+    let study = [
+        "run",
+        "schnakenberg",
+        "--preset",
+        "schnakenberg-table3.1",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.steps=1",
+        "--out",
+        file.to_str().unwrap(),
+        "--quiet",
+    ];
+    fails_with_one_line(
+        &study,
+        &format!(
+            "error: cannot create directory {}: {} exists and is not a directory",
+            file.join("run_00").display(),
+            file.display()
+        ),
+    );
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");
+}
+
+/// `mesh … --out` must name a .vtu (any case), checked before the mesh is built: a mesh
+/// written as x.txt was refused by `mesh info x.txt`. A directory given as a mesh file is
+/// named as one (it was "unknown extension").
+#[test]
+fn mesh_files_are_checked_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let txt = dir.path().join("x.txt");
+    let t = txt.to_str().unwrap();
+    for args in [
+        &["mesh", "disk", "--refine", "1", "--out", t][..],
+        &["mesh", "rectangle", "--out", t][..],
+        &[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ][..],
+    ] {
+        assert_eq!(motile(args).status.code(), Some(2), "{args:?}");
+        fails_with_one_line(
+            args,
+            "for '--out <FILE.vtu>': the file name must end in .vtu (meshes are written as VTK XML)",
+        );
+    }
+    assert!(!txt.exists());
+    let upper = dir.path().join("X.VTU");
+    let u = upper.to_str().unwrap();
+    assert!(
+        motile(&["mesh", "disk", "--refine", "1", "--out", u])
+            .status
+            .success()
+    );
+    assert_eq!(json_of(&["mesh", "info", u, "--json"])["cells"], 20);
+    let d = dir.path().to_str().unwrap();
+    let is_dir = format!("{d} is a directory, not a mesh file");
+    fails_with_one_line(&["mesh", "info", d], &is_dir);
+    let out = dir.path().join("run");
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--mesh",
+            d,
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &is_dir,
+    );
+}
+
+/// Type and value errors of a --config file name the file, as its parse errors do; an error
+/// of a --set over a valid file does not, and a --set may mend a value of the file.
+#[test]
+fn config_file_errors_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = out.to_str().unwrap();
+    let write = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let run = |file: &str, sets: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o,
+            "--config",
+            file,
+        ];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    for (name, text, message) in [
+        (
+            "value.toml",
+            "[params]\nd = -1\n",
+            "invalid value for params.d: diffusivity must be positive, got -1",
+        ),
+        (
+            "type.toml",
+            "[params]\nd = \"x\"\n",
+            "invalid type: string \"x\", expected f64 in `params.d`",
+        ),
+        (
+            "kind.toml",
+            "[mesh]\nkind = 3\n",
+            "invalid type: integer `3`, expected one of `disk`, `rectangle`, `file` in `mesh.kind`",
+        ),
+        (
+            "model.toml",
+            "model = \"biochemical\"\n",
+            "invalid value for model: the configuration is for 'biochemical', not 'schnakenberg'",
+        ),
+    ] {
+        let f = write(name, text);
+        let args = run(&f, &[]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        fails_with_one_line(
+            &args,
+            &format!("error: invalid configuration {f}: {message}"),
+        );
+    }
+    let ok = write("ok.toml", "[mesh]\nrefine = 1\n[time]\nt_end = 0\n");
+    let args = run(&ok, &["params.d=-1"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    fails_with_one_line(
+        &args,
+        "error: invalid value for params.d: diffusivity must be positive, got -1",
+    );
+    let bad = dir.path().join("value.toml");
+    let args = run(
+        bad.to_str().unwrap(),
+        &["params.d=10", "mesh.refine=1", "time.t_end=0"],
+    );
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = motile(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Huge and tiny numbers are shown in scientific notation in messages and table headers
+/// (`1e300`, not 301 digits; `1e-300`, not 300 zeros); JSON prints them as they are.
+#[test]
+fn huge_and_tiny_numbers_are_short() {
+    for (radius, shown) in [
+        ("1e300", "1e300"),
+        ("1e-300", "1e-300"),
+        ("-2.5e20", "-2.5e20"),
+    ] {
+        fails_with_one_line(
+            &["mesh", "disk", "--refine", "1", "--radius", radius],
+            &format!(
+                "error: invalid parameter radius: must be positive and finite (and so its \
+                 square), got {shown}"
+            ),
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "params.d=-1e300",
+        ],
+        "error: invalid value for params.d: diffusivity must be positive, got -1e300",
+    );
+    let bench = [
+        "bench",
+        "solvers",
+        "--refine",
+        "1",
+        "--repeats",
+        "1",
+        "--only",
+        "cholesky",
+        "--tau",
+        "1e-7",
+        "--speed",
+        "1e20",
+    ];
+    let out = motile(&bench);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with(
+            "disk r = 1 (20 cells, 25 dofs, 193 nonzeros), tau = 1e-7, speed = 1e20, rel_tol = 1e-10\n"
+        ),
+        "{text}"
+    );
+    let v = json_of(&[&bench[..], &["--json"]].concat());
+    assert_eq!(v["speed"], 1e20);
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--refine",
+        "1",
+        "--modes",
+        "2",
+        "--steps",
+        "40",
+        "--a",
+        "1e-300",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("Schnakenberg a = 1e-300, b = 0.9, d = 10, gamma = 29;"),
+        "{text}"
+    );
+}
+
+/// A negative number given to a numeric option reaches its value parser, which says what is
+/// wrong (clap said `unexpected argument '-1' found`), and every such error is a usage error
+/// with status 2 (`mesh disk --refine -1` was 1, `--refine abc` 2).
+#[test]
+fn negative_numbers_reach_the_value_parser() {
+    for (args, message) in [
+        (
+            &["mesh", "rectangle", "--cells", "-1,1"][..],
+            "error: invalid value '-1,1' for '--cells <NX,NY>': '-1' is negative: a cell count \
+             must be at least 1",
+        ),
+        (
+            &["mesh", "disk", "--refine", "-1"][..],
+            "error: invalid value '-1' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["mesh", "rectangle", "-r", "-2"][..],
+            "error: invalid value '-2' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["dispersion", "schnakenberg", "--modes", "-1"][..],
+            "error: invalid value '-1' for '--modes <MODES>': must not be negative",
+        ),
+        (
+            &["dispersion", "schnakenberg", "--steps", "-5"][..],
+            "error: invalid value '-5' for '--steps <STEPS>': must not be negative",
+        ),
+        (
+            &["bench", "solvers", "--tau", "-1"][..],
+            "error: invalid value '-1' for '--tau <TAU>': must be positive and finite",
+        ),
+        (
+            &["bench", "solvers", "--repeats", "-3"][..],
+            "error: invalid value '-3' for '--repeats <REPEATS>': must be at least 1",
+        ),
+        (
+            &["bench", "schnakenberg", "--refine", "-1"][..],
+            "error: invalid value '-1' for '--refine <REFINE>': must not be negative",
+        ),
+        (
+            &["bench", "biochemical", "--steps", "-1"][..],
+            "error: invalid value '-1' for '--steps <STEPS>': must be at least 1",
+        ),
+        (
+            &["mesh", "disk", "--refine", "abc"][..],
+            "error: invalid value 'abc' for '--refine <REFINE>': invalid digit found in string",
+        ),
+    ] {
+        let out = motile(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr).trim_end(),
+            message,
+            "{args:?}"
+        );
+    }
+    // Negative values that are valid still are (a centre, a corner, a speed).
+    let v = json_of(&[
+        "mesh", "disk", "--refine", "0", "--center", "-1,-2", "--json",
+    ]);
+    assert_eq!(v["center"], serde_json::json!([-1.0, -2.0]));
+    let v = json_of(&[
+        "mesh",
+        "rectangle",
+        "--lower",
+        "-2,-1",
+        "--upper",
+        "-1,0",
+        "--cells",
+        "1,1",
+        "--json",
+    ]);
+    assert_eq!(v["area"], 1.0);
 }

@@ -259,6 +259,17 @@ pub enum MeshError {
         /// The point fields the file has.
         available: Vec<String>,
     },
+    /// A field asked for as finite (initial data) has a NaN or infinite value.
+    #[error("line {line}: DataArray {name:?}: value {index} is not finite")]
+    NonFiniteField {
+        /// The field's name.
+        name: String,
+        /// The index of the value in the file's array (as in the messages on values that are
+        /// not numbers: entry × components + component).
+        index: usize,
+        /// The line of the field's `DataArray` element.
+        line: usize,
+    },
     /// A mesh file whose mesh is invalid, naming the place in the file (VTK cell index, Gmsh
     /// element tag and line, node).
     #[error("{path}: {place}: {error}")]
@@ -271,4 +282,19 @@ pub enum MeshError {
         /// elements and unused nodes). Shown in the message, so not also a `source`.
         error: Box<MeshError>,
     },
+}
+
+/// A number in a message as `{}` prints it, but in scientific notation where that would be long
+/// or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
+pub(crate) struct Num(pub(crate) f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
 }

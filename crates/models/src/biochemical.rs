@@ -337,13 +337,21 @@ impl Default for BiochemicalConfig {
 
 /// Initial data of the biochemical model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    expecting = "initial data: a table with kind = \"random\", \"half_disk\" or \"file\""
+)]
 pub enum BiochemicalInitial {
     /// `ρ_m = rho_m + noise`, `ρ_a = rho_a + noise`, independent uniform noise in
     /// `[−amplitude, amplitude]` at every node from a seeded generator (ChaCha8; myosin first).
     Random {
         /// Seed of the generator.
-        #[serde(default = "default_seed")]
+        #[serde(
+            default = "default_seed",
+            deserialize_with = "crate::config::deserialize_seed"
+        )]
         seed: u64,
         /// Mean myosin.
         #[serde(default = "one")]
@@ -358,7 +366,10 @@ pub enum BiochemicalInitial {
     /// `ρ_a = rho_a` at nodes with `x > split_x` and 0 elsewhere; myosin random about `rho_m`.
     HalfDisk {
         /// Seed of the generator of the myosin noise.
-        #[serde(default = "default_seed")]
+        #[serde(
+            default = "default_seed",
+            deserialize_with = "crate::config::deserialize_seed"
+        )]
         seed: u64,
         /// Mean myosin.
         #[serde(default = "one")]
@@ -447,9 +458,10 @@ impl BiochemicalConfig {
                 rho_m,
                 rho_a,
                 amplitude,
-                ..
+                seed,
             } => {
                 densities(*rho_m, *rho_a, *amplitude)?;
+                crate::config::check_seed("initial.seed", *seed)?;
                 if *amplitude > *rho_a {
                     return Err(ModelError::invalid(
                         "initial.amplitude",
@@ -465,9 +477,10 @@ impl BiochemicalConfig {
                 rho_a,
                 amplitude,
                 split_x,
-                ..
+                seed,
             } => {
                 densities(*rho_m, *rho_a, *amplitude)?;
+                crate::config::check_seed("initial.seed", *seed)?;
                 check("initial.split_x", *split_x, Rule::Finite)?;
             }
             BiochemicalInitial::File { tolerance, .. } => {

@@ -27,6 +27,8 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::error::Num;
+
 /// Errors in a configuration.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -88,6 +90,15 @@ pub enum ConfigError {
         /// The saved configuration file.
         origin: PathBuf,
     },
+    /// A value out of range (or another error but a parser's) in a configuration file.
+    #[error("invalid configuration {}", path.display())]
+    InFile {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        #[source]
+        source: Box<ConfigError>,
+    },
     /// A resumed run's configuration differs from the saved run's in a key it may not change.
     #[error(
         "cannot resume with another {key}: {saved} in {}, {now} now (a resumed run may change \
@@ -109,6 +120,28 @@ pub enum ConfigError {
 
 /// Result of configuration handling.
 pub type ConfigResult<T> = Result<T, ConfigError>;
+
+impl ConfigError {
+    /// The error as one of the configuration file `path`: a parser's error names the file as
+    /// its origin (`invalid configuration FILE: invalid type: …`), any other is wrapped in
+    /// [`ConfigError::InFile`] (`invalid configuration FILE: invalid value for …`).
+    pub fn in_file(self, path: &Path) -> Self {
+        match self {
+            Self::Toml {
+                origin: None,
+                message,
+            } => Self::Toml {
+                origin: Some(path.to_path_buf()),
+                message,
+            },
+            e @ (Self::Toml { .. } | Self::Read { .. } | Self::InFile { .. }) => e,
+            other => Self::InFile {
+                path: path.to_path_buf(),
+                source: Box::new(other),
+            },
+        }
+    }
+}
 
 /// Parses a TOML document (from `origin`, for messages).
 ///
@@ -317,12 +350,94 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
 /// # Errors
 /// [`ConfigError::Toml`] naming the offending key.
 pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -> ConfigResult<T> {
-    T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| ConfigError::Toml {
-        origin: origin.map(Path::to_path_buf),
-        message: in_tagged_section::<T>(&doc, &e)
+    T::deserialize(toml::Value::Table(doc.clone())).map_err(|e| {
+        let message = in_tagged_section::<T>(&doc, &e)
             .or_else(|| in_enum_variant(&doc, &e))
-            .unwrap_or_else(|| one_line(&e.to_string())),
+            .unwrap_or_else(|| one_line(&e.to_string()));
+        ConfigError::Toml {
+            origin: origin.map(Path::to_path_buf),
+            message: in_plain_words::<T>(&doc, message),
+        }
     })
+}
+
+/// The parser's message without the Rust names it may hold: a value that is not a string where
+/// an enum's name is expected (`time.scheme = 3`, which the parser reports as `invalid type:
+/// unit variant, expected string only`; `mesh.kind = 3`, `expected variant identifier`) gets
+/// the value and the names the key takes (found by giving it a name that is none: `unknown
+/// variant …, expected one of …`); the types serde names for a table it expected (`struct
+/// TimeConfig`, `struct variant Method::Gmres`, `internally tagged enum MeshConfig`) become
+/// `a table`. (The enums of the configuration say what they take themselves, with
+/// `#[serde(expecting = …)]`.)
+fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> String {
+    let mut message = unit_variant_names::<T>(doc, &message).unwrap_or(message);
+    for (serde_name, plain) in [
+        ("struct variant ", "a table"),
+        ("internally tagged enum ", "a table with a `kind`"),
+        ("struct ", "a table"),
+        ("enum ", "a name or a table"),
+        ("variant identifier", "a name"),
+    ] {
+        let pattern = format!("expected {serde_name}");
+        while let Some(at) = message.find(&pattern) {
+            let start = at + "expected ".len();
+            let rest = &message[start + serde_name.len()..];
+            // The Rust path (`Method::Gmres`) that follows, if any.
+            let name_len = if serde_name.ends_with(' ') {
+                rest.find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                    .unwrap_or(rest.len())
+            } else {
+                0
+            };
+            let end = start + serde_name.len() + name_len;
+            message.replace_range(start..end, plain);
+        }
+    }
+    message
+}
+
+/// For the parser's `invalid type: unit variant, expected string only in `PATH`` (an enum's
+/// name that is not a string) and serde's `invalid type: …, expected variant identifier in
+/// `PATH`` (a `kind` that is not a string): the value at `PATH` and the names the key takes,
+/// or `None`.
+fn unit_variant_names<T: DeserializeOwned>(doc: &toml::Table, message: &str) -> Option<String> {
+    let rest = message.strip_prefix("invalid type: ")?;
+    let (path, unit) = if let Some(r) = rest.strip_prefix("unit variant, expected string only") {
+        (r, true)
+    } else {
+        let (_, r) = rest.split_once(", expected variant identifier")?;
+        (r, false)
+    };
+    let path = path.strip_prefix(" in `")?.strip_suffix('`')?;
+    let keys: Vec<String> = path.split('.').map(String::from).collect();
+    let (last, parents) = keys.split_last()?;
+    let value = table_at(doc, parents)?.get(last)?;
+    if !unit && matches!(value, toml::Value::String(_)) {
+        return None;
+    }
+    let mut trial = doc.clone();
+    table_at_mut(&mut trial, parents)?.insert(last.clone(), toml::Value::String("?".into()));
+    let e = T::deserialize(toml::Value::Table(trial)).err()?;
+    let names = one_line(e.message());
+    let names = names.strip_prefix("unknown variant `?`, expected ")?;
+    Some(format!(
+        "invalid type: {}, expected {names} in `{path}`",
+        unexpected(value)
+    ))
+}
+
+/// A TOML value as serde describes an unexpected one (`integer `3``).
+fn unexpected(value: &toml::Value) -> String {
+    use serde::de::Unexpected;
+    match value {
+        toml::Value::String(s) => Unexpected::Str(s).to_string(),
+        toml::Value::Integer(i) => Unexpected::Signed(*i).to_string(),
+        toml::Value::Float(x) => Unexpected::Float(*x).to_string(),
+        toml::Value::Boolean(b) => Unexpected::Bool(*b).to_string(),
+        toml::Value::Datetime(_) => "a date".into(),
+        toml::Value::Array(_) => "an array".into(),
+        toml::Value::Table(_) => "a table".into(),
+    }
 }
 
 /// The message of `e` with the variant named in its key when the error lies inside an
@@ -473,12 +588,14 @@ fn one_line(s: &str) -> String {
 /// [`ConfigError::Invalid`] naming `key`.
 pub fn check(key: &str, value: f64, rule: Rule) -> ConfigResult<()> {
     let reason = if !value.is_finite() {
-        Some(format!("must be finite, got {value}"))
+        Some(format!("must be finite, got {}", Num(value)))
     } else {
         match rule {
             Rule::Finite => None,
-            Rule::Positive if value <= 0.0 => Some(format!("must be positive, got {value}")),
-            Rule::NonNegative if value < 0.0 => Some(format!("must not be negative, got {value}")),
+            Rule::Positive if value <= 0.0 => Some(format!("must be positive, got {}", Num(value))),
+            Rule::NonNegative if value < 0.0 => {
+                Some(format!("must not be negative, got {}", Num(value)))
+            }
             _ => None,
         }
     };
@@ -502,9 +619,83 @@ pub enum Rule {
     NonNegative,
 }
 
+/// The largest seed of the random initial data: 2⁶³ − 1, the largest TOML integer (TOML
+/// integers are 64-bit signed, so a larger seed could not be written to `config.toml`).
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// What a seed must be, for messages.
+const SEED_RANGE: &str = "a seed is an integer from 0 to 9223372036854775807 (2^63 - 1, the \
+                          largest TOML integer)";
+
+/// Reads a seed: an integer in `0..=MAX_SEED`. A larger one (given with `--set`, the parser
+/// takes it for a bare word) or a negative one is an error saying the range, not serde's
+/// `invalid type: string "…", expected u64`.
+///
+/// # Errors
+/// The deserializer's error for anything else.
+pub(crate) fn deserialize_seed<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+    struct Seed;
+    impl serde::de::Visitor<'_> for Seed {
+        type Value = u64;
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("an integer seed from 0 to 9223372036854775807 (2^63 - 1)")
+        }
+        fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u64, E> {
+            u64::try_from(v).map_err(|_| E::custom(format!("seed {v} is negative: {SEED_RANGE}")))
+        }
+        fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u64, E> {
+            if v <= MAX_SEED {
+                Ok(v)
+            } else {
+                Err(E::custom(format!("seed {v} is too large: {SEED_RANGE}")))
+            }
+        }
+        fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<u64, E> {
+            // An integer out of range as TOML cannot hold it (a quoted one in range is a
+            // string like any other).
+            let digits = v.strip_prefix(['+', '-']).unwrap_or(v);
+            let integer = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+            let small = digits
+                .parse::<u128>()
+                .is_ok_and(|n| n <= u128::from(MAX_SEED));
+            if integer && !small {
+                let what = if v.starts_with('-') {
+                    "negative"
+                } else {
+                    "too large"
+                };
+                Err(E::custom(format!("seed {v} is {what}: {SEED_RANGE}")))
+            } else {
+                Err(E::invalid_type(serde::de::Unexpected::Str(v), &self))
+            }
+        }
+    }
+    d.deserialize_any(Seed)
+}
+
+/// Checks that `seed` (of the key `key`) is at most [`MAX_SEED`].
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming `key` and the range.
+pub fn check_seed(key: &str, seed: u64) -> ConfigResult<()> {
+    if seed <= MAX_SEED {
+        Ok(())
+    } else {
+        Err(ConfigError::Invalid {
+            key: key.into(),
+            reason: format!("{seed} is too large: {SEED_RANGE}"),
+        })
+    }
+}
+
 /// The mesh of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(
+    tag = "kind",
+    rename_all = "lowercase",
+    deny_unknown_fields,
+    expecting = "a mesh: a table with kind = \"disk\", \"rectangle\" or \"file\""
+)]
 pub enum MeshConfig {
     /// The disk: deal.II `hyper_ball` refined `refine` times.
     Disk {
@@ -584,7 +775,10 @@ impl MeshConfig {
                 if !ok {
                     return invalid(
                         "mesh.radius",
-                        format!("must be positive and finite (and so its square), got {radius}"),
+                        format!(
+                            "must be positive and finite (and so its square), got {}",
+                            Num(*radius)
+                        ),
                     );
                 }
                 for c in center {
@@ -608,7 +802,10 @@ impl MeshConfig {
                         "mesh.upper",
                         format!(
                             "must exceed mesh.lower = [{}, {}] in x and y, got [{}, {}]",
-                            lower[0], lower[1], upper[0], upper[1]
+                            Num(lower[0]),
+                            Num(lower[1]),
+                            Num(upper[0]),
+                            Num(upper[1])
                         ),
                     );
                 }
@@ -882,7 +1079,7 @@ pub(crate) fn as_params_error(e: crate::ModelError) -> crate::ModelError {
             reason,
         } => ConfigError::Invalid {
             key: format!("params.{name}"),
-            reason: format!("{reason}, got {value}"),
+            reason: format!("{reason}, got {}", Num(value)),
         }
         .into(),
         other => other,

@@ -33,7 +33,11 @@ use crate::{Result, SolverError};
 
 /// Which preconditioner a Krylov solver uses.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
+#[serde(
+    rename_all = "snake_case",
+    deny_unknown_fields,
+    expecting = "a preconditioner: \"none\", \"jacobi\", \"ilu0\", \"ic0\" or { ssor = { omega = W } }"
+)]
 pub enum Preconditioner {
     /// No preconditioning (`P = I`).
     None,
@@ -65,7 +69,7 @@ impl Preconditioner {
                 } else {
                     Err(SolverError::InvalidParameter {
                         key: "precond.ssor.omega",
-                        reason: format!("must lie in (0, 2), got {omega}"),
+                        reason: format!("must lie in (0, 2), got {}", crate::error::Num(omega)),
                     })
                 }
             }

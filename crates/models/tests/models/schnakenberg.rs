@@ -402,9 +402,22 @@ fn bad_configurations() {
             &["mesh.refine=-1"][..],
             "invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
         ),
+        // Seeds are TOML integers (i64): one in 2^63..2^64 given with --set was taken for a
+        // string ("invalid type: string, expected u64"); the message says the range.
         (
             &["initial.seed=-1"],
-            "invalid configuration: invalid value: integer `-1`, expected u64 in `initial.seed`",
+            "invalid configuration: seed -1 is negative: a seed is an integer from 0 to \
+             9223372036854775807 (2^63 - 1, the largest TOML integer) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=18446744073709551615"],
+            "invalid configuration: seed 18446744073709551615 is too large: a seed is an integer \
+             from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=\"12\""],
+            "invalid configuration: invalid type: string \"12\", expected an integer seed from 0 \
+             to 9223372036854775807 (2^63 - 1) in `initial.seed`",
         ),
         (
             &["mesh.center=[1]"],
@@ -497,6 +510,21 @@ fn bad_configurations() {
     ] {
         assert_eq!(msg(sets), expected, "{sets:?}");
     }
+    // The largest seed is accepted, and written back as it was read; a larger one set in code
+    // is refused by validation (config.toml could not hold it).
+    let cfg = build(&["initial.seed=9223372036854775807"]).unwrap();
+    let text = motile_models::config::to_toml(&cfg).unwrap();
+    assert!(text.contains("seed = 9223372036854775807\n"), "{text}");
+    let mut cfg = cfg;
+    cfg.initial = motile_models::schnakenberg::SchnakenbergInitial::Random {
+        seed: u64::MAX,
+        amplitude: 0.01,
+    };
+    assert_eq!(
+        motile_models::chain(&cfg.validate().unwrap_err()),
+        "invalid value for initial.seed: 18446744073709551615 is too large: a seed is an integer \
+         from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer)"
+    );
     assert!(
         build(&[
             "params.gamma=100",
@@ -511,6 +539,86 @@ fn bad_configurations() {
         SchnakenbergModel::new(&cfg).err().unwrap(),
         ModelError::Mesh(_)
     ));
+}
+
+/// Type errors name what the key takes in the configuration's words, not the Rust types
+/// serde knows (`internally tagged enum MeshConfig`, `struct variant Method::Gmres`, `struct
+/// TimeConfig`, and the parser's `unit variant, expected string only` for `scheme = 3`).
+#[test]
+fn type_errors_use_the_configuration_words() {
+    let msg = |set: &str| {
+        let mut doc = toml::Table::new();
+        apply_override(&mut doc, set).unwrap();
+        let e = interpret_over(&SchnakenbergConfig::default(), doc, None).unwrap_err();
+        motile_models::chain(&e)
+    };
+    for (set, expected) in [
+        (
+            "mesh=3",
+            "invalid type: integer `3`, expected a mesh: a table with kind = \"disk\", \
+             \"rectangle\" or \"file\" in `mesh`",
+        ),
+        (
+            "mesh.kind=3",
+            "invalid type: integer `3`, expected one of `disk`, `rectangle`, `file` in \
+             `mesh.kind`",
+        ),
+        (
+            "initial=3",
+            "invalid type: integer `3`, expected initial data: a table with kind = \"random\" \
+             or \"file\" in `initial`",
+        ),
+        (
+            "numerics.solver.method={gmres=30}",
+            "invalid type: integer `30`, expected a method: \"cg\", \"bicgstab\", \"cholesky\", \
+             \"lu\" or { gmres = { restart = M } } in `numerics.solver.method`",
+        ),
+        (
+            "numerics.solver.precond={ssor=3}",
+            "invalid type: integer `3`, expected a preconditioner: \"none\", \"jacobi\", \
+             \"ilu0\", \"ic0\" or { ssor = { omega = W } } in `numerics.solver.precond`",
+        ),
+        (
+            "numerics.solver.method=3",
+            "invalid type: integer `3`, expected one of `cg`, `gmres`, `bicgstab`, `cholesky`, \
+             `lu` in `numerics.solver.method`",
+        ),
+        (
+            "time.scheme=[1]",
+            "invalid type: an array, expected one of `sbdf1`, `sbdf2`, `cnab` in `time.scheme`",
+        ),
+        (
+            "output.format=true",
+            "invalid type: boolean `true`, expected `binary` or `ascii` in `output.format`",
+        ),
+        (
+            "time=3",
+            "invalid type: integer `3`, expected a table in `time`",
+        ),
+        (
+            "numerics.solver=3",
+            "invalid type: integer `3`, expected a table in `numerics.solver`",
+        ),
+    ] {
+        assert_eq!(
+            msg(set),
+            format!("invalid configuration: {expected}"),
+            "{set}"
+        );
+    }
+    for set in [
+        "params=3",
+        "numerics=3",
+        "output=3",
+        "numerics.solver.params=3",
+        "initial.kind=3",
+        "output.format=3",
+    ] {
+        let m = msg(set);
+        for rust in ["struct", "enum", "::", "variant identifier", "unit variant"] {
+            assert!(!m.contains(rust), "{set}: {m}");
+        }
+    }
 }
 
 /// A refused state leaves the model as it was (before, `u`, `v`, the diagnostics and the first
