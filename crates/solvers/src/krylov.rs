@@ -44,8 +44,8 @@
 //! [`SolverError::NotConverged`], with the iterations and the true residual, if it exceeds
 //! [`TRUE_RESIDUAL_MARGIN`] times the threshold. GMRES already decides convergence by the true
 //! residual alone. The returned [`SolveInfo::rel_residual`] is, for every method, the true
-//! relative residual `‖b − A x‖₂/‖b‖₂` of the returned `x` (so for CG and BiCGSTAB it may
-//! exceed `rel_tol` by less than the margin); on [`SolverError::NotConverged`] too.
+//! relative residual `‖b − A x‖₂/‖b‖₂` of the returned `x` (for CG and BiCGSTAB it may exceed
+//! the tolerance, by at most the margin); on [`SolverError::NotConverged`] too.
 //!
 //! A zero right-hand side returns `x = 0` after 0 iterations. Inputs are checked for size and
 //! finiteness; a non-finite iterate is reported as [`SolverError::Breakdown`]. A right-hand

@@ -13,10 +13,11 @@ pub struct SolveInfo {
     /// it, and CG and BiCGSTAB after 0 iterations) or recompute it once at the end (CG, motile's
     /// or faer's, and BiCGSTAB, which iterate on a recursively updated residual that can part
     /// from the true one; a true residual above
-    /// [`TRUE_RESIDUAL_MARGIN`](crate::TRUE_RESIDUAL_MARGIN) times the tolerance is
-    /// [`NotConverged`](crate::SolverError::NotConverged), so it is at most that many times
-    /// `rel_tol`). A direct solve computes it with its residual check on, and reports NaN with
-    /// it off ([`SolverConfig::check_residual`](crate::SolverConfig)).
+    /// [`TRUE_RESIDUAL_MARGIN`](crate::TRUE_RESIDUAL_MARGIN) times the threshold is
+    /// [`NotConverged`](crate::SolverError::NotConverged), so on `Ok` `‖b − A x‖₂ ≤
+    /// TRUE_RESIDUAL_MARGIN · max(abs_tol, rel_tol·‖b‖₂)`). A direct solve computes it with its
+    /// residual check on, and reports NaN with it off
+    /// ([`SolverConfig::check_residual`](crate::SolverConfig)).
     pub rel_residual: f64,
 }
 
