@@ -1571,9 +1571,10 @@ fn io_errors_say_what_was_attempted() {
     fails_with_one_line(
         &study,
         &format!(
-            "error: cannot create directory {}: {} exists and is not a directory",
-            file.join("run_00").display(),
-            file.display()
+            "error: run {run} of the study schnakenberg-table3.1 (time.tau=2e-2) failed: cannot \
+             create directory {run}: {} exists and is not a directory",
+            file.display(),
+            run = file.join("run_00").display(),
         ),
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");

@@ -320,14 +320,17 @@ fn bad_inputs_are_errors() {
     assert!(scheme.run(&modes[1], 10, 1e-6).is_err());
     assert!(scheme.run(&modes[1], 10_000_001, 1e-6).is_err());
     // measure takes fewer than 40 steps as 40, so only the upper bound is an error, and says so.
-    for steps in [10_000_001, usize::MAX] {
+    // (A huge count is shown in scientific notation, not in 20 digits.)
+    for (steps, shown) in [
+        (10_000_001, "10000001"),
+        (usize::MAX, "1.8446744073709552e19"),
+    ] {
         let err = scheme.measure(&modes[1], steps, 1e-6).unwrap_err();
         assert_eq!(
             err.to_string(),
             format!(
-                "invalid parameter steps = {}: must be at most 10^7 (fewer than 40 are taken as \
-                 40)",
-                steps as f64
+                "invalid parameter steps = {shown}: must be at most 10^7 (fewer than 40 are taken \
+                 as 40)"
             )
         );
     }
