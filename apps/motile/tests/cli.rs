@@ -1027,6 +1027,12 @@ fn too_many_steps_name_the_key_given() {
             "time.t_end=1e13",
             "error: invalid value for time.t_end: t_end / tau = 5000000000000000 steps is too many",
         ),
+        // A huge count in scientific notation, not 300 digits.
+        (
+            "time.t_end=1e300",
+            "error: invalid value for time.t_end: t_end / tau = 5e302 steps is too many (at most \
+             1000000000000)",
+        ),
     ] {
         fails_with_one_line(
             &[

@@ -26,7 +26,7 @@ use std::time::Instant;
 use motile_mesh::io::{FieldData, PvdWriter, VtuFormat, VtuWriter};
 use serde_json::{Value, json};
 
-use crate::error::ModelError;
+use crate::error::{ModelError, Num};
 use crate::model::{Model, ModelState};
 
 /// How to run a model.
@@ -141,20 +141,23 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
     if !(tau > 0.0 && tau.is_finite()) {
         return Err(ModelError::invalid(
             "time.tau",
-            format!("must be positive, got {tau}"),
+            format!("must be positive, got {}", Num(tau)),
         ));
     }
     if !(t_end >= 0.0 && t_end.is_finite()) {
         return Err(ModelError::invalid(
             "time.t_end",
-            format!("must not be negative, got {t_end}"),
+            format!("must not be negative, got {}", Num(t_end)),
         ));
     }
     let n = (t_end / tau).round();
     if n > MAX_STEPS as f64 {
         return Err(ModelError::invalid(
             "time.t_end",
-            format!("t_end / tau = {n} steps is too many"),
+            format!(
+                "t_end / tau = {} steps is too many (at most {MAX_STEPS})",
+                Num(n)
+            ),
         ));
     }
     Ok(n as usize)
