@@ -331,21 +331,25 @@ fn execute(
 
 /// A study preset: one run per sweep entry, then the table. The options may not set the
 /// swept keys; a run that fails is named (its directory and swept values) in the error.
+///
+/// `study.json` (and with `--json` standard output) holds the preset, `"status": "ok"` or
+/// `"failed"`, the rows of the runs completed and, for a study that failed, the failed run
+/// (`dir`, `swept` values, `error`). A failed study writes it too, with the rows done before
+/// the failure, and prints it with `--json` before the error.
 fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
     preset.check_swept(&document(args, None, &[])?)?;
     let mut rows = Vec::new();
+    let mut failure = None;
     for (i, extra) in preset.sweep.iter().enumerate() {
         let doc = document(args, Some(preset), extra)?;
         let dir = out.join(format!("run_{i:02}"));
-        let report = execute(&args.model, doc, &dir, None, args.quiet, &mut None).map_err(|e| {
-            format!(
-                "run {} of the study {} ({}) failed: {}",
-                dir.display(),
-                preset.name,
-                preset.swept_values(extra).join(", "),
-                chain(e.as_ref())
-            )
-        })?;
+        let report = match execute(&args.model, doc, &dir, None, args.quiet, &mut None) {
+            Ok(report) => report,
+            Err(e) => {
+                failure = Some((dir, *extra, e));
+                break;
+            }
+        };
         let s = &report.summary;
         rows.push(json!({
             "tau": s["tau"],
@@ -357,11 +361,39 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
             "dir": dir.display().to_string(),
         }));
     }
-    let table = json!({ "preset": preset.name, "runs": rows });
-    motile::mesh::io::write_atomic(
-        &out.join("study.json"),
-        serde_json::to_string_pretty(&table)?.as_bytes(),
-    )?;
+    let mut table = json!({
+        "preset": preset.name,
+        "status": if failure.is_some() { "failed" } else { "ok" },
+        "runs": rows.clone(),
+    });
+    if let Some((dir, extra, e)) = failure {
+        let swept = swept_json(preset, extra)?;
+        table["failed"] = json!({
+            "dir": dir.display().to_string(),
+            "swept": swept,
+            "error": chain(e.as_ref()),
+        });
+        let mut message = format!(
+            "run {} of the study {} ({}) failed: {}",
+            dir.display(),
+            preset.name,
+            preset.swept_values(extra).join(", "),
+            chain(e.as_ref())
+        );
+        // The rows done are kept in study.json, unless no run could make the study's
+        // directory (the error says why).
+        if out.is_dir()
+            && let Err(w) = write_study(out, &table)
+        {
+            message.push_str(&format!(" (and {})", chain(w.as_ref())));
+        }
+        // The error decides the exit status, even if stdout is closed.
+        if args.json {
+            let _ = print_json(&table);
+        }
+        return Err(message.into());
+    }
+    write_study(out, &table)?;
     if args.json {
         return print_json(&table);
     }
@@ -393,6 +425,29 @@ fn study(args: &RunArgs, preset: &Preset, out: &Path) -> CliResult {
         )?;
     }
     outln!("written: {}", out.join("study.json").display())
+}
+
+/// Writes the study's table to `out/study.json`.
+fn write_study(out: &Path, table: &Value) -> CliResult {
+    motile::mesh::io::write_atomic(
+        &out.join("study.json"),
+        serde_json::to_string_pretty(table)?.as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// The swept values of a sweep entry as a JSON object (`{"time.tau": 0.02}`).
+fn swept_json(preset: &Preset, entry: &[&'static str]) -> CliResult<Value> {
+    let mut values = serde_json::Map::new();
+    for o in preset.swept_values(entry) {
+        let mut doc = toml::Table::new();
+        apply_override(&mut doc, o)?;
+        let key = o.split_once('=').map_or(o, |(k, _)| k).trim();
+        if let Some(v) = config::lookup(&doc, key) {
+            values.insert(key.to_string(), serde_json::to_value(v)?);
+        }
+    }
+    Ok(Value::Object(values))
 }
 
 fn print_summary(summary: &Value, out: &Path) -> CliResult {

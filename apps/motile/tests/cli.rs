@@ -1298,6 +1298,110 @@ fn study_names_the_run_that_failed() {
     );
 }
 
+/// A study that fails keeps what it did, as a failed run does: `study.json` has the rows of
+/// the runs completed, `"status": "failed"` and the failed run (directory, swept values,
+/// error), and `--json` prints that object before the error. Here the second run cannot make
+/// its directory (a file is in the way); a study that fails in its first run's time loop has
+/// no rows; a study that completes has `"status": "ok"`.
+#[test]
+fn a_failed_study_keeps_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "run".to_string(),
+            "schnakenberg".into(),
+            "--preset".into(),
+            "schnakenberg-table3.1".into(),
+            "--set".into(),
+            "mesh.refine=1".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+            "--quiet".into(),
+            "--json".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        motile(&args)
+    };
+    let read = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap()
+    };
+    let out = dir.path().join("second");
+    std::fs::create_dir(&out).unwrap();
+    let blocker = out.join("run_01");
+    std::fs::write(&blocker, "in the way").unwrap();
+    let o = study(&out, &["--set", "time.steps=2"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let error = format!(
+        "cannot create directory {}: it exists and is not a directory",
+        blocker.display()
+    );
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: run {} of the study schnakenberg-table3.1 (time.tau=1.85e-2) failed: {error}",
+            blocker.display()
+        )
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let saved = read(&out);
+    assert_eq!(printed, saved);
+    assert_eq!(saved["preset"], "schnakenberg-table3.1");
+    assert_eq!(saved["status"], "failed");
+    let rows = saved["runs"].as_array().unwrap();
+    assert_eq!(rows.len(), 1, "{saved}");
+    assert_eq!(rows[0]["dir"], out.join("run_00").to_str().unwrap());
+    assert_eq!(rows[0]["tau"], 0.02);
+    assert_eq!(rows[0]["steps"], 2);
+    assert_eq!(
+        saved["failed"],
+        serde_json::json!({
+            "dir": blocker.to_str().unwrap(),
+            "swept": { "time.tau": 0.0185 },
+            "error": error,
+        })
+    );
+    // γ = 10⁶ blows up the first run at its fifth step: no row, the run's error.
+    let out = dir.path().join("first");
+    let o = study(
+        &out,
+        &["--set", "params.gamma=1e6", "--set", "time.steps=20"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let saved = read(&out);
+    assert_eq!(printed, saved);
+    assert_eq!(saved["status"], "failed");
+    assert_eq!(saved["runs"], serde_json::json!([]));
+    assert_eq!(saved["failed"]["dir"], out.join("run_00").to_str().unwrap());
+    assert_eq!(
+        saved["failed"]["swept"],
+        serde_json::json!({ "time.tau": 0.02 })
+    );
+    let error = saved["failed"]["error"].as_str().unwrap();
+    assert!(
+        error.starts_with("assembly failed at step 5 (t = 0.1): "),
+        "{error}"
+    );
+    // Its own summary says the same.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("run_00").join("summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert_eq!(summary["error"], error);
+    // A study that completes says so, with every row and no failed run.
+    let out = dir.path().join("ok");
+    let o = study(&out, &["--set", "time.steps=1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(printed, read(&out));
+    assert_eq!(printed["status"], "ok");
+    assert_eq!(printed["runs"].as_array().unwrap().len(), 7);
+    assert!(printed.get("failed").is_none());
+}
+
 /// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode
 /// matched with its exact label, measured at the 2-SBDF rate to round-off, and the growing
 /// modes exactly the m = 2 pair.
