@@ -5,6 +5,7 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
+use clap::builder::PossibleValuesParser;
 use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
@@ -18,7 +19,8 @@ use crate::report::{CliResult, chain, print_json};
 /// Arguments of `motile run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// The model: schnakenberg or biochemical.
+    /// The model.
+    #[arg(value_parser = PossibleValuesParser::new(MODELS))]
     model: String,
     /// A thesis scenario (see `motile presets`), applied before the config file and --set.
     #[arg(long)]
@@ -53,14 +55,6 @@ pub struct RunArgs {
 
 /// Runs `motile run`.
 pub fn run(args: RunArgs) -> CliResult {
-    if !MODELS.contains(&args.model.as_str()) {
-        return Err(format!(
-            "unknown model '{}' (known: {})",
-            args.model,
-            MODELS.join(", ")
-        )
-        .into());
-    }
     let preset = match &args.preset {
         Some(name) => {
             let p = presets::find(name)

@@ -156,7 +156,11 @@ fn bad_arguments_give_one_line() {
         ],
         "error: cannot access /no/such/dir/x.vtu: No such file or directory",
     );
-    fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
+    fails_with_one_line(
+        &["run", "nosuchmodel"],
+        "error: invalid value 'nosuchmodel' for '<MODEL>' [possible values: schnakenberg, \
+         biochemical]",
+    );
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
         "error: invalid value for params.d: diffusivity must be positive, got -1",
@@ -291,6 +295,19 @@ fn usage_errors_name_the_argument() {
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         fails_with_one_line(args, needle);
     }
+    // An unknown model is a usage error too (clap's, status 2), listing the models, which
+    // `run --help` lists as well.
+    let out = motile(&["run", "viscous", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: invalid value 'viscous' for '<MODEL>' [possible values: schnakenberg, biochemical]"
+    );
+    let help = String::from_utf8_lossy(&motile(&["run", "--help"]).stdout).into_owned();
+    assert!(
+        help.contains("[possible values: schnakenberg, biochemical]"),
+        "{help}"
+    );
     for args in [&["--help"][..], &["run", "--help"][..], &["--version"][..]] {
         let out = motile(args);
         assert_eq!(out.status.code(), Some(0), "{args:?}");
