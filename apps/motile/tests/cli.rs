@@ -1643,6 +1643,67 @@ fn bench_solvers_checks_its_numbers() {
     assert_eq!(v["speed"], -100.0);
 }
 
+/// A solver that fails on its system is a result of `bench solvers`, shown in its row, and the
+/// table goes on: at `--speed 1e300` the advection swamps `M + τA` in `M + τ(A + C)` (finite,
+/// but numerically the skew part alone), so ILU(0) meets a zero pivot and LU a numerically
+/// singular matrix, while the symmetric system's solvers are timed as usual.
+#[test]
+fn bench_solvers_shows_a_failed_solver_in_its_row() {
+    let args = [
+        "bench",
+        "solvers",
+        "--refine",
+        "1",
+        "--repeats",
+        "1",
+        "--speed",
+        "1e300",
+    ];
+    let v = json_of(&[&args[..], &["--json"]].concat());
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 9, "{v}");
+    for r in results {
+        if r["system"] == "3M+2tauA" {
+            assert_eq!(r["status"], "ok", "{r}");
+            assert!(r["solve_s"].is_f64(), "{r}");
+        } else {
+            assert_eq!(r["status"], "failed", "{r}");
+            assert_eq!(r["stage"], "setup", "{r}");
+            assert!(r.get("solve_s").is_none(), "{r}");
+        }
+    }
+    let error = |name: &str| {
+        results.iter().find(|r| r["solver"] == name).unwrap()["error"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(
+        error("gmres(30)+ilu(0)"),
+        "zero or missing pivot in row 1 (ilu(0))"
+    );
+    let lu = error("lu");
+    assert!(
+        lu.starts_with("matrix is numerically singular (lu): "),
+        "{lu}"
+    );
+    let out = motile(&args);
+    assert!(out.status.success(), "{out:?}");
+    assert!(out.stderr.is_empty(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 12, "{text}");
+    assert_eq!(
+        lines[8],
+        "gmres(30)+ilu(0)   M+tau(A+C)  failed (setup): zero or missing pivot in row 1 (ilu(0))"
+    );
+    assert_eq!(
+        lines[10],
+        format!("lu                 M+tau(A+C)  failed (setup): {lu}")
+    );
+    assert!(lines[11].starts_with("threads: "), "{text}");
+}
+
 /// I/O errors say what was attempted: a missing diagnostics.csv of a resumed run cannot be
 /// *read* (it said "cannot write"), and an --out that is a file is not a directory (it said
 /// "cannot create x.txt: File exists").

@@ -13,6 +13,13 @@
 //! solution of a neighbouring right-hand side ("warm", as in a time step). The right-hand sides
 //! are `b = 3M u` with `u = 1 + sin 3x cos 2y` and, for the warm start, `u + τ cos(x + y)`.
 //! Krylov tolerance: relative 1e-10. Times are the minimum over the repeats (median also given).
+//!
+//! A solver that fails on its system — GMRES(30)+ILU(0) stalls from a few thousand `--speed`
+//! on coarse disks, and at absurd speeds (1e300) the advection swamps `M + τA`, so ILU(0) meets
+//! a zero pivot and LU a numerically singular matrix — is a result, not an error of the
+//! benchmark: its row says `failed (STAGE): ERROR` (JSON: `"status": "failed"`, `"stage"`
+//! `setup`, `update`, `solve` or `warm_solve`, `"error"`), the other rows are timed as usual
+//! (`"status": "ok"`), and the command succeeds. Only options whose systems overflow are refused.
 
 use std::time::Instant;
 
@@ -20,12 +27,12 @@ use clap::Args;
 use motile::fem::{Assembler, forms};
 use motile::mesh::{self, Point2, Vector2};
 use motile::solvers::{
-    KrylovParams, KrylovSolver, LinearSolver, Preconditioner, SolverConfig, SparseMatrix,
-    build_solver,
+    KrylovParams, KrylovSolver, LinearSolver, Preconditioner, SolverConfig, SolverError,
+    SparseMatrix, build_solver,
 };
 use serde_json::{Value, json};
 
-use crate::report::{CliResult, Num, print_json};
+use crate::report::{CliResult, Num, chain, print_json};
 
 /// Arguments of `motile bench solvers`.
 #[derive(Args, Debug)]
@@ -37,7 +44,7 @@ pub struct SolversBench {
     #[arg(long, default_value_t = 2e-3, value_parser = super::positive_finite, allow_hyphen_values = true)]
     tau: f64,
     /// Speed s of the rotation `w = s(−y, x)` in the advection matrix (finite; negative turns
-    /// the other way).
+    /// the other way). A solver that fails at a high speed is shown as failed in its row.
     #[arg(long, default_value_t = 100.0, value_parser = super::finite, allow_hyphen_values = true)]
     speed: f64,
     /// Repetitions of each timed operation; the minimum and median are reported.
@@ -53,6 +60,15 @@ pub struct SolversBench {
 }
 
 fn print_row(r: &Value) -> CliResult {
+    if r["status"] == "failed" {
+        return outln!(
+            "{:<18} {:<11} failed ({}): {}",
+            r["solver"].as_str().unwrap_or(""),
+            r["system"].as_str().unwrap_or(""),
+            r["stage"].as_str().unwrap_or("").replace('_', " "),
+            r["error"].as_str().unwrap_or("")
+        );
+    }
     outln!(
         "{:<18} {:<11} {:>10.4e} {:>10.4e} {:>10.4e} {:>6} {:>10.4e} {:>6} {:>9.2e}",
         r["solver"].as_str().unwrap_or(""),
@@ -112,14 +128,25 @@ struct Case {
     faer: bool,
 }
 
+/// A solver that failed on its system: at which stage (`setup`, `update`, `solve`,
+/// `warm_solve`) and why.
+struct Failure {
+    stage: &'static str,
+    error: SolverError,
+}
+
 /// Times one solver on `a` with right-hand sides `b0` (cold) and `b1` (warm from `x(b0)`).
+///
+/// # Errors
+/// The solver's error (a zero pivot, no convergence, …) and the stage where it arose.
 fn bench_case(
     case: &Case,
     a: &SparseMatrix,
     b0: &[f64],
     b1: &[f64],
     repeats: usize,
-) -> CliResult<Value> {
+) -> Result<Value, Failure> {
+    let at = |stage| move |error| Failure { stage, error };
     let n = a.nrows();
     let (solver, setup_s) = timed(
         || -> motile::solvers::Result<Box<dyn LinearSolver + Send>> {
@@ -132,7 +159,7 @@ fn bench_case(
             }
         },
     );
-    let mut solver = solver?;
+    let mut solver = solver.map_err(at("setup"))?;
     // Values that differ in the last bits force a real numeric update.
     let mut a2 = a.clone();
     for v in a2.val_mut() {
@@ -142,17 +169,17 @@ fn bench_case(
     for r in 0..repeats {
         let m = if r % 2 == 0 { &a2 } else { a };
         let (res, t) = timed(|| solver.update(m));
-        res?;
+        res.map_err(at("update"))?;
         updates.push(t);
     }
-    solver.update(a)?;
+    solver.update(a).map_err(at("update"))?;
     let mut cold = Vec::with_capacity(repeats);
     let mut x0 = vec![0.0; n];
     let mut info = Default::default();
     for _ in 0..repeats {
         x0.fill(0.0);
         let (res, t) = timed(|| solver.solve(b0, &mut x0));
-        info = res?;
+        info = res.map_err(at("solve"))?;
         cold.push(t);
     }
     let mut warm = Vec::with_capacity(repeats);
@@ -161,7 +188,7 @@ fn bench_case(
     for _ in 0..repeats {
         x1.copy_from_slice(&x0);
         let (res, t) = timed(|| solver.solve(b1, &mut x1));
-        warm_info = res?;
+        warm_info = res.map_err(at("warm_solve"))?;
         warm.push(t);
     }
     let (up_min, up_med) = min_median(updates);
@@ -172,6 +199,7 @@ fn bench_case(
     Ok(json!({
         "solver": case.name,
         "system": case.system,
+        "status": "ok",
         "setup_s": setup_s,
         "update_s": up_min,
         "update_median_s": up_med,
@@ -326,7 +354,18 @@ pub fn run(args: SolversBench) -> CliResult {
         } else {
             (matvec(&m, &u0), matvec(&m, &u1))
         };
-        let r = bench_case(&case, matrix, &b0, &b1, repeats)?;
+        // A solver that fails on its system (ILU(0) meeting a zero pivot, GMRES stalling at a
+        // high cell Péclet number) is a result of the benchmark: its row says so, and the
+        // table goes on with the others.
+        let r = bench_case(&case, matrix, &b0, &b1, repeats).unwrap_or_else(|f| {
+            json!({
+                "solver": case.name,
+                "system": case.system,
+                "status": "failed",
+                "stage": f.stage,
+                "error": chain(&f.error),
+            })
+        });
         if !args.json {
             print_row(&r)?;
         }
