@@ -177,7 +177,7 @@ fn bad_arguments_give_one_line() {
     // Keys of the tagged [mesh] section and solver parameters are named in full.
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "mesh.refine=-1", "--quiet"],
-        "error: invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+        "error: invalid configuration: invalid value: integer `-1`, expected a whole number from 0 to 4294967295 in `mesh.refine`",
     );
     fails_with_one_line(
         &[
@@ -1857,7 +1857,7 @@ fn config_file_errors_name_the_file() {
         (
             "type.toml",
             "[params]\nd = \"x\"\n",
-            "invalid type: string \"x\", expected f64 in `params.d`",
+            "invalid type: string \"x\", expected a number in `params.d`",
         ),
         (
             "kind.toml",

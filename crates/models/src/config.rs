@@ -367,8 +367,12 @@ pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -
 /// the value and the names the key takes (found by giving it a name that is none: `unknown
 /// variant …, expected one of …`); the types serde names for a table it expected (`struct
 /// TimeConfig`, `struct variant Method::Gmres`, `internally tagged enum MeshConfig`) become
-/// `a table`. (The enums of the configuration say what they take themselves, with
-/// `#[serde(expecting = …)]`.)
+/// `a table`; the primitive types it names ([`plain_primitives`]: `expected u32`, `expected
+/// f64`, `expected a boolean`, `expected path string`) say what the key takes (`expected a
+/// whole number from 0 to 4294967295`, `expected a number`, `expected true or false`,
+/// `expected a file path (a string)`), and serde's names of an unexpected value are TOML's
+/// (`sequence`, `map`, `floating point` become `an array`, `a table`, `float`). (The enums of
+/// the configuration say what they take themselves, with `#[serde(expecting = …)]`.)
 fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> String {
     let mut message = unit_variant_names::<T>(doc, &message).unwrap_or(message);
     for (serde_name, plain) in [
@@ -393,7 +397,79 @@ fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> St
             message.replace_range(start..end, plain);
         }
     }
+    for (serde_name, plain) in [
+        ("sequence", "an array"),
+        ("map", "a table"),
+        ("floating point", "float"),
+    ] {
+        for what in ["invalid type: ", "invalid value: "] {
+            message = replace_words(
+                &message,
+                &format!("{what}{serde_name}"),
+                &format!("{what}{plain}"),
+            );
+        }
+    }
+    for (rust, plain) in plain_primitives() {
+        message = replace_words(
+            &message,
+            &format!("expected {rust}"),
+            &format!("expected {plain}"),
+        );
+    }
     message
+}
+
+/// `text` with every `from` that ends a word (not followed by a letter, digit or `_`)
+/// replaced by `to`.
+fn replace_words(text: &str, from: &str, to: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find(from) {
+        let after = &rest[at + from.len()..];
+        let whole = !after
+            .chars()
+            .next()
+            .is_some_and(|c| c.is_alphanumeric() || c == '_');
+        out.push_str(&rest[..at]);
+        out.push_str(if whole { to } else { from });
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
+/// serde's names of the primitive types (as their visitors say what they expect: `u32`,
+/// `f64`, `a boolean`, `path string`, …) and what each takes in a TOML configuration.
+/// Integers give their range, cut to TOML's (64-bit signed) integers: a `u64` or `usize`
+/// takes `0` to `2⁶³ − 1`.
+fn plain_primitives() -> Vec<(&'static str, String)> {
+    let toml = i128::from(i64::MIN)..=i128::from(i64::MAX);
+    let whole = |min: i128, max: i128| {
+        let (min, max) = (min.max(*toml.start()), max.min(*toml.end()));
+        format!("a whole number from {min} to {max}")
+    };
+    vec![
+        ("u8", whole(0, u8::MAX.into())),
+        ("u16", whole(0, u16::MAX.into())),
+        ("u32", whole(0, u32::MAX.into())),
+        ("u64", whole(0, u64::MAX.into())),
+        (
+            "usize",
+            whole(0, i128::try_from(usize::MAX).unwrap_or(i128::MAX)),
+        ),
+        ("i8", whole(i8::MIN.into(), i8::MAX.into())),
+        ("i16", whole(i16::MIN.into(), i16::MAX.into())),
+        ("i32", whole(i32::MIN.into(), i32::MAX.into())),
+        // Every TOML integer.
+        ("i64", "a whole number".into()),
+        ("f32", "a number".into()),
+        ("f64", "a number".into()),
+        ("a boolean", "true or false".into()),
+        ("path string", "a file path (a string)".into()),
+        ("a sequence", "an array".into()),
+        ("a map", "a table".into()),
+    ]
 }
 
 /// For the parser's `invalid type: unit variant, expected string only in `PATH`` (an enum's

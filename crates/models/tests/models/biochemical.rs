@@ -545,7 +545,7 @@ fn configuration_documents_and_the_registry() {
     let err = interpret_over(&BiochemicalConfig::default(), doc, None).unwrap_err();
     assert_eq!(
         err.to_string(),
-        "invalid configuration: invalid type: boolean `true`, expected f64 in `initial.split_x`"
+        "invalid configuration: invalid type: boolean `true`, expected a number in `initial.split_x`"
     );
     for (text, expected) in [
         (

@@ -391,7 +391,7 @@ fn bad_configurations() {
         ),
         (
             "params.d=abc",
-            "invalid configuration: invalid type: string \"abc\", expected f64 in `params.d`",
+            "invalid configuration: invalid type: string \"abc\", expected a number in `params.d`",
         ),
     ] {
         assert_eq!(msg(&[set]), expected);
@@ -400,7 +400,7 @@ fn bad_configurations() {
     for (sets, expected) in [
         (
             &["mesh.refine=-1"][..],
-            "invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+            "invalid configuration: invalid value: integer `-1`, expected a whole number from 0 to 4294967295 in `mesh.refine`",
         ),
         // Seeds are TOML integers (i64): one in 2^63..2^64 given with --set was taken for a
         // string ("invalid type: string, expected u64"); the message says the range.
@@ -426,7 +426,7 @@ fn bad_configurations() {
         ),
         (
             &["mesh.radius=0.5", "mesh.center=[1, \"a\"]"],
-            "invalid configuration: invalid type: string \"a\", expected f64 in `mesh.center`",
+            "invalid configuration: invalid type: string \"a\", expected a number in `mesh.center`",
         ),
         (
             &[
@@ -434,7 +434,7 @@ fn bad_configurations() {
                 "initial.path=u.vtu",
                 "initial.tolerance=\"a\"",
             ],
-            "invalid configuration: invalid type: string \"a\", expected f64 in \
+            "invalid configuration: invalid type: string \"a\", expected a number in \
              `initial.tolerance`",
         ),
         // Values the generators would refuse are configuration errors of their keys.
@@ -479,7 +479,7 @@ fn bad_configurations() {
         // leaves it out).
         (
             &["numerics.solver.precond={ ssor = { omega = \"x\" } }"],
-            "invalid configuration: invalid type: string \"x\", expected f64 in \
+            "invalid configuration: invalid type: string \"x\", expected a number in \
              `numerics.solver.precond.ssor.omega`",
         ),
         // So does a misspelt key inside it (serde reported the missing `omega` without
@@ -619,6 +619,234 @@ fn type_errors_use_the_configuration_words() {
             assert!(!m.contains(rust), "{set}: {m}");
         }
     }
+}
+
+/// A value of the wrong type says what the key takes in the configuration's words, not the
+/// Rust type serde names (`expected u32`, `expected usize`, `expected f64`, `expected a
+/// boolean`, `expected path string`), nor serde's names of the value given (`sequence`,
+/// `map`, `floating point`): each kind once, then every key of both models' configurations
+/// with values of every TOML type.
+#[test]
+fn primitive_type_errors_use_the_configuration_words() {
+    fn message<T: serde::Serialize + serde::de::DeserializeOwned>(
+        defaults: &T,
+        sets: &[&str],
+    ) -> Option<String> {
+        let mut doc = toml::Table::new();
+        for s in sets {
+            apply_override(&mut doc, s).unwrap();
+        }
+        interpret_over(defaults, doc, None)
+            .err()
+            .map(|e| motile_models::chain(&e))
+    }
+    let schnakenberg = SchnakenbergConfig::default();
+    let msg = |sets: &[&str]| message(&schnakenberg, sets).unwrap();
+    let whole_u32 = "a whole number from 0 to 4294967295";
+    let whole_usize = "a whole number from 0 to 9223372036854775807";
+    for (sets, expected) in [
+        // u32
+        (
+            &["mesh.refine=true"][..],
+            format!("invalid type: boolean `true`, expected {whole_u32} in `mesh.refine`"),
+        ),
+        (
+            &["mesh.refine=-1"],
+            format!("invalid value: integer `-1`, expected {whole_u32} in `mesh.refine`"),
+        ),
+        (
+            &["mesh.refine=\"x\""],
+            format!("invalid type: string \"x\", expected {whole_u32} in `mesh.refine`"),
+        ),
+        // usize, and a float given for it
+        (
+            &["time.steps=true"],
+            format!("invalid type: boolean `true`, expected {whole_usize} in `time.steps`"),
+        ),
+        (
+            &["output.every=1.5"],
+            format!("invalid type: float `1.5`, expected {whole_usize} in `output.every`"),
+        ),
+        (
+            &["numerics.solver.params.max_iters=-2"],
+            format!(
+                "invalid value: integer `-2`, expected {whole_usize} in \
+                 `numerics.solver.params.max_iters`"
+            ),
+        ),
+        (
+            &["numerics.solver.method={ gmres = { restart = 2.5 } }"],
+            format!(
+                "invalid type: float `2.5`, expected {whole_usize} in \
+                 `numerics.solver.method.gmres.restart`"
+            ),
+        ),
+        (
+            &["mesh.kind=rectangle", "mesh.cells=[4, 1.5]"],
+            format!("invalid type: float `1.5`, expected {whole_usize} in `mesh.cells`"),
+        ),
+        // f64, and an array and a table given for it
+        (
+            &["params.gamma=true"],
+            "invalid type: boolean `true`, expected a number in `params.gamma`".into(),
+        ),
+        (
+            &["time.tau=[1, 2]"],
+            "invalid type: an array, expected a number in `time.tau`".into(),
+        ),
+        (
+            &["numerics.solver.params.rel_tol={ a = 1 }"],
+            "invalid type: a table, expected a number in `numerics.solver.params.rel_tol`".into(),
+        ),
+        // bool
+        (
+            &["output.plot=1"],
+            "invalid type: integer `1`, expected true or false in `output.plot`".into(),
+        ),
+        (
+            &["numerics.solver.check_residual=\"yes\""],
+            "invalid type: string \"yes\", expected true or false in \
+             `numerics.solver.check_residual`"
+                .into(),
+        ),
+        // a path
+        (
+            &["mesh.kind=file", "mesh.path=3"],
+            "invalid type: integer `3`, expected a file path (a string) in `mesh.path`".into(),
+        ),
+        (
+            &["initial.kind=file", "initial.path=[1]"],
+            "invalid type: an array, expected a file path (a string) in `initial.path`".into(),
+        ),
+    ] {
+        assert_eq!(
+            msg(sets),
+            format!("invalid configuration: {expected}"),
+            "{sets:?}"
+        );
+    }
+    // Every key, every TOML type: no Rust name is left.
+    let rust_words = [
+        "u8",
+        "u16",
+        "u32",
+        "u64",
+        "usize",
+        "i8",
+        "i16",
+        "i32",
+        "i64",
+        "f32",
+        "f64",
+        "a boolean",
+        "path string",
+        "sequence",
+        "map",
+        "floating point",
+        "struct",
+        "enum",
+        "::",
+    ];
+    let values = [
+        "true",
+        "1.5",
+        "-1",
+        "\"x\"",
+        "[1, 2]",
+        "{ a = 1 }",
+        "1979-05-27",
+    ];
+    let biochemical = motile_models::biochemical::BiochemicalConfig::default();
+    let keys: &[(&[&str], &[&str])] = &[
+        (
+            &[],
+            &[
+                "mesh.refine",
+                "mesh.radius",
+                "mesh.center",
+                "time.tau",
+                "time.t_end",
+                "time.steps",
+                "numerics.quadrature",
+                "output.every",
+                "output.checkpoint_every",
+                "output.plot",
+                "initial.seed",
+                "initial.amplitude",
+            ],
+        ),
+        (
+            &["mesh.kind=rectangle"],
+            &["mesh.lower", "mesh.upper", "mesh.cells", "mesh.refine"],
+        ),
+        (&["mesh.kind=file"], &["mesh.path"]),
+        (
+            &["initial.kind=file"],
+            &["initial.path", "initial.tolerance"],
+        ),
+        (
+            &["numerics.solver.method={ gmres = { restart = 3 } }"],
+            &["numerics.solver.method.gmres.restart"],
+        ),
+        (
+            &["numerics.solver.precond={ ssor = { omega = 1 } }"],
+            &["numerics.solver.precond.ssor.omega"],
+        ),
+        (
+            &[],
+            &[
+                "numerics.solver.check_residual",
+                "numerics.solver.params.rel_tol",
+                "numerics.solver.params.abs_tol",
+                "numerics.solver.params.max_iters",
+            ],
+        ),
+    ];
+    let biochemical_keys: &[(&[&str], &[&str])] = &[
+        (
+            &[],
+            &[
+                "params.k3",
+                "params.rho_tot",
+                "initial.rho_m",
+                "numerics.myosin_solver.params.max_iters",
+                "numerics.actin_solver.check_residual",
+            ],
+        ),
+        (
+            &["initial.kind=half_disk"],
+            &["initial.seed", "initial.split_x"],
+        ),
+    ];
+    let mut checked = 0;
+    let mut check = |m: Option<String>, sets: &[&str]| {
+        if let Some(m) = m {
+            for w in rust_words {
+                assert!(!m.contains(w), "{sets:?}: {m}");
+            }
+            checked += 1;
+        }
+    };
+    for (base, keys) in keys {
+        for key in *keys {
+            for v in values {
+                let set = format!("{key}={v}");
+                let sets: Vec<&str> = base.iter().copied().chain([set.as_str()]).collect();
+                check(message(&schnakenberg, &sets), &sets);
+                check(message(&biochemical, &sets), &sets);
+            }
+        }
+    }
+    for (base, keys) in biochemical_keys {
+        for key in *keys {
+            for v in values {
+                let set = format!("{key}={v}");
+                let sets: Vec<&str> = base.iter().copied().chain([set.as_str()]).collect();
+                check(message(&biochemical, &sets), &sets);
+            }
+        }
+    }
+    assert!(checked > 200, "{checked}");
 }
 
 /// A refused state leaves the model as it was (before, `u`, `v`, the diagnostics and the first
