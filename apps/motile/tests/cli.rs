@@ -1869,6 +1869,13 @@ fn config_file_errors_name_the_file() {
             "model = \"biochemical\"\n",
             "invalid value for model: the configuration is for 'biochemical', not 'schnakenberg'",
         ),
+        // A model that is not a name was ignored (the run went on as schnakenberg).
+        (
+            "model3.toml",
+            "model = 3\n[mesh]\nrefine = 0\n[time]\nsteps = 0\n",
+            "invalid type: integer `3`, expected the model's name (a string: \"schnakenberg\") \
+             in `model`",
+        ),
     ] {
         let f = write(name, text);
         let args = run(&f, &[]);
@@ -1879,6 +1886,13 @@ fn config_file_errors_name_the_file() {
         );
     }
     let ok = write("ok.toml", "[mesh]\nrefine = 1\n[time]\nt_end = 0\n");
+    let args = run(&ok, &["model=true"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    fails_with_one_line(
+        &args,
+        "error: invalid configuration: invalid type: boolean `true`, expected the model's name \
+         (a string: \"schnakenberg\") in `model`",
+    );
     let args = run(&ok, &["params.d=-1"]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     fails_with_one_line(

@@ -503,7 +503,7 @@ fn unit_variant_names<T: DeserializeOwned>(doc: &toml::Table, message: &str) -> 
 }
 
 /// A TOML value as serde describes an unexpected one (`integer `3``).
-fn unexpected(value: &toml::Value) -> String {
+pub(crate) fn unexpected(value: &toml::Value) -> String {
     use serde::de::Unexpected;
     match value {
         toml::Value::String(s) => Unexpected::Str(s).to_string(),

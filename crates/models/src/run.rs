@@ -87,13 +87,26 @@ fn read_config(
     mut doc: toml::Table,
     base: Option<&Path>,
 ) -> Result<Config, ModelError> {
-    if let Some(toml::Value::String(m)) = doc.get("model")
-        && m != name
-    {
-        return Err(ModelError::invalid(
-            "model",
-            format!("the configuration is for '{m}', not '{name}'"),
-        ));
+    match doc.get("model") {
+        Some(toml::Value::String(m)) if m != name => {
+            return Err(ModelError::invalid(
+                "model",
+                format!("the configuration is for '{m}', not '{name}'"),
+            ));
+        }
+        Some(toml::Value::String(_)) | None => {}
+        // Replaced below by the name: a value of another type was ignored.
+        Some(other) => {
+            return Err(config::ConfigError::Toml {
+                origin: None,
+                message: format!(
+                    "invalid type: {}, expected the model's name (a string: \"{name}\") in \
+                     `model`",
+                    config::unexpected(other)
+                ),
+            }
+            .into());
+        }
     }
     doc.insert("model".into(), toml::Value::String(name.into()));
     match name {
