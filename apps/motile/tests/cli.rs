@@ -154,7 +154,7 @@ fn bad_arguments_give_one_line() {
             "--out",
             "/no/such/dir/x.vtu",
         ],
-        "error: cannot access /no/such/dir/x.vtu: No such file or directory",
+        "error: cannot create /no/such/dir/x.vtu: No such file or directory",
     );
     fails_with_one_line(
         &["run", "nosuchmodel"],
@@ -1705,8 +1705,8 @@ fn bench_solvers_shows_a_failed_solver_in_its_row() {
 }
 
 /// I/O errors say what was attempted: a missing diagnostics.csv of a resumed run cannot be
-/// *read* (it said "cannot write"), and an --out that is a file is not a directory (it said
-/// "cannot create x.txt: File exists").
+/// *read* (it said "cannot write"), an --out that is a file is not a directory (it said
+/// "cannot create x.txt: File exists"), and a mesh file cannot be renamed or written.
 #[test]
 fn io_errors_say_what_was_attempted() {
     let dir = tempfile::tempdir().unwrap();
@@ -1766,6 +1766,61 @@ fn io_errors_say_what_was_attempted() {
         ),
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");
+    // The mesh crate's files say it too (they all said "cannot access"): a mesh written over a
+    // directory cannot be renamed there, and a write that fails (here over a file size limit,
+    // as on a full disk; SIGXFSZ ignored, so the write returns EFBIG) cannot write the file.
+    let taken = dir.path().join("taken.vtu");
+    std::fs::create_dir(&taken).unwrap();
+    std::fs::write(taken.join("inside"), "x").unwrap();
+    let args = [
+        "mesh",
+        "disk",
+        "--refine",
+        "0",
+        "--out",
+        taken.to_str().unwrap(),
+    ];
+    fails_with_one_line(
+        &args,
+        &format!(
+            "error: cannot rename the written file to {}: Is a directory",
+            taken.display()
+        ),
+    );
+    #[cfg(target_os = "linux")]
+    {
+        let big = dir.path().join("big.vtu");
+        let out = Command::new("sh")
+            .args([
+                "-c",
+                "ulimit -f 1 && trap '' XFSZ && exec \"$0\" \"$@\"",
+                env!("CARGO_BIN_EXE_motile"),
+                "mesh",
+                "disk",
+                "--refine",
+                "4",
+                "--out",
+                big.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{out:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr).trim_end(),
+            format!(
+                "error: cannot write {}: File too large (os error 27)",
+                big.display()
+            )
+        );
+        assert!(!big.exists());
+    }
+    // No temporary file is left by the failed writes.
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["run", "taken.vtu", "x.txt"]);
 }
 
 /// `mesh … --out` must name a .vtu (any case), checked before the mesh is built: a mesh

@@ -203,10 +203,13 @@ pub enum MeshError {
         /// The tolerance.
         tolerance: f64,
     },
-    /// An I/O error while reading or writing a file.
-    #[error("cannot access {path}")]
+    /// An I/O error while reading or writing a file: `cannot read PATH`, `cannot create PATH`,
+    /// `cannot write PATH`, `cannot rename the written file to PATH`.
+    #[error("cannot {action} {}", path.display())]
     Io {
-        /// The file.
+        /// What was attempted.
+        action: IoAction,
+        /// The file (for a write, the file asked for, not the temporary file written first).
         path: PathBuf,
         /// The cause.
         #[source]
@@ -282,6 +285,32 @@ pub enum MeshError {
         /// elements and unused nodes). Shown in the message, so not also a `source`.
         error: Box<MeshError>,
     },
+}
+
+/// What a failed I/O operation attempted on its file ([`MeshError::Io`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum IoAction {
+    /// Reading the file.
+    Read,
+    /// Creating the file (for an atomic write, its temporary file in the same directory).
+    Create,
+    /// Writing the bytes (for an atomic write, to the temporary file): a full disk, a file
+    /// size limit.
+    Write,
+    /// Renaming the written temporary file over the file (the last step of an atomic write).
+    Rename,
+}
+
+impl std::fmt::Display for IoAction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Read => "read",
+            Self::Create => "create",
+            Self::Write => "write",
+            Self::Rename => "rename the written file to",
+        })
+    }
 }
 
 /// A number in a message as `{}` prints it, but in scientific notation where that would be long

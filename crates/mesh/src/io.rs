@@ -70,7 +70,9 @@
 //! let mesh = disk(Point2::origin(), 1.0, 2)?;
 //! let u: Vec<f64> = mesh.vertices().iter().map(|p| p.x * p.y).collect();
 //! let dir = std::env::temp_dir().join(format!("motile-io-doc-{}", std::process::id()));
-//! std::fs::create_dir_all(&dir).map_err(|e| motile_mesh::MeshError::Io { path: dir.clone(), source: e })?;
+//! # use motile_mesh::{IoAction, MeshError};
+//! std::fs::create_dir_all(&dir)
+//!     .map_err(|e| MeshError::Io { action: IoAction::Create, path: dir.clone(), source: e })?;
 //! let path = dir.join("disk.vtu");
 //! write_vtu(&path, &mesh, &[Field::point_scalar("u", &u)], VtuFormat::Binary)?;
 //! let read = read_vtu(&path)?;
@@ -92,7 +94,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::{Point2, Vector2};
 
-use crate::error::{MeshError, Result};
+use crate::error::{IoAction, MeshError, Result};
 use crate::mesh::QuadMesh;
 
 pub use gmsh::{read_msh, read_msh_str};
@@ -317,14 +319,20 @@ static TEMP_COUNTER: AtomicUsize = AtomicUsize::new(0);
 /// Writes `bytes` to `path` atomically: to a temporary file in the same directory, then renamed.
 ///
 /// # Errors
-/// [`MeshError::Io`] if the file cannot be written; the previous file, if any, is then intact.
+/// [`MeshError::Io`] naming `path` and what failed: creating the temporary file
+/// ([`IoAction::Create`]), writing to it ([`IoAction::Write`]: a full disk) or renaming it over
+/// `path` ([`IoAction::Rename`]: `path` is a directory); the previous file, if any, is then
+/// intact.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| MeshError::Io {
-        path: path.to_path_buf(),
-        source,
+    let io = |action| {
+        move |source| MeshError::Io {
+            action,
+            path: path.to_path_buf(),
+            source,
+        }
     };
     let name = path.file_name().ok_or_else(|| {
-        io(std::io::Error::new(
+        io(IoAction::Create)(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,
             "the path has no file name",
         ))
@@ -343,22 +351,26 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
             Ok(f) => break (tmp, f),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
             // The error names the file asked for: the temporary name means nothing to the user.
-            Err(e) => return Err(io(e)),
+            Err(e) => return Err(io(IoAction::Create)(e)),
         }
     };
-    let written = file.write_all(bytes).and_then(|()| file.flush());
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.flush())
+        .map_err(io(IoAction::Write));
     drop(file);
-    if let Err(e) = written.and_then(|()| std::fs::rename(&tmp, path)) {
+    let renamed = written.and_then(|()| std::fs::rename(&tmp, path).map_err(io(IoAction::Rename)));
+    if renamed.is_err() {
         // Best effort: the temporary file is garbage either way.
         let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
     }
-    Ok(())
+    renamed
 }
 
 /// Reads a whole file.
 pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|source| MeshError::Io {
+        action: IoAction::Read,
         path: path.to_path_buf(),
         source,
     })

@@ -239,7 +239,7 @@ fn writer_refuses_bad_fields() {
     // It names the file asked for, not the temporary file the write starts with.
     let want = dir.path().join("no/such/dir.vtu");
     match err {
-        Err(MeshError::Io { path, source }) => {
+        Err(MeshError::Io { path, source, .. }) => {
             assert_eq!(path, want);
             assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
         }
@@ -265,6 +265,83 @@ fn a_failed_write_keeps_the_previous_file() {
         .is_err()
     );
     assert_eq!(std::fs::read(&path).unwrap(), before);
+}
+
+/// An I/O error says what was attempted on the file (it said "cannot access" for all):
+/// reading a missing file, creating a file in a missing directory, and renaming the written
+/// file over a directory; each names the file asked for and leaves no temporary file. (A
+/// failed write, as on a full disk, is tested end to end with a file size limit:
+/// `io_errors_say_what_was_attempted` in the CLI's tests.)
+#[test]
+fn io_errors_say_what_was_attempted() {
+    use motile_mesh::IoAction;
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let check = |err: MeshError, action: IoAction, path: &Path, message: &str| {
+        assert_eq!(err.to_string(), message);
+        match err {
+            MeshError::Io {
+                action: a, path: p, ..
+            } => {
+                assert_eq!(a, action);
+                assert_eq!(p, path);
+            }
+            other => panic!("{other:?}"),
+        }
+    };
+    let missing = dir.path().join("missing.vtu");
+    check(
+        read_vtu(&missing).unwrap_err(),
+        IoAction::Read,
+        &missing,
+        &format!("cannot read {}", missing.display()),
+    );
+    let msh = dir.path().join("missing.msh");
+    check(
+        read_msh(&msh).unwrap_err(),
+        IoAction::Read,
+        &msh,
+        &format!("cannot read {}", msh.display()),
+    );
+    let pvd = dir.path().join("missing.pvd");
+    check(
+        read_pvd(&pvd).unwrap_err(),
+        IoAction::Read,
+        &pvd,
+        &format!("cannot read {}", pvd.display()),
+    );
+    let nowhere = dir.path().join("no/such/dir.vtu");
+    check(
+        write_vtu(&nowhere, &mesh, &[], VtuFormat::Binary).unwrap_err(),
+        IoAction::Create,
+        &nowhere,
+        &format!("cannot create {}", nowhere.display()),
+    );
+    let taken = dir.path().join("taken.vtu");
+    std::fs::create_dir(&taken).unwrap();
+    std::fs::write(taken.join("inside"), "x").unwrap();
+    check(
+        write_vtu(&taken, &mesh, &[], VtuFormat::Binary).unwrap_err(),
+        IoAction::Rename,
+        &taken,
+        &format!("cannot rename the written file to {}", taken.display()),
+    );
+    let pvd = dir.path().join("taken.pvd");
+    std::fs::create_dir(&pvd).unwrap();
+    std::fs::write(pvd.join("inside"), "x").unwrap();
+    check(
+        PvdWriter::create(&pvd).err().unwrap(),
+        IoAction::Rename,
+        &pvd,
+        &format!("cannot rename the written file to {}", pvd.display()),
+    );
+    // Only what the test made is left: no temporary file.
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["taken.pvd", "taken.vtu"]);
 }
 
 #[test]
