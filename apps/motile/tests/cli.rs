@@ -154,9 +154,13 @@ fn bad_arguments_give_one_line() {
             "--out",
             "/no/such/dir/x.vtu",
         ],
-        "error: cannot access /no/such/dir/x.vtu: No such file or directory",
+        "error: cannot create /no/such/dir/x.vtu: No such file or directory",
     );
-    fails_with_one_line(&["run", "nosuchmodel"], "unknown model");
+    fails_with_one_line(
+        &["run", "nosuchmodel"],
+        "error: invalid value 'nosuchmodel' for '<MODEL>' [possible values: schnakenberg, \
+         biochemical]",
+    );
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "params.d=-1", "--quiet"],
         "error: invalid value for params.d: diffusivity must be positive, got -1",
@@ -173,7 +177,7 @@ fn bad_arguments_give_one_line() {
     // Keys of the tagged [mesh] section and solver parameters are named in full.
     fails_with_one_line(
         &["run", "schnakenberg", "--set", "mesh.refine=-1", "--quiet"],
-        "error: invalid configuration: invalid value: integer `-1`, expected u32 in `mesh.refine`",
+        "error: invalid configuration: invalid value: integer `-1`, expected a whole number from 0 to 4294967295 in `mesh.refine`",
     );
     fails_with_one_line(
         &[
@@ -291,6 +295,19 @@ fn usage_errors_name_the_argument() {
         assert_eq!(out.status.code(), Some(2), "{args:?}");
         fails_with_one_line(args, needle);
     }
+    // An unknown model is a usage error too (clap's, status 2), listing the models, which
+    // `run --help` lists as well.
+    let out = motile(&["run", "viscous", "--quiet"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: invalid value 'viscous' for '<MODEL>' [possible values: schnakenberg, biochemical]"
+    );
+    let help = String::from_utf8_lossy(&motile(&["run", "--help"]).stdout).into_owned();
+    assert!(
+        help.contains("[possible values: schnakenberg, biochemical]"),
+        "{help}"
+    );
     for args in [&["--help"][..], &["run", "--help"][..], &["--version"][..]] {
         let out = motile(args);
         assert_eq!(out.status.code(), Some(0), "{args:?}");
@@ -1298,6 +1315,110 @@ fn study_names_the_run_that_failed() {
     );
 }
 
+/// A study that fails keeps what it did, as a failed run does: `study.json` has the rows of
+/// the runs completed, `"status": "failed"` and the failed run (directory, swept values,
+/// error), and `--json` prints that object before the error. Here the second run cannot make
+/// its directory (a file is in the way); a study that fails in its first run's time loop has
+/// no rows; a study that completes has `"status": "ok"`.
+#[test]
+fn a_failed_study_keeps_its_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "run".to_string(),
+            "schnakenberg".into(),
+            "--preset".into(),
+            "schnakenberg-table3.1".into(),
+            "--set".into(),
+            "mesh.refine=1".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+            "--quiet".into(),
+            "--json".into(),
+        ];
+        args.extend(extra.iter().map(|s| s.to_string()));
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        motile(&args)
+    };
+    let read = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap()
+    };
+    let out = dir.path().join("second");
+    std::fs::create_dir(&out).unwrap();
+    let blocker = out.join("run_01");
+    std::fs::write(&blocker, "in the way").unwrap();
+    let o = study(&out, &["--set", "time.steps=2"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let error = format!(
+        "cannot create directory {}: it exists and is not a directory",
+        blocker.display()
+    );
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: run {} of the study schnakenberg-table3.1 (time.tau=1.85e-2) failed: {error}",
+            blocker.display()
+        )
+    );
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let saved = read(&out);
+    assert_eq!(printed, saved);
+    assert_eq!(saved["preset"], "schnakenberg-table3.1");
+    assert_eq!(saved["status"], "failed");
+    let rows = saved["runs"].as_array().unwrap();
+    assert_eq!(rows.len(), 1, "{saved}");
+    assert_eq!(rows[0]["dir"], out.join("run_00").to_str().unwrap());
+    assert_eq!(rows[0]["tau"], 0.02);
+    assert_eq!(rows[0]["steps"], 2);
+    assert_eq!(
+        saved["failed"],
+        serde_json::json!({
+            "dir": blocker.to_str().unwrap(),
+            "swept": { "time.tau": 0.0185 },
+            "error": error,
+        })
+    );
+    // γ = 10⁶ blows up the first run at its fifth step: no row, the run's error.
+    let out = dir.path().join("first");
+    let o = study(
+        &out,
+        &["--set", "params.gamma=1e6", "--set", "time.steps=20"],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let saved = read(&out);
+    assert_eq!(printed, saved);
+    assert_eq!(saved["status"], "failed");
+    assert_eq!(saved["runs"], serde_json::json!([]));
+    assert_eq!(saved["failed"]["dir"], out.join("run_00").to_str().unwrap());
+    assert_eq!(
+        saved["failed"]["swept"],
+        serde_json::json!({ "time.tau": 0.02 })
+    );
+    let error = saved["failed"]["error"].as_str().unwrap();
+    assert!(
+        error.starts_with("assembly failed at step 5 (t = 0.1): "),
+        "{error}"
+    );
+    // Its own summary says the same.
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("run_00").join("summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert_eq!(summary["error"], error);
+    // A study that completes says so, with every row and no failed run.
+    let out = dir.path().join("ok");
+    let o = study(&out, &["--set", "time.steps=1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(printed, read(&out));
+    assert_eq!(printed["status"], "ok");
+    assert_eq!(printed["runs"].as_array().unwrap().len(), 7);
+    assert!(printed.get("failed").is_none());
+}
+
 /// `motile dispersion --json` on the r = 3 disk at γ = 29: the documented fields, every mode
 /// matched with its exact label, measured at the 2-SBDF rate to round-off, and the growing
 /// modes exactly the m = 2 pair.
@@ -1522,9 +1643,70 @@ fn bench_solvers_checks_its_numbers() {
     assert_eq!(v["speed"], -100.0);
 }
 
+/// A solver that fails on its system is a result of `bench solvers`, shown in its row, and the
+/// table goes on: at `--speed 1e300` the advection swamps `M + τA` in `M + τ(A + C)` (finite,
+/// but numerically the skew part alone), so ILU(0) meets a zero pivot and LU a numerically
+/// singular matrix, while the symmetric system's solvers are timed as usual.
+#[test]
+fn bench_solvers_shows_a_failed_solver_in_its_row() {
+    let args = [
+        "bench",
+        "solvers",
+        "--refine",
+        "1",
+        "--repeats",
+        "1",
+        "--speed",
+        "1e300",
+    ];
+    let v = json_of(&[&args[..], &["--json"]].concat());
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 9, "{v}");
+    for r in results {
+        if r["system"] == "3M+2tauA" {
+            assert_eq!(r["status"], "ok", "{r}");
+            assert!(r["solve_s"].is_f64(), "{r}");
+        } else {
+            assert_eq!(r["status"], "failed", "{r}");
+            assert_eq!(r["stage"], "setup", "{r}");
+            assert!(r.get("solve_s").is_none(), "{r}");
+        }
+    }
+    let error = |name: &str| {
+        results.iter().find(|r| r["solver"] == name).unwrap()["error"]
+            .as_str()
+            .unwrap()
+            .to_string()
+    };
+    assert_eq!(
+        error("gmres(30)+ilu(0)"),
+        "zero or missing pivot in row 1 (ilu(0))"
+    );
+    let lu = error("lu");
+    assert!(
+        lu.starts_with("matrix is numerically singular (lu): "),
+        "{lu}"
+    );
+    let out = motile(&args);
+    assert!(out.status.success(), "{out:?}");
+    assert!(out.stderr.is_empty(), "{out:?}");
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 12, "{text}");
+    assert_eq!(
+        lines[8],
+        "gmres(30)+ilu(0)   M+tau(A+C)  failed (setup): zero or missing pivot in row 1 (ilu(0))"
+    );
+    assert_eq!(
+        lines[10],
+        format!("lu                 M+tau(A+C)  failed (setup): {lu}")
+    );
+    assert!(lines[11].starts_with("threads: "), "{text}");
+}
+
 /// I/O errors say what was attempted: a missing diagnostics.csv of a resumed run cannot be
-/// *read* (it said "cannot write"), and an --out that is a file is not a directory (it said
-/// "cannot create x.txt: File exists").
+/// *read* (it said "cannot write"), an --out that is a file is not a directory (it said
+/// "cannot create x.txt: File exists"), and a mesh file cannot be renamed or written.
 #[test]
 fn io_errors_say_what_was_attempted() {
     let dir = tempfile::tempdir().unwrap();
@@ -1584,6 +1766,61 @@ fn io_errors_say_what_was_attempted() {
         ),
     );
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "text");
+    // The mesh crate's files say it too (they all said "cannot access"): a mesh written over a
+    // directory cannot be renamed there, and a write that fails (here over a file size limit,
+    // as on a full disk; SIGXFSZ ignored, so the write returns EFBIG) cannot write the file.
+    let taken = dir.path().join("taken.vtu");
+    std::fs::create_dir(&taken).unwrap();
+    std::fs::write(taken.join("inside"), "x").unwrap();
+    let args = [
+        "mesh",
+        "disk",
+        "--refine",
+        "0",
+        "--out",
+        taken.to_str().unwrap(),
+    ];
+    fails_with_one_line(
+        &args,
+        &format!(
+            "error: cannot rename the written file to {}: Is a directory",
+            taken.display()
+        ),
+    );
+    #[cfg(target_os = "linux")]
+    {
+        let big = dir.path().join("big.vtu");
+        let out = Command::new("sh")
+            .args([
+                "-c",
+                "ulimit -f 1 && trap '' XFSZ && exec \"$0\" \"$@\"",
+                env!("CARGO_BIN_EXE_motile"),
+                "mesh",
+                "disk",
+                "--refine",
+                "4",
+                "--out",
+                big.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{out:?}");
+        assert_eq!(
+            String::from_utf8_lossy(&out.stderr).trim_end(),
+            format!(
+                "error: cannot write {}: File too large (os error 27)",
+                big.display()
+            )
+        );
+        assert!(!big.exists());
+    }
+    // No temporary file is left by the failed writes.
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["run", "taken.vtu", "x.txt"]);
 }
 
 /// `mesh … --out` must name a .vtu (any case), checked before the mesh is built: a mesh
@@ -1675,7 +1912,7 @@ fn config_file_errors_name_the_file() {
         (
             "type.toml",
             "[params]\nd = \"x\"\n",
-            "invalid type: string \"x\", expected f64 in `params.d`",
+            "invalid type: string \"x\", expected a number in `params.d`",
         ),
         (
             "kind.toml",
@@ -1687,6 +1924,13 @@ fn config_file_errors_name_the_file() {
             "model = \"biochemical\"\n",
             "invalid value for model: the configuration is for 'biochemical', not 'schnakenberg'",
         ),
+        // A model that is not a name was ignored (the run went on as schnakenberg).
+        (
+            "model3.toml",
+            "model = 3\n[mesh]\nrefine = 0\n[time]\nsteps = 0\n",
+            "invalid type: integer `3`, expected the model's name (a string: \"schnakenberg\") \
+             in `model`",
+        ),
     ] {
         let f = write(name, text);
         let args = run(&f, &[]);
@@ -1697,6 +1941,13 @@ fn config_file_errors_name_the_file() {
         );
     }
     let ok = write("ok.toml", "[mesh]\nrefine = 1\n[time]\nt_end = 0\n");
+    let args = run(&ok, &["model=true"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    fails_with_one_line(
+        &args,
+        "error: invalid configuration: invalid type: boolean `true`, expected the model's name \
+         (a string: \"schnakenberg\") in `model`",
+    );
     let args = run(&ok, &["params.d=-1"]);
     let args: Vec<&str> = args.iter().map(String::as_str).collect();
     fails_with_one_line(
