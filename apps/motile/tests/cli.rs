@@ -1641,6 +1641,23 @@ fn bench_solvers_checks_its_numbers() {
     args.extend(["--speed", "-100", "--only", "lu", "--json"]);
     let v = json_of(&args);
     assert_eq!(v["speed"], -100.0);
+    // A solver's full name selects it alone (`lu` is also in `ilu(0)`); other text, every
+    // solver whose name contains it.
+    let solvers = |v: &serde_json::Value| -> Vec<String> {
+        v["results"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["solver"].as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(solvers(&v), ["lu"]);
+    let mut args = base.to_vec();
+    args.extend(["--only", "ilu", "--json"]);
+    assert_eq!(
+        solvers(&json_of(&args)),
+        ["gmres(30)+ilu(0)", "bicgstab+ilu(0)"]
+    );
 }
 
 /// A solver that fails on its system is a result of `bench solvers`, shown in its row, and the

@@ -50,8 +50,9 @@ pub struct SolversBench {
     /// Repetitions of each timed operation; the minimum and median are reported.
     #[arg(long, default_value_t = 5, value_parser = super::at_least_one)]
     repeats: usize,
-    /// Run only the solvers whose name contains this text (repeatable), e.g. `--only cholesky`;
-    /// a text that matches no solver is an error listing them.
+    /// Run only the solver of this name, or else the solvers whose name contains this text
+    /// (repeatable), e.g. `--only lu` (LU alone), `--only ilu` (both ILU(0) solvers); a text
+    /// that matches no solver is an error listing them.
     #[arg(long)]
     only: Vec<String>,
     /// Print one JSON object instead of a table.
@@ -126,6 +127,17 @@ struct Case {
     config: SolverConfig,
     /// CG through faer's loop instead of motile's own (the default).
     faer: bool,
+}
+
+/// Whether `--only only` selects the solver `name`: a solver's full name selects that solver
+/// alone (`lu`, not also the ILU(0) solvers), any other text the solvers whose name contains
+/// it.
+fn selects(only: &str, name: &str, cases: &[Case]) -> bool {
+    if cases.iter().any(|c| c.name == only) {
+        name == only
+    } else {
+        name.contains(only)
+    }
 }
 
 /// A solver that failed on its system: at which stage (`setup`, `update`, `solve`,
@@ -262,7 +274,7 @@ pub fn run(args: SolversBench) -> CliResult {
     ];
     // Every --only must select a solver: a benchmark of nothing is a user error.
     for o in &args.only {
-        if !cases.iter().any(|c| c.name.contains(o.as_str())) {
+        if !cases.iter().any(|c| selects(o, c.name, &cases)) {
             let names: Vec<&str> = cases.iter().map(|c| c.name).collect();
             return Err(format!(
                 "--only {o} matches no solver (solvers: {})",
@@ -339,7 +351,7 @@ pub fn run(args: SolversBench) -> CliResult {
     }
     let mut results = Vec::new();
     for case in &cases {
-        if !args.only.is_empty() && !args.only.iter().any(|o| case.name.contains(o.as_str())) {
+        if !args.only.is_empty() && !args.only.iter().any(|o| selects(o, case.name, &cases)) {
             continue;
         }
         let matrix = if case.system == s { &sym } else { &nonsym };
