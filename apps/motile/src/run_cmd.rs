@@ -23,7 +23,7 @@ pub struct RunArgs {
     #[arg(value_parser = PossibleValuesParser::new(MODELS))]
     model: String,
     /// A thesis scenario (see `motile presets`), applied before the config file and --set.
-    #[arg(long)]
+    #[arg(long, value_parser = PossibleValuesParser::new(presets::PRESETS.iter().map(|p| p.name)))]
     preset: Option<String>,
     /// A TOML configuration (e.g. the config.toml of an earlier run).
     #[arg(long, value_name = "FILE.toml")]
@@ -57,6 +57,7 @@ pub struct RunArgs {
 pub fn run(args: RunArgs) -> CliResult {
     let preset = match &args.preset {
         Some(name) => {
+            // clap has checked the name against the presets.
             let p = presets::find(name)
                 .ok_or_else(|| format!("unknown preset '{name}' (see `motile presets`)"))?;
             if p.model != args.model {

@@ -190,7 +190,13 @@ fn bad_arguments_give_one_line() {
         "error: invalid value for numerics.solver.params.rel_tol: must be finite and \
          non-negative, got -1",
     );
-    fails_with_one_line(&["run", "schnakenberg", "--preset", "nosuch"], "preset");
+    // An unknown preset is a usage error (status 2) listing the presets.
+    let args = ["run", "schnakenberg", "--preset", "nosuch"];
+    fails_with_one_line(
+        &args,
+        "error: invalid value 'nosuch' for '--preset <PRESET>' [possible values: ",
+    );
+    assert_eq!(motile(&args).status.code(), Some(2));
     // A seed beyond TOML's integers says the range (not "invalid type: string, expected u64").
     fails_with_one_line(
         &[
