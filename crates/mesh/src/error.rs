@@ -300,6 +300,8 @@ pub enum IoAction {
     Write,
     /// Renaming the written temporary file over the file (the last step of an atomic write).
     Rename,
+    /// Removing the file.
+    Remove,
 }
 
 impl std::fmt::Display for IoAction {
@@ -309,6 +311,7 @@ impl std::fmt::Display for IoAction {
             Self::Create => "create",
             Self::Write => "write",
             Self::Rename => "rename the written file to",
+            Self::Remove => "remove",
         })
     }
 }

@@ -23,6 +23,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use motile_mesh::IoAction;
 use motile_mesh::io::{FieldData, PvdWriter, VtuFormat, VtuWriter};
 use serde_json::{Value, json};
 
@@ -579,8 +580,9 @@ fn csv_header(model: &dyn Model) -> String {
 }
 
 impl Output {
-    fn io(path: &Path, source: std::io::Error) -> ModelError {
+    fn io(action: IoAction, path: &Path, source: std::io::Error) -> ModelError {
         ModelError::Io {
+            action,
             path: path.to_path_buf(),
             source,
         }
@@ -592,9 +594,9 @@ impl Output {
         let Some(dir) = options.out_dir.clone() else {
             return Ok(Self::none(options));
         };
-        std::fs::create_dir_all(&dir).map_err(|e| Self::io(&dir, e))?;
+        std::fs::create_dir_all(&dir).map_err(|e| Self::io(IoAction::Create, &dir, e))?;
         let csv_path = dir.join("diagnostics.csv");
-        let csv = File::create(&csv_path).map_err(|e| Self::io(&csv_path, e))?;
+        let csv = File::create(&csv_path).map_err(|e| Self::io(IoAction::Create, &csv_path, e))?;
         let pvd = if options.output_every > 0 {
             Some(PvdWriter::create(
                 dir.join(format!("{}.pvd", model.name())),
@@ -641,7 +643,7 @@ impl Output {
         let csv = std::fs::OpenOptions::new()
             .append(true)
             .open(&csv_path)
-            .map_err(|e| Self::io(&csv_path, e))?;
+            .map_err(|e| Self::io(IoAction::Write, &csv_path, e))?;
         let pvd = if options.output_every > 0 {
             let t = step as f64 * model.tau();
             let path = dir.join(format!("{}.pvd", model.name()));
@@ -663,7 +665,7 @@ impl Output {
                 match std::fs::remove_file(&f) {
                     Ok(()) => {}
                     Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                    Err(e) => return Err(Self::io(&f, e)),
+                    Err(e) => return Err(Self::io(IoAction::Remove, &f, e)),
                 }
             }
             Some(pvd)
@@ -700,7 +702,7 @@ impl Output {
         if let (Some(csv), Some(dir)) = (self.csv.as_mut(), self.dir.as_ref()) {
             csv.write_all(self.csv_buffer.as_bytes())
                 .and_then(|()| csv.flush())
-                .map_err(|e| Self::io(&dir.join("diagnostics.csv"), e))?;
+                .map_err(|e| Self::io(IoAction::Write, &dir.join("diagnostics.csv"), e))?;
         }
         self.csv_buffer.clear();
         Ok(())

@@ -163,10 +163,13 @@ pub enum ModelError {
         #[source]
         source: std::io::Error,
     },
-    /// An output file cannot be written.
-    #[error("cannot write {path}")]
+    /// An output file or directory cannot be created, written or removed: `cannot create
+    /// DIR`, `cannot write FILE`, `cannot remove FILE`.
+    #[error("cannot {action} {}", path.display())]
     Io {
-        /// The file.
+        /// What was attempted.
+        action: motile_mesh::IoAction,
+        /// The file or directory.
         path: std::path::PathBuf,
         /// The cause.
         #[source]

@@ -359,3 +359,28 @@ fn seconds_left_does_not_wrap() {
     };
     assert_eq!(p.seconds_left(), 0.0);
 }
+
+/// Output errors say what was attempted on which path: an output directory under a file
+/// cannot be created (it said "cannot write"), a `diagnostics.csv` that is a directory cannot
+/// be created as a file.
+#[test]
+fn output_errors_say_what_was_attempted() {
+    let dir = tempfile::tempdir().unwrap();
+    let blocker = dir.path().join("a_file");
+    std::fs::write(&blocker, b"x").unwrap();
+    let out = blocker.join("run");
+    let err = run(&mut model(&[]), &into(&out, 0.02), &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(&err, ModelError::Io { action: motile_mesh::IoAction::Create, path, .. } if *path == out),
+        "{err:?}"
+    );
+    assert_eq!(err.to_string(), format!("cannot create {}", out.display()));
+
+    let out = dir.path().join("csv_is_a_dir");
+    std::fs::create_dir_all(out.join("diagnostics.csv")).unwrap();
+    let err = run(&mut model(&[]), &into(&out, 0.02), &mut |_| {}).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        format!("cannot create {}", out.join("diagnostics.csv").display())
+    );
+}
