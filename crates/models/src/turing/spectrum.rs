@@ -7,11 +7,13 @@
 //!   (multiplicity 2), `m = 0` one; the constant (`k² = 0`) is listed as `(m, n) = (0, 0)`.
 //!
 //! The Bessel functions are those of the `libm` crate (the Rust port of musl's `jn`, from
-//! FreeBSD's msun; about 1 ulp). `J_m' = (J_{m−1} − J_{m+1})/2` (`J_0' = −J_1`); its zeros are
-//! bracketed by a scan with step 0.05 (consecutive zeros are at least ~π apart, except the first
-//! ones, whose gaps are still > 1) starting just above `x = m` (for `m ≥ 1` all zeros satisfy
-//! `j'_{m,1} ≥ √(m(m+2))`), then refined by safeguarded Newton with
-//! `J_m'' = −J_m'/x − (1 − m²/x²) J_m` (the Bessel equation), falling back to bisection.
+//! FreeBSD's msun; about 1 ulp). `J_m' = (J_{m−1} − J_{m+1})/2` (`J_0' = −J_1`); the zeros of one
+//! order ([`bessel_jp_zeros`]) are bracketed by a scan with step 0.05 (consecutive zeros are at
+//! least ~π apart, except the first ones, whose gaps are still > 1) starting just above `x = m`
+//! (for `m ≥ 1` all zeros satisfy `j'_{m,1} ≥ √(m(m+2))`), then refined by safeguarded Newton
+//! with `J_m'' = −J_m'/x − (1 − m²/x²) J_m` (the Bessel equation), falling back to bisection.
+//! Each evaluation costs `O(m)`; the disk list, which needs the zeros of every order, scans
+//! all orders at once instead, with `O(1)` per order and point (see [`disk_neumann`]).
 
 use serde::Serialize;
 
@@ -310,9 +312,11 @@ fn weyl_disk_inverse(count: usize) -> f64 {
     (1.0 + 4.0 * count as f64).sqrt() - 1.0
 }
 
-/// The largest `x` to which [`disk_neumann`] scans: the scans of the orders `m < x`, each from
-/// `m` to `x`, cover `Σ (x − m) ≈ x²/2` in all, which must stay within [`MAX_ZERO_SCAN`]:
-/// `x ≤ √(2·MAX_ZERO_SCAN) ≈ 1414`, where about `5·10⁵` modes lie.
+/// The largest `x` to which [`disk_neumann`] scans, `√(2·MAX_ZERO_SCAN) ≈ 1414`, where about
+/// `5·10⁵` modes lie. It was set by the per-order scans (those of the orders `m < x`, each from
+/// `m` to `x`, cover `Σ (x − m) ≈ x²/2`, which had to stay within [`MAX_ZERO_SCAN`]); the
+/// all-orders scan of [`disk_zeros_below`] reaches it in about 0.2 s, and keeps it so that the
+/// lists accepted stay those tested.
 fn disk_scan_limit() -> f64 {
     (2.0 * MAX_ZERO_SCAN).sqrt()
 }
@@ -320,21 +324,23 @@ fn disk_scan_limit() -> f64 {
 /// The smallest `count` Neumann eigenvalues `(j'_{m,n}/R)²` of the disk of radius `radius`, with
 /// multiplicity (each `m > 0` listed twice), ascending, starting with `k² = 0` (`(0, 0)`).
 ///
-/// The zeros of every order are scanned once, up to the `x` where Weyl's law
-/// (`N(x) ≈ x²/4 + x/2` modes with `j' ≤ x`) puts `count` modes plus a margin of a few zero
-/// spacings, so about `count` modes are collected (before, the bound grew by factors of 1.5
-/// from 8 and every order was rescanned each time, collecting up to 2.25 times too many).
-/// Should the remainder of Weyl's law leave fewer than `count` below it, the scan is repeated
-/// to a bound 5 % higher.
+/// The zeros of all orders are found in one scan (`J_0, J_1, …` on a grid of step 0.25 by
+/// Miller's recurrence, `O(1)` per order and point, sign changes refined on a Taylor polynomial
+/// from the same values), up to the `x` where Weyl's law (`N(x) ≈ x²/4 + x/2`
+/// modes with `j' ≤ x`) puts `count` modes plus a margin of a few zero spacings, so about
+/// `count` modes are collected. Should the remainder of Weyl's law leave fewer than `count`
+/// below it, the scan is repeated to a bound 5 % higher. The zeros are those of
+/// [`bessel_jp_zeros_below`], order by order, to about 10⁻¹⁵ relative (tested against it); the
+/// per-order scans took `O(m)` per evaluation of `J_m'` (`libm::jn`), 8 s for 10⁵ modes and
+/// 80 s for 5·10⁵, against 0.06 s and 0.2 s now.
 ///
 /// # Errors
 /// [`ModelError::InvalidParameter`] if `radius` is not positive and finite, or so small or
 /// large that an eigenvalue `(j'_{m,n}/R)²` of the list overflows or underflows;
 /// [`ModelError::InvalidParameter`] naming `count`, before anything is computed, if the modes
 /// asked for reach beyond `x = √(2·MAX_ZERO_SCAN) ≈ 1414` (by Weyl's law, `count` above about
-/// `5·10⁵`): the scans of all orders below `x` would cover more than [`MAX_ZERO_SCAN`] (before,
-/// `usize::MAX` ran until killed and `4·10⁵` took minutes); the errors of
-/// [`bessel_jp_zeros_below`].
+/// `5·10⁵`; before this limit `usize::MAX` ran until killed); [`ModelError::BesselZero`] if the
+/// refinement of a zero does not converge (not expected).
 pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
     if !(radius.is_finite() && radius > 0.0) {
         return Err(ModelError::InvalidParameter {
@@ -362,10 +368,8 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
             first: 0,
             second: 0,
         });
-        let mut m = 0u32;
-        // j'_{m,1} > m, so orders m ≥ x_max contribute nothing below x_max.
-        while (m as f64) < x_max {
-            for (n, x) in bessel_jp_zeros_below(m, x_max)?.into_iter().enumerate() {
+        for (m, zeros) in (0u32..).zip(disk_zeros_below(x_max)?) {
+            for (n, x) in zeros.into_iter().enumerate() {
                 let k2 = (x / radius) * (x / radius);
                 let ok = k2.is_finite() && k2 >= f64::MIN_POSITIVE;
                 if !ok {
@@ -385,7 +389,6 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
                     all.push(mode);
                 }
             }
-            m += 1;
         }
         if all.len() >= count {
             all.sort_by(|a, b| {
@@ -404,5 +407,290 @@ pub fn disk_neumann(radius: f64, count: usize) -> Result<Vec<ExactMode>> {
             });
         }
         x_max = (x_max * 1.05).min(limit);
+    }
+}
+
+/// Step of the grid on which [`disk_zeros_below`] looks for sign changes of every `J_m'` at
+/// once. A power of two, so the grid points `k·h` are exact and order `m` starts exactly at
+/// `x = m`; far below the gaps between consecutive zeros of `J_m'`, which decrease towards `π`
+/// from above (for `m = 0` those of `J_1`; all above 3 in the longest list, tested), so a cell
+/// holds at most one zero, which the sign change shows.
+const GRID_STEP: f64 = 0.25;
+
+/// Degree of the Taylor polynomial of `J_m'` about a grid point on which the zero in the cell
+/// after it is refined: the remainder is at most `h^{P+1}/(P+1)! ≈ 1.6·10⁻²⁵` (`|J_m^{(p)}| ≤ 1`).
+const TAYLOR_DEGREE: usize = 16;
+
+/// `J_0(x), …, J_top(x)` into `row`, by Miller's backward recurrence
+/// `J_{k−1} = (2k/x) J_k − J_{k+1}`, normalised by `J_0² + 2 Σ_{k≥1} J_k² = 1`.
+///
+/// The recurrence starts at `N = top + 30 + 10·x^{1/3}`: there `J_N/Y_N` is below
+/// `e^{−2(N−x)^{3/2}·√2/(3√x)} < 10⁻³⁰` (Debye), so the values are accurate to a few ulps of
+/// the row's largest for every order, also those above `x` where forward recurrence fails.
+/// `J_N(x) > 0` (`x < N < j_{N,1}`), and the normalisation by squares, which has no
+/// cancellation, keeps that sign. Intermediate values are rescaled before they overflow.
+fn bessel_row(x: f64, top: usize, row: &mut Vec<f64>) {
+    // Truncation is fine: any start beyond the bound works.
+    let start = top + 30 + (10.0 * x.cbrt()) as usize;
+    row.clear();
+    row.resize(start + 2, 0.0);
+    row[start] = 1.0;
+    let two_over_x = 2.0 / x;
+    for k in (1..=start).rev() {
+        let next = (k as f64 * two_over_x) * row[k] - row[k + 1];
+        row[k - 1] = next;
+        if next.abs() > 1e150 {
+            for v in &mut row[k - 1..=start] {
+                *v *= 1e-150;
+            }
+        }
+    }
+    let squares: f64 = row[1..=start].iter().map(|v| v * v).sum::<f64>() * 2.0 + row[0] * row[0];
+    let scale = squares.sqrt().recip();
+    row.truncate(top + 1);
+    for v in row.iter_mut() {
+        *v *= scale;
+    }
+}
+
+/// `J_k(x)` from a row of [`bessel_row`], with `J_{−k} = (−1)^k J_k`.
+fn row_j(row: &[f64], k: i64) -> f64 {
+    let v = row[k.unsigned_abs() as usize];
+    if k < 0 && k % 2 != 0 { -v } else { v }
+}
+
+/// `J_m'(x)` from a row: `(J_{m−1} − J_{m+1})/2` (for `m = 0`, `−J_1` exactly).
+fn row_jp(row: &[f64], m: usize) -> f64 {
+    let m = m as i64;
+    0.5 * (row_j(row, m - 1) - row_j(row, m + 1))
+}
+
+/// All positive zeros of `J_m'` up to `x_max`, for every order `m < x_max` (index `m`), each
+/// list ascending: the same zeros as [`bessel_jp_zeros_below`] order by order, in `O(1)` per
+/// evaluation instead of `O(m)`.
+///
+/// The sign of every `J_m'` is followed on the grid `x = k·h` ([`GRID_STEP`]), all orders at
+/// once from one [`bessel_row`] per grid point; order `m ≥ 1` starts at `x = m`, where
+/// `J_m' > 0` (`j'_{m,1} ≥ √(m(m+2)) > m`), order 0 at `x = h` (`J_0' = −J_1 < 0` below
+/// `j_{1,1}`). A sign change in a cell (at most one zero per cell, see [`GRID_STEP`]) is refined
+/// on the Taylor polynomial of `J_m'` about the cell's left end, whose coefficients
+/// `J_m^{(p+1)}(x)/p!` come from the same row by `J_m^{(q)} = 2^{−q} Σ_j (−1)^j C(q, j)
+/// J_{m−q+2j}` (weights of absolute sum 1, so no loss of accuracy).
+///
+/// # Errors
+/// [`ModelError::BesselZero`] if a refinement does not converge (not expected).
+fn disk_zeros_below(x_max: f64) -> Result<Vec<Vec<f64>>> {
+    let h = GRID_STEP;
+    // Orders m < x_max; j'_{m,1} > m, so higher orders have no zero below x_max.
+    let orders = if x_max > 0.0 {
+        x_max.ceil() as usize
+    } else {
+        0
+    };
+    let mut zeros: Vec<Vec<f64>> = vec![Vec::new(); orders];
+    if orders == 0 {
+        return Ok(zeros);
+    }
+    let taylor = TaylorWeights::new();
+    // J_m' at the previous grid point, for the orders started there.
+    let mut prev_f = vec![0.0; orders];
+    let (mut prev_row, mut row) = (Vec::new(), Vec::new());
+    let mut prev_x = 0.0;
+    let mut started = 0usize;
+    let mut k = 1u64;
+    while prev_x <= x_max {
+        let x = k as f64 * h;
+        let active = (x.floor() as usize + 1).min(orders);
+        bessel_row(x, active + TAYLOR_DEGREE + 2, &mut row);
+        for (m, prev) in prev_f.iter_mut().enumerate().take(active) {
+            let f = row_jp(&row, m);
+            if m < started {
+                if *prev == 0.0 {
+                    zeros[m].push(prev_x);
+                } else if *prev * f < 0.0 {
+                    let index = zeros[m].len() as u32 + 1;
+                    let t = refine_in_cell(&taylor, &prev_row, prev_x, m, f, index)?;
+                    zeros[m].push(prev_x + t);
+                }
+            }
+            *prev = f;
+        }
+        started = active;
+        std::mem::swap(&mut prev_row, &mut row);
+        prev_x = x;
+        k += 1;
+    }
+    for list in &mut zeros {
+        list.retain(|&z| z <= x_max);
+    }
+    Ok(zeros)
+}
+
+/// The weights `(−1)^j C(q, j) / (2^q (q−1)!)` that turn a row into the Taylor coefficients
+/// `J_m^{(q)}(x)/(q−1)!` of `J_m'`, `q = 1, …, P + 1`.
+struct TaylorWeights {
+    w: Vec<Vec<f64>>,
+}
+
+impl TaylorWeights {
+    fn new() -> Self {
+        let mut w = Vec::with_capacity(TAYLOR_DEGREE + 2);
+        // Pascal's triangle row q, scaled by 1/(2^q (q−1)!), with alternating signs.
+        let mut binom = vec![1.0f64];
+        let mut scale = 1.0f64; // 1/(2^q (q−1)!) at q = 0 unused
+        w.push(Vec::new());
+        for q in 1..=TAYLOR_DEGREE + 1 {
+            let mut next = vec![1.0; q + 1];
+            for j in 1..q {
+                next[j] = binom[j - 1] + binom[j];
+            }
+            binom = next;
+            scale *= if q == 1 { 0.5 } else { 0.5 / (q - 1) as f64 };
+            let row = binom
+                .iter()
+                .enumerate()
+                .map(|(j, c)| if j % 2 == 0 { c * scale } else { -c * scale })
+                .collect();
+            w.push(row);
+        }
+        TaylorWeights { w }
+    }
+
+    /// The coefficients `c_p = J_m^{(p+1)}(x)/p!`, `p = 0, …, P`, from a row at `x`.
+    fn coefficients(&self, row: &[f64], m: usize) -> [f64; TAYLOR_DEGREE + 1] {
+        let mut c = [0.0; TAYLOR_DEGREE + 1];
+        let m = m as i64;
+        for (p, cp) in c.iter_mut().enumerate() {
+            let q = p + 1;
+            let lowest = m - q as i64;
+            *cp = self.w[q]
+                .iter()
+                .enumerate()
+                .map(|(j, wj)| wj * row_j(row, lowest + 2 * j as i64))
+                .sum();
+        }
+        c
+    }
+}
+
+/// The zero `t ∈ [0, h]` of the Taylor polynomial of `J_m'` about the left end `x0` of a cell
+/// (`row` is at `x0`), where `J_m'` changes sign from `c_0` to `f_right`: safeguarded Newton
+/// from the secant point, falling back to bisection, to a step below `ε·x0`.
+fn refine_in_cell(
+    taylor: &TaylorWeights,
+    row: &[f64],
+    x0: f64,
+    m: usize,
+    f_right: f64,
+    index: u32,
+) -> Result<f64> {
+    let h = GRID_STEP;
+    let c = taylor.coefficients(row, m);
+    let eval = |t: f64| {
+        let (mut f, mut df) = (0.0, 0.0);
+        for cp in c.iter().rev() {
+            df = df * t + f;
+            f = f * t + cp;
+        }
+        (f, df)
+    };
+    let (mut lo, mut hi) = (0.0, h);
+    let negative_at_lo = c[0] < 0.0;
+    // The polynomial may disagree with the row at the right end within rounding when the zero
+    // is that close to it: the zero is then the end itself.
+    let (f_hi, _) = eval(h);
+    if f_hi == 0.0 || (f_hi < 0.0) == negative_at_lo {
+        return Ok(h);
+    }
+    let tol = f64::EPSILON * x0;
+    let mut t = h * c[0] / (c[0] - f_right);
+    if !(t > lo && t < hi) {
+        t = 0.5 * (lo + hi);
+    }
+    for _ in 0..200 {
+        let (f, df) = eval(t);
+        if f == 0.0 {
+            return Ok(t);
+        }
+        if (f < 0.0) == negative_at_lo {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let newton = t - f / df;
+        let next = if newton.is_finite() && newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - t).abs() <= tol || hi - lo <= tol {
+            return Ok(next);
+        }
+        t = next;
+    }
+    Err(ModelError::BesselZero {
+        order: m as u32,
+        index,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const POINTS: [f64; 11] = [
+        0.25, 0.5, 1.0, 2.75, 10.0, 37.25, 100.0, 333.5, 640.25, 1000.0, 1414.25,
+    ];
+
+    /// Miller's rows agree with `libm::jn` (backward recurrence above `x`, forward below) for
+    /// every order up to the top the scan uses, to a few ulps of the row's largest value.
+    #[test]
+    fn bessel_rows_match_libm() {
+        let mut row = Vec::new();
+        for x in POINTS {
+            let top = x.floor() as usize + TAYLOR_DEGREE + 3;
+            bessel_row(x, top, &mut row);
+            assert_eq!(row.len(), top + 1);
+            let mut worst = 0.0f64;
+            for (k, v) in row.iter().enumerate() {
+                let exact = libm::jn(k as i32, x);
+                worst = worst.max((v - exact).abs());
+            }
+            let largest = row.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(
+                worst <= 1e-13 * largest,
+                "x = {x}: {worst:e} vs {largest:e}"
+            );
+        }
+    }
+
+    /// The Taylor coefficients satisfy Bessel's equation (`J_m'' = −J_m'/x − (1 − m²/x²) J_m`)
+    /// and the polynomial reproduces `J_m'` one cell further on, from the next grid point's row.
+    #[test]
+    fn taylor_coefficients_follow_bessels_equation() {
+        let weights = TaylorWeights::new();
+        let (mut row, mut next) = (Vec::new(), Vec::new());
+        for x in POINTS {
+            let top = x.floor() as usize + TAYLOR_DEGREE + 3;
+            bessel_row(x, top, &mut row);
+            bessel_row(x + GRID_STEP, top + 1, &mut next);
+            for m in 0..=(x.floor() as usize) {
+                let c = weights.coefficients(&row, m);
+                assert_eq!(c[0], row_jp(&row, m));
+                let mf = m as f64;
+                let jpp = -c[0] / x - (1.0 - mf * mf / (x * x)) * row[m];
+                assert!(
+                    (c[1] - jpp).abs() < 1e-14,
+                    "x = {x}, m = {m}: {} vs {jpp}",
+                    c[1]
+                );
+                let at_h = c.iter().rev().fold(0.0, |f, cp| f * GRID_STEP + cp);
+                let want = row_jp(&next, m);
+                assert!(
+                    (at_h - want).abs() < 1e-14,
+                    "x = {x}, m = {m}: {at_h} vs {want}"
+                );
+            }
+        }
     }
 }

@@ -260,3 +260,143 @@ fn rectangle_modes_are_merged_in_order() {
     // Long lists no longer cost count² memory.
     assert_eq!(unit_square_neumann(200_000).len(), 200_000);
 }
+
+/// The disk list of the old implementation, rebuilt from the order-by-order scans of
+/// `bessel_jp_zeros_below` (step 0.05, `O(m)` per evaluation): every order `m < x` scanned to
+/// `x`, each `m > 0` twice, sorted by `(k², m, n)` and cut to `count`.
+fn disk_by_order_scans(radius: f64, count: usize) -> Vec<(f64, u32, u32)> {
+    let x = ((1.0 + 4.0 * count as f64).sqrt() - 1.0) * 1.01 + 8.0;
+    let mut all = vec![(0.0, 0, 0)];
+    let mut m = 0u32;
+    while f64::from(m) < x {
+        for (n, z) in (1u32..).zip(bessel_jp_zeros_below(m, x).unwrap()) {
+            let k2 = (z / radius) * (z / radius);
+            all.extend(std::iter::repeat_n((k2, m, n), if m == 0 { 1 } else { 2 }));
+        }
+        m += 1;
+    }
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    assert!(all.len() >= count, "{} < {count}", all.len());
+    all.truncate(count);
+    all
+}
+
+/// `disk_neumann` scans all orders at once on a grid (Miller rows, Taylor refinement); it
+/// gives the same list as the per-order scans: the same labels in the same order (so no zero
+/// missed or duplicated, the multiplicities unchanged) and `k²` to 10⁻¹² relative.
+#[test]
+fn disk_list_matches_the_per_order_scans() {
+    for (radius, count) in [(1.0, 5000), (0.37, 700), (3.5, 1)] {
+        let want = disk_by_order_scans(radius, count);
+        let got = disk_neumann(radius, count).unwrap();
+        assert_eq!(got.len(), count);
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!((g.first, g.second), (w.1, w.2), "R = {radius}, mode {i}");
+            assert!(
+                (g.k2 - w.0).abs() <= 1e-12 * w.0,
+                "R = {radius}, mode {i} ({}, {}): {} vs {}",
+                w.1,
+                w.2,
+                g.k2,
+                w.0
+            );
+        }
+    }
+}
+
+/// j'_{m,n} to 11 digits (Abramowitz & Stegun, Table 9.5; the first zero of `J_0'` after 0
+/// is j_{1,1}).
+#[test]
+fn disk_list_has_the_tabulated_zeros() {
+    let modes = disk_neumann(1.0, 200).unwrap();
+    let find = |m: u32, n: u32| {
+        let k2 = modes
+            .iter()
+            .find(|d| (d.first, d.second) == (m, n))
+            .unwrap_or_else(|| panic!("({m}, {n}) missing"))
+            .k2;
+        k2.sqrt()
+    };
+    for (m, n, x) in [
+        (1, 1, 1.841_183_781_3),
+        (0, 1, 3.831_705_970_2),
+        (2, 1, 3.054_236_928_2),
+    ] {
+        assert!((find(m, n) - x).abs() < 1e-10, "({m}, {n}): {}", find(m, n));
+    }
+    for (m, n, x) in TABLE {
+        assert!((find(m, n) - x).abs() < 2e-9, "({m}, {n}): {}", find(m, n));
+    }
+}
+
+/// The longest list accepted (5·10⁵ modes, j' up to ~1413) is consistent with the theory of
+/// the zeros: every value a zero of `J_m'` (by `libm`), `m = 0` once and `m ≥ 1` twice, the
+/// radial indices of each order `1, 2, …` without gaps, the interlacing
+/// `j'_{m,s} < j'_{m+1,s} < j'_{m,s+1}` (in the numbering of A&S 9.5, where `j'_{0,1} = 0`
+/// is the constant mode and the list's `(0, n)` is `j'_{0,n+1}`), the list closed under it
+/// (with `(m, s)` it holds `(m, s − 1)`, `(m − 1, s)` and `(m + 1, s − 1)`), and Weyl's law
+/// for the count below `x`.
+#[test]
+fn longest_disk_list_interlaces_and_follows_weyls_law() {
+    use std::collections::HashMap;
+    let count = 500_000;
+    let modes = disk_neumann(1.0, count).unwrap();
+    assert_eq!(modes.len(), count);
+    assert_eq!((modes[0].k2, modes[0].first, modes[0].second), (0.0, 0, 0));
+    assert!(modes.windows(2).all(|w| w[0].k2 <= w[1].k2));
+    // (m, s) in A&S numbering → (copies, j').
+    let mut zeros: HashMap<(u32, u32), (usize, f64)> = HashMap::new();
+    for d in &modes {
+        let s = if d.first == 0 { d.second + 1 } else { d.second };
+        let e = zeros.entry((d.first, s)).or_insert((0, d.k2.sqrt()));
+        e.0 += 1;
+        assert_eq!(e.1, d.k2.sqrt());
+    }
+    let last = modes[count - 1];
+    for (&(m, s), &(copies, z)) in &zeros {
+        let want = if m == 0 { 1 } else { 2 };
+        // The cut at `count` may split the last pair.
+        let cut = (m, s) == (last.first, last.second) && copies == 1;
+        assert!(
+            copies == want || cut,
+            "(m, s) = ({m}, {s}) listed {copies} times"
+        );
+        let jp = bessel_j_prime(m, z);
+        assert!(jp.abs() < 1e-13, "J'_{m}({z}) = {jp}");
+        let j = |m: u32, s: u32| {
+            zeros
+                .get(&(m, s))
+                .unwrap_or_else(|| panic!("j'_({m},{s}) missing, j'_({m},{}) listed", s + 1))
+                .1
+        };
+        if s > 1 {
+            // Consecutive zeros are more than 3 apart (the scan's cells are 0.25 wide).
+            let gap_ok = (m, s) == (0, 2) || z - j(m, s - 1) > 3.0;
+            assert!(gap_ok, "j'_({m},{s}) − j'_({m},{}) ≤ 3", s - 1);
+            assert!(j(m, s - 1) < z, "j'_({m},{}) ≥ j'_({m},{s})", s - 1);
+            let right = j(m + 1, s - 1);
+            assert!(
+                right < z,
+                "j'_({},{}) = {right} ≥ j'_({m},{s}) = {z}",
+                m + 1,
+                s - 1
+            );
+        }
+        if m > 0 {
+            let left = j(m - 1, s);
+            assert!(left < z, "j'_({},{s}) = {left} ≥ j'_({m},{s}) = {z}", m - 1);
+        }
+    }
+    // Weyl: N(x) = x²/4 + x/2 + O(x^{2/3}), for x up to the end of the list (measured: within
+    // 0.37·x^{2/3}).
+    let top = last.k2.sqrt();
+    for x in [50.0f64, 100.0, 200.0, 400.0, 700.0, 1000.0, 1200.0, 1400.0] {
+        assert!(x < top);
+        let n = modes.partition_point(|d| d.k2 <= x * x);
+        let weyl = x * x / 4.0 + x / 2.0;
+        assert!(
+            (n as f64 - weyl).abs() <= x.powf(2.0 / 3.0),
+            "x = {x}: {n} vs {weyl}"
+        );
+    }
+}
