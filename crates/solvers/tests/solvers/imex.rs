@@ -442,3 +442,50 @@ fn a_non_finite_initial_time_is_refused() {
     assert_eq!(s.time(), -2.5);
     assert_eq!(s.state().t0, -2.5);
 }
+
+/// The accessors report the run: `scheme` and `tau` as given (bit for bit), and
+/// `mass_products` the products `(MⁿUⁿ, M^{n−1}U^{n−1})` of the last two states (the second
+/// zero before the first step), for every scheme; so with the fixed mass matrix the discrete
+/// rate `(Uⁿ − U^{n−1})ᵀ M (Uⁿ − U^{n−1})` is the dot product of `Uⁿ − U^{n−1}` with their
+/// difference, as documented.
+#[test]
+fn accessors_report_the_step_and_the_mass_products() {
+    let (m, k) = (full3(M0), full3(K0));
+    let tau = 0.037;
+    let u0 = vec![1.0, -2.0, 0.5];
+    let close = |a: &[f64], b: &[f64]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x - y).abs() <= 1e-14 * (1.0 + y.abs()))
+    };
+    for scheme in [ImexScheme::Sbdf1, ImexScheme::Sbdf2, ImexScheme::Cnab] {
+        let mut st = ImexStepper::new(scheme, tau, &SolverConfig::lu(), &m, &k, &u0).unwrap();
+        assert_eq!(st.scheme(), scheme);
+        assert_eq!(st.tau().to_bits(), tau.to_bits());
+        let (now, old) = st.mass_products();
+        assert!(close(now, &matvec(&m, &u0)), "{scheme:?}: {now:?}");
+        assert_eq!(old, [0.0; 3]);
+        let mut u = u0.clone();
+        for n in 1..=4 {
+            let before = u.clone();
+            let f: Vec<f64> = u.iter().map(|v| 0.3 * v - 0.1 * v * v).collect();
+            st.step_fixed(&mut u, &f).unwrap();
+            let (now, old) = st.mass_products();
+            assert!(close(now, &matvec(&m, &u)), "{scheme:?} step {n}");
+            assert!(close(old, &matvec(&m, &before)), "{scheme:?} step {n}");
+            let du: Vec<f64> = u.iter().zip(&before).map(|(a, b)| a - b).collect();
+            let rate: f64 = du.iter().zip(matvec(&m, &du)).map(|(a, b)| a * b).sum();
+            let via: f64 = du
+                .iter()
+                .zip(now.iter().zip(old))
+                .map(|(d, (p, q))| d * (p - q))
+                .sum();
+            assert!(
+                (rate - via).abs() <= 1e-13 * rate,
+                "{scheme:?} step {n}: {rate} vs {via}"
+            );
+            assert!(rate > 0.0);
+        }
+    }
+}
