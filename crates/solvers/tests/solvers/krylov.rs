@@ -377,3 +377,189 @@ fn native_cg_matches_faer_cg() {
         assert!(rel_err_inf(&x, &y) < 1e-9, "{pc:?}");
     }
 }
+
+/// faer's CG is given the parameters it is asked for: `max_iters` (a solve that needs more is
+/// `NotConverged` after exactly that many iterations, like ours), `abs_tol` (a loose absolute
+/// tolerance stops it early, with the true residual within it, like ours), and an initial
+/// guess (the solution of a previous solve takes 0 iterations).
+#[test]
+fn faer_cg_honours_the_parameters() {
+    let a = crate::common::poisson2d(24, |x, y| 1.0 + x * y);
+    let n = a.nrows();
+    let b = crate::common::Lcg(11).vec(n);
+    let bn = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let solver = |params: KrylovParams, faer: bool| {
+        let cfg = SolverConfig::cg(Preconditioner::Jacobi).with_params(params);
+        let mut s = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
+        s.set_faer_cg(faer);
+        s
+    };
+    for faer in [false, true] {
+        let capped = KrylovParams {
+            max_iters: 7,
+            ..TIGHT
+        };
+        let mut x = vec![0.0; n];
+        match solver(capped, faer).solve(&b, &mut x) {
+            Err(motile_solvers::SolverError::NotConverged { iterations, .. }) => {
+                assert_eq!(iterations, 7, "faer {faer}");
+            }
+            other => panic!("faer {faer}: {other:?}"),
+        }
+        let mut x = vec![0.0; n];
+        let tight = solver(TIGHT, faer).solve(&b, &mut x).unwrap();
+        let again = solver(TIGHT, faer).solve(&b, &mut x).unwrap();
+        assert_eq!(again.iterations, 0, "faer {faer}: {again:?}");
+        let loose = KrylovParams {
+            abs_tol: 1e-3 * bn,
+            ..TIGHT
+        };
+        let mut y = vec![0.0; n];
+        let early = solver(loose, faer).solve(&b, &mut y).unwrap();
+        assert!(
+            early.iterations < tight.iterations / 2,
+            "faer {faer}: {early:?} vs {tight:?}"
+        );
+        let abs = rel_residual(&a, &y, &b) * bn;
+        assert!(abs <= 1e-3 * bn, "faer {faer}: {abs:e}");
+    }
+}
+
+/// faer's CG reports a non-positive curvature `pᵀAp ≤ 0` at the same (1-based) iteration as
+/// ours: the first on a negative definite matrix, the second on `diag(1, −1/4)` from `(1, 1)`
+/// (`pᵀAp = 3/4` first).
+#[test]
+fn faer_cg_reports_indefiniteness_at_the_same_iteration() {
+    for (a, want) in [
+        (sparse(2, &[(0, 0, -1.0), (1, 1, -2.0)]), 1),
+        (sparse(2, &[(0, 0, 1.0), (1, 1, -0.25)]), 2),
+    ] {
+        for faer in [false, true] {
+            let mut s =
+                motile_solvers::KrylovSolver::new(&SolverConfig::cg(Preconditioner::None), &a)
+                    .unwrap();
+            s.set_faer_cg(faer);
+            let mut x = vec![0.0; 2];
+            match s.solve(&[1.0, 1.0], &mut x) {
+                Err(motile_solvers::SolverError::NotPositiveDefinite {
+                    context: "cg",
+                    index,
+                }) => assert_eq!(index, want, "faer {faer}"),
+                other => panic!("faer {faer}: {other:?}"),
+            }
+        }
+    }
+}
+
+/// The check of the true residual at convergence is invariant under scaling `b`: the system
+/// that CG and BiCGSTAB cannot solve to 1e-13 (Poisson with a 10⁶ jump, true residual
+/// stagnating near 1e-9) is refused with the same relative residual for `b`, `10⁴·b` and
+/// `10⁻⁴·b` (no rescaling happens at these sizes), and the same solve to 1e-8 is accepted.
+#[test]
+fn the_true_residual_check_does_not_depend_on_the_scale_of_b() {
+    let jump = crate::common::poisson2d(64, |x, y| {
+        if (x - 0.5).abs() < 0.25 && (y - 0.5).abs() < 0.25 {
+            1e6
+        } else {
+            1.0
+        }
+    });
+    let n = jump.nrows();
+    let b0 = crate::common::Lcg(7).vec(n);
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        for scale in [1.0, 1e4, 1e-4] {
+            let b: Vec<f64> = b0.iter().map(|v| v * scale).collect();
+            let strict = KrylovParams {
+                rel_tol: 1e-13,
+                abs_tol: 0.0,
+                max_iters: 5000,
+            };
+            let mut s = build_solver(&cfg.with_params(strict), &jump).unwrap();
+            let mut x = vec![0.0; n];
+            match s.solve(&b, &mut x) {
+                Err(motile_solvers::SolverError::NotConverged { residual, .. }) => {
+                    assert!(residual > 1e-12 && residual < 1e-7, "{scale}: {residual:e}");
+                }
+                other => panic!("{cfg:?} {scale}: {other:?}"),
+            }
+            let mild = KrylovParams {
+                rel_tol: 1e-8,
+                ..strict
+            };
+            let mut s = build_solver(&cfg.with_params(mild), &jump).unwrap();
+            let mut x = vec![0.0; n];
+            let info = s.solve(&b, &mut x).unwrap();
+            assert!(info.rel_residual <= 1.51e-8, "{cfg:?} {scale}: {info:?}");
+        }
+    }
+}
+
+/// A right-hand side of extreme size keeps its initial guess: re-solving from the solution
+/// takes 0 iterations at `b·1e160` and `b·1e-170` as at `b` (the guess is scaled with `b`,
+/// not dropped).
+#[test]
+fn extreme_right_hand_sides_use_the_initial_guess() {
+    let a =
+        crate::common::scaled_plus_identity(&crate::common::poisson2d(16, |_, _| 1.0), 1.0, 1.0);
+    let b0 = crate::common::Lcg(3).vec(256);
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(30, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        for scale in [1.0, 1e160, 1e-170] {
+            let b: Vec<f64> = b0.iter().map(|v| v * scale).collect();
+            let mut s = build_solver(&cfg.with_params(TIGHT), &a).unwrap();
+            let mut x = vec![0.0; 256];
+            let cold = s.solve(&b, &mut x).unwrap();
+            let again = s.solve(&b, &mut x).unwrap();
+            assert!(cold.iterations > 5, "{cfg:?} {scale:e}: {cold:?}");
+            assert_eq!(again.iterations, 0, "{cfg:?} {scale:e}: {again:?}");
+        }
+    }
+}
+
+/// A solution too large to represent once scaled back (`A = 10⁻²⁵⁰ I`, `b = 10¹⁰⁰`: the scaled
+/// system is solved, `x = 10³⁵⁰` is not a double) is `Breakdown`, not `Ok` with infinities.
+#[test]
+fn a_solution_that_overflows_when_scaled_back_is_a_breakdown() {
+    let a = sparse(3, &[(0, 0, 1e-250), (1, 1, 1e-250), (2, 2, 1e-250)]);
+    let b = [1e100, 2e100, 3e100];
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(10, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut x = vec![0.0; 3];
+        let e = s.solve(&b, &mut x);
+        assert!(
+            matches!(e, Err(motile_solvers::SolverError::Breakdown { .. })),
+            "{cfg:?}: {e:?}"
+        );
+    }
+}
+
+/// The accessors report the configuration the solver was built with (not the defaults).
+#[test]
+fn accessors_report_the_configuration() {
+    let a = crate::common::poisson2d(4, |_, _| 1.0);
+    let params = KrylovParams {
+        rel_tol: 1e-7,
+        abs_tol: 1e-9,
+        max_iters: 77,
+    };
+    for pc in [
+        Preconditioner::Jacobi,
+        Preconditioner::Ic0,
+        Preconditioner::None,
+    ] {
+        let cfg = SolverConfig::cg(pc).with_params(params);
+        let s = motile_solvers::KrylovSolver::new(&cfg, &a).unwrap();
+        assert_eq!(s.preconditioner(), pc);
+        assert_eq!(*s.params(), params);
+    }
+}
