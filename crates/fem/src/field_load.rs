@@ -282,6 +282,37 @@ mod tests {
         }
     }
 
+    /// On a mesh of several owner-computes tasks (r = 5: 5185 nodes, six tasks of 1024), every
+    /// node's entry — those of the later tasks, offset by the task's first node, included —
+    /// equals the generic assembler's.
+    #[test]
+    fn equals_generic_linear_form_across_tasks() {
+        let mesh = disk(Point2::origin(), 1.0, 5).unwrap();
+        assert!(mesh.num_vertices() > 4 * NODES_PER_TASK);
+        let u: Vec<f64> = mesh.vertices().iter().map(|p| 1.0 + p.x * p.y).collect();
+        let g = |[a]: [f64; 1]| [a * a - 0.5 * a];
+        let rule = QuadratureRule::gauss(2).unwrap();
+        let mut load = FieldLoad::new(&mesh, &rule).unwrap();
+        let mut fu = vec![0.0; u.len()];
+        load.assemble_into(&mesh, [&u], [&mut fu], g).unwrap();
+        let mut asm = Assembler::new(
+            &mesh,
+            &crate::DofMap::scalar(&mesh),
+            &rule,
+            &crate::EdgeRule::gauss(2).unwrap(),
+        )
+        .unwrap();
+        let want = asm
+            .linear(&mesh, |q, phi| g([q.value_of(&u)])[0] * phi.value)
+            .unwrap();
+        for (i, (a, b)) in fu.iter().zip(&want).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-14 * (1.0 + b.abs()),
+                "node {i}: {a} vs {b}"
+            );
+        }
+    }
+
     #[test]
     fn errors() {
         let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
