@@ -668,4 +668,37 @@ mod tests {
             }
         }
     }
+
+    /// `xᵀMx` by columns equals `∫ u_h²` from the generic assembler's load `∫ u_h φ_i` (the
+    /// same quadrature), for a field on the non-affine disk cells; with
+    /// `x = 𝟙` it is the mesh's area, the sum of `M`'s row sums.
+    #[test]
+    fn quadratic_form_is_the_l2_norm_squared() {
+        let mesh = motile_mesh::disk(motile_mesh::Point2::origin(), 1.0, 3).unwrap();
+        let rule = QuadratureRule::gauss(2).unwrap();
+        let mut asm = Assembler::new(
+            &mesh,
+            &DofMap::scalar(&mesh),
+            &rule,
+            &EdgeRule::gauss(2).unwrap(),
+        )
+        .unwrap();
+        let mass = asm.bilinear(&mesh, forms::mass()).unwrap();
+        let u: Vec<f64> = mesh
+            .vertices()
+            .iter()
+            .map(|p| 1.0 + p.x - 2.0 * p.x * p.y)
+            .collect();
+        let mu = asm
+            .linear(&mesh, |q, phi| q.value_of(&u) * phi.value)
+            .unwrap();
+        let want: f64 = u.iter().zip(&mu).map(|(a, b)| a * b).sum();
+        let got = quadratic_form(&mass, &u);
+        assert!((got - want).abs() <= 1e-13 * want, "{got} vs {want}");
+        let ones = vec![1.0; u.len()];
+        let area: f64 = mass.row_sums().iter().sum();
+        let got = quadratic_form(&mass, &ones);
+        assert!((got - area).abs() <= 1e-13 * area, "{got} vs {area}");
+        assert!((area - std::f64::consts::PI).abs() < 0.05, "{area}");
+    }
 }

@@ -820,3 +820,47 @@ fn a_checkpoint_without_a_fingerprint_still_resumes() {
         );
     }
 }
+
+/// The homogeneous steady state is a zero of the kinetics for parameters with `a + b ≠ 1`
+/// (with the thesis' `a + b = 1`, `b/(a + b)²` equals `b·(a + b)²`, `b/(a+b)` and `b`), and
+/// the initial data with zero noise is that state at every node.
+#[test]
+fn the_steady_state_is_a_zero_of_the_kinetics() {
+    use motile_models::Reaction;
+    use motile_models::kinetics::Schnakenberg;
+    use motile_models::schnakenberg::steady_state;
+    for (a, b) in [(0.3, 1.2), (0.05, 0.4), (0.1, 0.9)] {
+        let k = Schnakenberg {
+            a,
+            b,
+            ..Schnakenberg::default()
+        };
+        let [u, v] = steady_state(&k);
+        let [f, g] = k.react([u, v]);
+        assert!(f.abs() < 1e-13 && g.abs() < 1e-13, "({a}, {b}): {f} {g}");
+        assert_eq!(Some([u, v]), k.homogeneous_steady_state());
+        let cfg = config(&[
+            "mesh.refine=1",
+            "initial.amplitude=0.0",
+            &format!("params.a={a}"),
+            &format!("params.b={b}"),
+        ]);
+        let model = SchnakenbergModel::new(&cfg).unwrap();
+        assert!(model.u().iter().all(|&x| x == u), "({a}, {b})");
+        assert!(model.v().iter().all(|&x| x == v), "({a}, {b})");
+    }
+}
+
+/// Before the first step the extrema diagnostics are those of the initial data.
+#[test]
+fn initial_extrema_are_those_of_the_initial_data() {
+    let cfg = config(&["mesh.refine=2", "initial.amplitude=0.2"]);
+    let model = SchnakenbergModel::new(&cfg).unwrap();
+    for (w, x) in [("u", model.u()), ("v", model.v())] {
+        let lo = x.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(lo < hi);
+        assert_eq!(model.diagnostic(&format!("{w}_min")), Some(lo), "{w}");
+        assert_eq!(model.diagnostic(&format!("{w}_max")), Some(hi), "{w}");
+    }
+}
