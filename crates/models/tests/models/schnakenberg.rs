@@ -864,3 +864,41 @@ fn initial_extrema_are_those_of_the_initial_data() {
         assert_eq!(model.diagnostic(&format!("{w}_max")), Some(hi), "{w}");
     }
 }
+
+/// What the model reports about itself: the documented defaults of the initial data (noise of
+/// half-width 0.01 about the steady state; a file matched within 1e-8), the kinetics it was
+/// configured with, `2·nodes` unknowns, the steady state in the summary, and a fingerprint of
+/// its mesh.
+#[test]
+fn the_model_reports_its_configuration() {
+    use motile_models::schnakenberg::SchnakenbergInitial;
+    let SchnakenbergInitial::Random { amplitude, .. } = SchnakenbergConfig::default().initial
+    else {
+        panic!("the default initial data is random");
+    };
+    assert_eq!(amplitude, 0.01);
+    let file = config(&["initial.kind=\"file\"", "initial.path=\"x.vtu\""]);
+    assert!(
+        matches!(file.initial, SchnakenbergInitial::File { tolerance, .. } if tolerance == 1e-8),
+        "{:?}",
+        file.initial
+    );
+    let cfg = config(&["mesh.refine=2", "params.gamma=100", "params.a=0.2"]);
+    let model = SchnakenbergModel::new(&cfg).unwrap();
+    let [us, vs] = [1.1, 0.9 / (1.1f64 * 1.1)];
+    for (x, s) in [(model.u(), us), (model.v(), vs)] {
+        assert!(x.iter().all(|&y| (y - s).abs() <= 0.01 + 1e-15));
+    }
+    assert_eq!(model.kinetics().gamma, 100.0);
+    assert_eq!(model.kinetics().a, 0.2);
+    let nodes = model.mesh().num_vertices();
+    assert_eq!(model.num_dofs(), 2 * nodes);
+    let summary = model.summary();
+    assert_eq!(summary["steady_state"]["u"], serde_json::json!(us));
+    assert_eq!(summary["steady_state"]["v"], serde_json::json!(vs));
+    let fingerprint = model.fingerprint().unwrap();
+    assert_eq!(
+        (fingerprint.vertices, fingerprint.cells),
+        (nodes, model.mesh().num_cells())
+    );
+}
