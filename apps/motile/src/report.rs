@@ -76,22 +76,9 @@ pub fn print_json(value: &serde_json::Value) -> CliResult {
     outln!("{}", serde_json::to_string(value)?)
 }
 
-/// A number for a table or a message as `{}` prints it, but in scientific notation where that
-/// would be long or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
-/// Width and alignment apply (`{:>10}`); JSON output prints numbers as they are.
-pub struct Num(pub f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = self.0.abs();
-        let s = if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
-            format!("{:e}", self.0)
-        } else {
-            format!("{}", self.0)
-        };
-        f.pad(&s)
-    }
-}
+/// Numbers in tables and messages: scientific notation where `{}` would be long (see
+/// [`motile::mesh::Num`]); width and alignment apply.
+pub use motile::mesh::Num;
 
 /// A number with `digits` decimals (`{:.6}`), in scientific notation (`{:.6e}`) from 10¹⁶ up,
 /// where the fixed form would print every digit of the integer part.

@@ -316,17 +316,28 @@ impl std::fmt::Display for IoAction {
     }
 }
 
-/// A number in a message as `{}` prints it, but in scientific notation where that would be long
-/// or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
-pub(crate) struct Num(pub(crate) f64);
+/// A number for a message or a table as `{}` prints it, but in scientific notation where that
+/// would be long or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
+/// Width and alignment apply (`{:>10}`). The messages of `motile-mesh`, `motile-models` and the
+/// `motile` tool print their numbers with it (`motile-solvers`, which depends on no mesh, keeps
+/// its own copy).
+///
+/// ```
+/// use motile_mesh::Num;
+/// assert_eq!(Num(1e300).to_string(), "1e300");
+/// assert_eq!(Num(0.25).to_string(), "0.25");
+/// assert_eq!(format!("{:>6}", Num(2e-5)), "  2e-5");
+/// ```
+pub struct Num(pub f64);
 
 impl std::fmt::Display for Num {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let a = self.0.abs();
-        if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
-            write!(f, "{:e}", self.0)
+        let s = if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
+            format!("{:e}", self.0)
         } else {
-            write!(f, "{}", self.0)
-        }
+            format!("{}", self.0)
+        };
+        f.pad(&s)
     }
 }

@@ -39,7 +39,7 @@ mod overlap;
 mod refine;
 mod shape;
 
-pub use error::{IoAction, MeshError, Result};
+pub use error::{IoAction, MeshError, Num, Result};
 pub use generate::{DEFAULT_MEMORY_LIMIT, disk, disk_coarse, disk_with_limit, rectangle};
 pub use geometry::{GAUSS2_01, Quality, jacobian_at, quad_area};
 pub use mesh::{BoundaryEdge, NO_CELL, QuadMesh, corner_jacobians};

@@ -199,17 +199,6 @@ pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
     s
 }
 
-/// A number in a message as `{}` prints it, but in scientific notation where that would be long
-/// or mostly zeros (|x| ≥ 10¹⁶ or 0 < |x| < 10⁻⁴): `1e300`, not 301 digits.
-pub(crate) struct Num(pub(crate) f64);
-
-impl std::fmt::Display for Num {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let a = self.0.abs();
-        if a.is_finite() && a != 0.0 && !(1e-4..1e16).contains(&a) {
-            write!(f, "{:e}", self.0)
-        } else {
-            write!(f, "{}", self.0)
-        }
-    }
-}
+/// Numbers in messages: scientific notation where `{}` would be long (see
+/// [`motile_mesh::Num`]).
+pub(crate) use motile_mesh::Num;
