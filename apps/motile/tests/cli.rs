@@ -2149,3 +2149,67 @@ fn negative_numbers_reach_the_value_parser() {
     ]);
     assert_eq!(v["area"], 1.0);
 }
+
+/// A section or table given as an array is refused, naming the key: serde would take an array
+/// for a table by position (`params = [1, 2, 3, 4]` set a, b, d and gamma; `mesh =
+/// ["rectangle"]` made the default rectangle), a silent misreading.
+#[test]
+fn an_array_is_not_a_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    for (model, set, key) in [
+        ("schnakenberg", "params=[1, 2, 3, 4]", "params"),
+        ("schnakenberg", "params=[1]", "params"),
+        ("schnakenberg", "output=[1]", "output"),
+        ("schnakenberg", "time=[0.001]", "time"),
+        (
+            "schnakenberg",
+            "numerics.solver.params=[1e-3, 0, 7]",
+            "numerics.solver.params",
+        ),
+        (
+            "schnakenberg",
+            "numerics.solver.method={gmres=[5]}",
+            "numerics.solver.method.gmres",
+        ),
+        ("schnakenberg", "initial=[\"random\"]", "initial"),
+        ("biochemical", "initial=[\"half_disk\"]", "initial"),
+        ("biochemical", "mesh=[\"rectangle\"]", "mesh"),
+    ] {
+        fails_with_one_line(
+            &[
+                "run",
+                model,
+                "--quiet",
+                "--out",
+                o.to_str().unwrap(),
+                "--set",
+                "time.t_end=0",
+                "--set",
+                set,
+            ],
+            &format!(
+                "error: invalid configuration: invalid type: an array, expected a table in `{key}`"
+            ),
+        );
+        assert!(!o.exists(), "{set}");
+    }
+    // In a file, the error names the file.
+    let file = dir.path().join("run.toml");
+    std::fs::write(&file, "params = [1, 2]\n").unwrap();
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--config",
+            file.to_str().unwrap(),
+        ],
+        &format!(
+            "error: invalid configuration {}: invalid type: an array, expected a table in `params`",
+            file.display()
+        ),
+    );
+}

@@ -341,8 +341,43 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
         origin: None,
         message: one_line(&e.to_string()),
     })?;
+    let array = |path: String| ConfigError::Toml {
+        origin: origin.map(Path::to_path_buf),
+        message: format!("invalid type: an array, expected a table in `{path}`"),
+    };
+    // serde takes an array for a table (a struct's fields by position, an internally tagged
+    // enum's tag then its fields): `params = [1, 2]` would set `a` and `b`, `mesh =
+    // ["rectangle"]` the default rectangle. A table given as an array is refused: those of
+    // the defaults before interpreting (serde's message would be `invalid length …`), the
+    // others (the tables of an enum's variant) in the interpreted value.
+    if let Some(path) = array_for_table(&doc, &base, "") {
+        return Err(array(path));
+    }
     merge(&mut base, doc);
-    interpret(base, origin)
+    let given = base.clone();
+    let value: T = interpret(base, origin)?;
+    if let Ok(resolved) = toml::Table::try_from(&value)
+        && let Some(path) = array_for_table(&given, &resolved, "")
+    {
+        return Err(array(path));
+    }
+    Ok(value)
+}
+
+/// The first dotted key (under `prefix`) that is an array in `doc` and a table in `tables`.
+fn array_for_table(doc: &toml::Table, tables: &toml::Table, prefix: &str) -> Option<String> {
+    doc.iter().find_map(|(k, v)| {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (v, tables.get(k)?) {
+            (toml::Value::Array(_), toml::Value::Table(_)) => Some(path),
+            (toml::Value::Table(d), toml::Value::Table(t)) => array_for_table(d, t, &path),
+            _ => None,
+        }
+    })
 }
 
 /// Interprets a document as `T` (unknown keys are errors when `T` denies them).
