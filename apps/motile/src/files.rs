@@ -1,4 +1,5 @@
-//! Files and directories named on the command line: creating the output directory.
+//! Files and directories named on the command line: creating the output directory, removing
+//! a stale output.
 
 use std::path::Path;
 
@@ -30,4 +31,17 @@ pub fn create_dir(dir: &Path) -> CliResult {
             None => format!("cannot create directory {}: {e}", dir.display()).into(),
         }
     })
+}
+
+/// Removes `file`, an output of an earlier run that this run does not write (nothing to do if
+/// there is none).
+///
+/// # Errors
+/// `cannot remove FILE: …`.
+pub fn remove_stale(file: &Path) -> CliResult {
+    match std::fs::remove_file(file) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(format!("cannot remove {}: {e}", file.display()).into()),
+    }
 }

@@ -292,36 +292,50 @@ fn execute(
         *failed = f.summary.map(|s| *s);
         f.error
     })?;
-    if plot {
-        for spec in &plots {
-            let file = out.join(spec.file);
-            if report.history.is_empty() {
-                if !quiet {
-                    errln!("note: {} not drawn: the run took no step", file.display());
-                }
-                continue;
-            }
-            let data: Vec<(String, Vec<(f64, f64)>)> = spec
-                .series
-                .iter()
-                .filter_map(|name| report.series(name).map(|s| ((*name).to_string(), s)))
-                .collect();
-            let series: Vec<Series<'_>> = data
-                .iter()
-                .map(|(label, points)| Series { label, points })
-                .collect();
-            let drawn = line_plot(&file, spec.title, "t", spec.y_label, &series, spec.log_y)
-                .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
-            if !drawn && !quiet {
-                errln!(
-                    "note: {} not drawn: no {}values to plot",
-                    file.display(),
-                    if spec.log_y { "positive " } else { "finite " }
-                );
-            }
+    for spec in &plots {
+        let file = out.join(spec.file);
+        let drawn = plot && draw(spec, &report, &file, quiet)?;
+        // A plot this run does not draw would show an earlier run's time series.
+        if !drawn {
+            crate::files::remove_stale(&file)?;
         }
     }
     Ok(report)
+}
+
+/// Draws the plot `spec` of `report` into `file`; whether it was drawn (not for a run of no
+/// step, or without values to plot: a note says so unless `quiet`).
+fn draw(
+    spec: &motile::models::run::PlotSpec,
+    report: &RunReport,
+    file: &Path,
+    quiet: bool,
+) -> CliResult<bool> {
+    if report.history.is_empty() {
+        if !quiet {
+            errln!("note: {} not drawn: the run took no step", file.display());
+        }
+        return Ok(false);
+    }
+    let data: Vec<(String, Vec<(f64, f64)>)> = spec
+        .series
+        .iter()
+        .filter_map(|name| report.series(name).map(|s| ((*name).to_string(), s)))
+        .collect();
+    let series: Vec<Series<'_>> = data
+        .iter()
+        .map(|(label, points)| Series { label, points })
+        .collect();
+    let drawn = line_plot(file, spec.title, "t", spec.y_label, &series, spec.log_y)
+        .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
+    if !drawn && !quiet {
+        errln!(
+            "note: {} not drawn: no {}values to plot",
+            file.display(),
+            if spec.log_y { "positive " } else { "finite " }
+        );
+    }
+    Ok(drawn)
 }
 
 /// A study preset: one run per sweep entry, then the table. The options may not set the

@@ -2213,3 +2213,37 @@ fn an_array_is_not_a_table() {
         ),
     );
 }
+
+/// A new run in the directory of an earlier one that writes no `.pvd` (`output.every = 0`) or
+/// draws no plot (`output.plot = false`, or no step) removes the earlier run's: they showed the
+/// earlier run's fields and time series next to the new run's config.toml and summary.
+#[test]
+fn a_new_run_leaves_no_stale_pvd_or_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let (pvd, png) = (run.join("schnakenberg.pvd"), run.join("rate.png"));
+    assert!(small_run(&run, &[]).status.success());
+    assert!(pvd.is_file() && png.is_file());
+    let out = small_run(
+        &run,
+        &["--set", "output.every=0", "--set", "output.plot=false"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!pvd.exists() && !png.exists());
+    // The earlier run's .vtu files stay (documented), and a run of no step draws nothing.
+    assert!(run.join("schnakenberg_000005.vtu").is_file());
+    assert!(small_run(&run, &[]).status.success());
+    assert!(png.is_file());
+    let out = small_run(&run, &["--set", "time.t_end=0"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!png.exists());
+    assert!(pvd.is_file());
+}

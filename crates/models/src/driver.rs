@@ -597,11 +597,17 @@ impl Output {
         std::fs::create_dir_all(&dir).map_err(|e| Self::io(IoAction::Create, &dir, e))?;
         let csv_path = dir.join("diagnostics.csv");
         let csv = File::create(&csv_path).map_err(|e| Self::io(IoAction::Create, &csv_path, e))?;
+        let pvd_path = dir.join(format!("{}.pvd", model.name()));
         let pvd = if options.output_every > 0 {
-            Some(PvdWriter::create(
-                dir.join(format!("{}.pvd", model.name())),
-            )?)
+            Some(PvdWriter::create(pvd_path)?)
         } else {
+            // A run without fields has no collection: an earlier run's would list that run's
+            // fields as this one's.
+            match std::fs::remove_file(&pvd_path) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => return Err(Self::io(IoAction::Remove, &pvd_path, e)),
+            }
             None
         };
         let mut out = Self {
