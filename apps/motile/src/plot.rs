@@ -58,7 +58,8 @@ const COLOURS: [RGBColor; 6] = [
 /// positive one on a logarithmic axis) nothing is written.
 ///
 /// # Errors
-/// If the file cannot be written.
+/// `cannot draw FILE: …` if the chart cannot be drawn, `cannot write FILE: …` (or create,
+/// rename) if the file cannot be written.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -104,9 +105,66 @@ pub fn line_plot(
         y1 += pad;
     }
     let text = have_font();
-    let root = BitMapBackend::new(path, (900, 560)).into_drawing_area();
+    // Drawn in memory, then encoded and written to a temporary name and renamed: a failed
+    // write leaves no partial PNG, and its error is the file's (`cannot write FILE: …`).
+    let mut pixels = vec![0_u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
+        draw_chart(
+            &root,
+            title,
+            x_label,
+            y_label,
+            series,
+            log_y,
+            text,
+            (x0, x1, y0, y1),
+        )
+        .map_err(|e| {
+            format!(
+                "cannot draw {}: {}",
+                path.display(),
+                crate::report::chain(e.as_ref())
+            )
+        })?;
+    }
+    let png = encode_png(&pixels)
+        .map_err(|e| format!("cannot draw {}: PNG encoding: {e}", path.display()))?;
+    motile::mesh::io::write_atomic(path, &png)?;
+    Ok(true)
+}
+
+/// The size of a plot in pixels.
+const WIDTH: u32 = 900;
+const HEIGHT: u32 = 560;
+
+/// An RGB image of [`WIDTH`] × [`HEIGHT`] as PNG.
+fn encode_png(pixels: &[u8]) -> Result<Vec<u8>, png::EncodingError> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, WIDTH, HEIGHT);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(pixels)?;
+    writer.finish()?;
+    Ok(bytes)
+}
+
+/// Draws the chart on `root` (x and y ranges `x0..x1`, `y0..y1`).
+#[allow(clippy::too_many_arguments)]
+fn draw_chart(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series<'_>],
+    log_y: bool,
+    text: bool,
+    (x0, x1, y0, y1): (f64, f64, f64, f64),
+) -> CliResult {
+    let keep = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0);
     root.fill(&WHITE)?;
-    let mut builder = ChartBuilder::on(&root);
+    let mut builder = ChartBuilder::on(root);
     builder
         .margin(15)
         .x_label_area_size(if text { 45 } else { 5 })
@@ -127,7 +185,7 @@ pub fn line_plot(
         draw_lines(chart, series, &keep, &labels)?;
     }
     root.present()?;
-    Ok(true)
+    Ok(())
 }
 
 struct Labels<'a> {

@@ -326,8 +326,7 @@ fn draw(
         .iter()
         .map(|(label, points)| Series { label, points })
         .collect();
-    let drawn = line_plot(file, spec.title, "t", spec.y_label, &series, spec.log_y)
-        .map_err(|e| format!("cannot draw {}: {}", file.display(), chain(e.as_ref())))?;
+    let drawn = line_plot(file, spec.title, "t", spec.y_label, &series, spec.log_y)?;
     if !drawn && !quiet {
         errln!(
             "note: {} not drawn: no {}values to plot",

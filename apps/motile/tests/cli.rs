@@ -1184,10 +1184,26 @@ fn plot_errors_name_the_file() {
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     let png = run.join("rate.png");
-    assert!(
-        err.starts_with(&format!("error: cannot draw {}: ", png.display())),
-        "{err}"
+    // The system's message, not plotters' Debug dump (`ImageError(IoError(Os { code: 21, …`).
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: cannot rename the written file to {}: Is a directory (os error 21)",
+            png.display()
+        )
     );
+    // The plot is written to a temporary name first: none is left behind.
+    let left: Vec<_> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // A drawn plot is a PNG.
+    std::fs::remove_dir(&png).unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
 }
 
 /// More modes than the mesh has nodes: a warning says how many were computed.
