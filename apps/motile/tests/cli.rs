@@ -2263,3 +2263,120 @@ fn a_new_run_leaves_no_stale_pvd_or_plot() {
     assert!(!png.exists());
     assert!(pvd.is_file());
 }
+
+/// Times, tolerances and coordinates in warnings and errors are in scientific notation below
+/// 1e-4, as the README says of every message: `t = 0.0000000001` and a tolerance of 1e-300
+/// with 300 zeros were printed.
+#[test]
+fn small_numbers_in_messages_are_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.tau=1e-10",
+        ];
+        args.extend_from_slice(extra);
+        motile(&args)
+    };
+    let out = run(&["--set", "time.t_end=2.5e-10"]);
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "warning: time.t_end = 2.5e-10 is not a multiple of time.tau = 1e-10: the run takes 3 \
+         steps, to t = 3e-10"
+    );
+    let out = run(&["--set", "time.t_end=2.5e-10", "--set", "time.steps=5"]);
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "warning: time.t_end = 2.5e-10 is ignored: time.steps = 5 ends the run at t = 5e-10 \
+         (change time.steps to end elsewhere)"
+    );
+    // A resumed run cannot end before its checkpoint (at step 5).
+    let out = run(&["--resume", "--set", "time.steps=2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err.contains(
+            "is at step 5 (t = 5e-10), beyond the end of the run: t_end = 2e-10 is 2 steps"
+        ),
+        "{err}"
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.tau=1e-10",
+            "--set",
+            "initial.amplitude=1e308",
+        ],
+        "error: assembly failed at step 1 (t = 1e-10): ",
+    );
+    // Initial data on another disk (radius 2): no point within the tolerance.
+    let disk = dir.path().join("disk.vtu");
+    assert!(
+        motile(&[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            disk.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let points = dir.path().join("fields");
+    assert!(
+        motile(&[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            points.to_str().unwrap(),
+            "--mesh",
+            disk.to_str().unwrap(),
+            "--set",
+            "time.t_end=0",
+        ])
+        .status
+        .success()
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "mesh.radius=2",
+            "--set",
+            "initial.kind=file",
+            "--set",
+            &format!(
+                "initial.path={}",
+                points.join("schnakenberg_000000.vtu").display()
+            ),
+            "--set",
+            "initial.tolerance=1e-300",
+        ],
+        "has no matching point within 1e-300",
+    );
+}

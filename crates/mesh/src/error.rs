@@ -192,7 +192,12 @@ pub enum MeshError {
         vertex: usize,
     },
     /// A vertex has no point within the tolerance when matching nodal data by position.
-    #[error("vertex {vertex} at ({x}, {y}) has no matching point within {tolerance}")]
+    #[error(
+        "vertex {vertex} at ({}, {}) has no matching point within {}",
+        Num(*x),
+        Num(*y),
+        Num(*tolerance)
+    )]
     UnmatchedVertex {
         /// The vertex of the mesh.
         vertex: usize,

@@ -1017,7 +1017,7 @@ impl TimeConfig {
             )),
             Some(n) if !self.end().is_finite() => Err(too_many(
                 "time.steps",
-                format!("{n} steps of time.tau = {:e} end at t = inf", self.tau),
+                format!("{n} steps of time.tau = {} end at t = inf", Num(self.tau)),
             )),
             Some(_) => Ok(()),
             None => match crate::driver::num_steps(self.t_end, self.tau) {
@@ -1046,7 +1046,9 @@ impl TimeConfig {
         let before = std::mem::replace(&mut self.t_end, end);
         (t_end_given && differs).then(|| {
             format!(
-                "time.t_end = {before} is ignored: time.steps = {n} ends the run at t = {end} (change time.steps to end elsewhere)"
+                "time.t_end = {} is ignored: time.steps = {n} ends the run at t = {} (change time.steps to end elsewhere)",
+                Num(before),
+                Num(end)
             )
         })
     }
@@ -1065,10 +1067,11 @@ impl TimeConfig {
         // 12 significant digits: 3 × 0.3 is shown as 0.9.
         let shown: f64 = format!("{end:.11e}").parse().unwrap_or(end);
         Some(format!(
-            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {shown}",
-            self.t_end,
-            self.tau,
-            if n == 1 { "" } else { "s" }
+            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {}",
+            Num(self.t_end),
+            Num(self.tau),
+            if n == 1 { "" } else { "s" },
+            Num(shown)
         ))
     }
 }

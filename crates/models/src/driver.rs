@@ -314,8 +314,8 @@ fn resumable(model: &dyn Model, options: &RunOptions) -> Result<Resumable, Model
                 "{} is at step {} (t = {}), beyond the end of the run: t_end = {} is {total} steps",
                 dir.join("checkpoint.json").display(),
                 state.step,
-                state.step as f64 * model.tau(),
-                options.t_end
+                Num(state.step as f64 * model.tau()),
+                Num(options.t_end)
             ),
         });
     }

@@ -87,7 +87,7 @@ pub enum ModelError {
     #[error(transparent)]
     Mesh(#[from] motile_mesh::MeshError),
     /// Assembly failed (for example a degenerate cell) at a step (0 during set-up).
-    #[error("assembly failed at step {step} (t = {time})")]
+    #[error("assembly failed at step {step} (t = {})", Num(*time))]
     Fem {
         /// The step being computed.
         step: usize,
@@ -98,7 +98,7 @@ pub enum ModelError {
         source: motile_fem::FemError,
     },
     /// A linear solve or factorisation failed at a step (0 during set-up).
-    #[error("linear solve failed at step {step} (t = {time})")]
+    #[error("linear solve failed at step {step} (t = {})", Num(*time))]
     Solver {
         /// The step being computed.
         step: usize,
@@ -109,7 +109,7 @@ pub enum ModelError {
         source: motile_solvers::SolverError,
     },
     /// A field became NaN or infinite.
-    #[error("non-finite value in field {field} at step {step} (t = {time})")]
+    #[error("non-finite value in field {field} at step {step} (t = {})", Num(*time))]
     NonFiniteField {
         /// The step.
         step: usize,
@@ -120,7 +120,7 @@ pub enum ModelError {
     },
     /// The state left the range in which the model means anything (a negative monomer pool):
     /// the time step is too large for the kinetics.
-    #[error("unphysical state at step {step} (t = {time}): {reason}")]
+    #[error("unphysical state at step {step} (t = {}): {reason}", Num(*time))]
     Unphysical {
         /// The step.
         step: usize,
@@ -131,7 +131,7 @@ pub enum ModelError {
     },
     /// A diagnostic became NaN or infinite (the fields may still be finite, e.g. a rate that
     /// overflows); the step's CSV row is not written.
-    #[error("non-finite diagnostic {name} = {value} at step {step} (t = {time})")]
+    #[error("non-finite diagnostic {name} = {value} at step {step} (t = {})", Num(*time))]
     NonFiniteDiagnostic {
         /// The step.
         step: usize,

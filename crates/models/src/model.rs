@@ -351,7 +351,7 @@ impl ModelState {
                     "the time-stepper history '{prefix}' saved at step {} (t = {}) is refused: \
                      {source}",
                     self.step,
-                    self.step as f64 * tau
+                    crate::error::Num(self.step as f64 * tau)
                 ),
             })
     }
