@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use motile::models::config::{self, apply_override, merge};
 use motile::models::driver::{self, Progress, RunReport};
 use motile::models::presets::{self, PRESETS, Preset};
-use motile::models::run::{MODELS, Prepared, check_complete, check_resume, prepare};
+use motile::models::run::{MODELS, Prepared, check_complete, check_resume, prepare_with_limit};
 use serde_json::{Value, json};
 
 use crate::plot::{Series, line_plot};
@@ -245,7 +245,7 @@ fn execute(
         plots,
         plot,
         warnings,
-    } = prepare(name, doc, None)?;
+    } = prepare_with_limit(name, doc, None, crate::mesh_cmd::memory_limit())?;
     for w in &warnings {
         errln!("warning: {w}");
     }

@@ -2380,3 +2380,39 @@ fn small_numbers_in_messages_are_short() {
         "has no matching point within 1e-300",
     );
 }
+
+/// A run whose mesh is accepted by the mesh's own limit (400 bytes a cell: r = 11 on the disk
+/// is ~8 GB) but whose matrices, factors and fields would not fit (some 2–4 KiB a cell: ~80 GB
+/// at r = 11) is refused at once, naming the key, instead of building the mesh and running out
+/// of memory.
+#[test]
+fn a_run_too_large_for_memory_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    let out = o.to_str().unwrap();
+    for (model, sets, key) in [
+        ("schnakenberg", &["mesh.refine=11"][..], "mesh.refine"),
+        ("biochemical", &["mesh.refine=11"][..], "mesh.refine"),
+        (
+            "schnakenberg",
+            &["mesh.kind=\"rectangle\"", "mesh.cells=[6000, 6000]"][..],
+            "mesh.cells",
+        ),
+    ] {
+        let mut args = vec!["run", model, "--quiet", "--out", out];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let start = std::time::Instant::now();
+        fails_with_one_line(
+            &args,
+            &format!("error: invalid value for {key}: a run on a mesh of "),
+        );
+        assert!(start.elapsed().as_secs() < 10, "{sets:?}");
+        assert!(!o.exists());
+    }
+    fails_with_one_line(
+        &["bench", "schnakenberg", "--refine", "11", "--steps", "1"],
+        "error: invalid value for mesh.refine: a run on a mesh of 20971520 cells needs about ",
+    );
+}

@@ -420,6 +420,23 @@ impl Default for BiochemicalInitial {
 }
 
 impl BiochemicalConfig {
+    /// Refuses a run on this configuration's mesh (of `cells` cells, if known) that would need
+    /// more than `bytes_limit` bytes (see [`crate::config::check_run_size`]; one system each
+    /// for `numerics.myosin_solver` and `numerics.actin_solver`).
+    ///
+    /// # Errors
+    /// [`crate::config::ConfigError::Invalid`] naming the key that sets the mesh's size.
+    pub fn check_memory(&self, cells: Option<usize>, bytes_limit: u128) -> Result<(), ModelError> {
+        let factors = crate::config::factor_weight(&self.numerics.myosin_solver)
+            + crate::config::factor_weight(&self.numerics.actin_solver);
+        Ok(crate::config::check_run_size(
+            &self.mesh,
+            cells,
+            factors,
+            bytes_limit,
+        )?)
+    }
+
     /// Checks every section.
     ///
     /// # Errors
@@ -688,6 +705,7 @@ impl BiochemicalModel {
     /// values, more F-actin than `ρ_tot`), and assembly or factorisation failures.
     pub fn new(config: &BiochemicalConfig) -> Result<Self, ModelError> {
         config.validate()?;
+        config.check_memory(None, motile_mesh::DEFAULT_MEMORY_LIMIT)?;
         let (mesh, _warnings) = config.mesh.build()?;
         Self::on_mesh(config, mesh)
     }

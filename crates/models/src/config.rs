@@ -935,6 +935,33 @@ impl MeshConfig {
         Ok(())
     }
 
+    /// The number of cells of this mesh (`None` for a file, not known before it is read; a
+    /// count that overflows is `u128::MAX`).
+    pub fn cells(&self) -> Option<u128> {
+        let refined = |coarse: u128, refine: u32| {
+            4u128
+                .checked_pow(refine)
+                .and_then(|f| f.checked_mul(coarse))
+                .unwrap_or(u128::MAX)
+        };
+        match self {
+            Self::Disk { refine, .. } => Some(refined(5, *refine)),
+            Self::Rectangle { cells, refine, .. } => {
+                Some(refined(cells[0] as u128 * cells[1] as u128, *refine))
+            }
+            Self::File { .. } => None,
+        }
+    }
+
+    /// The key that sets this mesh's size, for messages.
+    fn size_key(&self) -> &'static str {
+        match self {
+            Self::Disk { .. } | Self::Rectangle { refine: 1.., .. } => "mesh.refine",
+            Self::Rectangle { .. } => "mesh.cells",
+            Self::File { .. } => "mesh.path",
+        }
+    }
+
     /// Builds the mesh (refusing one that would not fit in `bytes_limit`), with the warnings of
     /// reading a mesh file, each prefixed by the file's path (`two.msh: 1 clockwise cell(s)
     /// reoriented …`).
@@ -1198,4 +1225,66 @@ pub(crate) fn as_params_error(e: crate::ModelError) -> crate::ModelError {
         .into(),
         other => other,
     }
+}
+
+/// Bytes a run needs per mesh cell without a factorisation: fields, mass and stiffness
+/// matrices, the assembly plan, the time-stepper's history, the mesh (measured: 1.8 KB a cell
+/// for the Schnakenberg model with CG on the r = 8 disk).
+const RUN_BYTES_PER_CELL: u128 = 2048;
+
+/// Bytes per mesh cell of one factorised system (a Cholesky factor; LU counts twice): the
+/// Schnakenberg model's two Cholesky factors bring it to 3.3 KB a cell on the r = 8 disk.
+const FACTOR_BYTES_PER_CELL: u128 = 1024;
+
+/// How many [`FACTOR_BYTES_PER_CELL`] a system solved by `solver` takes: 1 for Cholesky, 2 for
+/// LU, 0 for the Krylov methods.
+pub(crate) fn factor_weight(solver: &motile_solvers::SolverConfig) -> u32 {
+    use motile_solvers::Method;
+    match solver.method {
+        Method::Cholesky => 1,
+        Method::Lu => 2,
+        _ => 0,
+    }
+}
+
+/// Refuses a run on `mesh` (of `cells` cells, if known: else the mesh's own count) that would
+/// need more than `bytes_limit` bytes, before the mesh is built: a run needs
+/// [`RUN_BYTES_PER_CELL`] a cell and [`FACTOR_BYTES_PER_CELL`] for each unit of `factors`
+/// (see [`factor_weight`]) — some ten times the mesh, which the mesh's own check
+/// ([`motile_mesh::DEFAULT_MEMORY_LIMIT`] at 400 bytes a cell) lets through up to r = 11.
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the key that sets the size (`mesh.refine`, `mesh.cells`
+/// or `mesh.path`).
+pub fn check_run_size(
+    mesh: &MeshConfig,
+    cells: Option<usize>,
+    factors: u32,
+    bytes_limit: u128,
+) -> ConfigResult<()> {
+    let Some(cells) = cells.map(|c| c as u128).or_else(|| mesh.cells()) else {
+        return Ok(());
+    };
+    let per_cell = RUN_BYTES_PER_CELL + FACTOR_BYTES_PER_CELL * u128::from(factors);
+    let bytes = cells.checked_mul(per_cell);
+    if bytes.is_some_and(|b| b <= bytes_limit) {
+        return Ok(());
+    }
+    let cells_shown = if cells == u128::MAX {
+        "more than 3e38".to_string()
+    } else {
+        Num(cells as f64).to_string()
+    };
+    let needed = bytes.map_or_else(
+        || "more than 3e38".to_string(),
+        |b| format!("about {}", Num(b as f64)),
+    );
+    Err(ConfigError::Invalid {
+        key: mesh.size_key().into(),
+        reason: format!(
+            "a run on a mesh of {cells_shown} cells needs {needed} bytes ({per_cell} a \
+             cell), more than the limit of {} bytes",
+            Num(bytes_limit as f64)
+        ),
+    })
 }

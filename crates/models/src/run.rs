@@ -151,6 +151,20 @@ fn read_config(
 /// [`ModelError::Config`] for an unknown model, unknown keys or values out of range, and the
 /// model's set-up errors.
 pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prepared, ModelError> {
+    prepare_with_limit(name, doc, base, motile_mesh::DEFAULT_MEMORY_LIMIT)
+}
+
+/// [`prepare`], refusing a run that would need more than `bytes_limit` bytes (see
+/// [`config::check_run_size`]) before its mesh is built (for a mesh file, once it is read).
+///
+/// # Errors
+/// As [`prepare`].
+pub fn prepare_with_limit(
+    name: &str,
+    doc: toml::Table,
+    base: Option<&Path>,
+    bytes_limit: u128,
+) -> Result<Prepared, ModelError> {
     let t_end_given = doc
         .get("time")
         .and_then(|t| t.as_table())
@@ -161,7 +175,9 @@ pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prep
     let rounding = cfg.time().rounding_note();
     let mut prepared = match cfg {
         Config::Schnakenberg(cfg) => {
+            cfg.check_memory(None, bytes_limit)?;
             let (mesh, warnings) = cfg.mesh.build()?;
+            cfg.check_memory(Some(mesh.num_cells()), bytes_limit)?;
             let model = SchnakenbergModel::on_mesh(&cfg, mesh)?;
             Prepared {
                 model: Box::new(model),
@@ -179,7 +195,9 @@ pub fn prepare(name: &str, doc: toml::Table, base: Option<&Path>) -> Result<Prep
             }
         }
         Config::Biochemical(cfg) => {
+            cfg.check_memory(None, bytes_limit)?;
             let (mesh, warnings) = cfg.mesh.build()?;
+            cfg.check_memory(Some(mesh.num_cells()), bytes_limit)?;
             let model = BiochemicalModel::on_mesh(&cfg, mesh)?;
             Prepared {
                 model: Box::new(model),

@@ -152,6 +152,22 @@ impl Default for SchnakenbergInitial {
 }
 
 impl SchnakenbergConfig {
+    /// Refuses a run on this configuration's mesh (of `cells` cells, if known) that would need
+    /// more than `bytes_limit` bytes (see [`crate::config::check_run_size`]; both species'
+    /// systems are solved by `numerics.solver`).
+    ///
+    /// # Errors
+    /// [`crate::config::ConfigError::Invalid`] naming the key that sets the mesh's size.
+    pub fn check_memory(&self, cells: Option<usize>, bytes_limit: u128) -> Result<(), ModelError> {
+        let factors = 2 * crate::config::factor_weight(&self.numerics.solver);
+        Ok(crate::config::check_run_size(
+            &self.mesh,
+            cells,
+            factors,
+            bytes_limit,
+        )?)
+    }
+
     /// Checks every section.
     ///
     /// # Errors
@@ -250,6 +266,7 @@ impl SchnakenbergModel {
     /// ([`ModelError::InitialData`]), and assembly or factorisation failures.
     pub fn new(config: &SchnakenbergConfig) -> Result<Self, ModelError> {
         config.validate()?;
+        config.check_memory(None, motile_mesh::DEFAULT_MEMORY_LIMIT)?;
         let (mesh, _warnings) = config.mesh.build()?;
         Self::on_mesh(config, mesh)
     }
