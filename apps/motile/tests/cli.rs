@@ -2416,3 +2416,52 @@ fn a_run_too_large_for_memory_is_refused_at_once() {
         "error: invalid value for mesh.refine: a run on a mesh of 20971520 cells needs about ",
     );
 }
+
+/// A number that TOML does not take (`1e400` overflows, `.5` and `1.` lack a digit) is an error
+/// of the override saying so, not the string `"1e400"` refused as `invalid type: string`.
+#[test]
+fn a_malformed_number_is_not_a_string() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    for value in ["1e400", "-1e400", ".5", "1."] {
+        let set = format!("params.gamma={value}");
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--quiet",
+                "--out",
+                o.to_str().unwrap(),
+                "--set",
+                &set,
+            ],
+            &format!("error: invalid override '{set}': not a TOML value: "),
+        );
+    }
+    // Whole numbers too large for TOML stay words (a seed says why it is refused), and so do
+    // words that are no number.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "initial.seed=99999999999999999999",
+        ],
+        "seed 99999999999999999999 is too large",
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "params.gamma=abc",
+        ],
+        "invalid type: string \"abc\", expected a number in `params.gamma`",
+    );
+}

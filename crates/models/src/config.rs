@@ -209,11 +209,21 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
         Ok(mut t) => Ok(t
             .remove("v")
             .unwrap_or_else(|| toml::Value::String(text.into()))),
-        Err(e) if text.starts_with(['[', '{', '"', '\'']) => {
+        Err(e) if text.starts_with(['[', '{', '"', '\'']) || malformed_float(text) => {
             Err(format!("not a TOML value: {}", one_line(e.message())))
         }
         Err(_) => Ok(toml::Value::String(text.into())),
     }
+}
+
+/// Whether `text`, which TOML does not read, is a float all the same (`1e400`, which
+/// overflows, `.5`, `1.`): a number the user meant, not a word. (A whole number too large
+/// for TOML stays a word: a seed's message says why it is refused.)
+fn malformed_float(text: &str) -> bool {
+    let digits = text.trim_start_matches(['+', '-']);
+    let whole = digits.chars().all(|c| c.is_ascii_digit() || c == '_');
+    let starts_like_a_number = digits.starts_with(|c: char| c.is_ascii_digit() || c == '.');
+    !whole && starts_like_a_number && text.replace('_', "").parse::<f64>().is_ok()
 }
 
 /// The value at dotted `key` (`time.tau`) in `doc`, if the document sets it.
