@@ -533,11 +533,23 @@ fn bad_configurations() {
         ])
         .is_ok()
     );
-    // A mesh too large is refused before allocating.
+    // A mesh too large is refused before allocating: for the run it would carry (2 KiB a cell
+    // and 1 KiB per Cholesky factor), naming the key, before the mesh's own check.
     let cfg = build(&["mesh.refine=14"]).unwrap();
+    let e = SchnakenbergModel::new(&cfg).err().unwrap();
+    assert!(matches!(e, ModelError::Config(_)), "{e:?}");
+    assert!(
+        e.to_string().starts_with(
+            "invalid value for mesh.refine: a run on a mesh of 1342177280 cells needs about \
+             5497558138880 bytes (4096 a cell)"
+        ),
+        "{e}"
+    );
+    // r = 11 passes the mesh's check (~8 GB) but not the run's (~86 GB).
+    let cfg = build(&["mesh.refine=11"]).unwrap();
     assert!(matches!(
         SchnakenbergModel::new(&cfg).err().unwrap(),
-        ModelError::Mesh(_)
+        ModelError::Config(_)
     ));
 }
 
