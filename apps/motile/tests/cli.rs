@@ -1184,10 +1184,26 @@ fn plot_errors_name_the_file() {
     assert_eq!(out.status.code(), Some(1));
     assert_eq!(err.trim_end().lines().count(), 1, "{err}");
     let png = run.join("rate.png");
-    assert!(
-        err.starts_with(&format!("error: cannot draw {}: ", png.display())),
-        "{err}"
+    // The system's message, not plotters' Debug dump (`ImageError(IoError(Os { code: 21, …`).
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: cannot rename the written file to {}: Is a directory (os error 21)",
+            png.display()
+        )
     );
+    // The plot is written to a temporary name first: none is left behind.
+    let left: Vec<_> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+    // A drawn plot is a PNG.
+    std::fs::remove_dir(&png).unwrap();
+    assert!(small_run(&run, &[]).status.success());
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
 }
 
 /// More modes than the mesh has nodes: a warning says how many were computed.
@@ -2148,4 +2164,304 @@ fn negative_numbers_reach_the_value_parser() {
         "--json",
     ]);
     assert_eq!(v["area"], 1.0);
+}
+
+/// A section or table given as an array is refused, naming the key: serde would take an array
+/// for a table by position (`params = [1, 2, 3, 4]` set a, b, d and gamma; `mesh =
+/// ["rectangle"]` made the default rectangle), a silent misreading.
+#[test]
+fn an_array_is_not_a_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    for (model, set, key) in [
+        ("schnakenberg", "params=[1, 2, 3, 4]", "params"),
+        ("schnakenberg", "params=[1]", "params"),
+        ("schnakenberg", "output=[1]", "output"),
+        ("schnakenberg", "time=[0.001]", "time"),
+        (
+            "schnakenberg",
+            "numerics.solver.params=[1e-3, 0, 7]",
+            "numerics.solver.params",
+        ),
+        (
+            "schnakenberg",
+            "numerics.solver.method={gmres=[5]}",
+            "numerics.solver.method.gmres",
+        ),
+        ("schnakenberg", "initial=[\"random\"]", "initial"),
+        ("biochemical", "initial=[\"half_disk\"]", "initial"),
+        ("biochemical", "mesh=[\"rectangle\"]", "mesh"),
+    ] {
+        fails_with_one_line(
+            &[
+                "run",
+                model,
+                "--quiet",
+                "--out",
+                o.to_str().unwrap(),
+                "--set",
+                "time.t_end=0",
+                "--set",
+                set,
+            ],
+            &format!(
+                "error: invalid configuration: invalid type: an array, expected a table in `{key}`"
+            ),
+        );
+        assert!(!o.exists(), "{set}");
+    }
+    // In a file, the error names the file.
+    let file = dir.path().join("run.toml");
+    std::fs::write(&file, "params = [1, 2]\n").unwrap();
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--config",
+            file.to_str().unwrap(),
+        ],
+        &format!(
+            "error: invalid configuration {}: invalid type: an array, expected a table in `params`",
+            file.display()
+        ),
+    );
+}
+
+/// A new run in the directory of an earlier one that writes no `.pvd` (`output.every = 0`) or
+/// draws no plot (`output.plot = false`, or no step) removes the earlier run's: they showed the
+/// earlier run's fields and time series next to the new run's config.toml and summary.
+#[test]
+fn a_new_run_leaves_no_stale_pvd_or_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let (pvd, png) = (run.join("schnakenberg.pvd"), run.join("rate.png"));
+    assert!(small_run(&run, &[]).status.success());
+    assert!(pvd.is_file() && png.is_file());
+    let out = small_run(
+        &run,
+        &["--set", "output.every=0", "--set", "output.plot=false"],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!pvd.exists() && !png.exists());
+    // The earlier run's .vtu files stay (documented), and a run of no step draws nothing.
+    assert!(run.join("schnakenberg_000005.vtu").is_file());
+    assert!(small_run(&run, &[]).status.success());
+    assert!(png.is_file());
+    let out = small_run(&run, &["--set", "time.t_end=0"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!png.exists());
+    assert!(pvd.is_file());
+}
+
+/// Times, tolerances and coordinates in warnings and errors are in scientific notation below
+/// 1e-4, as the README says of every message: `t = 0.0000000001` and a tolerance of 1e-300
+/// with 300 zeros were printed.
+#[test]
+fn small_numbers_in_messages_are_short() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.tau=1e-10",
+        ];
+        args.extend_from_slice(extra);
+        motile(&args)
+    };
+    let out = run(&["--set", "time.t_end=2.5e-10"]);
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "warning: time.t_end = 2.5e-10 is not a multiple of time.tau = 1e-10: the run takes 3 \
+         steps, to t = 3e-10"
+    );
+    let out = run(&["--set", "time.t_end=2.5e-10", "--set", "time.steps=5"]);
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "warning: time.t_end = 2.5e-10 is ignored: time.steps = 5 ends the run at t = 5e-10 \
+         (change time.steps to end elsewhere)"
+    );
+    // A resumed run cannot end before its checkpoint (at step 5).
+    let out = run(&["--resume", "--set", "time.steps=2"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        err.contains(
+            "is at step 5 (t = 5e-10), beyond the end of the run: t_end = 2e-10 is 2 steps"
+        ),
+        "{err}"
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "time.tau=1e-10",
+            "--set",
+            "initial.amplitude=1e308",
+        ],
+        "error: assembly failed at step 1 (t = 1e-10): ",
+    );
+    // Initial data on another disk (radius 2): no point within the tolerance.
+    let disk = dir.path().join("disk.vtu");
+    assert!(
+        motile(&[
+            "mesh",
+            "disk",
+            "--refine",
+            "1",
+            "--out",
+            disk.to_str().unwrap()
+        ])
+        .status
+        .success()
+    );
+    let points = dir.path().join("fields");
+    assert!(
+        motile(&[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            points.to_str().unwrap(),
+            "--mesh",
+            disk.to_str().unwrap(),
+            "--set",
+            "time.t_end=0",
+        ])
+        .status
+        .success()
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "mesh.refine=1",
+            "--set",
+            "mesh.radius=2",
+            "--set",
+            "initial.kind=file",
+            "--set",
+            &format!(
+                "initial.path={}",
+                points.join("schnakenberg_000000.vtu").display()
+            ),
+            "--set",
+            "initial.tolerance=1e-300",
+        ],
+        "has no matching point within 1e-300",
+    );
+}
+
+/// A run whose mesh is accepted by the mesh's own limit (400 bytes a cell: r = 11 on the disk
+/// is ~8 GB) but whose matrices, factors and fields would not fit (some 2–4 KiB a cell: ~80 GB
+/// at r = 11) is refused at once, naming the key, instead of building the mesh and running out
+/// of memory.
+#[test]
+fn a_run_too_large_for_memory_is_refused_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    let out = o.to_str().unwrap();
+    for (model, sets, key) in [
+        ("schnakenberg", &["mesh.refine=11"][..], "mesh.refine"),
+        ("biochemical", &["mesh.refine=11"][..], "mesh.refine"),
+        (
+            "schnakenberg",
+            &["mesh.kind=\"rectangle\"", "mesh.cells=[6000, 6000]"][..],
+            "mesh.cells",
+        ),
+    ] {
+        let mut args = vec!["run", model, "--quiet", "--out", out];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let start = std::time::Instant::now();
+        fails_with_one_line(
+            &args,
+            &format!("error: invalid value for {key}: a run on a mesh of "),
+        );
+        assert!(start.elapsed().as_secs() < 10, "{sets:?}");
+        assert!(!o.exists());
+    }
+    fails_with_one_line(
+        &["bench", "schnakenberg", "--refine", "11", "--steps", "1"],
+        "error: invalid value for mesh.refine: a run on a mesh of 20971520 cells needs about ",
+    );
+}
+
+/// A number that TOML does not take (`1e400` overflows, `.5` and `1.` lack a digit) is an error
+/// of the override saying so, not the string `"1e400"` refused as `invalid type: string`.
+#[test]
+fn a_malformed_number_is_not_a_string() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("run");
+    for value in ["1e400", "-1e400", ".5", "1."] {
+        let set = format!("params.gamma={value}");
+        fails_with_one_line(
+            &[
+                "run",
+                "schnakenberg",
+                "--quiet",
+                "--out",
+                o.to_str().unwrap(),
+                "--set",
+                &set,
+            ],
+            &format!("error: invalid override '{set}': not a TOML value: "),
+        );
+    }
+    // Whole numbers too large for TOML stay words (a seed says why it is refused), and so do
+    // words that are no number.
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "initial.seed=99999999999999999999",
+        ],
+        "seed 99999999999999999999 is too large",
+    );
+    fails_with_one_line(
+        &[
+            "run",
+            "schnakenberg",
+            "--quiet",
+            "--out",
+            o.to_str().unwrap(),
+            "--set",
+            "params.gamma=abc",
+        ],
+        "invalid type: string \"abc\", expected a number in `params.gamma`",
+    );
 }

@@ -209,11 +209,21 @@ fn parse_value(text: &str) -> Result<toml::Value, String> {
         Ok(mut t) => Ok(t
             .remove("v")
             .unwrap_or_else(|| toml::Value::String(text.into()))),
-        Err(e) if text.starts_with(['[', '{', '"', '\'']) => {
+        Err(e) if text.starts_with(['[', '{', '"', '\'']) || malformed_float(text) => {
             Err(format!("not a TOML value: {}", one_line(e.message())))
         }
         Err(_) => Ok(toml::Value::String(text.into())),
     }
+}
+
+/// Whether `text`, which TOML does not read, is a float all the same (`1e400`, which
+/// overflows, `.5`, `1.`): a number the user meant, not a word. (A whole number too large
+/// for TOML stays a word: a seed's message says why it is refused.)
+fn malformed_float(text: &str) -> bool {
+    let digits = text.trim_start_matches(['+', '-']);
+    let whole = digits.chars().all(|c| c.is_ascii_digit() || c == '_');
+    let starts_like_a_number = digits.starts_with(|c: char| c.is_ascii_digit() || c == '.');
+    !whole && starts_like_a_number && text.replace('_', "").parse::<f64>().is_ok()
 }
 
 /// The value at dotted `key` (`time.tau`) in `doc`, if the document sets it.
@@ -341,8 +351,43 @@ pub fn interpret_over<T: Serialize + DeserializeOwned>(
         origin: None,
         message: one_line(&e.to_string()),
     })?;
+    let array = |path: String| ConfigError::Toml {
+        origin: origin.map(Path::to_path_buf),
+        message: format!("invalid type: an array, expected a table in `{path}`"),
+    };
+    // serde takes an array for a table (a struct's fields by position, an internally tagged
+    // enum's tag then its fields): `params = [1, 2]` would set `a` and `b`, `mesh =
+    // ["rectangle"]` the default rectangle. A table given as an array is refused: those of
+    // the defaults before interpreting (serde's message would be `invalid length …`), the
+    // others (the tables of an enum's variant) in the interpreted value.
+    if let Some(path) = array_for_table(&doc, &base, "") {
+        return Err(array(path));
+    }
     merge(&mut base, doc);
-    interpret(base, origin)
+    let given = base.clone();
+    let value: T = interpret(base, origin)?;
+    if let Ok(resolved) = toml::Table::try_from(&value)
+        && let Some(path) = array_for_table(&given, &resolved, "")
+    {
+        return Err(array(path));
+    }
+    Ok(value)
+}
+
+/// The first dotted key (under `prefix`) that is an array in `doc` and a table in `tables`.
+fn array_for_table(doc: &toml::Table, tables: &toml::Table, prefix: &str) -> Option<String> {
+    doc.iter().find_map(|(k, v)| {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match (v, tables.get(k)?) {
+            (toml::Value::Array(_), toml::Value::Table(_)) => Some(path),
+            (toml::Value::Table(d), toml::Value::Table(t)) => array_for_table(d, t, &path),
+            _ => None,
+        }
+    })
 }
 
 /// Interprets a document as `T` (unknown keys are errors when `T` denies them).
@@ -900,6 +945,33 @@ impl MeshConfig {
         Ok(())
     }
 
+    /// The number of cells of this mesh (`None` for a file, not known before it is read; a
+    /// count that overflows is `u128::MAX`).
+    pub fn cells(&self) -> Option<u128> {
+        let refined = |coarse: u128, refine: u32| {
+            4u128
+                .checked_pow(refine)
+                .and_then(|f| f.checked_mul(coarse))
+                .unwrap_or(u128::MAX)
+        };
+        match self {
+            Self::Disk { refine, .. } => Some(refined(5, *refine)),
+            Self::Rectangle { cells, refine, .. } => {
+                Some(refined(cells[0] as u128 * cells[1] as u128, *refine))
+            }
+            Self::File { .. } => None,
+        }
+    }
+
+    /// The key that sets this mesh's size, for messages.
+    fn size_key(&self) -> &'static str {
+        match self {
+            Self::Disk { .. } | Self::Rectangle { refine: 1.., .. } => "mesh.refine",
+            Self::Rectangle { .. } => "mesh.cells",
+            Self::File { .. } => "mesh.path",
+        }
+    }
+
     /// Builds the mesh (refusing one that would not fit in `bytes_limit`), with the warnings of
     /// reading a mesh file, each prefixed by the file's path (`two.msh: 1 clockwise cell(s)
     /// reoriented …`).
@@ -982,7 +1054,7 @@ impl TimeConfig {
             )),
             Some(n) if !self.end().is_finite() => Err(too_many(
                 "time.steps",
-                format!("{n} steps of time.tau = {:e} end at t = inf", self.tau),
+                format!("{n} steps of time.tau = {} end at t = inf", Num(self.tau)),
             )),
             Some(_) => Ok(()),
             None => match crate::driver::num_steps(self.t_end, self.tau) {
@@ -1011,7 +1083,9 @@ impl TimeConfig {
         let before = std::mem::replace(&mut self.t_end, end);
         (t_end_given && differs).then(|| {
             format!(
-                "time.t_end = {before} is ignored: time.steps = {n} ends the run at t = {end} (change time.steps to end elsewhere)"
+                "time.t_end = {} is ignored: time.steps = {n} ends the run at t = {} (change time.steps to end elsewhere)",
+                Num(before),
+                Num(end)
             )
         })
     }
@@ -1030,10 +1104,11 @@ impl TimeConfig {
         // 12 significant digits: 3 × 0.3 is shown as 0.9.
         let shown: f64 = format!("{end:.11e}").parse().unwrap_or(end);
         Some(format!(
-            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {shown}",
-            self.t_end,
-            self.tau,
-            if n == 1 { "" } else { "s" }
+            "time.t_end = {} is not a multiple of time.tau = {}: the run takes {n} step{}, to t = {}",
+            Num(self.t_end),
+            Num(self.tau),
+            if n == 1 { "" } else { "s" },
+            Num(shown)
         ))
     }
 }
@@ -1160,4 +1235,66 @@ pub(crate) fn as_params_error(e: crate::ModelError) -> crate::ModelError {
         .into(),
         other => other,
     }
+}
+
+/// Bytes a run needs per mesh cell without a factorisation: fields, mass and stiffness
+/// matrices, the assembly plan, the time-stepper's history, the mesh (measured: 1.8 KB a cell
+/// for the Schnakenberg model with CG on the r = 8 disk).
+const RUN_BYTES_PER_CELL: u128 = 2048;
+
+/// Bytes per mesh cell of one factorised system (a Cholesky factor; LU counts twice): the
+/// Schnakenberg model's two Cholesky factors bring it to 3.3 KB a cell on the r = 8 disk.
+const FACTOR_BYTES_PER_CELL: u128 = 1024;
+
+/// How many [`FACTOR_BYTES_PER_CELL`] a system solved by `solver` takes: 1 for Cholesky, 2 for
+/// LU, 0 for the Krylov methods.
+pub(crate) fn factor_weight(solver: &motile_solvers::SolverConfig) -> u32 {
+    use motile_solvers::Method;
+    match solver.method {
+        Method::Cholesky => 1,
+        Method::Lu => 2,
+        _ => 0,
+    }
+}
+
+/// Refuses a run on `mesh` (of `cells` cells, if known: else the mesh's own count) that would
+/// need more than `bytes_limit` bytes, before the mesh is built: a run needs
+/// [`RUN_BYTES_PER_CELL`] a cell and [`FACTOR_BYTES_PER_CELL`] for each unit of `factors`
+/// (see [`factor_weight`]) — some ten times the mesh, which the mesh's own check
+/// ([`motile_mesh::DEFAULT_MEMORY_LIMIT`] at 400 bytes a cell) lets through up to r = 11.
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming the key that sets the size (`mesh.refine`, `mesh.cells`
+/// or `mesh.path`).
+pub fn check_run_size(
+    mesh: &MeshConfig,
+    cells: Option<usize>,
+    factors: u32,
+    bytes_limit: u128,
+) -> ConfigResult<()> {
+    let Some(cells) = cells.map(|c| c as u128).or_else(|| mesh.cells()) else {
+        return Ok(());
+    };
+    let per_cell = RUN_BYTES_PER_CELL + FACTOR_BYTES_PER_CELL * u128::from(factors);
+    let bytes = cells.checked_mul(per_cell);
+    if bytes.is_some_and(|b| b <= bytes_limit) {
+        return Ok(());
+    }
+    let cells_shown = if cells == u128::MAX {
+        "more than 3e38".to_string()
+    } else {
+        Num(cells as f64).to_string()
+    };
+    let needed = bytes.map_or_else(
+        || "more than 3e38".to_string(),
+        |b| format!("about {}", Num(b as f64)),
+    );
+    Err(ConfigError::Invalid {
+        key: mesh.size_key().into(),
+        reason: format!(
+            "a run on a mesh of {cells_shown} cells needs {needed} bytes ({per_cell} a \
+             cell), more than the limit of {} bytes",
+            Num(bytes_limit as f64)
+        ),
+    })
 }
