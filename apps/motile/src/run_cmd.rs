@@ -118,8 +118,9 @@ pub fn run(args: RunArgs) -> CliResult {
     let report = match execute(&args.model, doc, &out, saved, args.quiet, &mut failed) {
         Ok(report) => report,
         Err(e) => {
-            // A run that failed in its time loop has a summary (status "failed"): `--json`
-            // prints it as for any run, and the error follows on stderr. The error decides
+            // A run that failed in its time loop has a summary (status "failed"), and so has a
+            // completed run whose plot failed (status "ok"): `--json` prints it as for any
+            // run, and the error follows on stderr. The error decides
             // the exit status, even if stdout is closed.
             if args.json
                 && let Some(summary) = &failed
@@ -228,7 +229,8 @@ fn rebase_paths(doc: &mut toml::Table, base: &Path) {
 /// [`RESUME_MAY_CHANGE`](motile::models::run::RESUME_MAY_CHANGE); `config.toml` is then
 /// rewritten with `doc`, so that it reproduces the whole run.
 ///
-/// A run that fails in its time loop leaves its summary (`"status": "failed"`) in `failed`.
+/// A run that fails in its time loop leaves its summary (`"status": "failed"`) in `failed`; so
+/// does a completed run (`"status": "ok"`) whose plots cannot be written.
 fn execute(
     model: &str,
     doc: toml::Table,
@@ -294,10 +296,19 @@ fn execute(
     })?;
     for spec in &plots {
         let file = out.join(spec.file);
-        let drawn = plot && draw(spec, &report, &file, quiet)?;
-        // A plot this run does not draw would show an earlier run's time series.
-        if !drawn {
-            crate::files::remove_stale(&file)?;
+        let drawn = (|| -> CliResult<()> {
+            let drawn = plot && draw(spec, &report, &file, quiet)?;
+            // A plot this run does not draw would show an earlier run's time series.
+            if !drawn {
+                crate::files::remove_stale(&file)?;
+            }
+            Ok(())
+        })();
+        // The run itself is complete and its files written: `--json` prints its summary
+        // before the plot's error.
+        if let Err(e) = drawn {
+            *failed = Some(report.summary);
+            return Err(e);
         }
     }
     Ok(report)

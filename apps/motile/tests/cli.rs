@@ -1199,6 +1199,12 @@ fn plot_errors_name_the_file() {
         .filter(|n| n.ends_with(".tmp"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+    // The run itself completed: with `--json` its summary is printed before the error.
+    let out = small_run(&run, &["--json"]);
+    assert_eq!(out.status.code(), Some(1));
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["status"], "ok");
+    assert_eq!(summary["steps"], 10);
     // A drawn plot is a PNG.
     std::fs::remove_dir(&png).unwrap();
     assert!(small_run(&run, &[]).status.success());
