@@ -127,7 +127,10 @@ pub enum MeshError {
     },
     /// The requested mesh would not fit in memory.
     #[error(
-        "a mesh of {cells} cells needs about {bytes_needed} bytes, more than the limit of {bytes_limit} bytes"
+        "a mesh of {} cells needs {} bytes, more than the limit of {} bytes",
+        Count(*cells, ""),
+        Count(*bytes_needed, "about "),
+        Count(*bytes_limit, "")
     )]
     TooLarge {
         /// Number of cells requested (`u128::MAX` if it overflows).
@@ -318,6 +321,21 @@ impl std::fmt::Display for IoAction {
             Self::Rename => "rename the written file to",
             Self::Remove => "remove",
         })
+    }
+}
+
+/// A count for a message, after its qualifier (`about `): exact below 10¹⁶, in scientific
+/// notation above (as [`Num`]), and `more than 3.4e38` (without the qualifier) for
+/// `u128::MAX`, which stands for a count that overflowed.
+struct Count(u128, &'static str);
+
+impl std::fmt::Display for Count {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            u128::MAX => f.write_str("more than 3.4e38"),
+            n if n >= 10u128.pow(16) => write!(f, "{}{}", self.1, Num(n as f64)),
+            n => write!(f, "{}{n}", self.1),
+        }
     }
 }
 

@@ -104,6 +104,25 @@ fn an_overflowing_refinement_is_refused_whatever_the_limit() {
     }
 }
 
+/// The size error prints counts of 10¹⁶ and more in scientific notation, and an overflowed
+/// count (`u128::MAX`) as such, not as 39 digits.
+#[test]
+fn size_errors_print_short_counts() {
+    let e = motile_mesh::disk_with_limit(Point2::origin(), 1.0, 40, 1 << 34).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "a mesh of 6.044629098073146e24 cells needs about 2.4178516392292583e27 bytes, more than \
+         the limit of 17179869184 bytes"
+    );
+    let m = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    let e = m.refined_times(&Polygonal, 100, 1 << 34).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "a mesh of more than 3.4e38 cells needs more than 3.4e38 bytes, more than the limit of \
+         17179869184 bytes"
+    );
+}
+
 /// A shape that does not describe the mesh's boundary makes refinement put boundary points
 /// where children invert or collapse: an error naming the child, not a broken mesh.
 #[test]
