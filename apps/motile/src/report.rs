@@ -80,6 +80,22 @@ pub fn print_json(value: &serde_json::Value) -> CliResult {
 /// [`motile::mesh::Num`]); width and alignment apply.
 pub use motile::mesh::Num;
 
+/// A time in seconds for a table: four decimals (`0.0047`), or, below 10⁻⁴ where those would
+/// read `0.0000`, four significant digits in scientific notation (`3.215e-5`).
+pub struct Secs(pub f64);
+
+impl std::fmt::Display for Secs {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let t = self.0;
+        let s = if t != 0.0 && t.abs() < 1e-4 {
+            format!("{t:.3e}")
+        } else {
+            format!("{t:.4}")
+        };
+        f.pad(&s)
+    }
+}
+
 /// A number with `digits` decimals (`{:.6}`), in scientific notation (`{:.6e}`) from 10¹⁶ up,
 /// where the fixed form would print every digit of the integer part.
 pub struct Fixed(pub f64, pub usize);
@@ -93,5 +109,21 @@ impl std::fmt::Display for Fixed {
             format!("{x:.digits$}")
         };
         f.pad(&s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Secs;
+
+    /// Times below 10⁻⁴ s keep four significant digits instead of reading `0.0000`.
+    #[test]
+    fn short_times_are_not_zero() {
+        assert_eq!(Secs(3.2154e-5).to_string(), "3.215e-5");
+        assert_eq!(Secs(0.00471).to_string(), "0.0047");
+        assert_eq!(Secs(1e-4).to_string(), "0.0001");
+        assert_eq!(Secs(12.5).to_string(), "12.5000");
+        assert_eq!(Secs(0.0).to_string(), "0.0000");
+        assert_eq!(format!("{:>10}", Secs(2e-6)), "  2.000e-6");
     }
 }

@@ -22,7 +22,7 @@ use motile::fem::{Assembler, QPoint, ShapeFn, forms};
 use motile::mesh::{self, Point2, Vector2};
 use serde_json::json;
 
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, Secs, print_json};
 
 /// Arguments of `motile bench assembly`.
 #[derive(Args, Debug)]
@@ -132,11 +132,14 @@ pub fn run(args: AssemblyBench) -> CliResult {
         mesh.num_vertices(),
         asm.num_nonzeros()
     )?;
-    outln!("(a) pattern + first assembly of M and K: {a_min:.4} s (median {a_med:.4} s)")?;
-    outln!("    (of which the pattern and plan:      {p_min:.4} s)")?;
-    outln!("(b) re-assembly of M and K after a move:  {b_min:.4} s (median {b_med:.4} s)")?;
-    outln!("    (generic kernel, bilinear_many_into: {g_min:.4} s (median {g_med:.4} s))")?;
-    outln!("    (two separate bilinear_into calls:   {s_min:.4} s (median {s_med:.4} s))")?;
+    let (a_min, a_med, p_min) = (Secs(a_min), Secs(a_med), Secs(p_min));
+    let (b_min, b_med, g_min) = (Secs(b_min), Secs(b_med), Secs(g_min));
+    let (g_med, s_min, s_med) = (Secs(g_med), Secs(s_min), Secs(s_med));
+    outln!("(a) pattern + first assembly of M and K: {a_min} s (median {a_med} s)")?;
+    outln!("    (of which the pattern and plan:      {p_min} s)")?;
+    outln!("(b) re-assembly of M and K after a move:  {b_min} s (median {b_med} s)")?;
+    outln!("    (generic kernel, bilinear_many_into: {g_min} s (median {g_med} s))")?;
+    outln!("    (two separate bilinear_into calls:   {s_min} s (median {s_med} s))")?;
     outln!("threads: {threads}, repeats: {repeats} (times are minima)")?;
     Ok(())
 }

@@ -7,7 +7,7 @@ use clap::Args;
 use motile::mesh::{self, Point2, Vector2};
 use serde_json::json;
 
-use crate::report::{CliResult, print_json};
+use crate::report::{CliResult, Secs, print_json};
 
 /// Arguments of `motile bench mesh`.
 #[derive(Args, Debug)]
@@ -89,17 +89,23 @@ pub fn run(args: MeshBench) -> CliResult {
         print_json(&v)
     } else {
         outln!(
-            "disk r = {} ({cells} cells): {gen_min:.4} s (median {gen_med:.4} s)",
-            args.refine
+            "disk r = {} ({cells} cells): {} s (median {} s)",
+            args.refine,
+            Secs(gen_min),
+            Secs(gen_med)
         )?;
         outln!(
-            "move r = {} ({} cells), advance with inversion check: {mv_min:.4} s (median {mv_med:.4} s)",
+            "move r = {} ({} cells), advance with inversion check: {} s (median {} s)",
             args.move_refine,
-            moving.num_cells()
+            moving.num_cells(),
+            Secs(mv_min),
+            Secs(mv_med)
         )?;
         outln!(
-            "quality r = {}: {q_min:.4} s (median {q_med:.4} s)",
-            args.move_refine
+            "quality r = {}: {} s (median {} s)",
+            args.move_refine,
+            Secs(q_min),
+            Secs(q_med)
         )?;
         outln!("threads: {threads}, repeats: {repeats}")?;
         Ok(())
