@@ -134,11 +134,14 @@ impl Complex {
 /// Newton's method from `guess`.
 ///
 /// Newton is damped by halving the step until `‖F‖_∞` decreases (at most 30 halvings); it stops
-/// when `‖F‖_∞ ≤ 1e-13 (1 + ‖J‖_∞ ‖u‖_∞)`, at most 100 iterations.
+/// when `‖F‖_∞ ≤ 1e-13 (1 + ‖J‖_∞ ‖u‖_∞)`, at most 100 iterations. A trial point where a
+/// component of `F` is NaN (outside the kinetics' domain, e.g. `ln u` at `u < 0`) is never
+/// accepted.
 ///
 /// # Errors
 /// [`ModelError::SteadyStateNotFound`] if Newton does not converge (or reaches a non-finite
-/// iterate), [`ModelError::SingularJacobian`] if a Newton system is singular.
+/// iterate), with `iterations: 0` if the guess is not finite or `F` is not finite there;
+/// [`ModelError::SingularJacobian`] if a Newton system is singular.
 pub fn steady_state<const S: usize, R: Reaction<S>>(
     kinetics: &R,
     guess: [f64; S],
@@ -158,10 +161,27 @@ pub fn newton_steady_state<const S: usize, R: Reaction<S>>(
     guess: [f64; S],
 ) -> Result<[f64; S]> {
     const MAX_ITERS: usize = 100;
-    let norm = |f: &[f64; S]| f.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+    // The max-norm, NaN if any entry is (`f64::max` alone drops a NaN, so `F = (NaN, 0)`
+    // would pass for converged).
+    let norm = |f: &[f64; S]| {
+        f.iter().fold(0.0_f64, |m, x| {
+            if m.is_nan() || x.is_nan() {
+                f64::NAN
+            } else {
+                m.max(x.abs())
+            }
+        })
+    };
     let mut u = guess;
     let mut f = kinetics.react(u);
     let mut res = norm(&f);
+    if !res.is_finite() || u.iter().any(|x| !x.is_finite()) {
+        // A guess outside the domain of F: there is nothing to descend from.
+        return Err(ModelError::SteadyStateNotFound {
+            iterations: 0,
+            residual: res,
+        });
+    }
     for iteration in 0..MAX_ITERS {
         let jac = kinetics.jacobian(u);
         let jnorm = jac

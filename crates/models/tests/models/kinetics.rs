@@ -69,6 +69,35 @@ fn newton_without_a_root_is_a_clear_error() {
     assert!(err.to_string().contains("steady state") || err.to_string().contains("jacobian"));
 }
 
+/// `F(u, v) = (ln u, v − 1)`: the root is `(1, 1)`; for `u < 0` the first component is NaN.
+struct Log;
+
+impl Reaction<2> for Log {
+    const SPECIES: [&'static str; 2] = ["u", "v"];
+    fn react(&self, [u, v]: [f64; 2]) -> [f64; 2] {
+        [u.ln(), v - 1.0]
+    }
+}
+
+#[test]
+fn newton_does_not_take_a_nan_residual_for_convergence() {
+    // At (−1, 1) F = (NaN, 0): the max-norm of F must be NaN, not 0 (f64::max drops NaN), so
+    // that Newton does not return (−1, 1) as a steady state.
+    for guess in [[-1.0, 1.0], [f64::NAN, 1.0], [f64::NAN, f64::NAN]] {
+        let res = newton_steady_state(&Log, guess);
+        assert!(
+            matches!(res, Err(ModelError::SteadyStateNotFound { iterations: 0, residual }) if residual.is_nan()),
+            "guess {guess:?}: {res:?}"
+        );
+        let res = steady_state(&Log, guess);
+        assert!(res.is_err(), "guess {guess:?}: {res:?}");
+    }
+    // From a good guess it converges, and a trial point where F is NaN is never accepted.
+    let [u, v] = newton_steady_state(&Log, [3.0, 5.0]).unwrap();
+    assert_relative_eq!(u, 1.0, epsilon = 1e-12);
+    assert_relative_eq!(v, 1.0, epsilon = 1e-12);
+}
+
 #[test]
 fn bad_parameters_are_rejected() {
     let e = Schnakenberg {
