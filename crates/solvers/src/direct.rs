@@ -264,9 +264,20 @@ impl DirectSolver {
                     )
                     .map_err(|e| match e {
                         DenseLltError::NonPositivePivot { index } => {
+                            // faer counts the pivot in its fill-reducing order, from 1 for the
+                            // simplicial factor and from 0 for the supernodal one: name the
+                            // row of the matrix given instead.
+                            let k = match symbolic.raw() {
+                                SymbolicCholeskyRaw::Simplicial(_) => index.saturating_sub(1),
+                                SymbolicCholeskyRaw::Supernodal(_) => index,
+                            };
+                            let row = symbolic
+                                .perm()
+                                .and_then(|p| p.arrays().0.get(k).map(|&f| f as usize))
+                                .unwrap_or(k);
                             SolverError::NotPositiveDefinite {
                                 context: "cholesky",
-                                index,
+                                index: row,
                             }
                         }
                     })?;

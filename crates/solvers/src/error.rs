@@ -50,7 +50,8 @@ pub enum SolverError {
     NotPositiveDefinite {
         /// Where: `"cholesky"`, `"ic(0)"` or `"cg"`.
         context: &'static str,
-        /// The pivot (row) for factorisations, the iteration for CG.
+        /// The row (from 0, of the matrix given, whatever the factorisation's ordering) of the
+        /// first non-positive pivot for factorisations, the iteration for CG.
         index: usize,
     },
     /// A method for symmetric matrices (Cholesky, CG) was given a matrix whose entries `a_ij`

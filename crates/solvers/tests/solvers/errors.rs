@@ -178,6 +178,66 @@ fn not_positive_definite() {
     ));
 }
 
+/// A Cholesky pivot failure names the row of the matrix given, counted from 0 — not the
+/// position in faer's fill-reducing (AMD) order, nor faer's 1-based count of the simplicial
+/// factor — for the small (simplicial) and the large (supernodal) factor alike.
+#[test]
+fn cholesky_names_the_row_of_the_non_positive_pivot() {
+    for m in [4, 12, 70] {
+        let n = m * m;
+        for row in [0, n / 3, n - 1] {
+            // Diagonally dominant (every other pivot stays positive), with a_rr < 0: the first
+            // non-positive pivot is the one of row `row`, wherever AMD puts it.
+            let mut a = poisson2d(m, |_, _| 1.0);
+            let sym = std::sync::Arc::clone(a.pattern());
+            for j in 0..n {
+                for p in sym.col_range(j) {
+                    if sym.row_idx()[p] as usize == j {
+                        a.val_mut()[p] = if j == row { -100.0 } else { 10.0 };
+                    }
+                }
+            }
+            let e = DirectSolver::cholesky(&a).err();
+            assert!(
+                matches!(
+                    e,
+                    Some(SolverError::NotPositiveDefinite {
+                        context: "cholesky",
+                        index
+                    }) if index == row
+                ),
+                "{m}x{m} grid, row {row}: {e:?}"
+            );
+        }
+    }
+    // A dense pattern: faer's supernodal factor.
+    let n = 150;
+    for row in [0, 77, n - 1] {
+        let mut entries = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let v = match (i == j, i == row) {
+                    (true, true) => -1e4,
+                    (true, false) => 2.0 * n as f64,
+                    _ => 1.0,
+                };
+                entries.push((i, j, v));
+            }
+        }
+        let e = DirectSolver::cholesky(&sparse(n, &entries)).err();
+        assert!(
+            matches!(
+                e,
+                Some(SolverError::NotPositiveDefinite {
+                    context: "cholesky",
+                    index
+                }) if index == row
+            ),
+            "dense {n}x{n}, row {row}: {e:?}"
+        );
+    }
+}
+
 /// Cholesky reads one triangle and CG assumes symmetry: a non-symmetric matrix is refused, at
 /// set-up and at a later update, not solved as the symmetric matrix of its lower triangle.
 #[test]
@@ -292,14 +352,15 @@ fn numerically_singular() {
             entries.push((i + 1, i, -1.0));
         }
     }
-    // Integer entries: the last pivot is exactly 0, refused as before.
+    // Integer entries: the last pivot is exactly 0, refused as before (naming a row of the
+    // matrix, from 0: faer's own count was 10 here).
     let neumann = sparse(n, &entries);
     assert!(matches!(
         DirectSolver::cholesky(&neumann).err(),
         Some(SolverError::NotPositiveDefinite {
             context: "cholesky",
-            index: 10
-        })
+            index
+        }) if index < n
     ));
     // [[1, 1], [1, 1 + ε]]: positive definite, but its last pivot is ε (κ ≈ 4/ε).
     let eps = f64::EPSILON;
