@@ -139,6 +139,14 @@ pub enum FemError {
         /// Its value.
         value: f64,
     },
+    /// A Dirichlet value cannot be imposed on a dof ([`apply_dirichlet`](crate::apply_dirichlet)).
+    #[error("cannot impose the Dirichlet value of dof {dof}: {reason}")]
+    InvalidDirichlet {
+        /// The dof.
+        dof: usize,
+        /// Why: a value that is not finite, or no stored diagonal entry.
+        reason: String,
+    },
     /// The mesh has more cells, or the space more dofs or matrix entries, than the assembly
     /// plan's and the sparse pattern's 32-bit indices address.
     #[error("{count} {what} exceed the assembly plan's limit of {limit}")]

@@ -13,6 +13,8 @@
 //! - [`Assembler`]: cell and boundary, bilinear and linear, scalar and vector forms, several
 //!   matrices in one pass ([`Assembler::bilinear_many_into`], e.g. M and K after every motion);
 //!   [`linear_combination_into`] for `3M + 2τK` on the shared pattern;
+//! - [`apply_dirichlet`]: Dirichlet values imposed on an assembled system, keeping its
+//!   pattern and symmetry;
 //! - [`forms`]: mass, lumped mass, stiffness, weighted stiffness, loads, advection, the viscous
 //!   operator of the force balance;
 //! - [`integrate`], [`l2_norm`], [`h1_seminorm`], [`l2_error`], [`h1_error`], ….
@@ -63,6 +65,7 @@
 //! ```
 
 mod assembly;
+mod dirichlet;
 mod dofs;
 mod element;
 mod error;
@@ -75,6 +78,7 @@ mod quadrature;
 mod values;
 
 pub use assembly::{Assembler, linear_combination_into};
+pub use dirichlet::apply_dirichlet;
 pub use dofs::{DofMap, Space};
 pub use element::{Q1Quad, ReferenceElement, Tabulation};
 pub use error::{FemError, Result};

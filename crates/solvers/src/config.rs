@@ -75,7 +75,8 @@ impl KrylovParams {
     expecting = "a method: \"cg\", \"bicgstab\", \"cholesky\", \"lu\" or { gmres = { restart = M } }"
 )]
 pub enum Method {
-    /// Preconditioned conjugate gradients (symmetric positive definite matrices), faer's.
+    /// Preconditioned conjugate gradients (symmetric positive definite matrices): motile's own
+    /// loop, or faer's by [`KrylovSolver::set_faer_cg`](crate::KrylovSolver::set_faer_cg).
     #[default]
     Cg,
     /// Restarted GMRES(m) with right preconditioning (any non-singular matrix), ours.

@@ -5,6 +5,7 @@
 mod assembly;
 mod common;
 mod convergence;
+mod dirichlet;
 mod element;
 mod field_forms;
 mod functionals;
