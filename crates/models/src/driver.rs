@@ -166,8 +166,15 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 
 /// Runs `model` from its current state to `options.t_end`.
 ///
+/// The model's [`Model::name`] names its files (`<name>.pvd`, `<name>_NNNNNN.vtu`) and its
+/// [`Model::diagnostics`] the columns of `diagnostics.csv` after `step,time`, so they are
+/// checked first: the name must not be empty or contain `/`, `\` or a control character; a
+/// diagnostic name must not be empty, `step` or `time`, repeated, or contain `,`, `"` or a
+/// control character (line break, tab).
+///
 /// # Errors
-/// The model's errors (with step and time), non-finite fields
+/// [`ModelError::InvalidModel`] naming the first name that fails those checks (nothing is
+/// written then); the model's errors (with step and time), non-finite fields
 /// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
 /// valid. [`run_summarised`] returns that summary with the error.
@@ -188,8 +195,53 @@ pub fn run_summarised(
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, RunFailure> {
+    check_names(model)?;
     let mut out = Output::create(model, options)?;
     drive(model, options, &mut out, Vec::new(), true, progress)
+}
+
+/// The checks of [`run`] on the model's name and diagnostic names.
+fn check_names(model: &dyn Model) -> Result<(), ModelError> {
+    let refuse = |reason: String| Err(ModelError::InvalidModel { reason });
+    let name = model.name();
+    if name.is_empty() {
+        return refuse("the model name is empty (it names the output files)".into());
+    }
+    if name
+        .chars()
+        .any(|c| c == '/' || c == '\\' || c.is_control())
+    {
+        return refuse(format!(
+            "the model name {name:?} is not a file name (it names the output files: no /, \\ \
+             or control characters)"
+        ));
+    }
+    let diagnostics = model.diagnostics();
+    for (k, &(d, _)) in diagnostics.iter().enumerate() {
+        let reason = if d.is_empty() {
+            Some("is empty".to_string())
+        } else if d == "step" || d == "time" {
+            Some("is a column the driver writes itself".into())
+        } else if d.chars().any(|c| c == ',' || c == '"' || c.is_control()) {
+            Some("has a comma, a quote or a control character".into())
+        } else if diagnostics[..k].iter().any(|&(e, _)| e == d) {
+            Some("is there twice".into())
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            let shown = if d.is_empty() {
+                "(empty)".to_string()
+            } else {
+                format!("{d:?}")
+            };
+            return refuse(format!(
+                "diagnostic {k} of model {name:?}, {shown}, {reason}: diagnostics are the \
+                 columns of diagnostics.csv after step,time"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Continues a run from `checkpoint.json` in `options.out_dir`: restores the model, trims
@@ -223,6 +275,7 @@ pub fn resume_summarised(
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, RunFailure> {
+    check_names(model)?;
     let Resumable {
         state,
         kept,

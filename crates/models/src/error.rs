@@ -142,6 +142,13 @@ pub enum ModelError {
         /// Its value.
         value: f64,
     },
+    /// A model cannot be run by the driver as it describes itself: its name is not a file
+    /// name, or its diagnostic names would not make a CSV header (see [`crate::driver::run`]).
+    #[error("the model cannot be run: {reason}")]
+    InvalidModel {
+        /// What is wrong, naming the name.
+        reason: String,
+    },
     /// Initial data cannot be used.
     #[error("invalid initial data: {reason}")]
     InitialData {

@@ -384,3 +384,120 @@ fn output_errors_say_what_was_attempted() {
         format!("cannot create {}", out.join("diagnostics.csv").display())
     );
 }
+
+/// A minimal model whose name and diagnostic names are given, for the driver's checks of them.
+struct Named {
+    mesh: motile_mesh::QuadMesh,
+    steps: usize,
+    u: Vec<f64>,
+    name: &'static str,
+    diagnostics: Vec<&'static str>,
+}
+
+impl motile_models::Model for Named {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn mesh(&self) -> &motile_mesh::QuadMesh {
+        &self.mesh
+    }
+    fn tau(&self) -> f64 {
+        0.1
+    }
+    fn steps_taken(&self) -> usize {
+        self.steps
+    }
+    fn num_dofs(&self) -> usize {
+        self.u.len()
+    }
+    fn step(&mut self) -> Result<(), ModelError> {
+        self.steps += 1;
+        Ok(())
+    }
+    fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+        vec![motile_mesh::io::Field::point_scalar("u", &self.u)]
+    }
+    fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+        self.diagnostics.iter().map(|&n| (n, 1.0)).collect()
+    }
+    fn save_state(&self) -> motile_models::ModelState {
+        motile_models::ModelState {
+            model: self.name.into(),
+            step: self.steps,
+            fingerprint: None,
+            vectors: [("u".to_string(), self.u.clone())].into_iter().collect(),
+        }
+    }
+    fn restore_state(&mut self, state: &motile_models::ModelState) -> Result<(), ModelError> {
+        self.steps = state.step;
+        Ok(())
+    }
+}
+
+/// A model name that is not a file name, or diagnostic names that would not make a CSV header
+/// its own resume can read back (a comma or line break inside a name, an empty or repeated
+/// name, `step` or `time`), are refused before anything is written, naming the name; before,
+/// such a run wrote a diagnostics.csv that its resume then refused ("3 columns, the header
+/// has 4"), or files outside the output directory's top level.
+#[test]
+fn model_and_diagnostic_names_are_checked_before_a_run() {
+    let named = |name, diagnostics: &[&'static str]| Named {
+        mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+        steps: 0,
+        u: vec![0.0; 4],
+        name,
+        diagnostics: diagnostics.to_vec(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        t_end: 0.3,
+        output_every: 1,
+        ..into(dir.path(), 0.3)
+    };
+    for (case, (name, diagnostics, needle)) in [
+        ("", &["a"][..], "model name"),
+        ("sub/dir", &["a"], "\"sub/dir\""),
+        ("back\\slash", &["a"], "\"back\\\\slash\""),
+        ("ok", &["a,b"], "\"a,b\""),
+        ("ok", &["a\nb"], "\"a\\nb\""),
+        ("ok", &["quote\"d"], "\"quote\\\"d\""),
+        ("ok", &[""], "empty"),
+        ("ok", &["a", "a"], "\"a\", is there twice"),
+        ("ok", &["time"], "\"time\""),
+        ("ok", &["step"], "\"step\""),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let sub = dir.path().join(format!("case{case}"));
+        let o = RunOptions {
+            out_dir: Some(sub.clone()),
+            ..options.clone()
+        };
+        let e = run(&mut named(name, diagnostics), &o, &mut |_| {})
+            .err()
+            .unwrap_or_else(|| panic!("{name:?} {diagnostics:?} ran"));
+        assert!(
+            matches!(e, ModelError::InvalidModel { .. }) && e.to_string().contains(needle),
+            "{name:?} {diagnostics:?}: {e}"
+        );
+        assert!(
+            !sub.exists(),
+            "{name:?} {diagnostics:?}: wrote {}",
+            sub.display()
+        );
+    }
+    // Names that make a valid file and header run and resume.
+    let mut m = named("gray-scott", &["u_max", "mass (total)"]);
+    run(&mut m, &options, &mut |_| {}).unwrap();
+    let report = resume(
+        &mut named("gray-scott", &["u_max", "mass (total)"]),
+        &RunOptions {
+            t_end: 0.5,
+            ..options.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(report.steps, 5);
+}
