@@ -478,7 +478,9 @@ impl Assembler {
     }
 
     /// Overwrites `a` with the boundary integral `A[i][j] = ∮ kernel(e, φ_j, φ_i) ds` over all
-    /// boundary edges (e.g. a Robin term); add it to a cell matrix through the value arrays.
+    /// boundary edges (e.g. a Robin term `∮ α u v`); the matrix is on the assembler's pattern,
+    /// so [`linear_combination_into`] adds it to a cell matrix. Select a part of the boundary
+    /// in the kernel by the point (`e.x()`) or the normal (`e.normal`), returning 0 elsewhere.
     ///
     /// # Errors
     /// As [`Assembler::bilinear_into`], plus [`FemError::DegenerateEdge`]; a non-finite element

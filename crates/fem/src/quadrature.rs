@@ -193,7 +193,8 @@ impl QuadratureRule {
     pub fn points(&self) -> &[Point2<f64>] {
         &self.points
     }
-    /// Weights (they sum to 1, the area of the reference square).
+    /// Weights (for [`QuadratureRule::gauss`] they sum to 1, the area of the reference square;
+    /// [`QuadratureRule::from_points`] takes them as given).
     pub fn weights(&self) -> &[f64] {
         &self.weights
     }

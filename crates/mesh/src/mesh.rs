@@ -339,6 +339,9 @@ impl QuadMesh {
         &self.topology.boundary
     }
     /// Whether a vertex lies on the boundary.
+    ///
+    /// # Panics
+    /// If `vertex >= num_vertices()`.
     #[inline]
     pub fn is_boundary_vertex(&self, vertex: usize) -> bool {
         self.topology.on_boundary[vertex]
