@@ -210,9 +210,16 @@ impl QuadMesh {
     /// nodal data written on the same mesh in another vertex order.
     ///
     /// # Errors
+    /// [`MeshError::InvalidParameter`] if `tolerance` is NaN or negative;
     /// [`MeshError::UnmatchedVertex`] naming the first vertex with no (unused) point within
     /// `tolerance`.
     pub fn match_vertices(&self, points: &[Point2<f64>], tolerance: f64) -> Result<Vec<usize>> {
+        if tolerance.is_nan() || tolerance < 0.0 {
+            return Err(MeshError::InvalidParameter {
+                name: "tolerance",
+                reason: format!("must be zero or positive, got {}", crate::Num(tolerance)),
+            });
+        }
         let mut order: Vec<usize> = (0..points.len()).collect();
         order.sort_by(|&a, &b| points[a].x.total_cmp(&points[b].x));
         let xs: Vec<f64> = order.iter().map(|&j| points[j].x).collect();

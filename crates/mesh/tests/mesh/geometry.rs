@@ -145,3 +145,28 @@ fn match_vertices_by_position() {
         "{err}"
     );
 }
+
+/// A tolerance that is NaN or negative matches nothing: it is refused as a parameter, not
+/// reported as vertex 0 having no point (as it was), however exact the points are.
+#[test]
+fn match_vertices_refuses_a_nan_or_negative_tolerance() {
+    let m = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let points = m.vertices().to_vec();
+    for tol in [f64::NAN, -1.0, f64::NEG_INFINITY] {
+        let err = m.match_vertices(&points, tol).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                motile_mesh::MeshError::InvalidParameter {
+                    name: "tolerance",
+                    ..
+                }
+            ),
+            "{tol}: {err}"
+        );
+    }
+    assert_eq!(
+        m.match_vertices(&points, 0.0).unwrap(),
+        (0..9).collect::<Vec<_>>()
+    );
+}
