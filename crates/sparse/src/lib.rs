@@ -45,7 +45,7 @@ pub type Index = u32;
 /// The pattern of a [`SparseMatrix`]: faer's symbolic compressed-column structure.
 pub type Pattern = SymbolicSparseColMat<Index>;
 
-/// Errors of constructing a [`SparseMatrix`].
+/// Errors of constructing a [`SparseMatrix`] or multiplying by one.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SparseError {
@@ -62,6 +62,16 @@ pub enum SparseError {
     Triplets {
         /// faer's description.
         reason: String,
+    },
+    /// A vector does not have the length a product with the matrix needs.
+    #[error("{what} has length {found}, expected {expected}")]
+    Dimension {
+        /// `"x"` (the columns) or `"y"` (the rows) of `y = A x`.
+        what: &'static str,
+        /// The length needed.
+        expected: usize,
+        /// Its length.
+        found: usize,
     },
 }
 
@@ -298,6 +308,54 @@ impl SparseMatrix {
         out
     }
 
+    /// `y = A x` (overwritten): residuals `b − A u`, energies `uᵀ K u`, explicit operators.
+    /// Serial, column by column, so the result is the same in every run.
+    ///
+    /// # Errors
+    /// [`SparseError::Dimension`] unless `x` has one entry per column and `y` one per row.
+    ///
+    /// # Examples
+    /// ```
+    /// use motile_sparse::{SparseMatrix, Triplet};
+    /// let a = SparseMatrix::try_new_from_triplets(
+    ///     2, 2, &[Triplet::new(0, 0, 2.0), Triplet::new(1, 0, -1.0), Triplet::new(1, 1, 2.0)])?;
+    /// let mut y = [0.0; 2];
+    /// a.mul_vec_into(&[1.0, 1.0], &mut y)?;
+    /// assert_eq!(y, [2.0, 1.0]);
+    /// # Ok::<(), motile_sparse::SparseError>(())
+    /// ```
+    pub fn mul_vec_into(&self, x: &[f64], y: &mut [f64]) -> Result<(), SparseError> {
+        for (what, expected, found) in [("x", self.ncols(), x.len()), ("y", self.nrows(), y.len())]
+        {
+            if found != expected {
+                return Err(SparseError::Dimension {
+                    what,
+                    expected,
+                    found,
+                });
+            }
+        }
+        y.fill(0.0);
+        let sym = self.symbolic();
+        for (j, &xj) in x.iter().enumerate() {
+            let range = sym.col_range(j);
+            for (&i, &v) in sym.row_idx()[range.clone()].iter().zip(&self.val[range]) {
+                y[i as usize] += v * xj;
+            }
+        }
+        Ok(())
+    }
+
+    /// `A x` as a new vector; see [`SparseMatrix::mul_vec_into`].
+    ///
+    /// # Errors
+    /// As [`SparseMatrix::mul_vec_into`].
+    pub fn mul_vec(&self, x: &[f64]) -> Result<Vec<f64>, SparseError> {
+        let mut y = vec![0.0; self.nrows()];
+        self.mul_vec_into(x, &mut y)?;
+        Ok(y)
+    }
+
     /// An owned faer matrix (copies the pattern).
     pub fn to_faer(&self) -> SparseColMat<Index, f64> {
         SparseColMat::new((*self.pattern).clone(), self.val.clone())
@@ -461,5 +519,39 @@ mod tests {
             Err(SparseError::Triplets { reason }) => assert!(reason.contains("32-bit"), "{reason}"),
             other => panic!("{other:?}"),
         }
+    }
+
+    #[test]
+    fn mul_vec_is_the_dense_product_and_checks_lengths() {
+        let t = [
+            Triplet::new(0, 0, 2.0),
+            Triplet::new(2, 0, -1.0),
+            Triplet::new(1, 1, 3.0),
+            Triplet::new(0, 2, 4.0),
+        ];
+        let a = SparseMatrix::try_new_from_triplets(3, 3, &t).unwrap();
+        let x = [1.0, 2.0, 3.0];
+        assert_eq!(a.mul_vec(&x).unwrap(), vec![14.0, 6.0, -1.0]);
+        let mut y = [7.0; 3];
+        a.mul_vec_into(&x, &mut y).unwrap();
+        assert_eq!(y, [14.0, 6.0, -1.0]);
+        let rect = SparseMatrix::try_new_from_triplets(2, 3, &[Triplet::new(1, 2, 1.0)]).unwrap();
+        assert_eq!(rect.mul_vec(&x).unwrap(), vec![0.0, 3.0]);
+        assert_eq!(
+            a.mul_vec(&x[..2]),
+            Err(SparseError::Dimension {
+                what: "x",
+                expected: 3,
+                found: 2
+            })
+        );
+        assert_eq!(
+            rect.mul_vec_into(&x, &mut y),
+            Err(SparseError::Dimension {
+                what: "y",
+                expected: 2,
+                found: 3
+            })
+        );
     }
 }
