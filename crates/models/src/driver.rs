@@ -174,7 +174,9 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 ///
 /// # Errors
 /// [`ModelError::InvalidModel`] naming the first name that fails those checks (nothing is
-/// written then); the model's errors (with step and time), non-finite fields
+/// written then), or a step after which [`Model::steps_taken`] did not grow by exactly one or
+/// the diagnostics' names are not those of the CSV header; the model's errors (with step and
+/// time), non-finite fields
 /// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
 /// valid. [`run_summarised`] returns that summary with the error.
@@ -495,11 +497,33 @@ fn drive(
             out.fields(model)?;
         }
         while model.steps_taken() < total {
+            let before = model.steps_taken();
             model.step()?;
             let step = model.steps_taken();
+            if step != before + 1 {
+                // A step that does not count itself would loop forever.
+                return Err(ModelError::InvalidModel {
+                    reason: format!(
+                        "step() of model {:?} took steps_taken() from {before} to {step}: it \
+                         must advance it by one",
+                        model.name()
+                    ),
+                });
+            }
             let time = model.time();
             check_finite(model, step, time)?;
             let diag = model.diagnostics();
+            if diag.len() != names.len() || diag.iter().zip(&names).any(|(d, n)| d.0 != *n) {
+                return Err(ModelError::InvalidModel {
+                    reason: format!(
+                        "the diagnostics of model {:?} at step {step} ({}) are not those of the \
+                         CSV header ({})",
+                        model.name(),
+                        diag.iter().map(|d| d.0).collect::<Vec<_>>().join(","),
+                        names.join(",")
+                    ),
+                });
+            }
             if let Some(&(name, value)) = diag.iter().find(|d| !d.1.is_finite()) {
                 return Err(ModelError::NonFiniteDiagnostic {
                     step,

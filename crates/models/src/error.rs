@@ -143,7 +143,8 @@ pub enum ModelError {
         value: f64,
     },
     /// A model cannot be run by the driver as it describes itself: its name is not a file
-    /// name, or its diagnostic names would not make a CSV header (see [`crate::driver::run`]).
+    /// name, its diagnostic names would not make a CSV header, or a step did not advance
+    /// `steps_taken` by one or changed the diagnostics' names (see [`crate::driver::run`]).
     #[error("the model cannot be run: {reason}")]
     InvalidModel {
         /// What is wrong, naming the name.

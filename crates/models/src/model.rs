@@ -27,7 +27,8 @@ pub trait Model {
     }
     /// Number of scalar unknowns per step (all species and components).
     fn num_dofs(&self) -> usize;
-    /// Advances one step.
+    /// Advances one step: afterwards [`Model::steps_taken`] must be one more (the driver
+    /// refuses a step that does not count itself, which would otherwise loop forever).
     ///
     /// # Errors
     /// A [`ModelError`] with the step and time; the model's state is then unspecified, but

@@ -501,3 +501,86 @@ fn model_and_diagnostic_names_are_checked_before_a_run() {
     .unwrap();
     assert_eq!(report.steps, 5);
 }
+
+/// A model whose `step` does not advance `steps_taken` by one (a forgotten `self.steps += 1`)
+/// made the driver loop forever, writing rows of the same step; one whose diagnostics change
+/// their names or number after the header misaligned the CSV. Both are refused at the step.
+#[test]
+fn a_step_that_does_not_advance_or_changes_the_diagnostics_is_refused() {
+    struct Stuck {
+        inner: Named,
+        advance: usize,
+        extra_after: usize,
+    }
+    impl motile_models::Model for Stuck {
+        fn name(&self) -> &'static str {
+            self.inner.name()
+        }
+        fn mesh(&self) -> &motile_mesh::QuadMesh {
+            self.inner.mesh()
+        }
+        fn tau(&self) -> f64 {
+            self.inner.tau()
+        }
+        fn steps_taken(&self) -> usize {
+            self.inner.steps
+        }
+        fn num_dofs(&self) -> usize {
+            self.inner.num_dofs()
+        }
+        fn step(&mut self) -> Result<(), ModelError> {
+            self.inner.steps += self.advance;
+            Ok(())
+        }
+        fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+            self.inner.fields()
+        }
+        fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+            let mut d = self.inner.diagnostics();
+            if self.inner.steps >= self.extra_after {
+                d.push(("late", 0.0));
+            }
+            d
+        }
+        fn save_state(&self) -> motile_models::ModelState {
+            self.inner.save_state()
+        }
+        fn restore_state(&mut self, s: &motile_models::ModelState) -> Result<(), ModelError> {
+            self.inner.restore_state(s)
+        }
+    }
+    let stuck = |advance, extra_after| Stuck {
+        inner: Named {
+            mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+            steps: 0,
+            u: vec![0.0; 4],
+            name: "stuck",
+            diagnostics: vec!["a"],
+        },
+        advance,
+        extra_after,
+    };
+    for (advance, extra_after, needle) in [
+        (0, usize::MAX, "from 0 to 0"),
+        (2, usize::MAX, "from 0 to 2"),
+        (1, 3, "step 3"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let options = into(dir.path(), 1.0);
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let r = run(&mut stuck(advance, extra_after), &options, &mut |_| {});
+            let _ = tx.send(r.map(|r| r.steps).map_err(|e| e.to_string()));
+        });
+        let r = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .unwrap_or_else(|_| panic!("advance {advance}: the run did not end"));
+        let e = r.expect_err("the run succeeded");
+        assert!(
+            e.contains(needle),
+            "advance {advance}, extra {extra_after}: {e}"
+        );
+        let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+        assert!(csv.lines().all(|l| l.split(',').count() == 3), "{csv}");
+    }
+}
