@@ -255,6 +255,8 @@ fn check_names(model: &dyn Model) -> Result<(), ModelError> {
 /// must be one of them (or 0) and not beyond `options.t_end`.
 ///
 /// # Errors
+/// [`ModelError::InvalidModel`] if the model's [`Model::restore_state`] does not set
+/// [`Model::steps_taken`] to the checkpoint's step (no file is changed then);
 /// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
 /// checkpoint of another model, mesh or parameters (naming what differs), a malformed
 /// `diagnostics.csv` (naming the file and line), or a checkpoint that does not match the
@@ -284,6 +286,19 @@ pub fn resume_summarised(
         history,
     } = resumable(model, options)?;
     model.restore_state(&state)?;
+    if model.steps_taken() != state.step {
+        // The run would go on from the wrong step, after the kept rows.
+        return Err(ModelError::InvalidModel {
+            reason: format!(
+                "restore_state() of model {:?} left steps_taken() at {}, but the checkpoint is \
+                 at step {}: it must restore the step count",
+                model.name(),
+                model.steps_taken(),
+                state.step
+            ),
+        }
+        .into());
+    }
     let mut out = Output::reopen(model, options, state.step, &kept)?;
     drive(model, options, &mut out, history, false, progress)
 }

@@ -55,7 +55,8 @@ pub trait Model {
     /// [`Fingerprint`] of the mesh and parameters it belongs to.
     fn save_state(&self) -> ModelState;
     /// Restores a state saved by [`Model::save_state`] of a model built from the same
-    /// configuration.
+    /// configuration, step count included ([`Model::steps_taken`] is then `state.step`, which
+    /// [`crate::driver::resume`] checks).
     ///
     /// The state's [`Fingerprint`] must be this model's: a state saved on another mesh (even
     /// one with as many vertices) or with other parameters is refused, naming what differs. A

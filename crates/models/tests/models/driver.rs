@@ -584,3 +584,63 @@ fn a_step_that_does_not_advance_or_changes_the_diagnostics_is_refused() {
         assert!(csv.lines().all(|l| l.split(',').count() == 3), "{csv}");
     }
 }
+
+/// A model whose restore_state does not set its step count to the state's continued the run
+/// from step 0 after the kept rows (duplicate steps in diagnostics.csv); it is refused.
+#[test]
+fn resume_refuses_a_restore_that_does_not_restore_the_step() {
+    struct Forgetful(Named);
+    impl motile_models::Model for Forgetful {
+        fn name(&self) -> &'static str {
+            self.0.name()
+        }
+        fn mesh(&self) -> &motile_mesh::QuadMesh {
+            self.0.mesh()
+        }
+        fn tau(&self) -> f64 {
+            self.0.tau()
+        }
+        fn steps_taken(&self) -> usize {
+            self.0.steps_taken()
+        }
+        fn num_dofs(&self) -> usize {
+            self.0.num_dofs()
+        }
+        fn step(&mut self) -> Result<(), ModelError> {
+            self.0.step()
+        }
+        fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+            self.0.fields()
+        }
+        fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+            self.0.diagnostics()
+        }
+        fn save_state(&self) -> motile_models::ModelState {
+            self.0.save_state()
+        }
+        fn restore_state(&mut self, _: &motile_models::ModelState) -> Result<(), ModelError> {
+            Ok(())
+        }
+    }
+    let forgetful = || {
+        Forgetful(Named {
+            mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+            steps: 0,
+            u: vec![0.0; 4],
+            name: "forgetful",
+            diagnostics: vec!["a"],
+        })
+    };
+    let dir = tempfile::tempdir().unwrap();
+    run(&mut forgetful(), &into(dir.path(), 0.3), &mut |_| {}).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    let e = resume(&mut forgetful(), &into(dir.path(), 0.5), &mut |_| {}).expect_err("resumed");
+    assert!(
+        matches!(e, ModelError::InvalidModel { .. }) && e.to_string().contains("step 3"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap(),
+        csv
+    );
+}
