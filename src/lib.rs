@@ -8,12 +8,14 @@
 //! - [`solvers`]: linear solvers, preconditioners and IMEX time stepping (`motile-solvers`).
 //! - [`models`]: reaction kinetics, Turing analysis and dispersion validation (`motile-models`).
 //!
-//! and the two crates its public API takes types from, at the versions motile uses, so that a
-//! crate depending on `motile` alone needs neither as a dependency of its own:
+//! and the three crates its public API takes types from, at the versions motile uses, so that a
+//! crate depending on `motile` alone needs none of them as a dependency of its own:
 //! - [`faer`]: the sparse matrices ([`sparse::SparseMatrix`] views, triplets) and faer's own
 //!   solvers on them;
 //! - [`toml`]: the configuration documents ([`toml::Table`]) of [`models::config`] and
-//!   [`models::run`].
+//!   [`models::run`];
+//! - [`serde_json`]: the summaries and fingerprints of the model interface
+//!   ([`models::Model::summary`], [`models::Fingerprint`]).
 
 /// Q1 finite elements: quadrature, dof maps, assembly, standard forms, norms.
 pub use motile_fem as fem;
@@ -25,6 +27,9 @@ pub use motile_solvers as solvers;
 /// The sparse matrix type: compressed sparse columns with a shared pattern.
 pub use motile_sparse as sparse;
 
+/// serde_json, the crate of the model interface's summaries and fingerprints (re-exported from
+/// `motile-models`).
+pub use motile_models::serde_json;
 /// toml, the crate of the configuration documents (re-exported from `motile-models`).
 pub use motile_models::toml;
 /// faer, the linear-algebra crate of motile's sparse matrices (re-exported from

@@ -91,6 +91,24 @@ fn toml_and_faer_come_with_the_facade() {
     assert_eq!(x, [1.0, 0.5]);
 }
 
+/// `Model::summary` returns a `serde_json` map and `Fingerprint::new` takes any serialisable
+/// value (a `json!` object names the parameters): the facade re-exports `serde_json` as it does
+/// `toml` and `faer`, so a model written against `motile` alone can override `summary` and
+/// record its parameters without a `serde_json` dependency of its own.
+#[test]
+fn serde_json_comes_with_the_facade() {
+    use motile::serde_json::{Map, Value, json};
+    let mesh = motile::mesh::rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let fp = motile::models::Fingerprint::new(&mesh, &json!({"c": 2.0, "tau": 1e-3})).unwrap();
+    assert_eq!(fp.parameters["c"], json!(2.0));
+    let mut summary: Map<String, Value> = Map::new();
+    summary.insert("steady_u".into(), json!(1.5));
+    assert_eq!(
+        motile::models::serde_json::to_string(&summary).unwrap(),
+        "{\"steady_u\":1.5}"
+    );
+}
+
 /// The audit's pure Neumann Poisson problem: the stiffness matrix of the r = 3 disk (singular,
 /// the constants in its kernel) with the load of `sin 3x + y²` (`∫f ≠ 0`, so no solution).
 /// CG used to return `Ok` (Jacobi: 2800 iterations, reported residual 9.9e-11, true 48,

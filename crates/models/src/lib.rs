@@ -40,6 +40,11 @@ pub mod turing;
 pub use error::{ModelError, Result, chain};
 pub use kinetics::{Reaction, Schnakenberg};
 pub use model::{Fingerprint, Model, ModelState};
+/// The serde_json crate of the model interface ([`Model::summary`] returns a
+/// `serde_json::Map`, [`Fingerprint::parameters`] and the driver's summaries are
+/// `serde_json::Value`s), re-exported so that a model written against motile needs no
+/// `serde_json` dependency of its own.
+pub use serde_json;
 /// The toml crate of the configuration API ([`config::parse_document`],
 /// [`config::apply_override`], [`config::interpret_over`] and [`run`] take and return
 /// [`toml::Table`]), re-exported so that a user builds those documents with the version
