@@ -166,8 +166,17 @@ pub fn num_steps(t_end: f64, tau: f64) -> Result<usize, ModelError> {
 
 /// Runs `model` from its current state to `options.t_end`.
 ///
+/// The model's [`Model::name`] names its files (`<name>.pvd`, `<name>_NNNNNN.vtu`) and its
+/// [`Model::diagnostics`] the columns of `diagnostics.csv` after `step,time`, so they are
+/// checked first: the name must not be empty or contain `/`, `\` or a control character; a
+/// diagnostic name must not be empty, `step` or `time`, repeated, or contain `,`, `"` or a
+/// control character (line break, tab).
+///
 /// # Errors
-/// The model's errors (with step and time), non-finite fields
+/// [`ModelError::InvalidModel`] naming the first name that fails those checks (nothing is
+/// written then), or a step after which [`Model::steps_taken`] did not grow by exactly one or
+/// the diagnostics' names are not those of the CSV header; the model's errors (with step and
+/// time), non-finite fields
 /// ([`ModelError::NonFiniteField`]) or diagnostics ([`ModelError::NonFiniteDiagnostic`]), and
 /// output errors. On error, `summary.json` records the failure; all files written before stay
 /// valid. [`run_summarised`] returns that summary with the error.
@@ -188,8 +197,53 @@ pub fn run_summarised(
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, RunFailure> {
+    check_names(model)?;
     let mut out = Output::create(model, options)?;
     drive(model, options, &mut out, Vec::new(), true, progress)
+}
+
+/// The checks of [`run`] on the model's name and diagnostic names.
+fn check_names(model: &dyn Model) -> Result<(), ModelError> {
+    let refuse = |reason: String| Err(ModelError::InvalidModel { reason });
+    let name = model.name();
+    if name.is_empty() {
+        return refuse("the model name is empty (it names the output files)".into());
+    }
+    if name
+        .chars()
+        .any(|c| c == '/' || c == '\\' || c.is_control())
+    {
+        return refuse(format!(
+            "the model name {name:?} is not a file name (it names the output files: no /, \\ \
+             or control characters)"
+        ));
+    }
+    let diagnostics = model.diagnostics();
+    for (k, &(d, _)) in diagnostics.iter().enumerate() {
+        let reason = if d.is_empty() {
+            Some("is empty".to_string())
+        } else if d == "step" || d == "time" {
+            Some("is a column the driver writes itself".into())
+        } else if d.chars().any(|c| c == ',' || c == '"' || c.is_control()) {
+            Some("has a comma, a quote or a control character".into())
+        } else if diagnostics[..k].iter().any(|&(e, _)| e == d) {
+            Some("is there twice".into())
+        } else {
+            None
+        };
+        if let Some(reason) = reason {
+            let shown = if d.is_empty() {
+                "(empty)".to_string()
+            } else {
+                format!("{d:?}")
+            };
+            return refuse(format!(
+                "diagnostic {k} of model {name:?}, {shown}, {reason}: diagnostics are the \
+                 columns of diagnostics.csv after step,time"
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Continues a run from `checkpoint.json` in `options.out_dir`: restores the model, trims
@@ -201,6 +255,8 @@ pub fn run_summarised(
 /// must be one of them (or 0) and not beyond `options.t_end`.
 ///
 /// # Errors
+/// [`ModelError::InvalidModel`] if the model's [`Model::restore_state`] does not set
+/// [`Model::steps_taken`] to the checkpoint's step (no file is changed then);
 /// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
 /// checkpoint of another model, mesh or parameters (naming what differs), a malformed
 /// `diagnostics.csv` (naming the file and line), or a checkpoint that does not match the
@@ -223,12 +279,26 @@ pub fn resume_summarised(
     options: &RunOptions,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<RunReport, RunFailure> {
+    check_names(model)?;
     let Resumable {
         state,
         kept,
         history,
     } = resumable(model, options)?;
     model.restore_state(&state)?;
+    if model.steps_taken() != state.step {
+        // The run would go on from the wrong step, after the kept rows.
+        return Err(ModelError::InvalidModel {
+            reason: format!(
+                "restore_state() of model {:?} left steps_taken() at {}, but the checkpoint is \
+                 at step {}: it must restore the step count",
+                model.name(),
+                model.steps_taken(),
+                state.step
+            ),
+        }
+        .into());
+    }
     let mut out = Output::reopen(model, options, state.step, &kept)?;
     drive(model, options, &mut out, history, false, progress)
 }
@@ -442,11 +512,33 @@ fn drive(
             out.fields(model)?;
         }
         while model.steps_taken() < total {
+            let before = model.steps_taken();
             model.step()?;
             let step = model.steps_taken();
+            if step != before + 1 {
+                // A step that does not count itself would loop forever.
+                return Err(ModelError::InvalidModel {
+                    reason: format!(
+                        "step() of model {:?} took steps_taken() from {before} to {step}: it \
+                         must advance it by one",
+                        model.name()
+                    ),
+                });
+            }
             let time = model.time();
             check_finite(model, step, time)?;
             let diag = model.diagnostics();
+            if diag.len() != names.len() || diag.iter().zip(&names).any(|(d, n)| d.0 != *n) {
+                return Err(ModelError::InvalidModel {
+                    reason: format!(
+                        "the diagnostics of model {:?} at step {step} ({}) are not those of the \
+                         CSV header ({})",
+                        model.name(),
+                        diag.iter().map(|d| d.0).collect::<Vec<_>>().join(","),
+                        names.join(",")
+                    ),
+                });
+            }
             if let Some(&(name, value)) = diag.iter().find(|d| !d.1.is_finite()) {
                 return Err(ModelError::NonFiniteDiagnostic {
                     step,

@@ -27,7 +27,8 @@ pub trait Model {
     }
     /// Number of scalar unknowns per step (all species and components).
     fn num_dofs(&self) -> usize;
-    /// Advances one step.
+    /// Advances one step: afterwards [`Model::steps_taken`] must be one more (the driver
+    /// refuses a step that does not count itself, which would otherwise loop forever).
     ///
     /// # Errors
     /// A [`ModelError`] with the step and time; the model's state is then unspecified, but
@@ -54,7 +55,8 @@ pub trait Model {
     /// [`Fingerprint`] of the mesh and parameters it belongs to.
     fn save_state(&self) -> ModelState;
     /// Restores a state saved by [`Model::save_state`] of a model built from the same
-    /// configuration.
+    /// configuration, step count included ([`Model::steps_taken`] is then `state.step`, which
+    /// [`crate::driver::resume`] checks).
     ///
     /// The state's [`Fingerprint`] must be this model's: a state saved on another mesh (even
     /// one with as many vertices) or with other parameters is refused, naming what differs. A

@@ -384,3 +384,263 @@ fn output_errors_say_what_was_attempted() {
         format!("cannot create {}", out.join("diagnostics.csv").display())
     );
 }
+
+/// A minimal model whose name and diagnostic names are given, for the driver's checks of them.
+struct Named {
+    mesh: motile_mesh::QuadMesh,
+    steps: usize,
+    u: Vec<f64>,
+    name: &'static str,
+    diagnostics: Vec<&'static str>,
+}
+
+impl motile_models::Model for Named {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn mesh(&self) -> &motile_mesh::QuadMesh {
+        &self.mesh
+    }
+    fn tau(&self) -> f64 {
+        0.1
+    }
+    fn steps_taken(&self) -> usize {
+        self.steps
+    }
+    fn num_dofs(&self) -> usize {
+        self.u.len()
+    }
+    fn step(&mut self) -> Result<(), ModelError> {
+        self.steps += 1;
+        Ok(())
+    }
+    fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+        vec![motile_mesh::io::Field::point_scalar("u", &self.u)]
+    }
+    fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+        self.diagnostics.iter().map(|&n| (n, 1.0)).collect()
+    }
+    fn save_state(&self) -> motile_models::ModelState {
+        motile_models::ModelState {
+            model: self.name.into(),
+            step: self.steps,
+            fingerprint: None,
+            vectors: [("u".to_string(), self.u.clone())].into_iter().collect(),
+        }
+    }
+    fn restore_state(&mut self, state: &motile_models::ModelState) -> Result<(), ModelError> {
+        self.steps = state.step;
+        Ok(())
+    }
+}
+
+/// A model name that is not a file name, or diagnostic names that would not make a CSV header
+/// its own resume can read back (a comma or line break inside a name, an empty or repeated
+/// name, `step` or `time`), are refused before anything is written, naming the name; before,
+/// such a run wrote a diagnostics.csv that its resume then refused ("3 columns, the header
+/// has 4"), or files outside the output directory's top level.
+#[test]
+fn model_and_diagnostic_names_are_checked_before_a_run() {
+    let named = |name, diagnostics: &[&'static str]| Named {
+        mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+        steps: 0,
+        u: vec![0.0; 4],
+        name,
+        diagnostics: diagnostics.to_vec(),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        t_end: 0.3,
+        output_every: 1,
+        ..into(dir.path(), 0.3)
+    };
+    for (case, (name, diagnostics, needle)) in [
+        ("", &["a"][..], "model name"),
+        ("sub/dir", &["a"], "\"sub/dir\""),
+        ("back\\slash", &["a"], "\"back\\\\slash\""),
+        ("ok", &["a,b"], "\"a,b\""),
+        ("ok", &["a\nb"], "\"a\\nb\""),
+        ("ok", &["quote\"d"], "\"quote\\\"d\""),
+        ("ok", &[""], "empty"),
+        ("ok", &["a", "a"], "\"a\", is there twice"),
+        ("ok", &["time"], "\"time\""),
+        ("ok", &["step"], "\"step\""),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let sub = dir.path().join(format!("case{case}"));
+        let o = RunOptions {
+            out_dir: Some(sub.clone()),
+            ..options.clone()
+        };
+        let e = run(&mut named(name, diagnostics), &o, &mut |_| {})
+            .err()
+            .unwrap_or_else(|| panic!("{name:?} {diagnostics:?} ran"));
+        assert!(
+            matches!(e, ModelError::InvalidModel { .. }) && e.to_string().contains(needle),
+            "{name:?} {diagnostics:?}: {e}"
+        );
+        assert!(
+            !sub.exists(),
+            "{name:?} {diagnostics:?}: wrote {}",
+            sub.display()
+        );
+    }
+    // Names that make a valid file and header run and resume.
+    let mut m = named("gray-scott", &["u_max", "mass (total)"]);
+    run(&mut m, &options, &mut |_| {}).unwrap();
+    let report = resume(
+        &mut named("gray-scott", &["u_max", "mass (total)"]),
+        &RunOptions {
+            t_end: 0.5,
+            ..options.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    assert_eq!(report.steps, 5);
+}
+
+/// A model whose `step` does not advance `steps_taken` by one (a forgotten `self.steps += 1`)
+/// made the driver loop forever, writing rows of the same step; one whose diagnostics change
+/// their names or number after the header misaligned the CSV. Both are refused at the step.
+#[test]
+fn a_step_that_does_not_advance_or_changes_the_diagnostics_is_refused() {
+    struct Stuck {
+        inner: Named,
+        advance: usize,
+        extra_after: usize,
+    }
+    impl motile_models::Model for Stuck {
+        fn name(&self) -> &'static str {
+            self.inner.name()
+        }
+        fn mesh(&self) -> &motile_mesh::QuadMesh {
+            self.inner.mesh()
+        }
+        fn tau(&self) -> f64 {
+            self.inner.tau()
+        }
+        fn steps_taken(&self) -> usize {
+            self.inner.steps
+        }
+        fn num_dofs(&self) -> usize {
+            self.inner.num_dofs()
+        }
+        fn step(&mut self) -> Result<(), ModelError> {
+            self.inner.steps += self.advance;
+            Ok(())
+        }
+        fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+            self.inner.fields()
+        }
+        fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+            let mut d = self.inner.diagnostics();
+            if self.inner.steps >= self.extra_after {
+                d.push(("late", 0.0));
+            }
+            d
+        }
+        fn save_state(&self) -> motile_models::ModelState {
+            self.inner.save_state()
+        }
+        fn restore_state(&mut self, s: &motile_models::ModelState) -> Result<(), ModelError> {
+            self.inner.restore_state(s)
+        }
+    }
+    let stuck = |advance, extra_after| Stuck {
+        inner: Named {
+            mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+            steps: 0,
+            u: vec![0.0; 4],
+            name: "stuck",
+            diagnostics: vec!["a"],
+        },
+        advance,
+        extra_after,
+    };
+    for (advance, extra_after, needle) in [
+        (0, usize::MAX, "from 0 to 0"),
+        (2, usize::MAX, "from 0 to 2"),
+        (1, 3, "step 3"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let options = into(dir.path(), 1.0);
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let r = run(&mut stuck(advance, extra_after), &options, &mut |_| {});
+            let _ = tx.send(r.map(|r| r.steps).map_err(|e| e.to_string()));
+        });
+        let r = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .unwrap_or_else(|_| panic!("advance {advance}: the run did not end"));
+        let e = r.expect_err("the run succeeded");
+        assert!(
+            e.contains(needle),
+            "advance {advance}, extra {extra_after}: {e}"
+        );
+        let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+        assert!(csv.lines().all(|l| l.split(',').count() == 3), "{csv}");
+    }
+}
+
+/// A model whose restore_state does not set its step count to the state's continued the run
+/// from step 0 after the kept rows (duplicate steps in diagnostics.csv); it is refused.
+#[test]
+fn resume_refuses_a_restore_that_does_not_restore_the_step() {
+    struct Forgetful(Named);
+    impl motile_models::Model for Forgetful {
+        fn name(&self) -> &'static str {
+            self.0.name()
+        }
+        fn mesh(&self) -> &motile_mesh::QuadMesh {
+            self.0.mesh()
+        }
+        fn tau(&self) -> f64 {
+            self.0.tau()
+        }
+        fn steps_taken(&self) -> usize {
+            self.0.steps_taken()
+        }
+        fn num_dofs(&self) -> usize {
+            self.0.num_dofs()
+        }
+        fn step(&mut self) -> Result<(), ModelError> {
+            self.0.step()
+        }
+        fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+            self.0.fields()
+        }
+        fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+            self.0.diagnostics()
+        }
+        fn save_state(&self) -> motile_models::ModelState {
+            self.0.save_state()
+        }
+        fn restore_state(&mut self, _: &motile_models::ModelState) -> Result<(), ModelError> {
+            Ok(())
+        }
+    }
+    let forgetful = || {
+        Forgetful(Named {
+            mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+            steps: 0,
+            u: vec![0.0; 4],
+            name: "forgetful",
+            diagnostics: vec!["a"],
+        })
+    };
+    let dir = tempfile::tempdir().unwrap();
+    run(&mut forgetful(), &into(dir.path(), 0.3), &mut |_| {}).unwrap();
+    let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+    let e = resume(&mut forgetful(), &into(dir.path(), 0.5), &mut |_| {}).expect_err("resumed");
+    assert!(
+        matches!(e, ModelError::InvalidModel { .. }) && e.to_string().contains("step 3"),
+        "{e}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap(),
+        csv
+    );
+}
