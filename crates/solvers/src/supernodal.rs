@@ -11,12 +11,15 @@
 //! are the same numbers as the simplicial factor's (no explicit zeros outside the diagonal
 //! blocks), only the order of the additions differs.
 //!
-//! Within a supernode the columns are taken four at a time: after the 4×4 triangle, one pass
-//! over the rows below it applies all four columns (forward) or forms all four dot products
-//! (backward), so the dense vector is read and written once per four columns, and the sums
-//! have independent partial sums rather than one chain of additions per column. A supernode
-//! of width one (three quarters of them on the thesis system) is a single scatter (forward) or
-//! gathered dot product (backward).
+//! Within a supernode the columns are taken in blocks of four, and the remaining one to three
+//! columns as one more block: after the block's triangle, one pass over the rows below it
+//! applies all its columns (forward) or forms all its dot products (backward), so the dense
+//! vector is read and written once per block, and the sums have independent partial sums
+//! rather than one chain of additions per column. (Taking the remaining columns one by one, as
+//! before, made each pass over the vector wait on the stores of the previous one; the thesis
+//! system has 451 supernodes of width three and 86 of width seven.) A supernode of width one
+//! (three quarters of them on the thesis system) is a single scatter (forward) or gathered dot
+//! product (backward).
 //!
 //! The diagonal is also kept inverted, so the substitutions multiply rather than divide (one
 //! rounding more per unknown; the solve still agrees with faer's to ~1e-14 relative).
@@ -158,38 +161,22 @@ impl Supernodal {
                 }
                 continue;
             }
-            // w = [y_s; 0], then column by column: w_j ← w_j / L_jj, w_{>j} −= L_{>j,j} w_j.
+            // w = [y_s; 0], then column by column: w_j ← w_j / L_jj, w_{>j} −= L_{>j,j} w_j, in
+            // blocks of four columns and one block of the remaining one to three.
             let w = &mut self.tmp[..ld];
             w[..width].copy_from_slice(&y[first..first + width]);
             w[width..].fill(0.0);
             let inv = &self.inv_diag[first..first + width];
             let mut j = 0;
-            // Four columns at a time: their 4×4 triangle, then one pass below it.
             while j + 4 <= width {
-                for jj in j..j + 4 {
-                    let xj = w[jj] * inv[jj];
-                    w[jj] = xj;
-                    for ii in jj + 1..j + 4 {
-                        w[ii] -= panel[jj * ld + ii] * xj;
-                    }
-                }
-                let x = [w[j], w[j + 1], w[j + 2], w[j + 3]];
-                let c = |k: usize| &panel[(j + k) * ld + j + 4..(j + k + 1) * ld];
-                let (c0, c1, c2, c3) = (c(0), c(1), c(2), c(3));
-                for ((((wi, &a), &b), &cc), &d) in
-                    w[j + 4..].iter_mut().zip(c0).zip(c1).zip(c2).zip(c3)
-                {
-                    *wi -= (a * x[0] + b * x[1]) + (cc * x[2] + d * x[3]);
-                }
+                forward_block::<4>(panel, ld, j, w, inv);
                 j += 4;
             }
-            for j in j..width {
-                let col = &panel[j * ld + j + 1..(j + 1) * ld];
-                let xj = w[j] * inv[j];
-                w[j] = xj;
-                for (wi, &l) in w[j + 1..].iter_mut().zip(col) {
-                    *wi -= l * xj;
-                }
+            match width - j {
+                1 => forward_block::<1>(panel, ld, j, w, inv),
+                2 => forward_block::<2>(panel, ld, j, w, inv),
+                3 => forward_block::<3>(panel, ld, j, w, inv),
+                _ => {}
             }
             y[first..first + width].copy_from_slice(&w[..width]);
             for (&r, &t) in rows.iter().zip(&w[width..]) {
@@ -217,46 +204,93 @@ impl Supernodal {
                 *g = y[r as usize];
             }
             let inv = &self.inv_diag[first..first + width];
-            // The last width % 4 columns one by one, then four at a time from the end.
+            // The block of the last width % 4 columns, then blocks of four from the end.
             let blocked = width - width % 4;
-            for j in (blocked..width).rev() {
-                let d = dot4(&panel[j * ld + j + 1..(j + 1) * ld], &w[j + 1..]);
-                w[j] = (w[j] - d) * inv[j];
+            match width - blocked {
+                1 => backward_block::<1>(panel, ld, blocked, w, inv),
+                2 => backward_block::<2>(panel, ld, blocked, w, inv),
+                3 => backward_block::<3>(panel, ld, blocked, w, inv),
+                _ => {}
             }
             let mut j = blocked;
             while j >= 4 {
                 j -= 4;
-                let c = |k: usize| &panel[(j + k) * ld + j + 4..(j + k + 1) * ld];
-                let d = dot4x4([c(0), c(1), c(2), c(3)], &w[j + 4..]);
-                for jj in (j..j + 4).rev() {
-                    let mut acc = w[jj] - d[jj - j];
-                    for ii in jj + 1..j + 4 {
-                        acc -= panel[jj * ld + ii] * w[ii];
-                    }
-                    w[jj] = acc * inv[jj];
-                }
+                backward_block::<4>(panel, ld, j, w, inv);
             }
             y[first..first + width].copy_from_slice(&w[..width]);
         }
     }
 }
 
-/// `Σ aᵢbᵢ` with four interleaved partial sums (so it vectorises), combined in a fixed order.
-#[inline]
-fn dot4(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ac, bc) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ar, br) = (ac.remainder(), bc.remainder());
-    for (x, y) in ac.zip(bc) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
+/// `Σ_k p_k` for `B ≤ 4` products, summed pairwise: `(p₀ + p₁) + (p₂ + p₃)`.
+#[inline(always)]
+fn pair_sum<const B: usize>(p: [f64; B]) -> f64 {
+    match B {
+        1 => p[0],
+        2 => p[0] + p[1],
+        3 => (p[0] + p[1]) + p[2],
+        _ => (p[0] + p[1]) + (p[2] + p[3]),
+    }
+}
+
+/// Forward substitution with columns `j .. j + B` of a panel (`B ≤ 4`): their `B×B` triangle,
+/// then one pass over the rows below it applying all `B` columns.
+#[inline(always)]
+fn forward_block<const B: usize>(panel: &[f64], ld: usize, j: usize, w: &mut [f64], inv: &[f64]) {
+    for jj in 0..B {
+        let xj = w[j + jj] * inv[j + jj];
+        w[j + jj] = xj;
+        for ii in jj + 1..B {
+            w[j + ii] -= panel[(j + jj) * ld + j + ii] * xj;
         }
     }
-    let mut tail = 0.0;
-    for (x, y) in ar.iter().zip(br) {
-        tail += x * y;
+    let x: [f64; B] = std::array::from_fn(|k| w[j + k]);
+    let below = &mut w[j + B..];
+    let m = below.len();
+    let cols: [&[f64]; B] = std::array::from_fn(|k| &panel[(j + k) * ld + j + B..][..m]);
+    for (i, wi) in below.iter_mut().enumerate() {
+        *wi -= pair_sum::<B>(std::array::from_fn(|k| cols[k][i] * x[k]));
     }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// Backward substitution with columns `j .. j + B` of a panel (`B ≤ 4`), whose rows below the
+/// block are final: the `B` dot products with them in one pass, then the `B×B` triangle.
+#[inline(always)]
+fn backward_block<const B: usize>(panel: &[f64], ld: usize, j: usize, w: &mut [f64], inv: &[f64]) {
+    let (head, below) = w.split_at_mut(j + B);
+    let m = below.len();
+    let cols: [&[f64]; B] = std::array::from_fn(|k| &panel[(j + k) * ld + j + B..][..m]);
+    let d = dot_columns::<B>(cols, below);
+    for jj in (0..B).rev() {
+        let mut acc = head[j + jj] - d[jj];
+        for ii in jj + 1..B {
+            acc -= panel[(j + jj) * ld + j + ii] * head[j + ii];
+        }
+        head[j + jj] = acc * inv[j + jj];
+    }
+}
+
+/// The `B` dot products `c_k · w` (each `c_k` as long as `w`) in one pass over `w`, two rows
+/// per iteration (two partial sums each), combined in a fixed order.
+#[inline(always)]
+fn dot_columns<const B: usize>(c: [&[f64]; B], w: &[f64]) -> [f64; B] {
+    let mut even = [0.0; B];
+    let mut odd = [0.0; B];
+    let pairs = w.len() / 2;
+    for p in 0..pairs {
+        let (i0, i1) = (2 * p, 2 * p + 1);
+        for k in 0..B {
+            even[k] += c[k][i0] * w[i0];
+            odd[k] += c[k][i1] * w[i1];
+        }
+    }
+    if w.len() % 2 == 1 {
+        let i = w.len() - 1;
+        for k in 0..B {
+            even[k] += c[k][i] * w[i];
+        }
+    }
+    std::array::from_fn(|k| even[k] + odd[k])
 }
 
 /// `Σ aᵢ y[idxᵢ]` with four interleaved partial sums, combined in a fixed order.
@@ -275,45 +309,6 @@ fn dot4_gather(a: &[f64], idx: &[u32], y: &[f64]) -> f64 {
         tail += x * y[i as usize];
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-/// The four dot products `cₖ · w` in one pass over `w`, two rows per iteration (eight partial
-/// sums), combined in a fixed order.
-#[inline]
-fn dot4x4(c: [&[f64]; 4], w: &[f64]) -> [f64; 4] {
-    let n = w.len();
-    let c = c.map(|ck| &ck[..n]);
-    let mut even = [0.0; 4];
-    let mut odd = [0.0; 4];
-    let wc = w.chunks_exact(2);
-    let tail = wc.remainder();
-    let (c0, c1, c2, c3) = (
-        c[0].chunks_exact(2),
-        c[1].chunks_exact(2),
-        c[2].chunks_exact(2),
-        c[3].chunks_exact(2),
-    );
-    for ((((w2, a), b), cc), d) in wc.zip(c0).zip(c1).zip(c2).zip(c3) {
-        even[0] += a[0] * w2[0];
-        odd[0] += a[1] * w2[1];
-        even[1] += b[0] * w2[0];
-        odd[1] += b[1] * w2[1];
-        even[2] += cc[0] * w2[0];
-        odd[2] += cc[1] * w2[1];
-        even[3] += d[0] * w2[0];
-        odd[3] += d[1] * w2[1];
-    }
-    if let [wl] = tail {
-        for k in 0..4 {
-            even[k] += c[k][n - 1] * wl;
-        }
-    }
-    [
-        even[0] + odd[0],
-        even[1] + odd[1],
-        even[2] + odd[2],
-        even[3] + odd[3],
-    ]
 }
 
 #[cfg(test)]
@@ -432,6 +427,18 @@ mod tests {
         // One dense supernode of width 8 (blocks only, no remainder, no off-diagonal rows).
         let dense: Vec<Vec<usize>> = (0..8).map(|j| (j..8).collect()).collect();
         check_solve(&dense, 1);
+        // Widths 5, 6 and 7 (a block of four and a remainder of one, two and three columns)
+        // with the off-diagonal rows {w + 1, w + 2}; column w alone with row w + 2; columns
+        // w + 1, w + 2 dense.
+        for w in [5, 6, 7] {
+            let mut cols: Vec<Vec<usize>> = (0..w)
+                .map(|j| (j..w).chain([w + 1, w + 2]).collect())
+                .collect();
+            cols.push(vec![w, w + 2]);
+            cols.push(vec![w + 1, w + 2]);
+            cols.push(vec![w + 2]);
+            check_solve(&cols, 3);
+        }
         // Width-one supernodes only, each with off-diagonal rows: 0 → {2, 4}, 1 → {3}, …
         let chain: Vec<Vec<usize>> =
             vec![vec![0, 2, 4], vec![1, 3], vec![2, 4], vec![3, 4], vec![4]];
