@@ -1258,9 +1258,9 @@ pub(crate) fn factor_weight(solver: &motile_solvers::SolverConfig) -> u32 {
 }
 
 /// Refuses a run on `mesh` (of `cells` cells, if known: else the mesh's own count) that would
-/// need more than `bytes_limit` bytes, before the mesh is built: a run needs
-/// [`RUN_BYTES_PER_CELL`] a cell and [`FACTOR_BYTES_PER_CELL`] for each unit of `factors`
-/// (see [`factor_weight`]) — some ten times the mesh, which the mesh's own check
+/// need more than `bytes_limit` bytes, before the mesh is built: a run needs 2 KiB a cell
+/// and 1 KiB a cell for each unit of `factors` (1 per system factorised by Cholesky, 2 by LU,
+/// 0 for a Krylov solver) — some ten times the mesh, which the mesh's own check
 /// ([`motile_mesh::DEFAULT_MEMORY_LIMIT`] at 400 bytes a cell) lets through up to r = 11.
 ///
 /// # Errors
