@@ -124,6 +124,17 @@ pub enum SolverError {
         /// What is wrong, in words.
         reason: &'static str,
     },
+    /// A saved stepper state ([`crate::ImexState`]) of another scheme or time step than the
+    /// stepper asked to restore it.
+    #[error("the saved state's {what} is {saved}, this stepper's is {expected}")]
+    StateMismatch {
+        /// `"scheme"` or `"time step"`.
+        what: &'static str,
+        /// The saved state's (`sbdf2`, `0.002`).
+        saved: String,
+        /// The stepper's.
+        expected: String,
+    },
     /// A parameter of a [`SolverConfig`](crate::SolverConfig) is out of range (GMRES restart 0,
     /// SSOR ω outside (0, 2), a tolerance that is negative or not finite, both tolerances zero,
     /// an iteration cap of 0), whatever the method.

@@ -61,6 +61,15 @@ pub enum ImexScheme {
 }
 
 impl ImexScheme {
+    /// The scheme's name as in a configuration (`sbdf1`, `sbdf2`, `cnab`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sbdf1 => "sbdf1",
+            Self::Sbdf2 => "sbdf2",
+            Self::Cnab => "cnab",
+        }
+    }
+
     /// The system coefficients `(α, β)` of `αM + βτK` at step `steps` (0-based).
     fn system_coeffs(self, steps: usize) -> (f64, f64) {
         match self {
@@ -424,18 +433,24 @@ impl<S: LinearSolver> ImexStepper<S> {
     /// [`step`](Self::step) brings the new ones anyway.
     ///
     /// # Errors
-    /// [`SolverError::InvalidConfig`] if the scheme or τ differs,
+    /// [`SolverError::StateMismatch`] if the scheme or τ differs (naming both),
+    /// [`SolverError::InvalidConfig`] for an impossible start time or step count,
     /// [`SolverError::DimensionMismatch`] if a vector has the wrong length,
     /// [`SolverError::NonFinite`] for a corrupt state.
     pub fn restore(&mut self, state: &ImexState) -> Result<()> {
         if state.scheme != self.scheme {
-            return Err(SolverError::InvalidConfig {
-                reason: "saved state is of another scheme",
+            return Err(SolverError::StateMismatch {
+                what: "scheme",
+                saved: state.scheme.name().into(),
+                expected: self.scheme.name().into(),
             });
         }
         if state.tau.to_bits() != self.tau.to_bits() {
-            return Err(SolverError::InvalidConfig {
-                reason: "saved state has another time step",
+            // Shortest round-trip forms: two τ that differ print differently.
+            return Err(SolverError::StateMismatch {
+                what: "time step",
+                saved: crate::error::Num(state.tau).to_string(),
+                expected: crate::error::Num(self.tau).to_string(),
             });
         }
         // A NaN start time would make every later time NaN, and a step count at the top of

@@ -849,10 +849,26 @@ fn invalid_config() {
         &[0.0; 9],
     )
     .unwrap();
-    assert!(matches!(
-        s2.restore(&s1.state()),
-        Err(SolverError::InvalidConfig { .. })
-    ));
+    let e = s2.restore(&s1.state()).unwrap_err();
+    assert!(matches!(e, SolverError::StateMismatch { .. }));
+    assert_eq!(
+        e.to_string(),
+        "the saved state's scheme is sbdf1, this stepper's is sbdf2"
+    );
+    // A saved state of another time step: both are named, in their shortest exact form.
+    let s3 = ImexStepper::new(
+        ImexScheme::Sbdf2,
+        0.1 + 1e-16,
+        &SolverConfig::lu(),
+        &a,
+        &a,
+        &[0.0; 9],
+    )
+    .unwrap();
+    assert_eq!(
+        s2.restore(&s3.state()).unwrap_err().to_string(),
+        "the saved state's time step is 0.1000000000000001, this stepper's is 0.1"
+    );
 }
 
 /// Messages are lower case, without a final full stop.
