@@ -419,7 +419,9 @@ pub fn interpret<T: DeserializeOwned>(doc: toml::Table, origin: Option<&Path>) -
 /// (`sequence`, `map`, `floating point` become `an array`, `a table`, `float`). (The enums of
 /// the configuration say what they take themselves, with `#[serde(expecting = …)]`.)
 fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> String {
-    let mut message = unit_variant_names::<T>(doc, &message).unwrap_or(message);
+    let mut message = unit_variant_names::<T>(doc, &message)
+        .or_else(|| name_without_table(doc, &message))
+        .unwrap_or(message);
     for (serde_name, plain) in [
         ("struct variant ", "a table"),
         ("internally tagged enum ", "a table with a `kind`"),
@@ -431,8 +433,11 @@ fn in_plain_words<T: DeserializeOwned>(doc: &toml::Table, message: String) -> St
         while let Some(at) = message.find(&pattern) {
             let start = at + "expected ".len();
             let rest = &message[start + serde_name.len()..];
-            // The Rust path (`Method::Gmres`) that follows, if any.
-            let name_len = if serde_name.ends_with(' ') {
+            // The Rust path (`Method::Gmres`) that follows, if any (a type's name starts
+            // with a capital: the `in` of `… in `PATH`` is not one).
+            let name_len = if serde_name.ends_with(' ')
+                && rest.starts_with(|c: char| c.is_ascii_uppercase())
+            {
                 rest.find(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
                     .unwrap_or(rest.len())
             } else {
@@ -515,6 +520,21 @@ fn plain_primitives() -> Vec<(&'static str, String)> {
         ("a sequence", "an array".into()),
         ("a map", "a table".into()),
     ]
+}
+
+/// For the parser's `invalid type: unit variant, expected struct variant in `PATH``: the name
+/// of a variant that takes parameters given alone (`method = "gmres"`), which must be a table
+/// (`{ gmres = { restart = 30 } }`); `None` for another message.
+fn name_without_table(doc: &toml::Table, message: &str) -> Option<String> {
+    let path = message
+        .strip_prefix("invalid type: unit variant, expected struct variant in `")?
+        .strip_suffix('`')?;
+    let keys: Vec<String> = path.split('.').map(String::from).collect();
+    let (last, parents) = keys.split_last()?;
+    let name = table_at(doc, parents)?.get(last)?.as_str()?;
+    Some(format!(
+        "`{name}` takes parameters: give it as a table, {{ {name} = {{ … }} }} in `{path}`"
+    ))
 }
 
 /// For the parser's `invalid type: unit variant, expected string only in `PATH`` (an enum's

@@ -596,6 +596,16 @@ fn type_errors_use_the_configuration_words() {
              `lu` in `numerics.solver.method`",
         ),
         (
+            "numerics.solver.method=gmres",
+            "`gmres` takes parameters: give it as a table, { gmres = { … } } in \
+             `numerics.solver.method`",
+        ),
+        (
+            "numerics.solver.precond=ssor",
+            "`ssor` takes parameters: give it as a table, { ssor = { … } } in \
+             `numerics.solver.precond`",
+        ),
+        (
             "time.scheme=[1]",
             "invalid type: an array, expected one of `sbdf1`, `sbdf2`, `cnab` in `time.scheme`",
         ),
