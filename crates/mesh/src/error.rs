@@ -48,6 +48,23 @@ pub enum MeshError {
         /// The determinant found there.
         jacobian: f64,
     },
+    /// Refinement with a boundary shape put new boundary points where a child cell is
+    /// inverted or degenerate: the shape is not the boundary this mesh approximates (another
+    /// circle, the disk's circle after the mesh has moved) or gives non-finite points.
+    #[error(
+        "refining with this boundary shape makes cell {cell} of the refined mesh degenerate or \
+         inverted (Jacobian determinant {jacobian:e} at its local vertex {corner}): the shape \
+         does not describe this mesh's boundary (refine with the boundary it approximates, or \
+         with straight edges)"
+    )]
+    ShapeDoesNotFit {
+        /// The lowest such child cell (index in the refined mesh).
+        cell: usize,
+        /// Its local vertex (0..4) where the determinant is smallest.
+        corner: usize,
+        /// The determinant found there.
+        jacobian: f64,
+    },
     /// A cell is clockwise where counter-clockwise cells are required.
     #[error("cell {cell} is clockwise; cells must be counter-clockwise")]
     Clockwise {

@@ -39,7 +39,7 @@ impl QuadMesh {
     /// reference coordinates by the same rules without projection.
     ///
     /// # Errors
-    /// [`MeshError::DegenerateCell`](crate::MeshError::DegenerateCell), naming the lowest child
+    /// [`MeshError::ShapeDoesNotFit`](crate::MeshError::ShapeDoesNotFit), naming the lowest child
     /// cell (index in the refined mesh) that would be inverted or degenerate, when the new
     /// boundary points do not fit the mesh: a `shape` that is not the boundary this mesh
     /// approximates (another circle, or the disk's circle after the mesh has moved), or one
@@ -104,7 +104,7 @@ impl QuadMesh {
             }
         }
         if let Some((cell, corner, jacobian)) = first_degenerate_cell(&cells, |v| vertices[v]) {
-            return Err(MeshError::DegenerateCell {
+            return Err(MeshError::ShapeDoesNotFit {
                 cell,
                 corner,
                 jacobian,

@@ -128,8 +128,19 @@ fn size_errors_print_short_counts() {
 #[test]
 fn refining_with_a_shape_that_does_not_fit_is_an_error() {
     let bad = |r: Result<motile_mesh::QuadMesh, MeshError>| match r {
-        Err(MeshError::DegenerateCell { cell, jacobian, .. }) => (cell, jacobian),
-        other => panic!("expected DegenerateCell, got {other:?}"),
+        Err(e @ MeshError::ShapeDoesNotFit { .. }) => {
+            // The message says what is wrong, not only which cell.
+            assert!(
+                e.to_string()
+                    .contains("the shape does not describe this mesh's boundary"),
+                "{e}"
+            );
+            match e {
+                MeshError::ShapeDoesNotFit { cell, jacobian, .. } => (cell, jacobian),
+                _ => unreachable!(),
+            }
+        }
+        other => panic!("expected ShapeDoesNotFit, got {other:?}"),
     };
     // The unit square's boundary midpoints projected onto the unit circle about the origin:
     // (0.5, 0) goes to (1, 0), a corner of the square, and the children there collapse.
