@@ -40,6 +40,7 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     let mut nodes = Nodes::default();
     let mut quads = Quads::default();
     let (mut seen_nodes, mut seen_elements) = (false, false);
+    let mut physical_names = false;
     while let Some((line, l)) = p.next() {
         let Some(section) = l.strip_prefix('$') else {
             return Err(p.err(line, format!("unexpected {l:?} outside a section")));
@@ -87,7 +88,10 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
             s if s.starts_with("End") => {
                 return Err(p.err(line, format!("${s} without a matching opening")));
             }
-            s => p.skip(s)?,
+            s => {
+                physical_names |= s == "PhysicalNames";
+                p.skip(s)?
+            }
         }
     }
     if version.is_none() {
@@ -113,6 +117,14 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     }
     let kept = compact_vertices(nodes.coords.len(), &mut cells);
     let mut warnings = Vec::new();
+    if physical_names {
+        // Boundary and region markers: read nowhere, so say so rather than drop them silently.
+        warnings.push(
+            "physical groups ($PhysicalNames) are not read: the mesh is its quadrangles alone; \
+             select parts of the boundary by position or normal in a boundary form's kernel"
+                .to_string(),
+        );
+    }
     if kept.len() < nodes.coords.len() && !cells.is_empty() {
         warnings.push(format!(
             "{} node(s) used by no quadrangle dropped",

@@ -1246,9 +1246,24 @@ fn reads_gmsh_41_and_22() {
         assert!((m.area() - 2.0).abs() < 1e-15);
         assert_eq!(m.vertices()[..], TWO.map(|p| Point2::new(p[0], p[1]))[..]);
         assert_eq!(read.reoriented, [1]);
-        assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+        // The clockwise element and the unused node; the 4.1 file's physical group too.
+        let physical = text.contains("$PhysicalNames");
+        assert_eq!(
+            read.warnings.len(),
+            2 + usize::from(physical),
+            "{:?}",
+            read.warnings
+        );
         assert!(
             read.warnings.iter().any(|w| w.contains("element 4 (line")),
+            "{:?}",
+            read.warnings
+        );
+        assert_eq!(
+            read.warnings
+                .iter()
+                .any(|w| w.starts_with("physical groups ($PhysicalNames) are not read")),
+            physical,
             "{:?}",
             read.warnings
         );
