@@ -126,6 +126,34 @@ pub enum FemError {
         /// The first non-finite entry of its element matrix or vector.
         value: f64,
     },
+    /// The exact solution (or gradient) given to an error norm ([`l2_error`](crate::l2_error),
+    /// [`h1_error`](crate::h1_error), [`l2_error_vector`](crate::l2_error_vector),
+    /// [`h1_error_vector`](crate::h1_error_vector)) returned a NaN or infinite value at a
+    /// quadrature point. The lowest such cell is named, with the point.
+    #[error("the {what} is not finite at ({}, {}) in cell {cell}: {value}", x[0], x[1])]
+    NonFiniteExact {
+        /// `"exact solution"` or `"exact gradient"`.
+        what: &'static str,
+        /// The cell.
+        cell: usize,
+        /// The physical quadrature point where it was evaluated.
+        x: [f64; 2],
+        /// The first non-finite value (component) it returned there.
+        value: f64,
+    },
+    /// A point given to a point evaluation ([`evaluate_at`](crate::evaluate_at),
+    /// [`PointLocator`](crate::PointLocator)) is in no cell of the mesh.
+    #[error("the point ({}, {}) is outside the mesh: no cell contains it", x[0], x[1])]
+    PointOutsideMesh {
+        /// The point.
+        x: [f64; 2],
+    },
+    /// A point given to a point evaluation has a NaN or infinite coordinate.
+    #[error("the point ({}, {}) has a coordinate that is not finite", x[0], x[1])]
+    NonFinitePoint {
+        /// The point.
+        x: [f64; 2],
+    },
     /// Every element contribution is finite but their sum at one entry overflows to ±inf. The
     /// output's values are then unspecified.
     #[error("entry ({row}, {col}) of the {what} overflows to {value}")]

@@ -4,13 +4,20 @@
 //! coordinates. Cells are summed in fixed blocks whose partial sums are added in order, so the
 //! result does not depend on the number of threads. Errors against exact solutions use the exact
 //! function at the mapped quadrature points: pick a rule of higher order than the one used to
-//! assemble (e.g. `gauss(4)` for Q1) so that the quadrature error is negligible.
+//! assemble (e.g. `gauss(4)` for Q1) so that the quadrature error is negligible. An exact
+//! function that returns a NaN or infinite value at a quadrature point is
+//! [`FemError::NonFiniteExact`] naming the point and its cell, not a NaN error.
+//!
+//! Vector fields are interleaved as the vector dofs, `u[2·node + c]` for component `c`; their
+//! gradients follow the convention of the vector forms, `(∇u)_{rd} = ∂u_r/∂x_d` (row `r` is the
+//! gradient of component `r`), and their norms are those of the whole vector, e.g.
+//! `‖u‖²_{L²} = ‖u_0‖²_{L²} + ‖u_1‖²_{L²}`.
 
 #[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 use motile_mesh::QuadMesh;
-use nalgebra::{Point2, Vector2};
+use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::element::{Q1Quad, Tabulation};
 use crate::error::{FemError, Result};
@@ -37,14 +44,32 @@ pub fn integrate<G>(mesh: &QuadMesh, rule: &QuadratureRule, g: G) -> Result<f64>
 where
     G: Fn(&QPoint<'_>) -> f64 + Sync,
 {
+    try_integrate(mesh, rule, |q| Ok(g(q)))
+}
+
+/// [`integrate`] of a fallible integrand: the first error in cell order (and, within the cell,
+/// in point order) is returned, as is a degenerate cell met before it.
+fn try_integrate<G>(mesh: &QuadMesh, rule: &QuadratureRule, g: G) -> Result<f64>
+where
+    G: Fn(&QPoint<'_>) -> Result<f64> + Sync,
+{
     let tab = Tabulation::new(&Q1Quad, rule);
     let (x, reference, cells) = (mesh.vertices(), mesh.reference_vertices(), mesh.cells());
     let block = |b: usize| -> Result<f64> {
         let mut s = 0.0;
         for c in (b * BLOCK..(b + 1) * BLOCK).take_while(|&c| c < cells.len()) {
+            let mut failed = None;
             let degenerate = for_cell_points((x, reference, cells), &tab, c, |qp| {
-                s += qp.jxw * g(qp);
+                if failed.is_none() {
+                    match g(qp) {
+                        Ok(v) => s += qp.jxw * v,
+                        Err(e) => failed = Some(e),
+                    }
+                }
             });
+            if let Some(e) = failed {
+                return Err(e);
+            }
             if let Some((point, jacobian)) = degenerate {
                 return Err(FemError::DegenerateCell {
                     cell: c,
@@ -171,29 +196,157 @@ pub fn h1_seminorm(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<
     Ok(integrate(mesh, rule, |q| q.grad_of(u).norm_squared())?.sqrt())
 }
 
+/// `exact`'s value at the quadrature point `q`, or [`FemError::NonFiniteExact`] if a component
+/// is NaN or infinite.
+fn finite_exact<const N: usize>(
+    q: &QPoint<'_>,
+    what: &'static str,
+    values: [f64; N],
+) -> Result<[f64; N]> {
+    match values.iter().find(|v| !v.is_finite()) {
+        None => Ok(values),
+        Some(&value) => {
+            let x = q.x();
+            Err(FemError::NonFiniteExact {
+                what,
+                cell: q.cell,
+                x: [x.x, x.y],
+                value,
+            })
+        }
+    }
+}
+
 /// `‖u_h − u‖_{L²}` against an exact solution `u(x)`.
 ///
 /// # Errors
-/// As [`integral_of_field`].
+/// [`FemError::NonFiniteExact`] naming the lowest cell (and the point) where `exact` returns a
+/// NaN or infinite value; otherwise as [`integral_of_field`].
 pub fn l2_error<F>(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64], exact: F) -> Result<f64>
 where
     F: Fn(Point2<f64>) -> f64 + Sync,
 {
     check_field(mesh, u)?;
-    Ok(integrate(mesh, rule, |q| (q.value_of(u) - exact(q.x())).powi(2))?.sqrt())
+    Ok(try_integrate(mesh, rule, |q| {
+        let [e] = finite_exact(q, "exact solution", [exact(q.x())])?;
+        Ok((q.value_of(u) - e).powi(2))
+    })?
+    .sqrt())
 }
 
 /// `|u_h − u|_{H¹} = ‖∇u_h − ∇u‖_{L²}` against the exact gradient `∇u(x)`.
 ///
 /// # Errors
-/// As [`integral_of_field`].
+/// [`FemError::NonFiniteExact`] naming the lowest cell (and the point) where `exact_grad`
+/// returns a NaN or infinite component; otherwise as [`integral_of_field`].
 pub fn h1_error<F>(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64], exact_grad: F) -> Result<f64>
 where
     F: Fn(Point2<f64>) -> Vector2<f64> + Sync,
 {
     check_field(mesh, u)?;
-    Ok(integrate(mesh, rule, |q| {
-        (q.grad_of(u) - exact_grad(q.x())).norm_squared()
+    Ok(try_integrate(mesh, rule, |q| {
+        let g = exact_grad(q.x());
+        let [gx, gy] = finite_exact(q, "exact gradient", [g.x, g.y])?;
+        Ok((q.grad_of(u) - Vector2::new(gx, gy)).norm_squared())
+    })?
+    .sqrt())
+}
+
+fn check_vector_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
+    let expected = 2 * mesh.num_vertices();
+    if u.len() != expected {
+        return Err(FemError::LengthMismatch {
+            what: "nodal vector field",
+            found: u.len(),
+            expected,
+        });
+    }
+    Ok(())
+}
+
+/// `‖u_h‖_{L²} = (∫_Ω |u_h|² dx)^{1/2}` of an interleaved vector field (`u[2·node + c]`).
+///
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `u` has two entries per node; [`FemError::DegenerateCell`].
+pub fn l2_norm_vector(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<f64> {
+    check_vector_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| q.vector_value_of(u).norm_squared())?.sqrt())
+}
+
+/// `|u_h|_{H¹} = ‖∇u_h‖_{L²}` (Frobenius norm of the gradient) of an interleaved vector field.
+///
+/// # Errors
+/// As [`l2_norm_vector`].
+pub fn h1_seminorm_vector(mesh: &QuadMesh, rule: &QuadratureRule, u: &[f64]) -> Result<f64> {
+    check_vector_field(mesh, u)?;
+    Ok(integrate(mesh, rule, |q| q.vector_grad_of(u).norm_squared())?.sqrt())
+}
+
+/// `‖u_h − u‖_{L²} = (∫_Ω |u_h − u|² dx)^{1/2}` of an interleaved vector field
+/// (`u[2·node + c]`) against an exact vector solution `u(x)`: the square root of the sum of the
+/// squared [`l2_error`]s of the two components.
+///
+/// # Errors
+/// [`FemError::LengthMismatch`] unless `u` has two entries per node;
+/// [`FemError::NonFiniteExact`] naming the lowest cell (and the point) where `exact` returns a
+/// NaN or infinite component; [`FemError::DegenerateCell`].
+///
+/// # Examples
+/// ```
+/// use motile_fem::{QuadratureRule, l2_error_vector};
+/// use motile_mesh::{Point2, Vector2};
+/// let mesh = motile_mesh::rectangle([0.0, 0.0], [2.0, 1.0], 4, 2)?;
+/// // The bilinear field (xy, 1 − x) interpolated at the nodes, dof 2·node + c.
+/// let f = |p: Point2<f64>| Vector2::new(p.x * p.y, 1.0 - p.x);
+/// let u: Vec<f64> = mesh.vertices().iter().flat_map(|&p| [f(p).x, f(p).y]).collect();
+/// let err = l2_error_vector(&mesh, &QuadratureRule::gauss(3)?, &u, f)?;
+/// assert!(err < 1e-14); // Q1 represents it exactly
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn l2_error_vector<F>(
+    mesh: &QuadMesh,
+    rule: &QuadratureRule,
+    u: &[f64],
+    exact: F,
+) -> Result<f64>
+where
+    F: Fn(Point2<f64>) -> Vector2<f64> + Sync,
+{
+    check_vector_field(mesh, u)?;
+    Ok(try_integrate(mesh, rule, |q| {
+        let e = exact(q.x());
+        let [ex, ey] = finite_exact(q, "exact solution", [e.x, e.y])?;
+        Ok((q.vector_value_of(u) - Vector2::new(ex, ey)).norm_squared())
+    })?
+    .sqrt())
+}
+
+/// `|u_h − u|_{H¹} = ‖∇u_h − ∇u‖_{L²}` (Frobenius norm) of an interleaved vector field against
+/// the exact gradient `∇u(x)`, with **rows = components**: `exact_grad(x)[(r, d)] = ∂u_r/∂x_d`
+/// (the convention of the vector forms). The square root of the sum of the squared
+/// [`h1_error`]s of the two components, component `r` against row `r`.
+///
+/// # Errors
+/// As [`l2_error_vector`], for `exact_grad`.
+pub fn h1_error_vector<F>(
+    mesh: &QuadMesh,
+    rule: &QuadratureRule,
+    u: &[f64],
+    exact_grad: F,
+) -> Result<f64>
+where
+    F: Fn(Point2<f64>) -> Matrix2<f64> + Sync,
+{
+    check_vector_field(mesh, u)?;
+    Ok(try_integrate(mesh, rule, |q| {
+        let g = exact_grad(q.x());
+        let [g00, g01, g10, g11] = finite_exact(
+            q,
+            "exact gradient",
+            [g[(0, 0)], g[(0, 1)], g[(1, 0)], g[(1, 1)]],
+        )?;
+        let exact = Matrix2::new(g00, g01, g10, g11);
+        Ok((q.vector_grad_of(u) - exact).norm_squared())
     })?
     .sqrt())
 }

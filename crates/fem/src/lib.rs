@@ -17,7 +17,11 @@
 //!   pattern and symmetry;
 //! - [`forms`]: mass, lumped mass, stiffness, weighted stiffness, loads, advection, the viscous
 //!   operator of the force balance;
-//! - [`integrate`], [`l2_norm`], [`h1_seminorm`], [`l2_error`], [`h1_error`], ….
+//! - [`integrate`], [`l2_norm`], [`h1_seminorm`], [`l2_error`], [`h1_error`], …, and for
+//!   interleaved vector fields [`l2_error_vector`], [`h1_error_vector`], [`l2_norm_vector`],
+//!   [`h1_seminorm_vector`];
+//! - point evaluation of nodal fields: [`evaluate_at`], [`evaluate_vector_at`],
+//!   [`evaluate_gradient_at`], and [`PointLocator`] for many points.
 //!
 //! # Conventions
 //! - **Reference square** `[0, 1]²`, local vertices `0: (0,0)`, `1: (1,0)`, `2: (1,1)`,
@@ -73,6 +77,7 @@ mod failure;
 mod field_load;
 pub mod forms;
 mod functionals;
+mod locate;
 mod pattern;
 mod quadrature;
 mod values;
@@ -84,9 +89,10 @@ pub use element::{Q1Quad, ReferenceElement, Tabulation};
 pub use error::{FemError, Result};
 pub use field_load::FieldLoad;
 pub use functionals::{
-    h1_error, h1_seminorm, integral_of_field, integral_of_fn, integrate, integrate_boundary,
-    l2_error, l2_norm,
+    h1_error, h1_error_vector, h1_seminorm, h1_seminorm_vector, integral_of_field, integral_of_fn,
+    integrate, integrate_boundary, l2_error, l2_error_vector, l2_norm, l2_norm_vector,
 };
+pub use locate::{PointLocator, evaluate_at, evaluate_gradient_at, evaluate_vector_at};
 pub use quadrature::{EdgeRule, MAX_ORDER, QuadratureRule, gauss_legendre};
 pub use values::{CellValues, EdgePoint, EdgeValues, QPoint, ShapeFn, VecShapeFn};
 

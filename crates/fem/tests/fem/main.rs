@@ -10,5 +10,7 @@ mod element;
 mod field_forms;
 mod functionals;
 mod nonfinite;
+mod point_eval;
 mod quadrature;
+mod vector_errors;
 mod viscous;
