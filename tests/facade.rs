@@ -109,6 +109,28 @@ fn serde_json_comes_with_the_facade() {
     );
 }
 
+/// The vector H¹ error takes the exact gradient as a `Matrix2` (rows = components), which the
+/// facade provides next to `Point2` and `Vector2`: a user needs no nalgebra dependency.
+#[test]
+fn vector_errors_and_point_values_through_the_facade() {
+    use motile::fem::{QuadratureRule, evaluate_at, h1_error_vector, l2_error_vector};
+    use motile::mesh::{Matrix2, Point2, Vector2};
+    let mesh = motile::mesh::rectangle([0.0, 0.0], [1.0, 1.0], 4, 4).unwrap();
+    // u = (x, 2y): linear, so Q1 holds it exactly.
+    let u: Vec<f64> = mesh
+        .vertices()
+        .iter()
+        .flat_map(|p| [p.x, 2.0 * p.y])
+        .collect();
+    let rule = QuadratureRule::gauss(2).unwrap();
+    let l2 = l2_error_vector(&mesh, &rule, &u, |p| Vector2::new(p.x, 2.0 * p.y)).unwrap();
+    let h1 = h1_error_vector(&mesh, &rule, &u, |_| Matrix2::new(1.0, 0.0, 0.0, 2.0)).unwrap();
+    assert!(l2 < 1e-14 && h1 < 1e-13, "{l2} {h1}");
+    let ux: Vec<f64> = u.iter().step_by(2).copied().collect();
+    let v = evaluate_at(&mesh, &ux, Point2::new(0.3, 0.7)).unwrap();
+    assert!((v - 0.3).abs() < 1e-14, "{v}");
+}
+
 /// The audit's pure Neumann Poisson problem: the stiffness matrix of the r = 3 disk (singular,
 /// the constants in its kernel) with the load of `sin 3x + y²` (`∫f ≠ 0`, so no solution).
 /// CG used to return `Ok` (Jacobi: 2800 iterations, reported residual 9.9e-11, true 48,

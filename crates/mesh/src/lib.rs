@@ -44,6 +44,6 @@ pub use generate::{DEFAULT_MEMORY_LIMIT, disk, disk_coarse, disk_with_limit, rec
 pub use geometry::{GAUSS2_01, Quality, jacobian_at, quad_area};
 pub use mesh::{BoundaryEdge, NO_CELL, QuadMesh, corner_jacobians};
 pub use motion::{AleInfo, AleMover, AleParams};
-pub use nalgebra::{Point2, Vector2};
+pub use nalgebra::{Matrix2, Point2, Vector2};
 pub use refine::estimate_bytes;
 pub use shape::{BoundaryShape, Circle, Polygonal};
