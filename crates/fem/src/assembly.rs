@@ -37,7 +37,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 use crate::SparseMatrix;
 use crate::dofs::{DofMap, Space};
 use crate::element::{Q1Quad, Tabulation};
-use crate::error::{FemError, Result};
+use crate::error::{FemError, Result, check_same_mesh};
 use crate::failure::{self, Failure, Kind, Slot, first_non_finite, position_non_finite};
 use crate::pattern::{NODES_PER_TASK, Pattern, Tasks};
 use crate::quadrature::{EdgeRule, QuadratureRule};
@@ -553,24 +553,13 @@ impl Assembler {
                 found: self.dofs.space().name(),
             });
         }
-        if mesh.num_vertices() != self.num_vertices
-            || mesh.num_cells() != self.num_cells
-            || mesh.num_boundary_edges() != self.num_boundary_edges
-        {
-            return Err(FemError::MeshMismatch {
-                found_vertices: mesh.num_vertices(),
-                found_cells: mesh.num_cells(),
-                expected_vertices: self.num_vertices,
-                expected_cells: self.num_cells,
-            });
-        }
-        if mesh.connectivity_key() != self.key {
-            return Err(FemError::ConnectivityMismatch {
-                found: mesh.connectivity_key(),
-                expected: self.key,
-            });
-        }
-        Ok(())
+        check_same_mesh(
+            mesh,
+            self.num_vertices,
+            self.num_cells,
+            mesh.num_boundary_edges() == self.num_boundary_edges,
+            self.key,
+        )
     }
 
     /// A matrix on this assembler's pattern: shared (from [`zero_matrix`](Self::zero_matrix) or

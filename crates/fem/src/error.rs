@@ -187,3 +187,30 @@ pub enum FemError {
         limit: usize,
     },
 }
+
+/// Whether `mesh` is the mesh a structure was built for: [`FemError::MeshMismatch`] unless it
+/// has `vertices` vertices and `cells` cells (and `same_boundary`), then
+/// [`FemError::ConnectivityMismatch`] unless its connectivity key is `key`.
+pub(crate) fn check_same_mesh(
+    mesh: &motile_mesh::QuadMesh,
+    vertices: usize,
+    cells: usize,
+    same_boundary: bool,
+    key: u64,
+) -> Result<()> {
+    if mesh.num_vertices() != vertices || mesh.num_cells() != cells || !same_boundary {
+        return Err(FemError::MeshMismatch {
+            found_vertices: mesh.num_vertices(),
+            found_cells: mesh.num_cells(),
+            expected_vertices: vertices,
+            expected_cells: cells,
+        });
+    }
+    if mesh.connectivity_key() != key {
+        return Err(FemError::ConnectivityMismatch {
+            found: mesh.connectivity_key(),
+            expected: key,
+        });
+    }
+    Ok(())
+}

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use motile_mesh::QuadMesh;
 
 use crate::element::{Q1Quad, Tabulation};
-use crate::error::{FemError, Result};
+use crate::error::{FemError, Result, check_same_mesh};
 use crate::failure::{self, Failure, Slot, first_non_finite, position_non_finite};
 use crate::pattern::Tasks;
 use crate::quadrature::QuadratureRule;
@@ -200,21 +200,11 @@ impl FieldLoad {
 
     fn check_mesh(&self, mesh: &QuadMesh) -> Result<()> {
         let nq = self.tab.len().max(1);
-        if mesh.num_vertices() != self.num_vertices || mesh.num_cells() * nq != self.jxw.len() {
-            return Err(FemError::MeshMismatch {
-                found_vertices: mesh.num_vertices(),
-                found_cells: mesh.num_cells(),
-                expected_vertices: self.num_vertices,
-                expected_cells: self.jxw.len() / nq,
-            });
-        }
-        if mesh.connectivity_key() != self.key {
-            return Err(FemError::ConnectivityMismatch {
-                found: mesh.connectivity_key(),
-                expected: self.key,
-            });
-        }
-        Ok(())
+        // `jxw` has one entry per cell and point; a mesh whose cells × points match is checked
+        // by its key.
+        let cells = self.jxw.len() / nq;
+        let same = mesh.num_cells() * nq == self.jxw.len();
+        check_same_mesh(mesh, self.num_vertices, cells, same, self.key)
     }
 }
 

@@ -19,7 +19,7 @@ use motile_mesh::QuadMesh;
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::element::{Q1Quad, ReferenceElement};
-use crate::error::{FemError, Result};
+use crate::error::{FemError, Result, check_same_mesh};
 use crate::values::{map_gradients, positive};
 
 /// How far outside `[0, 1]²` a Newton solution may be and still count as inside the cell.
@@ -322,21 +322,7 @@ impl PointLocator {
     }
 
     fn check_mesh(&self, mesh: &QuadMesh) -> Result<()> {
-        if mesh.num_vertices() != self.num_vertices || mesh.num_cells() != self.num_cells {
-            return Err(FemError::MeshMismatch {
-                found_vertices: mesh.num_vertices(),
-                found_cells: mesh.num_cells(),
-                expected_vertices: self.num_vertices,
-                expected_cells: self.num_cells,
-            });
-        }
-        if mesh.connectivity_key() != self.key {
-            return Err(FemError::ConnectivityMismatch {
-                found: mesh.connectivity_key(),
-                expected: self.key,
-            });
-        }
-        Ok(())
+        check_same_mesh(mesh, self.num_vertices, self.num_cells, true, self.key)
     }
 
     /// The cell that contains `p` (the lowest, for a point on an edge or at a vertex) and the
