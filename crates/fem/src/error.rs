@@ -214,3 +214,16 @@ pub(crate) fn check_same_mesh(
     }
     Ok(())
 }
+
+/// [`FemError::LengthMismatch`] naming `what` unless `found == expected`.
+pub(crate) fn check_len(what: &'static str, found: usize, expected: usize) -> Result<()> {
+    if found == expected {
+        Ok(())
+    } else {
+        Err(FemError::LengthMismatch {
+            what,
+            found,
+            expected,
+        })
+    }
+}

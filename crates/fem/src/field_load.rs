@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use motile_mesh::QuadMesh;
 
 use crate::element::{Q1Quad, Tabulation};
-use crate::error::{FemError, Result, check_same_mesh};
+use crate::error::{FemError, Result, check_len, check_same_mesh};
 use crate::failure::{self, Failure, Slot, first_non_finite, position_non_finite};
 use crate::pattern::Tasks;
 use crate::quadrature::QuadratureRule;
@@ -208,23 +208,22 @@ impl FieldLoad {
     }
 }
 
-fn check_len(what: &'static str, found: usize, expected: usize) -> Result<()> {
-    if found == expected {
-        Ok(())
-    } else {
-        Err(FemError::LengthMismatch {
-            what,
-            found,
-            expected,
-        })
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::Assembler;
     use motile_mesh::{Point2, disk};
+
+    /// The generic scalar assembler with the cell rule `rule`, the reference of these tests.
+    fn scalar_assembler(mesh: &motile_mesh::QuadMesh, rule: &QuadratureRule) -> Assembler {
+        Assembler::new(
+            mesh,
+            &crate::DofMap::scalar(mesh),
+            rule,
+            &crate::EdgeRule::gauss(2).unwrap(),
+        )
+        .unwrap()
+    }
 
     #[test]
     fn equals_generic_linear_form() {
@@ -242,13 +241,7 @@ mod tests {
             let (mut fu, mut fv) = (vec![0.0; u.len()], vec![0.0; u.len()]);
             load.assemble_into(&mesh, [&u, &v], [&mut fu, &mut fv], g)
                 .unwrap();
-            let mut asm = Assembler::new(
-                &mesh,
-                &crate::DofMap::scalar(&mesh),
-                &rule,
-                &crate::EdgeRule::gauss(2).unwrap(),
-            )
-            .unwrap();
+            let mut asm = scalar_assembler(&mesh, &rule);
             let ref_u = asm
                 .linear(&mesh, |q, phi| {
                     g([q.value_of(&u), q.value_of(&v)])[0] * phi.value
@@ -285,13 +278,7 @@ mod tests {
         let mut load = FieldLoad::new(&mesh, &rule).unwrap();
         let mut fu = vec![0.0; u.len()];
         load.assemble_into(&mesh, [&u], [&mut fu], g).unwrap();
-        let mut asm = Assembler::new(
-            &mesh,
-            &crate::DofMap::scalar(&mesh),
-            &rule,
-            &crate::EdgeRule::gauss(2).unwrap(),
-        )
-        .unwrap();
+        let mut asm = scalar_assembler(&mesh, &rule);
         let want = asm
             .linear(&mesh, |q, phi| g([q.value_of(&u)])[0] * phi.value)
             .unwrap();

@@ -20,7 +20,7 @@ use motile_mesh::QuadMesh;
 use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::element::{Q1Quad, Tabulation};
-use crate::error::{FemError, Result};
+use crate::error::{FemError, Result, check_len};
 use crate::quadrature::{EdgeRule, QuadratureRule};
 use crate::values::{EdgePoint, EdgeTabulation, QPoint, for_cell_points, map_gradients, positive};
 
@@ -147,15 +147,9 @@ where
     Ok(s)
 }
 
-fn check_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
-    if u.len() != mesh.num_vertices() {
-        return Err(FemError::LengthMismatch {
-            what: "nodal field",
-            found: u.len(),
-            expected: mesh.num_vertices(),
-        });
-    }
-    Ok(())
+/// [`FemError::LengthMismatch`] unless `u` has one entry per node.
+pub(crate) fn check_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
+    check_len("nodal field", u.len(), mesh.num_vertices())
 }
 
 /// `∫_Ω u_h dx` of a nodal field.
@@ -252,16 +246,9 @@ where
     .sqrt())
 }
 
-fn check_vector_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
-    let expected = 2 * mesh.num_vertices();
-    if u.len() != expected {
-        return Err(FemError::LengthMismatch {
-            what: "nodal vector field",
-            found: u.len(),
-            expected,
-        });
-    }
-    Ok(())
+/// [`FemError::LengthMismatch`] unless `u` has two entries per node.
+pub(crate) fn check_vector_field(mesh: &QuadMesh, u: &[f64]) -> Result<()> {
+    check_len("nodal vector field", u.len(), 2 * mesh.num_vertices())
 }
 
 /// `‖u_h‖_{L²} = (∫_Ω |u_h|² dx)^{1/2}` of an interleaved vector field (`u[2·node + c]`).

@@ -20,6 +20,7 @@ use nalgebra::{Matrix2, Point2, Vector2};
 
 use crate::element::{Q1Quad, ReferenceElement};
 use crate::error::{FemError, Result, check_same_mesh};
+use crate::functionals::{check_field, check_vector_field};
 use crate::values::{map_gradients, positive};
 
 /// How far outside `[0, 1]²` a Newton solution may be and still count as inside the cell.
@@ -113,18 +114,6 @@ fn find(
     Err(FemError::PointOutsideMesh { x: [p.x, p.y] })
 }
 
-fn check_len(what: &'static str, u: &[f64], expected: usize) -> Result<()> {
-    if u.len() == expected {
-        Ok(())
-    } else {
-        Err(FemError::LengthMismatch {
-            what,
-            found: u.len(),
-            expected,
-        })
-    }
-}
-
 /// `u_h` at reference point `xi` of `cell`.
 fn value_in(mesh: &QuadMesh, u: &[f64], cell: usize, xi: Point2<f64>) -> f64 {
     let v = Q1Quad.values(&xi);
@@ -170,7 +159,7 @@ fn gradient_in(mesh: &QuadMesh, u: &[f64], cell: usize, xi: Point2<f64>) -> Vect
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn evaluate_at(mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<f64> {
-    check_len("nodal field", u, mesh.num_vertices())?;
+    check_field(mesh, u)?;
     check_point(p)?;
     let (cell, xi) = find(mesh, 0..mesh.num_cells(), p)?;
     Ok(value_in(mesh, u, cell, xi))
@@ -184,7 +173,7 @@ pub fn evaluate_at(mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<f64> {
 /// [`FemError::LengthMismatch`] unless `u` has two entries per node; otherwise as
 /// [`evaluate_at`].
 pub fn evaluate_vector_at(mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<Vector2<f64>> {
-    check_len("nodal vector field", u, 2 * mesh.num_vertices())?;
+    check_vector_field(mesh, u)?;
     check_point(p)?;
     let (cell, xi) = find(mesh, 0..mesh.num_cells(), p)?;
     Ok(vector_value_in(mesh, u, cell, xi))
@@ -198,7 +187,7 @@ pub fn evaluate_vector_at(mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<
 /// # Errors
 /// As [`evaluate_at`].
 pub fn evaluate_gradient_at(mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<Vector2<f64>> {
-    check_len("nodal field", u, mesh.num_vertices())?;
+    check_field(mesh, u)?;
     check_point(p)?;
     let (cell, xi) = find(mesh, 0..mesh.num_cells(), p)?;
     Ok(gradient_in(mesh, u, cell, xi))
@@ -352,7 +341,7 @@ impl PointLocator {
     /// # Errors
     /// [`FemError::LengthMismatch`] unless `u` has one entry per node; as [`Self::locate`].
     pub fn value(&self, mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<f64> {
-        check_len("nodal field", u, mesh.num_vertices())?;
+        check_field(mesh, u)?;
         let (cell, xi) = self.locate(mesh, p)?;
         Ok(value_in(mesh, u, cell, xi))
     }
@@ -362,7 +351,7 @@ impl PointLocator {
     /// # Errors
     /// [`FemError::LengthMismatch`] unless `u` has two entries per node; as [`Self::locate`].
     pub fn vector_value(&self, mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<Vector2<f64>> {
-        check_len("nodal vector field", u, 2 * mesh.num_vertices())?;
+        check_vector_field(mesh, u)?;
         let (cell, xi) = self.locate(mesh, p)?;
         Ok(vector_value_in(mesh, u, cell, xi))
     }
@@ -372,7 +361,7 @@ impl PointLocator {
     /// # Errors
     /// As [`Self::value`].
     pub fn gradient(&self, mesh: &QuadMesh, u: &[f64], p: Point2<f64>) -> Result<Vector2<f64>> {
-        check_len("nodal field", u, mesh.num_vertices())?;
+        check_field(mesh, u)?;
         let (cell, xi) = self.locate(mesh, p)?;
         Ok(gradient_in(mesh, u, cell, xi))
     }
