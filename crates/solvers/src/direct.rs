@@ -50,9 +50,8 @@
 //!
 //! A simplicial Cholesky factor (faer's choice for the thesis-size meshes) is applied by our own
 //! single-right-hand-side substitution after re-laying it out by fundamental supernodes
-//! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, row indices read once
-//! per supernode — `u16` up to 2¹⁶ unknowns, `u32` above — four columns per pass, the diagonal
-//! kept inverted); other factors use
+//! (`supernodal`: dense diagonal blocks and dense off-diagonal panels, `u32` row indices read
+//! once per supernode, four columns per pass, the diagonal kept inverted); other factors use
 //! faer's solves. On the thesis system (5185 unknowns, 178,534 entries in `L`, 2642
 //! supernodes) back-to-back runs measured 10–20 % less time per solve than the
 //! column-by-column substitution for the first supernodal version, and the four-column passes

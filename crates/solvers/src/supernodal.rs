@@ -24,15 +24,6 @@
 //! The diagonal is also kept inverted, so the substitutions multiply rather than divide (one
 //! rounding more per unknown; the solve still agrees with faer's to ~1e-14 relative).
 //!
-//! A factor of order at most 2¹⁶ (the thesis system has 5185 unknowns) keeps its row indices as
-//! `u16` and solves in a working array of 2¹⁶ entries (copied in and out: two passes over the
-//! vector): every `u16` index is in range, so the indirect reads and writes carry no bounds
-//! check. The backward pass forms each column's dot product over the rows below a block with
-//! two partial sums (even and odd rows, the two lanes of one vector), column by column; the
-//! diagonal blocks are copied by fixed-length moves rather than `memcpy` calls. Together these
-//! took a substitution on the thesis system from 2.31 to 2.12 million instructions (callgrind),
-//! with bit-identical results.
-//!
 //! A factorisation's values are copied into the panels by [`Supernodal::refill`] (one pass over
 //! `L`), so faer's numeric factorisation is kept and only the solve is ours.
 
@@ -49,62 +40,11 @@ struct Node {
     val_start: usize,
 }
 
-/// Length of the working vector of the factors of order at most [`WORK_LEN`]: every `u16` row
-/// index is in range, so its reads and writes need no bounds check.
-const WORK_LEN: usize = 1 << 16;
-
-/// The off-diagonal row indices of the supernodes: `u16` with a working vector of
-/// [`WORK_LEN`] for `n ≤ WORK_LEN`, whose indirect reads and writes need no bounds check
-/// (4.5 % fewer instructions per substitution on the thesis system than `u32` indices into the
-/// caller's vector), `u32` above.
-#[derive(Clone)]
-enum Rows {
-    Short(Vec<u16>, Box<[f64; WORK_LEN]>),
-    Long(Vec<u32>),
-}
-
-impl std::fmt::Debug for Rows {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Rows::Short(rows, _) => f.debug_tuple("Short").field(&rows.len()).finish(),
-            Rows::Long(rows) => f.debug_tuple("Long").field(&rows.len()).finish(),
-        }
-    }
-}
-
-/// A row index of a supernode.
-trait RowIndex: Copy {
-    fn at(self) -> usize;
-}
-
-impl RowIndex for u16 {
-    #[inline(always)]
-    fn at(self) -> usize {
-        usize::from(self)
-    }
-}
-
-impl RowIndex for u32 {
-    #[inline(always)]
-    fn at(self) -> usize {
-        self as usize
-    }
-}
-
-/// The dense vector a solve works on: the caller's slice, or the working array.
-trait Work:
-    std::ops::IndexMut<usize, Output = f64> + std::ops::IndexMut<std::ops::Range<usize>, Output = [f64]>
-{
-}
-
-impl Work for [f64] {}
-impl Work for [f64; WORK_LEN] {}
-
 /// A simplicial `LLᵀ` factor re-laid out by fundamental supernodes; see the module docs.
 #[derive(Debug, Clone)]
 pub(crate) struct Supernodal {
     nodes: Vec<Node>,
-    rows: Rows,
+    rows: Vec<u32>,
     vals: Vec<f64>,
     /// `1 / L_jj`: the substitutions multiply instead of dividing (a division's latency
     /// sits on the critical path of every column).
@@ -119,12 +59,6 @@ impl Supernodal {
     /// diagonal first in each column and the rows sorted. Values are zero until
     /// [`refill`](Self::refill). `None` if the structure is not of that form.
     pub(crate) fn new(col_ptr: &[Index], row_idx: &[Index]) -> Option<Self> {
-        Self::with_rows(col_ptr, row_idx, WORK_LEN)
-    }
-
-    /// [`new`](Self::new), with `u16` rows for factors of order at most `short` (tests take the
-    /// `u32` path with `short = 0`).
-    fn with_rows(col_ptr: &[Index], row_idx: &[Index], short: usize) -> Option<Self> {
         let n = col_ptr.len().checked_sub(1)?;
         let col = |j: usize| &row_idx[col_ptr[j] as usize..col_ptr[j + 1] as usize];
         let mut nodes = Vec::new();
@@ -173,16 +107,6 @@ impl Supernodal {
             .map(|s| (s.width + s.off) as usize)
             .max()
             .unwrap_or(0);
-        let rows = if n <= short.min(WORK_LEN) {
-            let short = rows
-                .iter()
-                .map(|&r| u16::try_from(r).ok())
-                .collect::<Option<_>>()?;
-            let work = vec![0.0; WORK_LEN].into_boxed_slice().try_into().ok()?;
-            Rows::Short(short, work)
-        } else {
-            Rows::Long(rows)
-        };
         Some(Self {
             nodes,
             rows,
@@ -218,112 +142,83 @@ impl Supernodal {
     /// `y ← L⁻ᵀ L⁻¹ y`.
     pub(crate) fn solve_in_place(&mut self, y: &mut [f64]) {
         debug_assert_eq!(y.len(), self.n);
-        let n = self.n;
-        let (nodes, vals, inv, tmp) = (&self.nodes, &self.vals, &self.inv_diag, &mut self.tmp);
-        match &mut self.rows {
-            Rows::Short(rows, work) => {
-                let work: &mut [f64; WORK_LEN] = work;
-                work[..n].copy_from_slice(y);
-                forward(nodes, rows, vals, inv, tmp, work);
-                backward(nodes, rows, vals, inv, tmp, work);
-                y.copy_from_slice(&work[..n]);
+        self.forward(y);
+        self.backward(y);
+    }
+
+    /// `y ← L⁻¹ y`.
+    fn forward(&mut self, y: &mut [f64]) {
+        for s in &self.nodes {
+            let (first, width, off) = (s.first as usize, s.width as usize, s.off as usize);
+            let ld = width + off;
+            let panel = &self.vals[s.val_start..s.val_start + ld * width];
+            let rows = &self.rows[s.row_start as usize..s.row_start as usize + off];
+            if width == 1 {
+                let yj = y[first] * self.inv_diag[first];
+                y[first] = yj;
+                for (&r, &l) in rows.iter().zip(&panel[1..]) {
+                    y[r as usize] -= l * yj;
+                }
+                continue;
             }
-            Rows::Long(rows) => {
-                forward(nodes, rows, vals, inv, tmp, y);
-                backward(nodes, rows, vals, inv, tmp, y);
+            // w = [y_s; 0], then column by column: w_j ← w_j / L_jj, w_{>j} −= L_{>j,j} w_j, in
+            // blocks of four columns and one block of the remaining one to three.
+            let w = &mut self.tmp[..ld];
+            w[..width].copy_from_slice(&y[first..first + width]);
+            w[width..].fill(0.0);
+            let inv = &self.inv_diag[first..first + width];
+            let mut j = 0;
+            while j + 4 <= width {
+                forward_block::<4>(panel, ld, j, w, inv);
+                j += 4;
+            }
+            match width - j {
+                1 => forward_block::<1>(panel, ld, j, w, inv),
+                2 => forward_block::<2>(panel, ld, j, w, inv),
+                3 => forward_block::<3>(panel, ld, j, w, inv),
+                _ => {}
+            }
+            y[first..first + width].copy_from_slice(&w[..width]);
+            for (&r, &t) in rows.iter().zip(&w[width..]) {
+                y[r as usize] += t;
             }
         }
     }
-}
 
-/// `y ← L⁻¹ y`.
-#[inline(always)]
-fn forward<I: RowIndex, Y: Work + ?Sized>(
-    nodes: &[Node],
-    all_rows: &[I],
-    vals: &[f64],
-    inv_diag: &[f64],
-    tmp: &mut [f64],
-    y: &mut Y,
-) {
-    for s in nodes {
-        let (first, width, off) = (s.first as usize, s.width as usize, s.off as usize);
-        let ld = width + off;
-        let panel = &vals[s.val_start..s.val_start + ld * width];
-        let rows = &all_rows[s.row_start as usize..s.row_start as usize + off];
-        if width == 1 {
-            let yj = y[first] * inv_diag[first];
-            y[first] = yj;
-            for (&r, &l) in rows.iter().zip(&panel[1..]) {
-                y[r.at()] -= l * yj;
+    /// `y ← L⁻ᵀ y`.
+    fn backward(&mut self, y: &mut [f64]) {
+        for s in self.nodes.iter().rev() {
+            let (first, width, off) = (s.first as usize, s.width as usize, s.off as usize);
+            let ld = width + off;
+            let panel = &self.vals[s.val_start..s.val_start + ld * width];
+            let rows = &self.rows[s.row_start as usize..s.row_start as usize + off];
+            if width == 1 {
+                let d = dot4_gather(&panel[1..], rows, y);
+                y[first] = (y[first] - d) * self.inv_diag[first];
+                continue;
             }
-            continue;
+            // w = [y_s; y[R]], then from the last column: w_j ← (w_j − L_{>j,j}ᵀ w_{>j}) / L_jj.
+            let w = &mut self.tmp[..ld];
+            w[..width].copy_from_slice(&y[first..first + width]);
+            for (g, &r) in w[width..].iter_mut().zip(rows) {
+                *g = y[r as usize];
+            }
+            let inv = &self.inv_diag[first..first + width];
+            // The block of the last width % 4 columns, then blocks of four from the end.
+            let blocked = width - width % 4;
+            match width - blocked {
+                1 => backward_block::<1>(panel, ld, blocked, w, inv),
+                2 => backward_block::<2>(panel, ld, blocked, w, inv),
+                3 => backward_block::<3>(panel, ld, blocked, w, inv),
+                _ => {}
+            }
+            let mut j = blocked;
+            while j >= 4 {
+                j -= 4;
+                backward_block::<4>(panel, ld, j, w, inv);
+            }
+            y[first..first + width].copy_from_slice(&w[..width]);
         }
-        // w = [y_s; 0], then column by column: w_j ← w_j / L_jj, w_{>j} −= L_{>j,j} w_j, in
-        // blocks of four columns and one block of the remaining one to three.
-        let w = &mut tmp[..ld];
-        copy_short(&mut w[..width], &y[first..first + width]);
-        w[width..].fill(0.0);
-        let inv = &inv_diag[first..first + width];
-        let mut j = 0;
-        while j + 4 <= width {
-            forward_block::<4>(panel, ld, j, w, inv);
-            j += 4;
-        }
-        match width - j {
-            1 => forward_block::<1>(panel, ld, j, w, inv),
-            2 => forward_block::<2>(panel, ld, j, w, inv),
-            3 => forward_block::<3>(panel, ld, j, w, inv),
-            _ => {}
-        }
-        copy_short(&mut y[first..first + width], &w[..width]);
-        for (&r, &t) in rows.iter().zip(&w[width..]) {
-            y[r.at()] += t;
-        }
-    }
-}
-
-/// `y ← L⁻ᵀ y`.
-#[inline(always)]
-fn backward<I: RowIndex, Y: Work + ?Sized>(
-    nodes: &[Node],
-    all_rows: &[I],
-    vals: &[f64],
-    inv_diag: &[f64],
-    tmp: &mut [f64],
-    y: &mut Y,
-) {
-    for s in nodes.iter().rev() {
-        let (first, width, off) = (s.first as usize, s.width as usize, s.off as usize);
-        let ld = width + off;
-        let panel = &vals[s.val_start..s.val_start + ld * width];
-        let rows = &all_rows[s.row_start as usize..s.row_start as usize + off];
-        if width == 1 {
-            let d = dot4_gather(&panel[1..], rows, y);
-            y[first] = (y[first] - d) * inv_diag[first];
-            continue;
-        }
-        // w = [y_s; y[R]], then from the last column: w_j ← (w_j − L_{>j,j}ᵀ w_{>j}) / L_jj.
-        let w = &mut tmp[..ld];
-        copy_short(&mut w[..width], &y[first..first + width]);
-        for (g, &r) in w[width..].iter_mut().zip(rows) {
-            *g = y[r.at()];
-        }
-        let inv = &inv_diag[first..first + width];
-        // The block of the last width % 4 columns, then blocks of four from the end.
-        let blocked = width - width % 4;
-        match width - blocked {
-            1 => backward_block::<1>(panel, ld, blocked, w, inv),
-            2 => backward_block::<2>(panel, ld, blocked, w, inv),
-            3 => backward_block::<3>(panel, ld, blocked, w, inv),
-            _ => {}
-        }
-        let mut j = blocked;
-        while j >= 4 {
-            j -= 4;
-            backward_block::<4>(panel, ld, j, w, inv);
-        }
-        copy_short(&mut y[first..first + width], &w[..width]);
     }
 }
 
@@ -376,63 +271,42 @@ fn backward_block<const B: usize>(panel: &[f64], ld: usize, j: usize, w: &mut [f
 }
 
 /// The `B` dot products `c_k · w` (each `c_k` as long as `w`) in one pass over `w`, two rows
-/// per iteration (two partial sums each: the even rows and the odd ones, the two lanes of one
-/// vector), combined in a fixed order.
+/// per iteration (two partial sums each), combined in a fixed order.
 #[inline(always)]
 fn dot_columns<const B: usize>(c: [&[f64]; B], w: &[f64]) -> [f64; B] {
-    let m = w.len();
-    let (pairs, last) = w.as_chunks::<2>();
-    let cols: [&[[f64; 2]]; B] = std::array::from_fn(|k| c[k][..m].as_chunks::<2>().0);
-    let mut acc = [[0.0; 2]; B];
-    for k in 0..B {
-        let mut a = acc[k];
-        for (cp, wp) in cols[k].iter().zip(pairs) {
-            a = [a[0] + cp[0] * wp[0], a[1] + cp[1] * wp[1]];
-        }
-        acc[k] = a;
-    }
-    if let [wl] = last {
+    let mut even = [0.0; B];
+    let mut odd = [0.0; B];
+    let pairs = w.len() / 2;
+    for p in 0..pairs {
+        let (i0, i1) = (2 * p, 2 * p + 1);
         for k in 0..B {
-            acc[k][0] += c[k][m - 1] * wl;
+            even[k] += c[k][i0] * w[i0];
+            odd[k] += c[k][i1] * w[i1];
         }
     }
-    acc.map(|[even, odd]| even + odd)
-}
-
-/// `dst ← src` for the diagonal blocks of supernodes, most of them of one to eight columns:
-/// copies of a fixed length are a few moves, where `copy_from_slice` calls `memcpy` (about
-/// forty instructions a call, 5 % of a solve on the thesis system).
-#[inline(always)]
-fn copy_short(dst: &mut [f64], src: &[f64]) {
-    fn fixed<const N: usize>(dst: &mut [f64], src: &[f64]) {
-        dst[..N].copy_from_slice(&src[..N]);
+    if w.len() % 2 == 1 {
+        let i = w.len() - 1;
+        for k in 0..B {
+            even[k] += c[k][i] * w[i];
+        }
     }
-    match dst.len() {
-        2 => fixed::<2>(dst, src),
-        3 => fixed::<3>(dst, src),
-        4 => fixed::<4>(dst, src),
-        5 => fixed::<5>(dst, src),
-        6 => fixed::<6>(dst, src),
-        7 => fixed::<7>(dst, src),
-        8 => fixed::<8>(dst, src),
-        _ => dst.copy_from_slice(src),
-    }
+    std::array::from_fn(|k| even[k] + odd[k])
 }
 
 /// `Σ aᵢ y[idxᵢ]` with four interleaved partial sums, combined in a fixed order.
 #[inline]
-fn dot4_gather<I: RowIndex, Y: Work + ?Sized>(a: &[f64], idx: &[I], y: &Y) -> f64 {
+fn dot4_gather(a: &[f64], idx: &[u32], y: &[f64]) -> f64 {
     let mut acc = [0.0; 4];
     let (ac, ic) = (a.chunks_exact(4), idx.chunks_exact(4));
     let (ar, ir) = (ac.remainder(), ic.remainder());
     for (x, i) in ac.zip(ic) {
         for k in 0..4 {
-            acc[k] += x[k] * y[i[k].at()];
+            acc[k] += x[k] * y[i[k] as usize];
         }
     }
     let mut tail = 0.0;
     for (x, &i) in ar.iter().zip(ir) {
-        tail += x * y[i.at()];
+        tail += x * y[i as usize];
     }
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
@@ -493,13 +367,8 @@ mod tests {
             cp.push(ri.len() as u32);
         }
         let mut sn = Supernodal::new(&cp, &ri).unwrap();
-        assert!(matches!(sn.rows, Rows::Short(..)));
         assert_eq!(sn.len(), supernodes);
         sn.refill(&cp, &l);
-        // The `u32` path (factors of order above 2¹⁶) on the same factor.
-        let mut long = Supernodal::with_rows(&cp, &ri, 0).unwrap();
-        assert!(matches!(long.rows, Rows::Long(_)));
-        long.refill(&cp, &l);
         let x_true: Vec<f64> = (0..n)
             .map(|i| 1.0 + 0.5 * i as f64 - (i % 3) as f64)
             .collect();
@@ -516,13 +385,7 @@ mod tests {
                 b[i] += dense[i][k] * t[k];
             }
         }
-        let mut b_long = b.clone();
         sn.solve_in_place(&mut b);
-        long.solve_in_place(&mut b_long);
-        // Both paths do the same operations in the same order.
-        for (s, l) in b.iter().zip(&b_long) {
-            assert_eq!(s.to_bits(), l.to_bits());
-        }
         for i in 0..n {
             assert!(
                 (b[i] - x_true[i]).abs() < 1e-11,
@@ -580,48 +443,5 @@ mod tests {
         let chain: Vec<Vec<usize>> =
             vec![vec![0, 2, 4], vec![1, 3], vec![2, 4], vec![3, 4], vec![4]];
         check_solve(&chain, 4);
-    }
-
-    /// `new` takes `u16` rows up to order 2¹⁶ and `u32` rows above, and both solve: a
-    /// bidiagonal factor (column j = {j, j + 1}) of order 2¹⁶ + 1 with `L_jj = 2`,
-    /// `L_{j+1,j} = 1`, against forward and backward substitution by hand.
-    #[test]
-    fn takes_long_rows_above_two_to_the_sixteen() {
-        for n in [WORK_LEN, WORK_LEN + 1] {
-            let mut cp = vec![0u32];
-            let mut ri = Vec::new();
-            let mut l = Vec::new();
-            for j in 0..n as u32 {
-                ri.push(j);
-                l.push(2.0);
-                if (j as usize) + 1 < n {
-                    ri.push(j + 1);
-                    l.push(1.0);
-                }
-                cp.push(ri.len() as u32);
-            }
-            let mut sn = Supernodal::new(&cp, &ri).unwrap();
-            assert_eq!(matches!(sn.rows, Rows::Long(_)), n > WORK_LEN, "{n}");
-            sn.refill(&cp, &l);
-            let b: Vec<f64> = (0..n).map(|i| ((i * 7) % 11) as f64 - 5.0).collect();
-            // L z = b: z_j = (b_j − z_{j−1}) / 2; Lᵀ x = z: x_j = (z_j − x_{j+1}) / 2.
-            let mut z = b.clone();
-            for j in 0..n {
-                let prev = if j > 0 { z[j - 1] } else { 0.0 };
-                z[j] = (z[j] - prev) * 0.5;
-            }
-            for j in (0..n).rev() {
-                let next = if j + 1 < n { z[j + 1] } else { 0.0 };
-                z[j] = (z[j] - next) * 0.5;
-            }
-            let mut x = b;
-            sn.solve_in_place(&mut x);
-            for (j, (a, e)) in x.iter().zip(&z).enumerate() {
-                assert!(
-                    (a - e).abs() <= 1e-15 * (1.0 + e.abs()),
-                    "{n} {j}: {a} vs {e}"
-                );
-            }
-        }
     }
 }
