@@ -605,3 +605,26 @@ impl EdgeValues {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `det J = 0` is degenerate, not only `det J < 0`: a cell collapsed onto a line (which the
+    /// mesh type refuses, so raw coordinates are used) stops at its first point with the zero
+    /// determinant, and no kernel is called.
+    #[test]
+    fn a_zero_determinant_is_degenerate() {
+        assert!(positive(f64::MIN_POSITIVE) && positive(5e-324));
+        assert!(!positive(0.0) && !positive(-0.0) && !positive(f64::NAN));
+        let x = [(0.0, 0.0), (1.0, 0.0), (3.0, 0.0), (2.0, 0.0)].map(|(a, b)| Point2::new(a, b));
+        let tab = Tabulation::new(
+            &Q1Quad,
+            &QuadratureRule::gauss(2).unwrap_or_else(|_| unreachable!()),
+        );
+        let mut calls = 0;
+        let r = for_cell_points((&x, &x, &[[0, 1, 2, 3]]), &tab, 0, |_| calls += 1);
+        assert_eq!(r, Some((0, 0.0)));
+        assert_eq!(calls, 0);
+    }
+}
