@@ -1,7 +1,8 @@
 //! `apply_dirichlet`: symmetric elimination of Dirichlet dofs on an assembled system.
 
+use faer::sparse::Triplet;
 use motile_fem::{
-    Assembler, FemError, QuadratureRule, apply_dirichlet, forms, h1_error, l2_error,
+    Assembler, FemError, QuadratureRule, SparseMatrix, apply_dirichlet, forms, h1_error, l2_error,
     linear_combination_into,
 };
 use motile_mesh::{Point2, QuadMesh, Vector2, disk, rectangle};
@@ -172,4 +173,77 @@ fn dirichlet_refuses_bad_input_and_changes_nothing() {
     assert_eq!(b, b0);
     apply_dirichlet(&mut a, &mut b, &fixed, &free_nan).unwrap();
     assert!(b.iter().all(|x| x.is_finite()));
+}
+
+/// The matrix of `(row, col, value)` entries, `n × n`.
+fn matrix(n: usize, entries: &[(usize, usize, f64)]) -> SparseMatrix {
+    let t: Vec<Triplet<usize, usize, f64>> = entries
+        .iter()
+        .map(|&(i, j, v)| Triplet::new(i, j, v))
+        .collect();
+    SparseMatrix::try_new_from_triplets(n, n, &t).unwrap()
+}
+
+/// A fixed dof whose stored diagonal is zero or not finite gets the diagonal 1 and `b_i = g_i`
+/// (so the eliminated system still gives `u_i = g_i`); a free dof's zero diagonal and a fixed
+/// dof's finite non-zero diagonal are kept.
+#[test]
+fn a_zero_or_non_finite_diagonal_of_a_fixed_dof_becomes_one() {
+    // Dofs 0, 2, 4 fixed with diagonals 0, NaN and 5; dof 1 free with diagonal 4, dof 3 free
+    // with diagonal 0. Off-diagonal couplings −1 between neighbours.
+    let mut entries = vec![
+        (0, 0, 0.0),
+        (1, 1, 4.0),
+        (2, 2, f64::NAN),
+        (3, 3, 0.0),
+        (4, 4, 5.0),
+    ];
+    for i in 0..4 {
+        entries.extend([(i, i + 1, -1.0), (i + 1, i, -1.0)]);
+    }
+    let mut a = matrix(5, &entries);
+    let mut b = vec![10.0, 20.0, 30.0, 40.0, 50.0];
+    let fixed = [true, false, true, false, true];
+    let g = [2.0, f64::NAN, 3.0, f64::NAN, 7.0];
+    apply_dirichlet(&mut a, &mut b, &fixed, &g).unwrap();
+    let d = dense(&a);
+    let diag = [1.0, 4.0, 1.0, 0.0, 5.0];
+    for i in 0..5 {
+        for j in 0..5 {
+            let expect = if i == j { diag[i] } else { 0.0 };
+            assert_eq!(d[(i, j)], expect, "entry ({i}, {j})");
+        }
+    }
+    // b_i = a_ii g_i at fixed dofs; b_j − Σ a_ji g_i (a_ji = −1) at the free ones.
+    assert_eq!(b, [2.0, 20.0 + 2.0 + 3.0, 3.0, 40.0 + 3.0 + 7.0, 35.0]);
+}
+
+/// A fixed dof whose column stores no diagonal entry cannot be eliminated: the error names it
+/// and `A` and `b` are unchanged.
+#[test]
+fn a_fixed_dof_without_a_stored_diagonal_is_refused() {
+    // Column 1 stores only its off-diagonal entries.
+    let a0 = matrix(
+        3,
+        &[
+            (0, 0, 2.0),
+            (0, 1, -1.0),
+            (1, 0, -1.0),
+            (1, 2, -1.0),
+            (2, 1, -1.0),
+            (2, 2, 2.0),
+        ],
+    );
+    let b0 = vec![1.0, 2.0, 3.0];
+    let (mut a, mut b) = (a0.clone(), b0.clone());
+    let e = apply_dirichlet(&mut a, &mut b, &[false, true, false], &[0.0; 3]).unwrap_err();
+    assert!(
+        matches!(&e, FemError::InvalidDirichlet { dof: 1, reason } if reason.contains("diagonal")),
+        "{e}"
+    );
+    assert_eq!(a.val(), a0.val());
+    assert_eq!(b, b0);
+    // The dofs whose columns have a diagonal can be fixed.
+    apply_dirichlet(&mut a, &mut b, &[true, false, true], &[1.0, 0.0, 1.0]).unwrap();
+    assert_eq!(b, [2.0, 4.0, 2.0]);
 }
