@@ -581,3 +581,42 @@ fn a_mesh_of_the_same_size_with_other_cells_is_refused() {
         load.assemble_into(m, [&u], [&mut out], |[u]| [u]).unwrap();
     }
 }
+
+/// A vector load is the two scalar loads of its components interleaved (dof `2·node + c`),
+/// also over several assembly tasks (4941 nodes: two tasks of at most 4096 nodes, whose parts
+/// of the vector start at dof `2·4096`).
+#[test]
+fn a_vector_load_interleaves_the_scalar_loads_of_its_components() {
+    let mesh = rectangle([0.0, 0.0], [2.0, 1.0], 80, 60).unwrap();
+    assert!(mesh.num_vertices() > 4096);
+    let f = |p: Point2<f64>| Vector2::new((3.0 * p.x).sin() + p.y, p.x * p.y - 1.0);
+    let mut vasm = Assembler::vector(&mesh).unwrap();
+    let mut b = vasm.zero_vector();
+    vasm.linear_vector_into(&mesh, &mut b, |q, v| f(q.x()).dot(&v.value))
+        .unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    for c in 0..2 {
+        let bc = asm.linear(&mesh, |q, v| f(q.x())[c] * v.value).unwrap();
+        for (i, &x) in bc.iter().enumerate() {
+            assert_relative_eq!(b[2 * i + c], x, epsilon = 1e-300, max_relative = 1e-14);
+        }
+    }
+}
+
+/// The boundary mass matrix `B_ij = ∮ φ_j φ_i ds` is symmetric and `uᵀBv = ∮ u v ds` for
+/// fields that Q1 reproduces on the edges: on `[0, 2] × [0, 1]`, `∮ (1 + x) y ds = 6` and
+/// `∮ (1 + x)² ds = 82/3` (the 2-point edge rule is exact for these quadratics).
+#[test]
+fn boundary_mass_matrix_integrates_products_on_the_boundary() {
+    let mesh = rectangle([0.0, 0.0], [2.0, 1.0], 4, 3).unwrap();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let mut b = asm.zero_matrix();
+    asm.boundary_bilinear_into(&mesh, &mut b, |_, u, v| u.value * v.value)
+        .unwrap();
+    assert!(b.is_symmetric());
+    let u = nodal(&mesh, |p| 1.0 + p.x);
+    let v = nodal(&mesh, |p| p.y);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a * b).sum::<f64>();
+    assert_relative_eq!(dot(&u, &matvec(&b, &v)), 6.0, epsilon = 1e-13);
+    assert_relative_eq!(dot(&u, &matvec(&b, &u)), 82.0 / 3.0, epsilon = 1e-13);
+}
