@@ -1,6 +1,7 @@
 //! The biochemical F-actin / myosin II model (SPEC 5.3): conservation of myosin, the discrete
 //! balance of F-actin, convergence of uniform data to the homogeneous state predicted by the scalar balance,
-//! second order in τ, restart, and the errors for bad parameters and initial data.
+//! myosin's actin-dependent diffusivity against the disk's first Neumann mode, second order in τ,
+//! restart, and the errors for bad parameters and initial data.
 
 use motile_mesh::{Point2, QuadMesh};
 use motile_models::biochemical::{
@@ -716,4 +717,79 @@ fn a_checkpoint_of_another_mesh_or_parameters_is_refused() {
     }
     assert_eq!(a.rho_m(), b.rho_m());
     assert_eq!(a.rho_a(), b.rho_a());
+}
+
+/// The myosin diffusivity is `D(ρ_a) = 1/(1 + aρ_a)`: with the F-actin held uniform at its
+/// steady state `c` (k3 = 0, so `c = k4 ρ_tot / ((k4 + e)|Ω|)`), myosin obeys
+/// `ρ_m,t = D(c) Δρ_m`, and a perturbation `∝ x` decays like the first Neumann mode of the
+/// disk, at the rate `D(c) j′²₁₁` (`j′₁₁ = 1.8411837813…`, the first zero of `J₁′`). The rate is
+/// measured between t = 1 and t = 2, when the next mode in x, `k² = j′²₁₂ ≈ 28.4`, has decayed
+/// by a further e⁻⁶ relative to it. The 1 % tolerance covers the mesh's O(h²) error in the
+/// eigenvalue on r = 4 (0.21 % measured) and 2-SBDF's O((τλ)²); `D = 1/(1 + a + c)` would be
+/// 11 % off, `D = 1 + ac` 16×.
+#[test]
+fn myosin_diffuses_with_the_actin_dependent_coefficient() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = disk(4);
+    let mut cfg = config(4, 4e-3);
+    cfg.params = BiochemicalParams {
+        a: 2.0,
+        k3: 0.0,
+        k4: 1.0,
+        e: 1.0,
+        rho_tot: 3.0 * std::f64::consts::PI,
+        ..cfg.params
+    };
+    cfg.initial = uniform(1.0, 1.0);
+    let area = BiochemicalModel::on_mesh(&cfg, mesh.clone())
+        .unwrap()
+        .area();
+    let p = &cfg.params;
+    let c = p.k4 * p.rho_tot / ((p.k4 + p.e) * area);
+    let xs: Vec<f64> = mesh.vertices().iter().map(|v| v.x).collect();
+    let rho_m: Vec<f64> = xs.iter().map(|x| 1.0 + 0.1 * x).collect();
+    let rho_a = vec![c; xs.len()];
+    let path = dir.path().join("initial.vtu");
+    let fields = [
+        motile_mesh::io::Field::point_scalar("rho_m", &rho_m),
+        motile_mesh::io::Field::point_scalar("rho_a", &rho_a),
+    ];
+    motile_mesh::io::write_vtu(&path, &mesh, &fields, motile_mesh::io::VtuFormat::Binary).unwrap();
+    cfg.initial = BiochemicalInitial::File {
+        path,
+        tolerance: 1e-8,
+    };
+    let mut model = BiochemicalModel::on_mesh(&cfg, mesh).unwrap();
+    // ∫ ρ_m x = xᵀ M ρ_m.
+    let moment = |model: &BiochemicalModel| {
+        let (m, rho) = (model.mass(), model.rho_m());
+        let (sym, v) = (m.symbolic(), m.val());
+        let mut s = 0.0;
+        for (j, r) in rho.iter().enumerate() {
+            for k in sym.col_range(j) {
+                s += xs[sym.row_idx()[k] as usize] * v[k] * r;
+            }
+        }
+        s
+    };
+    let mut at = [0.0; 2];
+    for (k, steps) in [250, 500].into_iter().enumerate() {
+        while model.steps_taken() < steps {
+            model.step().unwrap();
+        }
+        at[k] = moment(&model);
+    }
+    let rate = (at[0] / at[1]).ln();
+    let expect = 1.8411837813406593f64.powi(2) / (1.0 + 2.0 * c);
+    assert!(
+        (rate - expect).abs() < 0.01 * expect,
+        "decay rate {rate}, D(c) j'11² = {expect} (c = {c})"
+    );
+    // The actin stayed at its steady state.
+    let drift = model
+        .rho_a()
+        .iter()
+        .map(|r| (r - c).abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-12 * c, "actin drifted by {drift}");
 }
