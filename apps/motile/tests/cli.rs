@@ -622,6 +622,20 @@ fn failed_run_prints_its_summary_with_json() {
     assert!(out.stdout.is_empty());
 }
 
+/// The arguments resuming the run in `dir` (a [`small_run`]) to twice its end, t = 0.04.
+fn resume_to_double(dir: &str) -> [&str; 8] {
+    [
+        "run",
+        "schnakenberg",
+        "--resume",
+        "--out",
+        dir,
+        "--quiet",
+        "--set",
+        "time.t_end=0.04",
+    ]
+}
+
 /// A small Schnakenberg run into `dir`: r = 1 disk, τ = 2·10⁻³, 10 steps, `.vtu` every 5.
 fn small_run(dir: &std::path::Path, extra: &[&str]) -> Output {
     let mut args = vec![
@@ -687,9 +701,12 @@ fn resume_checks_the_checkpoint_and_the_diagnostics() {
 
 /// A resumed run's config.toml must be a complete resolved configuration: an empty or
 /// truncated file (which would take the defaults for what it lacks, here the `.vtu` cadence)
-/// is refused, naming the file and the first missing key, before anything is written.
+/// is refused, naming the file and the first missing key, before anything is written. A file
+/// changed since the run but still complete (a number cut short, an edited cadence) passes
+/// the comparison with itself; what the run recorded refuses it: the checkpoint's fingerprint
+/// a parameter (γ = 29.0 cut to 2), the `.pvd` the output cadence. The original file resumes.
 #[test]
-fn resume_refuses_an_incomplete_config() {
+fn resume_refuses_an_incomplete_or_edited_config() {
     let dir = tempfile::tempdir().unwrap();
     let run = dir.path().join("run");
     let r = run.to_str().unwrap();
@@ -704,6 +721,7 @@ fn resume_refuses_an_incomplete_config() {
         .collect();
     assert_ne!(without_every, saved);
     let cut = &saved[..saved.find("[params]").unwrap()];
+    let resume = resume_to_double(r);
     for (text, key) in [
         ("", "model"),
         (without_every.as_str(), "output.every"),
@@ -711,16 +729,7 @@ fn resume_refuses_an_incomplete_config() {
     ] {
         std::fs::write(&config, text).unwrap();
         fails_with_one_line(
-            &[
-                "run",
-                "schnakenberg",
-                "--resume",
-                "--out",
-                r,
-                "--quiet",
-                "--set",
-                "time.t_end=0.04",
-            ],
+            &resume,
             &format!(
                 "error: {} is not the complete configuration of a run: it has no {key} ",
                 config.display()
@@ -732,6 +741,37 @@ fn resume_refuses_an_incomplete_config() {
             csv
         );
     }
+    for (from, to, needle) in [
+        (
+            "gamma = 29.0\n",
+            "gamma = 2\n",
+            "the checkpoint was saved with other parameters: params.gamma = 29.0 there, 2.0 in \
+             this model",
+        ),
+        (
+            "every = 5\n",
+            "every = 1\n",
+            "schnakenberg.pvd lists fields written before the checkpoint (step 10) at steps 0, \
+             5, but this configuration writes them every 1 steps",
+        ),
+    ] {
+        assert!(saved.contains(from), "{saved}");
+        let edited = saved.replace(from, to);
+        std::fs::write(&config, &edited).unwrap();
+        fails_with_one_line(&resume, needle);
+        assert_eq!(std::fs::read_to_string(&config).unwrap(), edited);
+        assert_eq!(
+            std::fs::read_to_string(run.join("diagnostics.csv")).unwrap(),
+            csv
+        );
+    }
+    std::fs::write(&config, &saved).unwrap();
+    let out = motile(&resume);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// The configuration names a mesh file, not its content: a mesh file changed after the run
@@ -753,16 +793,7 @@ fn resume_refuses_a_changed_mesh_file() {
     let r = run.to_str().unwrap();
     assert!(small_run(&run, &["--mesh", m]).status.success());
     write_disk("2");
-    let resume = [
-        "run",
-        "schnakenberg",
-        "--resume",
-        "--out",
-        r,
-        "--quiet",
-        "--set",
-        "time.t_end=0.04",
-    ];
+    let resume = resume_to_double(r);
     fails_with_one_line(&resume, "other vertex coordinates");
     // Refused before config.toml is rewritten.
     let cfg = std::fs::read_to_string(run.join("config.toml")).unwrap();

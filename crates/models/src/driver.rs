@@ -252,7 +252,9 @@ fn check_names(model: &dyn Model) -> Result<(), ModelError> {
 ///
 /// The model must be built from the run's configuration: the CSV's header must be this model's
 /// diagnostics, its rows the steps `1, 2, …` at times `step · τ`, and the checkpoint's step
-/// must be one of them (or 0) and not beyond `options.t_end`.
+/// must be one of them (or 0) and not beyond `options.t_end`. The `.pvd` must list the fields
+/// of the steps before the checkpoint at `options.output_every` (the run's cadence cannot
+/// change on resuming: the files would differ from those of any uninterrupted run).
 ///
 /// # Errors
 /// [`ModelError::InvalidModel`] if the model's [`Model::restore_state`] does not set
@@ -260,7 +262,8 @@ fn check_names(model: &dyn Model) -> Result<(), ModelError> {
 /// [`ModelError::Checkpoint`] if there is no output directory, no valid checkpoint, a
 /// checkpoint of another model, mesh or parameters (naming what differs), a malformed
 /// `diagnostics.csv` (naming the file and line), or a checkpoint that does not match the
-/// diagnostics or lies beyond the end; and those of [`run`]. [`resume_summarised`] returns
+/// diagnostics or lies beyond the end, or a `.pvd` of another output cadence (or missing
+/// while `output_every > 0`); and those of [`run`]. [`resume_summarised`] returns
 /// the summary of a continued run that failed with the error.
 pub fn resume(
     model: &mut dyn Model,
@@ -390,10 +393,74 @@ fn resumable(model: &dyn Model, options: &RunOptions) -> Result<Resumable, Model
         });
     }
     let (kept, history) = read_history(model, dir, state.step)?;
+    check_cadence(model, options, dir, state.step)?;
     Ok(Resumable {
         state,
         kept,
         history,
+    })
+}
+
+/// Checks that the fields the run in `dir` wrote before checkpoint `step` are those of
+/// `options.output_every`: the `.pvd` lists exactly the steps `0, every, 2·every, … < step`
+/// (its entry at `step` itself, if any, is the end of the earlier run), or, with `every = 0`,
+/// there is no `.pvd` or it lists nothing before `step`. A cadence changed since (a
+/// `config.toml` edited or damaged between the runs) would otherwise go on writing files that
+/// no uninterrupted run writes.
+fn check_cadence(
+    model: &dyn Model,
+    options: &RunOptions,
+    dir: &Path,
+    step: usize,
+) -> Result<(), ModelError> {
+    let path = dir.join(format!("{}.pvd", model.name()));
+    let tau = model.tau();
+    let every = options.output_every;
+    let entries = match motile_mesh::io::read_pvd(&path) {
+        Ok(entries) => entries,
+        // No collection: a run without field output, or none written yet.
+        Err(motile_mesh::MeshError::Io { source, .. })
+            if every == 0 && source.kind() == std::io::ErrorKind::NotFound =>
+        {
+            Vec::new()
+        }
+        Err(e) => return Err(e.into()),
+    };
+    // Steps, not times: a model's time() need not be exactly step · τ.
+    let written: Vec<f64> = entries
+        .iter()
+        .map(|e| (e.time / tau).round())
+        .filter(|&k| k < step as f64)
+        .collect();
+    let expected: Vec<f64> = if every == 0 {
+        Vec::new()
+    } else {
+        (0..step).step_by(every).map(|k| k as f64).collect()
+    };
+    if written == expected {
+        return Ok(());
+    }
+    let list = |steps: &[f64]| {
+        let shown: Vec<String> = steps.iter().take(4).map(|&k| k.to_string()).collect();
+        let more = if steps.len() > 4 { ", …" } else { "" };
+        if shown.is_empty() {
+            "no step".to_string()
+        } else {
+            format!("steps {}{more}", shown.join(", "))
+        }
+    };
+    let now = if every == 0 {
+        "writes none".to_string()
+    } else {
+        format!("writes them every {every} steps ({})", list(&expected))
+    };
+    Err(ModelError::Checkpoint {
+        reason: format!(
+            "{} lists fields written before the checkpoint (step {step}) at {}, but this \
+             configuration {now}: another output cadence than the run's",
+            path.display(),
+            list(&written)
+        ),
     })
 }
 

@@ -156,6 +156,56 @@ fn resume_checks_checkpoint_and_csv() {
     );
 }
 
+/// `resume` continues the run's output cadence only: the `.pvd` lists the fields of the steps
+/// before the checkpoint, and another `output_every` (or none) is refused, naming the `.pvd`,
+/// the steps it lists and those the new cadence would have written; a `.pvd` that has gone is
+/// an error naming it. Nothing is changed by a refusal: the run then resumes at its cadence.
+#[test]
+fn resume_refuses_another_output_cadence() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let every = |output_every: usize, t_end: f64| RunOptions {
+        output_every,
+        ..into(d, t_end)
+    };
+    run(&mut model(&[]), &every(5, 0.024), &mut |_| {}).unwrap();
+    let pvd = d.join("schnakenberg.pvd");
+    let listed = std::fs::read_to_string(&pvd).unwrap();
+    let reason = |options: &RunOptions| match resume(&mut model(&[]), options, &mut |_| {}) {
+        Err(ModelError::Checkpoint { reason }) => reason,
+        other => panic!("{:?}", other.map(|r| r.steps)),
+    };
+    let r = reason(&every(2, 0.04));
+    assert!(
+        r.contains(
+            "schnakenberg.pvd lists fields written before the checkpoint (step 12) at steps \
+             0, 5, 10, but this configuration writes them every 2 steps (steps 0, 2, 4, 6, …): \
+             another output cadence"
+        ),
+        "{r}"
+    );
+    let r = reason(&every(0, 0.04));
+    assert!(
+        r.contains("at steps 0, 5, 10, but this configuration writes none"),
+        "{r}"
+    );
+    assert!(motile_models::driver::check_resumable(&model(&[]), &every(10, 0.04)).is_err());
+    std::fs::remove_file(&pvd).unwrap();
+    match resume(&mut model(&[]), &every(5, 0.04), &mut |_| {}) {
+        Err(ModelError::Mesh(e)) => assert!(e.to_string().contains("schnakenberg.pvd"), "{e}"),
+        other => panic!("{:?}", other.map(|r| r.steps)),
+    }
+    std::fs::write(&pvd, &listed).unwrap();
+    let report = resume(&mut model(&[]), &every(5, 0.04), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 20);
+    // A run without field output has no `.pvd`, and resumes without one.
+    let quiet = tempfile::tempdir().unwrap();
+    run(&mut model(&[]), &into(quiet.path(), 0.02), &mut |_| {}).unwrap();
+    assert!(!quiet.path().join("schnakenberg.pvd").exists());
+    let report = resume(&mut model(&[]), &into(quiet.path(), 0.04), &mut |_| {}).unwrap();
+    assert_eq!(report.steps, 20);
+}
+
 /// `series` and `last` leave out rows without the column instead of indexing out of bounds.
 #[test]
 fn report_series_tolerates_short_rows() {
