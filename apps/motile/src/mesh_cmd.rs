@@ -194,6 +194,29 @@ pub fn run(args: MeshArgs) -> CliResult {
                     .map(|f| f.name.clone())
                     .collect::<Vec<_>>()
             );
+            stats["cell_fields"] = json!(
+                read.cell_fields
+                    .iter()
+                    .map(|f| f.name.clone())
+                    .collect::<Vec<_>>()
+            );
+            stats["physical_names"] = json!(
+                read.physical_names
+                    .iter()
+                    .map(|p| json!({"dim": p.dim, "tag": p.tag, "name": p.name}))
+                    .collect::<Vec<_>>()
+            );
+            // Boundary edges per boundary id (a Gmsh line group), by tag.
+            let mut by_id = std::collections::BTreeMap::<i64, usize>::new();
+            for id in read.boundary_ids.iter().flatten() {
+                *by_id.entry(*id).or_default() += 1;
+            }
+            stats["boundary_ids"] = json!(
+                by_id
+                    .iter()
+                    .map(|(id, n)| (id.to_string(), json!(n)))
+                    .collect::<serde_json::Map<_, _>>()
+            );
             let output = Output {
                 out: None,
                 ascii: false,

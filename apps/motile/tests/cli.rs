@@ -232,6 +232,34 @@ fn bad_arguments_give_one_line() {
     );
 }
 
+/// `motile mesh info` lists a Gmsh file's physical groups: their names, the cell fields of the
+/// quadrangles' groups, and the boundary edges per boundary id (a disk meshed by Gmsh, whose
+/// circle "membrane" is group 2).
+#[test]
+fn mesh_info_lists_the_physical_groups() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("disk.msh");
+    std::fs::write(
+        &file,
+        include_str!("../../../crates/mesh/tests/mesh/data/gmsh_disk_41.msh.txt"),
+    )
+    .unwrap();
+    let v = json_of(&["mesh", "info", file.to_str().unwrap(), "--json"]);
+    assert_eq!(v["boundary_edges"], 24);
+    assert_eq!(v["boundary_ids"], serde_json::json!({"2": 24}));
+    assert_eq!(
+        v["physical_names"],
+        serde_json::json!([
+            {"dim": 1, "tag": 2, "name": "membrane"},
+            {"dim": 2, "tag": 1, "name": "cell"}
+        ])
+    );
+    assert_eq!(
+        v["cell_fields"],
+        serde_json::json!(["gmsh:physical", "gmsh:geometrical"])
+    );
+}
+
 /// The warnings of reading a mesh file name the file, in `motile run --mesh` as in
 /// `motile mesh info`.
 #[test]
@@ -247,6 +275,14 @@ fn mesh_file_warnings_name_the_file() {
     let f = file.to_str().unwrap();
     let info = motile(&["mesh", "info", f]);
     assert!(info.status.success());
+    // Its quadrangles are of physical group 1 (no line is of a group, no group is named).
+    let v = json_of(&["mesh", "info", f, "--json"]);
+    assert_eq!(
+        v["cell_fields"],
+        serde_json::json!(["gmsh:physical", "gmsh:geometrical"])
+    );
+    assert_eq!(v["physical_names"], serde_json::json!([]));
+    assert_eq!(v["boundary_ids"], serde_json::json!({}));
     let out = dir.path().join("run");
     let run = motile(&[
         "run",

@@ -39,10 +39,13 @@
 //!   type. Cells of dimension 0 or 1 (vertices, lines) are ignored; any other non-quad cell is an
 //!   error naming the cell. Points used by no quad are dropped (with a warning), and so are
 //!   their point-data values. The mesh must lie in a plane `z = const`.
-//! - The Gmsh reader takes ASCII MSH 4.1 and 2.x. Quads are element type 3; points and lines
-//!   (types 15, 1, 8, 26, 27, 28) are ignored, any other element (a triangle, a 9-node quad, a
-//!   volume element) is an error naming the element and its line. Nodes that no quad uses are
-//!   dropped; physical groups, entities and other sections are skipped.
+//! - The Gmsh reader takes ASCII MSH 4.1 and 2.x. Quads are element type 3; lines (types 1, 8,
+//!   26, 27, 28) only mark boundary edges, points (15) are ignored, any other element (a
+//!   triangle, a 9-node quad, a volume element) is an error naming the element and its line.
+//!   Nodes that no quad uses are dropped. Physical groups are read as deal.II reads them (see
+//!   [`read_msh`]): the quads' groups and entities as the cell fields `gmsh:physical` and
+//!   `gmsh:geometrical`, the lines' groups as [`ReadMesh::boundary_ids`], the names as
+//!   [`ReadMesh::physical_names`]; other sections are skipped.
 //! - Validation on read is that of [`QuadMesh::new_reorienting`]: clockwise cells are reversed
 //!   (listed in [`ReadMesh::reoriented`] and reported in [`ReadMesh::warnings`]); out-of-range
 //!   node references, degenerate, duplicate or non-manifold cells and disconnected meshes are
@@ -226,9 +229,29 @@ pub struct ReadMesh {
     pub cell_fields: Vec<ReadField>,
     /// Mesh cells that were clockwise in the file and have been reversed.
     pub reoriented: Vec<usize>,
+    /// The physical groups a Gmsh file names (`$PhysicalNames`), in file order; empty for a
+    /// `.vtu` file.
+    pub physical_names: Vec<PhysicalName>,
+    /// For each boundary edge of the mesh, in the order of [`QuadMesh::boundary_edges`], the
+    /// physical tag of the Gmsh line element lying on it (what deal.II's `GridIn` makes the
+    /// boundary id): `None` where no line element of a physical group covers the edge, and
+    /// for every edge of a `.vtu` file.
+    pub boundary_ids: Vec<Option<i64>>,
     /// Human-readable notes on what the reader repaired or dropped (reoriented cells, unused
     /// points, ignored elements), for the caller to show.
     pub warnings: Vec<String>,
+}
+
+/// A named physical group of a Gmsh file (`$PhysicalNames`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PhysicalName {
+    /// Dimension of its elements: 0 points, 1 lines (boundary markers), 2 surfaces (regions).
+    pub dim: u8,
+    /// The physical tag (the values of the cell field `gmsh:physical` and of
+    /// [`ReadMesh::boundary_ids`]).
+    pub tag: i64,
+    /// The name, without its quotes.
+    pub name: String,
 }
 
 impl ReadMesh {
@@ -243,6 +266,11 @@ impl ReadMesh {
     /// The scalar point field called `name` (one value per vertex).
     pub fn point_scalar(&self, name: &str) -> Option<&[f64]> {
         self.point_field(name).and_then(ReadField::as_scalar)
+    }
+    /// The scalar cell field called `name` (one value per cell), e.g. a Gmsh file's
+    /// `gmsh:physical`.
+    pub fn cell_scalar(&self, name: &str) -> Option<&[f64]> {
+        self.cell_field(name).and_then(ReadField::as_scalar)
     }
     /// The 2-vector point field called `name` (the x and y components of a 2- or 3-component
     /// field).

@@ -7,13 +7,24 @@ use std::str::FromStr;
 
 use nalgebra::Point2;
 
-use super::{ReadMesh, build_mesh, compact_vertices, non_planar, parse_error, read_file};
+use super::{
+    PhysicalName, ReadField, ReadMesh, build_mesh, compact_vertices, non_planar, parse_error,
+    read_file,
+};
 use crate::error::{MeshError, Result};
 
 /// Gmsh element type of a 4-node quadrangle.
 const GMSH_QUAD: u32 = 3;
 
 /// Reads a Gmsh `.msh` file (ASCII, format 4.1 or 2.x) with quadrangles.
+///
+/// Physical groups are read as deal.II's `GridIn` reads them: a quadrangle's physical tag (the
+/// first of its surface, in MSH 4.1 from `$Entities`; 0 for none) and its elementary entity tag
+/// become the cell fields `gmsh:physical` and `gmsh:geometrical` (the names meshio gives them),
+/// and the physical tag of a line element lying on a boundary edge becomes that edge's
+/// [`ReadMesh::boundary_ids`] entry. `$PhysicalNames` gives [`ReadMesh::physical_names`]. Line
+/// elements of a group that lie on no boundary edge (interfaces inside the mesh), and
+/// entities of several physical groups (all but the first), are dropped with a warning.
 ///
 /// # Errors
 /// [`MeshError::Io`] if the file cannot be read; [`MeshError::Parse`] (with the line) for a
@@ -39,8 +50,9 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     let mut version = None;
     let mut nodes = Nodes::default();
     let mut quads = Quads::default();
+    let mut entities = Entities::default();
     let (mut seen_nodes, mut seen_elements) = (false, false);
-    let mut physical_names = false;
+    let mut physical_names = Vec::new();
     while let Some((line, l)) = p.next() {
         let Some(section) = l.strip_prefix('$') else {
             return Err(p.err(line, format!("unexpected {l:?} outside a section")));
@@ -79,7 +91,7 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
                 } else {
                     seen_elements = true;
                     match v {
-                        Version::V41 => p.elements_41(&mut quads)?,
+                        Version::V41 => p.elements_41(&mut quads, &entities)?,
                         Version::V2 => p.elements_2(&mut quads)?,
                     }
                 }
@@ -88,10 +100,16 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
             s if s.starts_with("End") => {
                 return Err(p.err(line, format!("${s} without a matching opening")));
             }
-            s => {
-                physical_names |= s == "PhysicalNames";
-                p.skip(s)?
+            "PhysicalNames" => {
+                physical_names = p.physical_names()?;
+                p.end(section)?;
             }
+            // Only MSH 4.1 has entities; a 2.x file keeps the groups on its elements.
+            "Entities" if matches!(version, Some(Version::V41)) => {
+                entities = p.entities_41()?;
+                p.end(section)?;
+            }
+            s => p.skip(s)?,
         }
     }
     if version.is_none() {
@@ -117,13 +135,16 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     }
     let kept = compact_vertices(nodes.coords.len(), &mut cells);
     let mut warnings = Vec::new();
-    if physical_names {
-        // Boundary and region markers: read nowhere, so say so rather than drop them silently.
-        warnings.push(
-            "physical groups ($PhysicalNames) are not read: the mesh is its quadrangles alone; \
-             select parts of the boundary by position or normal in a boundary form's kernel"
-                .to_string(),
-        );
+    if !entities.shared.is_empty() {
+        let list: Vec<String> = entities
+            .shared
+            .iter()
+            .map(|(dim, tag, groups)| format!("entity {tag} (dimension {dim}): {groups:?}"))
+            .collect();
+        warnings.push(format!(
+            "entities of several physical groups keep the first: {}",
+            list.join(", ")
+        ));
     }
     if kept.len() < nodes.coords.len() && !cells.is_empty() {
         warnings.push(format!(
@@ -155,13 +176,94 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
         &|v| format!("node {}", nodes.tags[kept[v]]),
         &mut warnings,
     )?;
+    let cell_fields = quads.cell_fields();
+    let boundary_ids = boundary_ids(&mesh, &quads.lines, &nodes, &kept, &mut warnings);
     Ok(ReadMesh {
         mesh,
         point_fields: Vec::new(),
-        cell_fields: Vec::new(),
+        cell_fields,
         reoriented,
+        physical_names,
+        boundary_ids,
         warnings,
     })
+}
+
+/// [`ReadMesh::boundary_ids`]: the physical tag of the line element on each boundary edge.
+/// Lines of no group are ignored; lines of a group on no boundary edge are counted in a warning,
+/// as are edges that two lines of different groups cover (the first line in the file wins).
+fn boundary_ids(
+    mesh: &crate::QuadMesh,
+    lines: &[LineElement],
+    nodes: &Nodes,
+    kept: &[usize],
+    warnings: &mut Vec<String>,
+) -> Vec<Option<i64>> {
+    let mut ids = vec![None; mesh.num_boundary_edges()];
+    if lines.iter().all(|l| l.physical.is_none()) {
+        return ids;
+    }
+    // Node tag → mesh vertex, and an unordered vertex pair → boundary edge.
+    let mut vertex_of = vec![usize::MAX; nodes.coords.len()];
+    for (new, &old) in kept.iter().enumerate() {
+        vertex_of[old] = new;
+    }
+    let vertex = |tag: u64| {
+        nodes
+            .index
+            .get(&tag)
+            .map(|&i| vertex_of[i])
+            .filter(|&v| v != usize::MAX)
+    };
+    let key = |a: usize, b: usize| (a.min(b), a.max(b));
+    let edge_of: HashMap<(usize, usize), usize> = mesh
+        .boundary_edges()
+        .iter()
+        .enumerate()
+        .map(|(k, e)| (key(e.vertices[0], e.vertices[1]), k))
+        .collect();
+    let (mut inside, mut conflicts) = (Vec::new(), Vec::new());
+    for l in lines {
+        let Some(physical) = l.physical else {
+            continue;
+        };
+        let edge = match (vertex(l.ends[0]), vertex(l.ends[1])) {
+            (Some(a), Some(b)) => edge_of.get(&key(a, b)).copied(),
+            _ => None,
+        };
+        match edge {
+            None => inside.push(l.tag),
+            Some(k) => match ids[k] {
+                None => ids[k] = Some(physical),
+                Some(first) if first != physical => conflicts.push(l.tag),
+                Some(_) => {}
+            },
+        }
+    }
+    let shown = |tags: &[u64]| {
+        let mut list: Vec<String> = tags.iter().take(5).map(u64::to_string).collect();
+        if tags.len() > 5 {
+            list.push(format!("and {} more", tags.len() - 5));
+        }
+        list.join(", ")
+    };
+    if !inside.is_empty() {
+        warnings.push(format!(
+            "{} line element(s) of a physical group lie on no boundary edge and are dropped \
+             (interfaces are not kept): {}",
+            inside.len(),
+            shown(&inside)
+        ));
+    }
+    if !conflicts.is_empty() {
+        warnings.push(format!(
+            "{} line element(s) cover a boundary edge that an earlier line of another physical \
+             group covers, which keeps its group: {}",
+            conflicts.len(),
+            shown(&conflicts)
+        ));
+    }
+    ids
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -191,11 +293,66 @@ impl Nodes {
     }
 }
 
-/// The quadrangles read: (element tag, line) and node tags.
+/// The elements read: the quadrangles' (element tag, line), node tags and groups, and the line
+/// elements.
 #[derive(Default)]
 struct Quads {
     tags: Vec<(u64, usize)>,
     nodes: Vec<[u64; 4]>,
+    groups: Vec<Groups>,
+    lines: Vec<LineElement>,
+}
+
+impl Quads {
+    /// `gmsh:physical` and `gmsh:geometrical` of the quadrangles, each if any quadrangle has
+    /// one (0 for those without).
+    fn cell_fields(&self) -> Vec<ReadField> {
+        let field = |name: &str, of: fn(&Groups) -> Option<i64>| {
+            self.groups
+                .iter()
+                .any(|g| of(g).is_some())
+                .then(|| ReadField {
+                    name: name.to_string(),
+                    num_components: 1,
+                    values: self
+                        .groups
+                        .iter()
+                        .map(|g| of(g).unwrap_or(0) as f64)
+                        .collect(),
+                    non_finite: None,
+                })
+        };
+        [
+            field("gmsh:physical", |g| g.physical),
+            field("gmsh:geometrical", |g| g.entity),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
+    }
+}
+
+/// The groups of an element: its elementary entity and its (first) physical group.
+#[derive(Debug, Clone, Copy, Default)]
+struct Groups {
+    entity: Option<i64>,
+    physical: Option<i64>,
+}
+
+/// A line element (any order): its tag, its two end nodes and its physical group.
+struct LineElement {
+    tag: u64,
+    ends: [u64; 2],
+    physical: Option<i64>,
+}
+
+/// The physical groups of the entities of an MSH 4.1 file (`$Entities`).
+#[derive(Default)]
+struct Entities {
+    /// `(dimension, entity tag)` → the first physical tag.
+    physical: HashMap<(u64, i64), i64>,
+    /// Entities of several physical groups: dimension, tag, groups.
+    shared: Vec<(u64, i64, Vec<i64>)>,
 }
 
 struct Parser<'a> {
@@ -338,19 +495,25 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn elements_41(&mut self, quads: &mut Quads) -> Result<()> {
+    fn elements_41(&mut self, quads: &mut Quads, entities: &Entities) -> Result<()> {
         let (line, l) = self.need("Elements")?;
         let [blocks, total, _, _] = self.numbers::<u64, 4>(line, l, "$Elements header")?;
         let mut read = 0u64;
         for _ in 0..blocks {
             let (bl, b) = self.need("Elements")?;
-            let [_, _, ty, n] = self.numbers::<u64, 4>(bl, b, "element block header")?;
+            let [dim, entity, ty, n] = self.numbers::<u64, 4>(bl, b, "element block header")?;
             let ty = u32::try_from(ty).unwrap_or(u32::MAX);
+            let entity =
+                i64::try_from(entity).map_err(|_| self.err(bl, "entity tag out of range"))?;
+            let groups = Groups {
+                entity: Some(entity),
+                physical: entities.physical.get(&(dim, entity)).copied(),
+            };
             for _ in 0..n {
                 let (el, e) = self.need("Elements")?;
                 let words = self.all_numbers(el, e, "element")?;
                 let tag = words.first().copied().unwrap_or(0);
-                self.element(quads, el, tag, ty, &words[1..])?;
+                self.element(quads, el, tag, ty, &words[1..], groups)?;
             }
             read += n;
         }
@@ -383,12 +546,104 @@ impl<'a> Parser<'a> {
                     format!("element {tag}: fewer than the {ntags} tags it announces"),
                 )
             })?;
-            self.element(quads, el, tag, ty, nodes)?;
+            // The tags: the physical group (0 for none), then the elementary entity.
+            let tag_of = |k: usize| {
+                words
+                    .get(3 + k)
+                    .filter(|_| k < ntags)
+                    .and_then(|&t| i64::try_from(t).ok())
+            };
+            let groups = Groups {
+                physical: tag_of(0).filter(|&t| t != 0),
+                entity: tag_of(1),
+            };
+            self.element(quads, el, tag, ty, nodes, groups)?;
         }
         Ok(())
     }
 
-    /// Keeps a quadrangle, ignores points and lines, refuses anything else.
+    /// `$PhysicalNames`: a count, then `dimension tag "name"` per line.
+    fn physical_names(&mut self) -> Result<Vec<PhysicalName>> {
+        let (line, l) = self.need("PhysicalNames")?;
+        let [n] = self.numbers::<u64, 1>(line, l, "number of physical names")?;
+        let n = self.count(line, n)?;
+        let mut names = Vec::with_capacity(n.min(1 << 16));
+        for _ in 0..n {
+            let (nl, t) = self.need("PhysicalNames")?;
+            let [dim, tag] = self.numbers::<i64, 2>(nl, t, "physical name")?;
+            let dim = u8::try_from(dim).ok().filter(|&d| d <= 3).ok_or_else(|| {
+                self.err(nl, format!("physical name: dimension {dim} is not 0 to 3"))
+            })?;
+            // The name is the rest of the line, in double quotes.
+            let rest = t.find('"').map_or("", |i| &t[i..]);
+            let name = rest
+                .strip_prefix('"')
+                .and_then(|r| r.strip_suffix('"'))
+                .ok_or_else(|| {
+                    self.err(
+                        nl,
+                        format!("physical name: expected a name in double quotes, found {rest:?}"),
+                    )
+                })?;
+            names.push(PhysicalName {
+                dim,
+                tag,
+                name: name.to_string(),
+            });
+        }
+        Ok(names)
+    }
+
+    /// `$Entities` of MSH 4.1: the physical tags of the points, curves and surfaces (volumes are
+    /// skipped).
+    fn entities_41(&mut self) -> Result<Entities> {
+        let (line, l) = self.need("Entities")?;
+        let counts = self.numbers::<u64, 4>(line, l, "$Entities header")?;
+        let mut entities = Entities::default();
+        for (dim, &count) in (0u64..).zip(&counts) {
+            for _ in 0..count {
+                let (el, e) = self.need("Entities")?;
+                if dim == 3 {
+                    continue;
+                }
+                let words: Vec<&str> = e.split_ascii_whitespace().collect();
+                // tag, then x y z for a point or the bounding box (6 numbers) otherwise.
+                let at = if dim == 0 { 4 } else { 7 };
+                let what = "entity";
+                let int = |k: usize| -> Result<i64> {
+                    let w = words.get(k).ok_or_else(|| {
+                        self.err(
+                            el,
+                            format!(
+                                "{what}: expected at least {} numbers, found {}",
+                                k + 1,
+                                words.len()
+                            ),
+                        )
+                    })?;
+                    w.parse()
+                        .map_err(|_| self.err(el, format!("{what}: {w:?} is not a valid tag")))
+                };
+                let tag = int(0)?;
+                let n = usize::try_from(int(at)?).map_err(|_| {
+                    self.err(el, format!("{what}: negative number of physical tags"))
+                })?;
+                let groups = (0..n)
+                    .map(|k| int(at + 1 + k))
+                    .collect::<Result<Vec<i64>>>()?;
+                if let Some(&first) = groups.first() {
+                    entities.physical.insert((dim, tag), first);
+                }
+                if groups.len() > 1 {
+                    entities.shared.push((dim, tag, groups));
+                }
+            }
+        }
+        Ok(entities)
+    }
+
+    /// Keeps a quadrangle or a line (its end nodes, for the boundary ids), ignores points,
+    /// refuses anything else.
     fn element(
         &self,
         quads: &mut Quads,
@@ -396,6 +651,7 @@ impl<'a> Parser<'a> {
         tag: u64,
         ty: u32,
         nodes: &[u64],
+        groups: Groups,
     ) -> Result<()> {
         match ty {
             GMSH_QUAD => {
@@ -410,10 +666,29 @@ impl<'a> Parser<'a> {
                 };
                 quads.tags.push((tag, line));
                 quads.nodes.push([a, b, c, d]);
+                quads.groups.push(groups);
                 Ok(())
             }
-            // Points and lines of any order: boundaries and geometry points.
-            15 | 1 | 8 | 26 | 27 | 28 => Ok(()),
+            // Lines of any order: Gmsh lists the two end nodes first.
+            1 | 8 | 26 | 27 | 28 => {
+                let &[a, b, ..] = nodes else {
+                    return Err(self.err(
+                        line,
+                        format!(
+                            "element {tag} is a line (type {ty}) but lists {} node(s)",
+                            nodes.len()
+                        ),
+                    ));
+                };
+                quads.lines.push(LineElement {
+                    tag,
+                    ends: [a, b],
+                    physical: groups.physical,
+                });
+                Ok(())
+            }
+            // Points: geometry vertices.
+            15 => Ok(()),
             t => Err(self.err(
                 line,
                 format!(

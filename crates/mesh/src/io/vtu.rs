@@ -959,10 +959,12 @@ impl<'a> Document<'a> {
             &mut warnings,
         )?;
         Ok(ReadMesh {
+            boundary_ids: vec![None; mesh.num_boundary_edges()],
             mesh,
             point_fields,
             cell_fields,
             reoriented,
+            physical_names: Vec::new(),
             warnings,
         })
     }

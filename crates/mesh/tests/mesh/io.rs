@@ -5,8 +5,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use motile_mesh::io::{
-    Field, FieldData, PvdEntry, PvdWriter, ReadMesh, VtuFormat, VtuWriter, read_mesh, read_msh,
-    read_msh_str, read_pvd, read_vtu, read_vtu_bytes, write_vtu,
+    Field, FieldData, PhysicalName, PvdEntry, PvdWriter, ReadMesh, VtuFormat, VtuWriter, read_mesh,
+    read_msh, read_msh_str, read_pvd, read_vtu, read_vtu_bytes, write_vtu,
 };
 use motile_mesh::{MeshError, Point2, QuadMesh, Vector2, disk, rectangle};
 use proptest::prelude::*;
@@ -1246,28 +1246,28 @@ fn reads_gmsh_41_and_22() {
         assert!((m.area() - 2.0).abs() < 1e-15);
         assert_eq!(m.vertices()[..], TWO.map(|p| Point2::new(p[0], p[1]))[..]);
         assert_eq!(read.reoriented, [1]);
-        // The clockwise element and the unused node; the 4.1 file's physical group too.
-        let physical = text.contains("$PhysicalNames");
-        assert_eq!(
-            read.warnings.len(),
-            2 + usize::from(physical),
-            "{:?}",
-            read.warnings
-        );
+        // The clockwise element and the unused node.
+        assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
         assert!(
             read.warnings.iter().any(|w| w.contains("element 4 (line")),
             "{:?}",
             read.warnings
         );
-        assert_eq!(
-            read.warnings
-                .iter()
-                .any(|w| w.starts_with("physical groups ($PhysicalNames) are not read")),
-            physical,
-            "{:?}",
-            read.warnings
-        );
         assert!(read.point_fields.is_empty());
+        // The 4.1 file names a group (with "$EndNodes" in its name) but puts no element in
+        // it; its quadrangles are of entity 1. The 2.2 file's are of group 1, entity 1; its
+        // line, of no group (0), marks no boundary edge.
+        let v41 = text.contains("$PhysicalNames");
+        let names = [PhysicalName {
+            dim: 2,
+            tag: 1,
+            name: "domain $EndNodes in a name".into(),
+        }];
+        assert_eq!(read.physical_names, if v41 { &names[..] } else { &[] });
+        assert_eq!(read.cell_scalar("gmsh:geometrical"), Some(&[1.0, 1.0][..]));
+        let physical = read.cell_scalar("gmsh:physical");
+        assert_eq!(physical, if v41 { None } else { Some(&[1.0, 1.0][..]) });
+        assert_eq!(read.boundary_ids, [None; 6]);
     }
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("two.msh");
@@ -1278,6 +1278,160 @@ fn reads_gmsh_41_and_22() {
     assert!(matches!(err, MeshError::InvalidParameter { .. }));
     let err = read_msh(dir.path().join("missing.msh")).unwrap_err();
     assert!(matches!(err, MeshError::Io { .. }));
+}
+
+/// Physical groups of a 2×1 mesh, as MSH 2.2 and 4.1: the quadrangles in groups 5 and 6, the
+/// left edge in group 10 ("left"), the two bottom edges in 11 ("bottom"), the shared edge in
+/// 12 (an interface, dropped with a warning), a top edge in no group. The 2.2 file also marks
+/// the left edge again with group 11 (the first line keeps it, with a warning); in the 4.1 file
+/// the right surface is in groups 6 and 7 (the first is kept, with a warning).
+const GROUPS_22: &str = "$MeshFormat
+2.2 0 8
+$EndMeshFormat
+$PhysicalNames
+3
+1 10 \"left\"
+1  11   \"bottom\"
+2 5 \"tissue\"
+$EndPhysicalNames
+$Nodes
+6
+10 0 0 0
+11 1 0 0
+12 2 0 0
+13 0 1 0
+14 1 1 0
+15 2 1 0
+$EndNodes
+$Elements
+8
+1 1 2 10 1 10 13
+2 1 2 11 2 10 11
+3 8 2 11 2 11 12 16
+4 1 2 12 3 11 14
+5 1 2 11 2 13 10
+6 1 2 0 4 14 15
+7 3 2 5 1 10 11 14 13
+8 3 2 6 2 11 12 15 14
+$EndElements
+";
+
+const GROUPS_41: &str = "$MeshFormat
+4.1 0 8
+$EndMeshFormat
+$Entities
+0 4 2 0
+1 0 0 0 0 1 0 1 10 0
+2 0 0 0 2 0 0 1 11 0
+3 1 0 0 1 1 0 1 12 0
+4 1 1 0 2 1 0 0 0
+1 0 0 0 1 1 0 1 5 0
+2 1 0 0 2 1 0 2 6 7 0
+$EndEntities
+$Nodes
+1 6 10 15
+2 1 0 6
+10
+11
+12
+13
+14
+15
+0 0 0
+1 0 0
+2 0 0
+0 1 0
+1 1 0
+2 1 0
+$EndNodes
+$Elements
+6 7 1 8
+1 1 1 1
+1 10 13
+1 2 1 2
+2 10 11
+3 11 12
+1 3 1 1
+4 11 14
+1 4 1 1
+6 14 15
+2 1 3 1
+7 10 11 14 13
+2 2 3 1
+8 11 12 15 14
+$EndElements
+";
+
+#[test]
+fn reads_gmsh_physical_groups() {
+    for (text, warning) in [
+        (GROUPS_22, "cover a boundary edge that an earlier line"),
+        (GROUPS_41, "entity 2 (dimension 2): [6, 7]"),
+    ] {
+        let read = msh(text).unwrap();
+        let m = &read.mesh;
+        assert_eq!(read.cell_scalar("gmsh:physical"), Some(&[5.0, 6.0][..]));
+        assert_eq!(read.cell_scalar("gmsh:geometrical"), Some(&[1.0, 2.0][..]));
+        // Each boundary edge's group, by where the edge is.
+        assert_eq!(read.boundary_ids.len(), m.num_boundary_edges());
+        for (e, id) in m.boundary_edges().iter().zip(&read.boundary_ids) {
+            let [a, b] = e.vertices.map(|v| m.vertices()[v]);
+            let want = if a.x == 0.0 && b.x == 0.0 {
+                Some(10)
+            } else if a.y == 0.0 && b.y == 0.0 {
+                Some(11)
+            } else {
+                None
+            };
+            assert_eq!(*id, want, "edge {a} – {b}");
+        }
+        assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+        assert!(
+            read.warnings.iter().any(|w| w
+                .starts_with("1 line element(s) of a physical group lie on no boundary edge")
+                && w.ends_with(": 4")),
+            "{:?}",
+            read.warnings
+        );
+        assert!(
+            read.warnings.iter().any(|w| w.contains(warning)),
+            "{:?}",
+            read.warnings
+        );
+    }
+    let names = msh(GROUPS_22).unwrap().physical_names;
+    let tags: Vec<(u8, i64, &str)> = names
+        .iter()
+        .map(|n| (n.dim, n.tag, n.name.as_str()))
+        .collect();
+    assert_eq!(tags, [(1, 10, "left"), (1, 11, "bottom"), (2, 5, "tissue")]);
+    // Malformed groups: a name without quotes, a dimension out of range, a line of one node,
+    // an entity without its physical tags.
+    for (from, to, needle) in [
+        (
+            "1 10 \"left\"",
+            "1 10 left",
+            "expected a name in double quotes",
+        ),
+        (
+            "1 10 \"left\"",
+            "4 10 \"left\"",
+            "dimension 4 is not 0 to 3",
+        ),
+        (
+            "1 1 2 10 1 10 13",
+            "1 1 2 10 1 10",
+            "is a line (type 1) but lists 1 node(s)",
+        ),
+    ] {
+        let m = msh_message(&GROUPS_22.replace(from, to));
+        assert!(m.contains(needle), "{m}");
+    }
+    let m = msh_message(&GROUPS_41.replace("1 0 0 0 0 1 0 1 10 0", "1 0 0 0 0 1 0"));
+    assert!(
+        m.contains("entity: expected at least 8 numbers, found 7"),
+        "{m}"
+    );
 }
 
 fn msh_message(text: &str) -> String {
@@ -1436,7 +1590,35 @@ fn reads_gmsh_written_files() {
         }
         assert!(m.quality().min_jacobian > 0.0);
     }
-    // Both versions hold the same mesh.
+    // Both versions hold the same mesh and groups: the surface "cell" (1), and the circle
+    // "membrane" (2), whose lines mark every boundary edge.
+    for read in [&a, &b] {
+        assert_eq!(
+            read.physical_names,
+            [
+                PhysicalName {
+                    dim: 1,
+                    tag: 2,
+                    name: "membrane".into()
+                },
+                PhysicalName {
+                    dim: 2,
+                    tag: 1,
+                    name: "cell".into()
+                }
+            ]
+        );
+        assert_eq!(read.cell_scalar("gmsh:physical"), Some(&[1.0; 52][..]));
+        assert_eq!(
+            read.boundary_ids,
+            vec![Some(2); read.mesh.num_boundary_edges()]
+        );
+        assert!(
+            read.warnings.iter().all(|w| !w.contains("line element")),
+            "{:?}",
+            read.warnings
+        );
+    }
     assert_eq!(bits(a.mesh.vertices()), bits(b.mesh.vertices()));
     assert_eq!(a.mesh.cells(), b.mesh.cells());
     assert_eq!(a.reoriented, b.reoriented);
@@ -1477,7 +1659,7 @@ fn sample_files() -> Vec<(bool, Vec<u8>)> {
     files.push((true, MESHIO_ZLIB.as_bytes().to_vec()));
     files.push((true, VTK_APPENDED_RAW_ZLIB.to_vec()));
     files.push((true, VTK_APPENDED_BASE64.as_bytes().to_vec()));
-    for text in [MSH41, MSH22, GMSH_RECT_PARAMETRIC_41] {
+    for text in [MSH41, MSH22, GMSH_RECT_PARAMETRIC_41, GROUPS_22, GROUPS_41] {
         files.push((false, text.as_bytes().to_vec()));
     }
     files
@@ -1488,7 +1670,7 @@ proptest! {
     /// Truncated, corrupted, spliced files: an error or a valid mesh, never a panic.
     #[test]
     fn readers_never_panic_on_mutated_files(
-        which in 0usize..12,
+        which in 0usize..14, // one per sample file
         cut in 0.0f64..1.0,
         edits in prop::collection::vec((0.0f64..1.0, any::<u8>()), 0..4),
         splice in prop::option::of((0.0f64..1.0, 0.0f64..1.0)),
