@@ -620,3 +620,30 @@ fn boundary_mass_matrix_integrates_products_on_the_boundary() {
     assert_relative_eq!(dot(&u, &matvec(&b, &v)), 6.0, epsilon = 1e-13);
     assert_relative_eq!(dot(&u, &matvec(&b, &u)), 82.0 / 3.0, epsilon = 1e-13);
 }
+
+/// The boundary ids of a Gmsh file select parts of the boundary in a boundary kernel:
+/// `EdgePoint::edge` indexes `ReadMesh::boundary_ids`. On a 2×1 rectangle of two cells whose
+/// left edge is group 10 and bottom edges group 11, `Σ_i ∮_part φ_i ds` is each part's length
+/// (the shape functions sum to one): 1 and 2, and 3 for the two unmarked edges on the top
+/// and the right.
+#[test]
+fn boundary_ids_select_parts_of_the_boundary() {
+    const MSH: &str = "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n6\n1 0 0 0\n2 1 0 0\n\
+                       3 2 0 0\n4 0 1 0\n5 1 1 0\n6 2 1 0\n$EndNodes\n$Elements\n5\n\
+                       1 1 2 10 1 1 4\n2 1 2 11 2 1 2\n3 1 2 11 2 2 3\n\
+                       4 3 2 5 1 1 2 5 4\n5 3 2 5 1 2 3 6 5\n$EndElements\n";
+    let read = motile_mesh::io::read_msh_str(MSH, std::path::Path::new("groups.msh")).unwrap();
+    let (mesh, ids) = (&read.mesh, &read.boundary_ids);
+    let mut asm = Assembler::scalar(mesh).unwrap();
+    let mut length = |id: Option<i64>| {
+        let mut b = vec![0.0; mesh.num_vertices()];
+        asm.boundary_linear_into(mesh, &mut b, |e, phi| {
+            if ids[e.edge] == id { phi.value } else { 0.0 }
+        })
+        .unwrap();
+        b.iter().sum::<f64>()
+    };
+    assert_relative_eq!(length(Some(10)), 1.0, epsilon = 1e-14);
+    assert_relative_eq!(length(Some(11)), 2.0, epsilon = 1e-14);
+    assert_relative_eq!(length(None), 3.0, epsilon = 1e-14);
+}
