@@ -227,10 +227,14 @@ impl AleMover {
             }
             frontier = order[start..].to_vec();
         }
-        // Over-relaxation: for the graph Laplacian of a roughly round region `L` layers deep the
-        // Jacobi spectral radius is about `1 − (2.4/L)²/4`, whose optimal SOR factor is
-        // `2 / (1 + 1.7/L)`; a smaller value is safe (any 0 < ω < 2 converges).
-        let omega = 2.0 / (1.0 + 2.0 / layers.max(1) as f64);
+        // Over-relaxation `2 / (1 + c/L)` for an interior `L` layers deep. The optimal SOR
+        // factor has `c = π/2` on a square grid (`L = N/2` layers, Jacobi spectral radius
+        // `cos(π/N)`), and about 1.26 on the graded disk of `disk` (measured: r = 5, 49 layers,
+        // optimum near ω = 1.95); `c = 1.6` stays on the safe side of both (a too small ω
+        // slows the sweeps down gently, a too large one sharply; any 0 < ω < 2 converges).
+        // The earlier `c = 2` took 643 sweeps to a change of 1e-8 on the r = 5 disk, this one
+        // 470 (see the test `ale_sweeps_reach_the_whole_interior_and_converge_in_order_depth`).
+        let omega = 2.0 / (1.0 + 1.6 / layers.max(1) as f64);
         Ok(Self {
             params,
             offsets,

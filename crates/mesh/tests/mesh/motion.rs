@@ -319,3 +319,52 @@ fn a_move_that_makes_the_mesh_overlap_itself_is_refused() {
         before[before.len() - 1].x - 0.75
     );
 }
+
+/// The sweep order and the over-relaxation `AleMover::new` sets up. The interior is swept by
+/// graph distance to the boundary, so one sweep moves every interior vertex (in another order
+/// a vertex swept before any neighbour moved would stay put). The over-relaxed sweeps converge
+/// in a number of sweeps proportional to the depth of the interior, not to its square: to a
+/// change of 1e-8 on a 40×40 square, optimal SOR needs about ln(1e8)/(2π/40) ≈ 117 sweeps and
+/// Gauss–Seidel (ω = 1) ln(1e8)/(π/40)² ≈ 3000; measured 136. On the r = 5 disk (49 layers)
+/// 470 sweeps (643 with the earlier ω; with ω = 1 the change is still 1e-5 after 5000).
+#[test]
+fn ale_sweeps_reach_the_whole_interior_and_converge_in_order_depth() {
+    let disk5 = disk(Point2::origin(), 1.0, 5).unwrap();
+    let n = disk5.num_vertices();
+    let mut one = AleMover::new(
+        &disk5,
+        AleParams {
+            max_sweeps: 1,
+            tolerance: 0.0,
+        },
+    )
+    .unwrap();
+    let mut m = disk5.clone();
+    one.advance(&mut m, &vec![Vector2::new(1.0, 0.0); n], 0.01)
+        .unwrap();
+    assert!(
+        one.displacement().iter().all(|d| d.x > 0.0),
+        "a vertex did not move in the first sweep"
+    );
+    // A boundary motion whose extension is not itself (a quadratic field).
+    let square = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 40, 40).unwrap();
+    for (mesh, most) in [(&square, 160), (&disk5, 520)] {
+        let w: Vec<Vector2<f64>> = mesh
+            .vertices()
+            .iter()
+            .map(|p| Vector2::new(p.x * p.y, 0.5 * p.x * p.x))
+            .collect();
+        let mut ale = AleMover::new(
+            mesh,
+            AleParams {
+                max_sweeps: 5000,
+                tolerance: 1e-8,
+            },
+        )
+        .unwrap();
+        let mut m = mesh.clone();
+        let info = ale.advance(&mut m, &w, 0.01).unwrap();
+        assert!(info.relative_change < 1e-8, "{info:?}");
+        assert!(info.sweeps < most, "{info:?}");
+    }
+}
