@@ -96,9 +96,7 @@ where
     D: Fn(f64) -> f64 + Sync + 'a,
 {
     check_nodal("field", field, mesh)?;
-    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
-        d(q.checked_value_of(field)) * u.grad.dot(&v.grad)
-    })
+    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| d(q.value_of(field)) * u.grad.dot(&v.grad))
 }
 
 /// The advection form `∫ (w·∇u) v` for a nodal velocity field `w` of `mesh` (one `Vector2` per
@@ -112,9 +110,7 @@ pub fn advection<'a>(
     w: &'a [Vector2<f64>],
 ) -> Result<impl Fn(&QPoint<'_>, ShapeFn, ShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("velocity field", w, mesh)?;
-    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| {
-        q.checked_point_value_of(w).dot(&u.grad) * v.value
-    })
+    Ok(move |q: &QPoint<'_>, u: ShapeFn, v: ShapeFn| q.point_value_of(w).dot(&u.grad) * v.value)
 }
 
 /// The row sums of the mass matrix as a linear form, `m_i = ∫ φ_i` (since `Σ_j φ_j = 1`): the
@@ -146,7 +142,7 @@ pub fn load_field<'a>(
     field: &'a [f64],
 ) -> Result<impl Fn(&QPoint<'_>, ShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("field", field, mesh)?;
-    Ok(move |q: &QPoint<'_>, v: ShapeFn| q.checked_value_of(field) * v.value)
+    Ok(move |q: &QPoint<'_>, v: ShapeFn| q.value_of(field) * v.value)
 }
 
 /// Neumann data `∮ g v ds` on the boundary edges.
@@ -185,5 +181,5 @@ pub fn divergence_load<'a>(
     field: &'a [f64],
 ) -> Result<impl Fn(&QPoint<'_>, VecShapeFn) -> f64 + Sync + use<'a>> {
     check_nodal("field", field, mesh)?;
-    Ok(move |q: &QPoint<'_>, v: VecShapeFn| q.checked_value_of(field) * v.div())
+    Ok(move |q: &QPoint<'_>, v: VecShapeFn| q.value_of(field) * v.div())
 }

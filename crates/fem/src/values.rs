@@ -171,73 +171,87 @@ macro_rules! field_methods {
         }
         /// The value here of a nodal scalar field (one entry per mesh node).
         ///
-        /// The length of `field` is **not** checked (this runs at every quadrature point of a
-        /// kernel): it must have one entry per node of the mesh being assembled. A longer field
-        /// (another mesh's, or a vector field's two entries per node) gives wrong values
-        /// silently, from its first entries. Check the length before assembling, as the field
-        /// forms of [`crate::forms`] do.
+        /// A field of another length (another mesh's, or a vector field's two entries per
+        /// node) gives NaN, so the assembly refuses the kernel's value as non-finite, naming
+        /// the first cell ([`crate::FemError::NonFinite`]): never a panic, nor values read from
+        /// the wrong entries. Checking the length before assembling, as the field forms of
+        /// [`crate::forms`] do, gives the clearer error.
         ///
-        /// # Panics
-        /// If `field` is shorter than the largest node index of the cell plus one (so a short
-        /// field panics on the cells with the highest nodes, during assembly).
-        #[inline]
+        /// The guard is a comparison and selects, not a branch: the node indices are clamped to
+        /// the field, and read through `get` (NaN past the end, for a field shorter than one
+        /// node's entries), so nothing is read out of bounds whatever its length. An early
+        /// `return` cost 7 % of the assembly of a field form (and one for an empty field 17 %
+        /// of a whole `motile bench biochemical` run under callgrind); the selects and `get`
+        /// about 1.5 %.
+        #[inline(always)]
         pub fn value_of(&self, field: &[f64]) -> f64 {
-            let (v, n) = (self.values, self.nodes);
-            field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3]
+            let (n, ok) = self.clamped(field.len(), 1);
+            let v = self.values;
+            let at = |k: usize| *field.get(n[k]).unwrap_or(&f64::NAN);
+            let x = at(0) * v[0] + at(1) * v[1] + at(2) * v[2] + at(3) * v[3];
+            if ok { x } else { f64::NAN }
         }
-        /// The physical gradient here of a nodal scalar field.
-        ///
-        /// The length of `field` is not checked: as [`Self::value_of`].
-        ///
-        /// # Panics
-        /// As [`Self::value_of`].
-        #[inline]
+        /// The physical gradient here of a nodal scalar field; NaN for a field of another
+        /// length (as [`Self::value_of`]).
+        #[inline(always)]
         pub fn grad_of(&self, field: &[f64]) -> Vector2<f64> {
-            let (g, n) = (self.grads, self.nodes);
-            g[0] * field[n[0]] + g[1] * field[n[1]] + g[2] * field[n[2]] + g[3] * field[n[3]]
+            let (n, ok) = self.clamped(field.len(), 1);
+            let g = self.grads;
+            let at = |k: usize| *field.get(n[k]).unwrap_or(&f64::NAN);
+            let x = g[0] * at(0) + g[1] * at(1) + g[2] * at(2) + g[3] * at(3);
+            if ok { x } else { Vector2::repeat(f64::NAN) }
         }
         /// The value here of an interleaved vector field (`field[2·node + c]`, the vector dof
-        /// ordering).
-        ///
-        /// The length of `field` is not checked: it must be twice the number of mesh nodes; a
-        /// longer one gives wrong values silently (see [`Self::value_of`]).
-        ///
-        /// # Panics
-        /// If `field` has fewer than `2·(node + 1)` entries for a node of the cell.
-        #[inline]
+        /// ordering): twice as many entries as mesh nodes; NaN for another length (as
+        /// [`Self::value_of`]).
+        #[inline(always)]
         pub fn vector_value_of(&self, field: &[f64]) -> Vector2<f64> {
-            let (v, n) = (self.values, self.nodes);
+            let (n, ok) = self.clamped(field.len(), 2);
+            let v = self.values;
             let mut s = Vector2::zeros();
+            let at = |i: usize| *field.get(i).unwrap_or(&f64::NAN);
             for k in 0..4 {
-                s += Vector2::new(field[2 * n[k]], field[2 * n[k] + 1]) * v[k];
+                s += Vector2::new(at(n[k]), at(n[k] + 1)) * v[k];
             }
-            s
+            if ok { s } else { Vector2::repeat(f64::NAN) }
         }
-        /// The gradient here of an interleaved vector field, `(∇β)_{rd} = ∂β_r/∂x_d`.
-        ///
-        /// The length of `field` is not checked: as [`Self::vector_value_of`].
-        ///
-        /// # Panics
-        /// As [`Self::vector_value_of`].
-        #[inline]
+        /// The gradient here of an interleaved vector field, `(∇β)_{rd} = ∂β_r/∂x_d`; NaN
+        /// for a field of another length than twice the mesh nodes (as
+        /// [`Self::vector_value_of`]).
+        #[inline(always)]
         pub fn vector_grad_of(&self, field: &[f64]) -> Matrix2<f64> {
-            let (g, n) = (self.grads, self.nodes);
+            let (n, ok) = self.clamped(field.len(), 2);
+            let g = self.grads;
             let mut s = Matrix2::zeros();
+            let at = |i: usize| *field.get(i).unwrap_or(&f64::NAN);
             for k in 0..4 {
-                s += Vector2::new(field[2 * n[k]], field[2 * n[k] + 1]) * g[k].transpose();
+                s += Vector2::new(at(n[k]), at(n[k] + 1)) * g[k].transpose();
             }
-            s
+            if ok { s } else { Matrix2::repeat(f64::NAN) }
         }
-        /// The value here of a nodal field of 2-vectors (one `Vector2` per node).
-        ///
-        /// The length of `field` is not checked: as [`Self::value_of`].
-        ///
-        /// # Panics
-        /// As [`Self::value_of`].
-        #[inline]
+        /// The value here of a nodal field of 2-vectors (one `Vector2` per node); NaN for a
+        /// field of another length (as [`Self::value_of`]).
+        #[inline(always)]
         pub fn point_value_of(&self, field: &[Vector2<f64>]) -> Vector2<f64> {
-            let (v, n) = (self.values, self.nodes);
-            field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3]
+            let (n, ok) = self.clamped(field.len(), 1);
+            let v = self.values;
+            const NAN: Vector2<f64> = Vector2::new(f64::NAN, f64::NAN);
+            let at = |k: usize| *field.get(n[k]).unwrap_or(&NAN);
+            let x = at(0) * v[0] + at(1) * v[1] + at(2) * v[2] + at(3) * v[3];
+            if ok { x } else { NAN }
+        }
+        /// The first entries of the cell's nodes in a nodal field of `len` entries, `per_node`
+        /// per node, clamped so that the `per_node` entries from each are in the field
+        /// whenever it has at least `per_node` entries (shorter ones are read through `get`,
+        /// as NaN), and whether `len` is the mesh's node count times `per_node` (else the
+        /// values read are not the nodes').
+        #[inline(always)]
+        fn clamped(&self, len: usize, per_node: usize) -> ([usize; 4], bool) {
+            let last = len.saturating_sub(per_node);
+            (
+                self.nodes.map(|i| (per_node * i).min(last)),
+                len == per_node * self.reference.len(),
+            )
         }
     };
 }
@@ -265,35 +279,6 @@ pub struct QPoint<'a> {
 
 impl QPoint<'_> {
     field_methods!();
-
-    /// [`Self::value_of`] if `field` has one entry per node of the mesh this point is on, else
-    /// NaN, and never an out-of-bounds read (indices are clamped to the field): the guard of the
-    /// field forms, by selects rather than branches.
-    #[inline(always)]
-    pub(crate) fn checked_value_of(&self, field: &[f64]) -> f64 {
-        let last = field.len().saturating_sub(1);
-        let (v, n) = (self.values, self.nodes.map(|i| i.min(last)));
-        let x = field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3];
-        if field.len() == self.reference.len() {
-            x
-        } else {
-            f64::NAN
-        }
-    }
-
-    /// [`Self::point_value_of`], or NaN for a field of another length, as
-    /// [`Self::checked_value_of`].
-    #[inline(always)]
-    pub(crate) fn checked_point_value_of(&self, field: &[Vector2<f64>]) -> Vector2<f64> {
-        let last = field.len().saturating_sub(1);
-        let (v, n) = (self.values, self.nodes.map(|i| i.min(last)));
-        let x = field[n[0]] * v[0] + field[n[1]] * v[1] + field[n[2]] * v[2] + field[n[3]] * v[3];
-        if field.len() == self.reference.len() {
-            x
-        } else {
-            Vector2::repeat(f64::NAN)
-        }
-    }
 }
 
 /// One quadrature point of a boundary edge, as a boundary kernel sees it.
@@ -464,9 +449,8 @@ impl CellValues {
     }
     /// Point `q` as a kernel sees it (mapped point, material point, field values, …).
     ///
-    /// `mesh` must be the mesh of the last `reinit` (it supplies the reference coordinates),
-    /// and the fields given to the point's accessors must have one entry per node of it: their
-    /// lengths are not checked (see [`QPoint::value_of`]).
+    /// `mesh` must be the mesh of the last `reinit` (it supplies the reference coordinates,
+    /// and the number of nodes the point's field accessors expect: see [`QPoint::value_of`]).
     ///
     /// # Panics
     /// If `q >= self.len()`.

@@ -140,3 +140,69 @@ fn a_form_used_on_another_mesh_is_an_error_not_a_panic() {
     check(&small, &big);
     check(&big, &small);
 }
+
+/// A user kernel reading a nodal field of the wrong length through the point's accessors
+/// (`value_of`, `grad_of`, `vector_value_of`, `vector_grad_of`, `point_value_of`) gets NaN, so
+/// the assembly is `FemError::NonFinite` naming cell 0: never a panic (an empty or short
+/// field used to index out of bounds) nor values read from the wrong entries (a longer field
+/// used to be read from its first entries). The right length assembles the field's values.
+#[test]
+fn kernel_accessors_give_nan_for_a_field_of_the_wrong_length() {
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 3, 3).unwrap();
+    let n = mesh.num_vertices();
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let nan_at_0 = |r: Result<Vec<f64>, FemError>| matches!(r, Err(FemError::NonFinite { cell: 0, value, .. }) if value.is_nan());
+    for len in [0, 1, n - 1, n + 1, 2 * n] {
+        let f = vec![1.0; len];
+        let w = vec![Vector2::new(1.0, 2.0); len];
+        type Kernel<'k> = &'k (dyn Fn(&motile_fem::QPoint<'_>) -> f64 + Sync);
+        let cell_kernels: [Kernel<'_>; 3] = [&|q| q.value_of(&f), &|q| q.grad_of(&f).x, &|q| {
+            q.point_value_of(&w).y
+        }];
+        for (k, kernel) in cell_kernels.iter().enumerate() {
+            let r = asm.linear(&mesh, |q, v| kernel(q) * v.value);
+            assert!(nan_at_0(r), "kernel {k}, field of {len}");
+        }
+        let mut b = vec![0.0; n];
+        let r = asm.boundary_linear_into(&mesh, &mut b, |e, v| e.value_of(&f) * v.value);
+        assert!(nan_at_0(r.map(|()| b)), "boundary, field of {len}");
+    }
+    // Vector fields: two entries per node.
+    let mut vasm = Assembler::vector(&mesh).unwrap();
+    for len in [0, 1, n, 2 * n - 1, 2 * n + 2] {
+        let f = vec![1.0; len];
+        let mut b = vec![0.0; 2 * n];
+        let r = vasm.linear_vector_into(&mesh, &mut b, |q, v| q.vector_value_of(&f).dot(&v.value));
+        assert!(
+            nan_at_0(r.map(|()| b.clone())),
+            "vector_value_of, field of {len}"
+        );
+        let r = vasm.linear_vector_into(&mesh, &mut b, |q, v| {
+            q.vector_grad_of(&f)[(0, 1)] * v.value.x
+        });
+        assert!(
+            nan_at_0(r.map(|()| b.clone())),
+            "vector_grad_of, field of {len}"
+        );
+    }
+    // The right lengths: ∫ f φ_i sums to the area times f, and ∇ of a constant is zero.
+    let f = vec![2.5; n];
+    let b = asm.linear(&mesh, |q, v| q.value_of(&f) * v.value).unwrap();
+    assert!((b.iter().sum::<f64>() - 2.5).abs() < 1e-14);
+    let g = asm
+        .linear(&mesh, |q, v| q.grad_of(&f).norm() * v.value)
+        .unwrap();
+    assert!(g.iter().all(|x| x.abs() < 1e-14));
+    let w = vec![Vector2::new(1.0, 2.0); n];
+    let b = asm
+        .linear(&mesh, |q, v| q.point_value_of(&w).y * v.value)
+        .unwrap();
+    assert!((b.iter().sum::<f64>() - 2.0).abs() < 1e-14);
+    let f2: Vec<f64> = (0..2 * n)
+        .map(|i| if i % 2 == 0 { 1.0 } else { 3.0 })
+        .collect();
+    let mut b = vec![0.0; 2 * n];
+    vasm.linear_vector_into(&mesh, &mut b, |q, v| q.vector_value_of(&f2).dot(&v.value))
+        .unwrap();
+    assert!((b.iter().sum::<f64>() - 4.0).abs() < 1e-14);
+}
