@@ -142,10 +142,13 @@ impl AleParams {
     }
 }
 
+/// 1000 sweeps, to a change of 1e-6: the r = 5 disk (the thesis mesh) takes 318 to that
+/// tolerance, r = 4 167 and r = 3 84 (a quadratic boundary motion); the sweeps stop at the
+/// tolerance, so the bound costs nothing when it is not reached.
 impl Default for AleParams {
     fn default() -> Self {
         Self {
-            max_sweeps: 200,
+            max_sweeps: 1000,
             tolerance: 1e-6,
         }
     }

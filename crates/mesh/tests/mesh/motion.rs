@@ -367,4 +367,17 @@ fn ale_sweeps_reach_the_whole_interior_and_converge_in_order_depth() {
         assert!(info.relative_change < 1e-8, "{info:?}");
         assert!(info.sweeps < most, "{info:?}");
     }
+    // The default parameters converge on the thesis mesh (318 sweeps to 1e-6).
+    let params = AleParams::default();
+    let w: Vec<Vector2<f64>> = disk5
+        .vertices()
+        .iter()
+        .map(|p| Vector2::new(p.x * p.y, 0.5 * p.x * p.x))
+        .collect();
+    let mut m = disk5.clone();
+    let info = AleMover::new(&disk5, params)
+        .unwrap()
+        .advance(&mut m, &w, 0.01)
+        .unwrap();
+    assert!(info.relative_change < params.tolerance, "{info:?}");
 }
