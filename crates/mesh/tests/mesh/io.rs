@@ -1284,7 +1284,8 @@ fn reads_gmsh_41_and_22() {
 /// left edge in group 10 ("left"), the two bottom edges in 11 ("bottom"), the shared edge in
 /// 12 (an interface, dropped with a warning), a top edge in no group. The 2.2 file also marks
 /// the left edge again with group 11 (the first line keeps it, with a warning); in the 4.1 file
-/// the right surface is in groups 6 and 7 (the first is kept, with a warning).
+/// the left surface is in no group (0) and the right one in groups 6 and 7 (the first is
+/// kept, with a warning).
 const GROUPS_22: &str = "$MeshFormat
 2.2 0 8
 $EndMeshFormat
@@ -1325,7 +1326,7 @@ $Entities
 2 0 0 0 2 0 0 1 11 0
 3 1 0 0 1 1 0 1 12 0
 4 1 1 0 2 1 0 0 0
-1 0 0 0 1 1 0 1 5 0
+1 0 0 0 1 1 0 0 0
 2 1 0 0 2 1 0 2 6 7 0
 $EndEntities
 $Nodes
@@ -1364,13 +1365,20 @@ $EndElements
 
 #[test]
 fn reads_gmsh_physical_groups() {
-    for (text, warning) in [
-        (GROUPS_22, "cover a boundary edge that an earlier line"),
-        (GROUPS_41, "entity 2 (dimension 2): [6, 7]"),
+    for (text, left_cell, warning) in [
+        (GROUPS_22, 5.0, "cover a boundary edge that an earlier line"),
+        (
+            GROUPS_41,
+            0.0,
+            "entities of several physical groups keep the first: entity 2 (dimension 2): [6, 7]",
+        ),
     ] {
         let read = msh(text).unwrap();
         let m = &read.mesh;
-        assert_eq!(read.cell_scalar("gmsh:physical"), Some(&[5.0, 6.0][..]));
+        assert_eq!(
+            read.cell_scalar("gmsh:physical"),
+            Some(&[left_cell, 6.0][..])
+        );
         assert_eq!(read.cell_scalar("gmsh:geometrical"), Some(&[1.0, 2.0][..]));
         // Each boundary edge's group, by where the edge is.
         assert_eq!(read.boundary_ids.len(), m.num_boundary_edges());
@@ -1394,7 +1402,9 @@ fn reads_gmsh_physical_groups() {
             read.warnings
         );
         assert!(
-            read.warnings.iter().any(|w| w.contains(warning)),
+            read.warnings
+                .iter()
+                .any(|w| w == warning || w.contains(warning) && text == GROUPS_22),
             "{:?}",
             read.warnings
         );
@@ -1614,7 +1624,9 @@ fn reads_gmsh_written_files() {
             vec![Some(2); read.mesh.num_boundary_edges()]
         );
         assert!(
-            read.warnings.iter().all(|w| !w.contains("line element")),
+            read.warnings
+                .iter()
+                .all(|w| !w.contains("line element") && !w.contains("several physical groups")),
             "{:?}",
             read.warnings
         );
