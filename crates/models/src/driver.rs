@@ -454,12 +454,27 @@ fn check_cadence(
     } else {
         format!("writes them every {every} steps ({})", list(&expected))
     };
+    // Where they part (the lists can share their first entries).
+    let at = written
+        .iter()
+        .zip(&expected)
+        .take_while(|(a, b)| a == b)
+        .count();
+    let entry = |steps: &[f64]| {
+        steps
+            .get(at)
+            .map_or("none".to_string(), |k| format!("step {k}"))
+    };
     Err(ModelError::Checkpoint {
         reason: format!(
             "{} lists fields written before the checkpoint (step {step}) at {}, but this \
-             configuration {now}: another output cadence than the run's",
+             configuration {now}: another output cadence than the run's (entry {} is {} in \
+             the file, {} by the configuration)",
             path.display(),
-            list(&written)
+            list(&written),
+            at + 1,
+            entry(&written),
+            entry(&expected)
         ),
     })
 }

@@ -184,9 +184,17 @@ fn resume_refuses_another_output_cadence() {
         ),
         "{r}"
     );
+    assert!(
+        r.ends_with("(entry 2 is step 5 in the file, step 2 by the configuration)"),
+        "{r}"
+    );
     let r = reason(&every(0, 0.04));
     assert!(
         r.contains("at steps 0, 5, 10, but this configuration writes none"),
+        "{r}"
+    );
+    assert!(
+        r.ends_with("(entry 1 is step 0 in the file, none by the configuration)"),
         "{r}"
     );
     assert!(motile_models::driver::check_resumable(&model(&[]), &every(10, 0.04)).is_err());
