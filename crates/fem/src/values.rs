@@ -179,10 +179,11 @@ macro_rules! field_methods {
         ///
         /// The guard is a comparison and selects, not a branch: the node indices are clamped to
         /// the field, and read through `get` (NaN past the end, for a field shorter than one
-        /// node's entries), so nothing is read out of bounds whatever its length. An early
-        /// `return` cost 7 % of the assembly of a field form (and one for an empty field 17 %
-        /// of a whole `motile bench biochemical` run under callgrind); the selects and `get`
-        /// about 1.5 %.
+        /// node's entries), so nothing is read out of bounds whatever its length. Under
+        /// callgrind (`motile bench biochemical --steps 100`, one thread) an early `return` for
+        /// the empty field alone added 17 % to the whole run's instructions (and an early
+        /// `return` on the length 7 % to the assembly of a field form); the selects and `get`
+        /// add 0.4 %.
         #[inline(always)]
         pub fn value_of(&self, field: &[f64]) -> f64 {
             let (n, ok) = self.clamped(field.len(), 1);

@@ -136,11 +136,15 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     let kept = compact_vertices(nodes.coords.len(), &mut cells);
     let mut warnings = Vec::new();
     if !entities.shared.is_empty() {
-        let list: Vec<String> = entities
+        let mut list: Vec<String> = entities
             .shared
             .iter()
+            .take(5)
             .map(|(dim, tag, groups)| format!("entity {tag} (dimension {dim}): {groups:?}"))
             .collect();
+        if entities.shared.len() > 5 {
+            list.push(format!("and {} more", entities.shared.len() - 5));
+        }
         warnings.push(format!(
             "entities of several physical groups keep the first: {}",
             list.join(", ")
