@@ -76,9 +76,10 @@ struct RectangleArgs {
 struct InfoArgs {
     /// The mesh file.
     file: PathBuf,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    json: bool,
+    /// With --out, the file's scalar cell fields (a Gmsh file's `gmsh:physical` and
+    /// `gmsh:geometrical`) are written too, e.g. to look at the groups in ParaView.
+    #[command(flatten)]
+    output: Output,
 }
 
 /// A path ending in `.vtu` (any case), the only format written: a mesh written as `x.txt`
@@ -217,12 +218,12 @@ pub fn run(args: MeshArgs) -> CliResult {
                     .map(|(id, n)| (id.to_string(), json!(n)))
                     .collect::<serde_json::Map<_, _>>()
             );
-            let output = Output {
-                out: None,
-                ascii: false,
-                json: a.json,
-            };
-            finish(&read.mesh, stats, &output)
+            let extra: Vec<(&str, &[f64])> = read
+                .cell_fields
+                .iter()
+                .filter_map(|f| Some((f.name.as_str(), f.as_scalar()?)))
+                .collect();
+            finish_with(&read.mesh, stats, &a.output, &extra)
         }
     }
 }
@@ -251,9 +252,19 @@ pub fn statistics(m: &QuadMesh, shape: Option<&dyn BoundaryShape>) -> Value {
     v
 }
 
-fn finish(m: &QuadMesh, mut stats: Value, output: &Output) -> CliResult {
+fn finish(m: &QuadMesh, stats: Value, output: &Output) -> CliResult {
+    finish_with(m, stats, output, &[])
+}
+
+/// [`finish`], writing the scalar cell fields `extra` into the `.vtu` too.
+fn finish_with(
+    m: &QuadMesh,
+    mut stats: Value,
+    output: &Output,
+    extra: &[(&str, &[f64])],
+) -> CliResult {
     if let Some(path) = &output.out {
-        write(m, path, output.ascii)?;
+        write(m, path, output.ascii, extra)?;
         stats["written"] = json!(path.display().to_string());
     }
     if output.json {
@@ -263,7 +274,7 @@ fn finish(m: &QuadMesh, mut stats: Value, output: &Output) -> CliResult {
     }
 }
 
-fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
+fn write(m: &QuadMesh, path: &Path, ascii: bool, extra: &[(&str, &[f64])]) -> CliResult {
     use mesh::io::{Field, FieldData, VtuFormat, write_vtu};
     let area = m.cell_areas();
     let diameter = m.cell_diameters();
@@ -280,7 +291,7 @@ fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
         .map(|&b| f64::from(u8::from(b)))
         .collect();
     let normals = m.boundary_vertex_normals();
-    let fields = [
+    let mut fields = vec![
         Field {
             name: "boundary",
             data: FieldData::PointScalar(&boundary),
@@ -302,6 +313,15 @@ fn write(m: &QuadMesh, path: &Path, ascii: bool) -> CliResult {
             data: FieldData::CellScalar(&jac),
         },
     ];
+    // The file's own fields, but for those written here anew (a mesh written by motile and
+    // read back has `area`, `diameter` and `min_jacobian`).
+    let fresh: Vec<&str> = fields.iter().map(|f| f.name).collect();
+    fields.extend(
+        extra
+            .iter()
+            .filter(|(name, _)| !fresh.contains(name))
+            .map(|&(name, values)| Field::cell_scalar(name, values)),
+    );
     let format = if ascii {
         VtuFormat::Ascii
     } else {

@@ -258,6 +258,27 @@ fn mesh_info_lists_the_physical_groups() {
         v["cell_fields"],
         serde_json::json!(["gmsh:physical", "gmsh:geometrical"])
     );
+    // `--out` writes the groups with the quality fields, and reading that file back keeps
+    // them once (the quality fields are not doubled).
+    let vtu = dir.path().join("disk.vtu");
+    let w = vtu.to_str().unwrap();
+    let v = json_of(&["mesh", "info", file.to_str().unwrap(), "--out", w, "--json"]);
+    assert_eq!(v["written"], w);
+    let again = dir.path().join("again.vtu");
+    let a = again.to_str().unwrap();
+    assert!(motile(&["mesh", "info", w, "--out", a]).status.success());
+    let v = json_of(&["mesh", "info", a, "--json"]);
+    assert_eq!(
+        v["cell_fields"],
+        serde_json::json!([
+            "area",
+            "diameter",
+            "min_jacobian",
+            "gmsh:physical",
+            "gmsh:geometrical"
+        ])
+    );
+    assert_eq!(v["cells"], 52);
 }
 
 /// The warnings of reading a mesh file name the file, in `motile run --mesh` as in
