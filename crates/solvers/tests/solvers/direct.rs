@@ -193,3 +193,23 @@ fn factor_entries_count_the_stored_factor() {
     assert_eq!(d.factor_entries(), Some(15));
     assert_eq!(DirectSolver::lu(&tri).unwrap().factor_entries(), None);
 }
+
+/// The `Debug` form names the method, the dimension, the stored entries and the
+/// factorisations counted.
+#[test]
+fn debug_names_method_size_and_factorisations() {
+    let a = sparse(2, &[(0, 0, 2.0), (0, 1, -1.0), (1, 0, -1.0), (1, 1, 2.0)]);
+    let mut s = DirectSolver::cholesky(&a).unwrap();
+    let mut a2 = a.clone();
+    a2.val_mut()[0] = 3.0;
+    s.update(&a2).unwrap();
+    let d = format!("{s:?}");
+    assert!(d.starts_with("DirectSolver"), "{d}");
+    for part in ["\"cholesky\"", "n: 2", "nnz: 4", "factorizations: 2"] {
+        assert!(d.contains(part), "{part} in {d}");
+    }
+    let d = format!("{:?}", DirectSolver::lu(&a).unwrap());
+    for part in ["\"lu\"", "n: 2", "factorizations: 1"] {
+        assert!(d.contains(part), "{part} in {d}");
+    }
+}

@@ -906,3 +906,110 @@ fn set_params_validates() {
     ));
     assert_eq!(*s.params(), old);
 }
+
+/// The Cholesky pivot test divides by the diagonal of `A`: `[[1, −1], [−1, 1 + ε]]` is
+/// `diag(1, −1)·[[1, 1], [1, 1 + ε]]·diag(1, −1)`, with the same pivots (1 and ε) and the same
+/// condition number (≈ 4/ε), and is refused just the same. (Dividing by a negative
+/// off-diagonal entry instead, the pivots were skipped and the matrix factorised.)
+#[test]
+fn cholesky_refuses_nearly_singular_matrices_whatever_the_signs_of_the_off_diagonal() {
+    let eps = f64::EPSILON;
+    for s in [1.0, -1.0] {
+        let nearly = sparse(2, &[(0, 0, 1.0), (0, 1, s), (1, 0, s), (1, 1, 1.0 + eps)]);
+        match DirectSolver::cholesky(&nearly).err() {
+            Some(SolverError::NumericallySingular {
+                context: "cholesky",
+                value,
+                ..
+            }) => assert!(value < 2.0 * eps, "{s}: {value}"),
+            other => panic!("{s}: {other:?}"),
+        }
+    }
+}
+
+/// LU's condition estimate is `‖Â‖₁·‖z‖∞`, a lower bound of `κ₁(Â)` (`Â` the column-scaled
+/// matrix), and `‖z‖∞ ≤ ‖Â⁻¹‖₁` alone may be well below `κ₁`. For `A = 11ᵀ + δI` of size
+/// n = 100 with δ = 2e-13 (every column's largest entry is 1 + δ, so `Â ≈ A`):
+/// `‖A‖₁ = n + δ` and `A⁻¹ = (I − 11ᵀ/(n + δ))/δ`, `‖A⁻¹‖₁ = (2n + δ − 2)/(δ(n + δ)) ≈ 1e13`,
+/// so `κ₁ ≈ 1e15`, above `1/(nε) ≈ 4.5e13`: refused, with a reciprocal estimate at least
+/// `1/κ₁`. The same matrix with δ = 1 (κ₁ < 2n) factorises and solves.
+#[test]
+fn lu_condition_estimate_includes_the_norm_of_the_matrix() {
+    let n = 100;
+    let nf = n as f64;
+    let ones_plus = |delta: f64| {
+        let mut t = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                t.push((i, j, if i == j { 1.0 + delta } else { 1.0 }));
+            }
+        }
+        sparse(n, &t)
+    };
+    let delta = 2e-13;
+    let kappa1 = (nf + delta) * (2.0 * nf + delta - 2.0) / (delta * (nf + delta));
+    assert!(kappa1 * nf * f64::EPSILON > 10.0, "{kappa1:e}");
+    match DirectSolver::lu(&ones_plus(delta)).err() {
+        Some(SolverError::NumericallySingular {
+            context: "lu",
+            value,
+            ..
+        }) => assert!(
+            value >= 0.99 / kappa1 && value < nf * f64::EPSILON,
+            "{value:e} vs 1/κ₁ = {:e}",
+            1.0 / kappa1
+        ),
+        other => panic!("{other:?}"),
+    }
+    let good = ones_plus(1.0);
+    let mut s = DirectSolver::lu(&good).unwrap();
+    let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+    let mut x = vec![0.0; n];
+    s.solve(&b, &mut x).unwrap();
+    assert!(rel_residual(&good, &x, &b) < 1e-14);
+}
+
+/// The errors of a direct solve name the method: an overflowing solution is
+/// `Singular { context: "cholesky" }` or `{ context: "lu" }`, and a residual that cannot be
+/// evaluated (`A x` overflowing) is `NumericallySingular { context: "cholesky", .. }`.
+#[test]
+fn direct_solve_errors_name_the_method() {
+    let tiny = sparse(2, &[(0, 0, 1e-300), (1, 1, 1.0)]);
+    for check in [false, true] {
+        for (mut s, context) in [
+            (DirectSolver::cholesky(&tiny).unwrap(), "cholesky"),
+            (DirectSolver::lu(&tiny).unwrap(), "lu"),
+        ] {
+            s = s.with_residual_check(check);
+            let mut x = vec![0.0; 2];
+            assert_eq!(
+                s.solve(&[1e300, 1.0], &mut x),
+                Err(SolverError::Singular { context })
+            );
+        }
+    }
+    let big = sparse(
+        2,
+        &[
+            (0, 0, 1e300),
+            (0, 1, 1e300),
+            (1, 0, 1e300),
+            (1, 1, 1e300 * (1.0 + 1e-12)),
+        ],
+    );
+    let mut x = vec![0.0; 2];
+    let r = DirectSolver::cholesky(&big)
+        .unwrap()
+        .solve(&[0.0, -1e297], &mut x);
+    assert!(
+        matches!(
+            r,
+            Err(SolverError::NumericallySingular {
+                context: "cholesky",
+                what: "relative residual",
+                ..
+            })
+        ),
+        "{r:?}"
+    );
+}
