@@ -481,4 +481,311 @@ mod tests {
         }
         assert!(Preconditioner::Ssor { omega: 1.0 }.validate().is_ok());
     }
+
+    /// The 5-point operator on an m × m grid plus `c` times a central difference in x
+    /// (non-symmetric for `c ≠ 0`), with the diagonal `4 + shift`.
+    fn grid(m: usize, c: f64, shift: f64) -> (Csr, Vec<f64>, SparseMatrix) {
+        let n = m * m;
+        let mut t = Vec::new();
+        for j in 0..m {
+            for i in 0..m {
+                let k = i + m * j;
+                t.push(Triplet::new(k, k, 4.0 + shift));
+                if i + 1 < m {
+                    t.push(Triplet::new(k, k + 1, -1.0 + c));
+                }
+                if i > 0 {
+                    t.push(Triplet::new(k, k - 1, -1.0 - c));
+                }
+                if j + 1 < m {
+                    t.push(Triplet::new(k, k + m, -1.0));
+                }
+                if j > 0 {
+                    t.push(Triplet::new(k, k - m, -1.0));
+                }
+            }
+        }
+        let a = SparseMatrix::try_new_from_triplets(n, n, &t).unwrap();
+        let csr = Csr::new(&a).unwrap();
+        let mut vals = vec![0.0; csr.nnz()];
+        csr.gather(&a, &mut vals).unwrap();
+        (csr, vals, a)
+    }
+
+    /// `a` as a dense row-major array.
+    #[allow(clippy::needless_range_loop)] // (i, j) index arithmetic reads best
+    fn dense(a: &SparseMatrix) -> Vec<Vec<f64>> {
+        let n = a.nrows();
+        let mut d = vec![vec![0.0; n]; n];
+        let s = a.symbolic();
+        for j in 0..n {
+            for p in s.col_range(j) {
+                d[s.row_idx()[p] as usize][j] += a.val()[p];
+            }
+        }
+        d
+    }
+
+    /// The dense matrix of the operator `P` of `kind` (column j = P e_j).
+    fn operator(kind: Preconditioner, csr: &Csr, vals: &[f64]) -> Vec<Vec<f64>> {
+        let n = csr.n();
+        let mut p = PrecondData::new(kind, csr).unwrap();
+        p.refresh(csr, vals).unwrap();
+        let mut m = vec![vec![0.0; n]; n];
+        for j in 0..n {
+            let mut e = vec![0.0; n];
+            e[j] = 1.0;
+            p.apply_in_place(csr, vals, &mut e);
+            for i in 0..n {
+                m[i][j] = e[i];
+            }
+        }
+        m
+    }
+
+    fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
+        let n = a.len();
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| (0..n).map(|k| a[i][k] * b[k][j]).sum())
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Saad's characterisation of ILU(0) (§10.3.2): the product `L̃U` equals `A` on the pattern
+    /// of `A` (the dropped fill lies outside it). `P⁻¹ = L̃U` is recovered from the operator
+    /// `P` by Gauss–Jordan and compared with `A` on its pattern; for symmetric `A`, IC(0)'s
+    /// `Uᵀ D_U⁻¹ U` is the same product. On a 4 × 4 grid (5-point stencil, so fill is
+    /// dropped), non-symmetric for ILU(0) and symmetric for both.
+    #[test]
+    fn incomplete_factors_reproduce_a_on_its_pattern() {
+        for (kind, c) in [
+            (Preconditioner::Ilu0, 0.0),
+            (Preconditioner::Ilu0, 0.4),
+            (Preconditioner::Ic0, 0.0),
+        ] {
+            let (csr, vals, a) = grid(4, c, 0.0);
+            let n = csr.n();
+            let p = operator(kind, &csr, &vals);
+            // P⁻¹ by Gauss–Jordan on [P | I] (P is well conditioned here).
+            let mut aug: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    let mut r = p[i].clone();
+                    r.extend((0..n).map(|j| if i == j { 1.0 } else { 0.0 }));
+                    r
+                })
+                .collect();
+            for col in 0..n {
+                let piv = (col..n)
+                    .max_by(|&x, &y| aug[x][col].abs().total_cmp(&aug[y][col].abs()))
+                    .unwrap();
+                aug.swap(col, piv);
+                let d = aug[col][col];
+                for v in aug[col].iter_mut() {
+                    *v /= d;
+                }
+                for r in 0..n {
+                    if r != col {
+                        let f = aug[r][col];
+                        let pivot_row = aug[col].clone();
+                        for (v, w) in aug[r].iter_mut().zip(&pivot_row) {
+                            *v -= f * w;
+                        }
+                    }
+                }
+            }
+            let ad = dense(&a);
+            let s = a.symbolic();
+            let mut dropped = 0.0f64;
+            for j in 0..n {
+                for p in s.col_range(j) {
+                    let i = s.row_idx()[p] as usize;
+                    let lu = aug[i][n + j];
+                    assert!(
+                        (lu - ad[i][j]).abs() < 1e-12,
+                        "{kind:?} c = {c}: ({i}, {j}): {lu} vs {}",
+                        ad[i][j]
+                    );
+                }
+                for i in 0..n {
+                    dropped = dropped.max((aug[i][n + j] - ad[i][j]).abs());
+                }
+            }
+            // Fill was dropped: P⁻¹ ≠ A off the pattern.
+            assert!(dropped > 1e-3, "{kind:?}: {dropped}");
+        }
+    }
+
+    /// SSOR(ω) is `P⁻¹ = ω/(2−ω)·(D/ω + L)(D/ω)⁻¹(D/ω + U)` (L, D, U: strict lower, diagonal,
+    /// strict upper part of A): `P⁻¹ (P e_j) = e_j`, the product formed densely here, on a
+    /// non-symmetric matrix (so L and U differ) for several ω; Jacobi is `P = D⁻¹`.
+    #[test]
+    #[allow(clippy::needless_range_loop)] // (i, j) index arithmetic reads best
+    fn ssor_and_jacobi_are_the_textbook_operators() {
+        let (csr, vals, a) = grid(3, 0.3, 0.5);
+        let n = csr.n();
+        let ad = dense(&a);
+        for omega in [0.7, 1.0, 1.6] {
+            let p = operator(Preconditioner::Ssor { omega }, &csr, &vals);
+            let lower: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| match j.cmp(&i) {
+                            std::cmp::Ordering::Less => ad[i][j],
+                            std::cmp::Ordering::Equal => ad[i][i] / omega,
+                            std::cmp::Ordering::Greater => 0.0,
+                        })
+                        .collect()
+                })
+                .collect();
+            let upper: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| match j.cmp(&i) {
+                            std::cmp::Ordering::Greater => ad[i][j],
+                            std::cmp::Ordering::Equal => ad[i][i] / omega,
+                            std::cmp::Ordering::Less => 0.0,
+                        })
+                        .collect()
+                })
+                .collect();
+            let inv_d: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| {
+                            if i == j {
+                                omega / (2.0 - omega) * omega / ad[i][i]
+                            } else {
+                                0.0
+                            }
+                        })
+                        .collect()
+                })
+                .collect();
+            let m = matmul(&matmul(&lower, &inv_d), &upper);
+            let id = matmul(&m, &p);
+            for i in 0..n {
+                for j in 0..n {
+                    let e = if i == j { 1.0 } else { 0.0 };
+                    assert!(
+                        (id[i][j] - e).abs() < 1e-13,
+                        "ω {omega}: ({i}, {j}) {}",
+                        id[i][j]
+                    );
+                }
+            }
+        }
+        let p = operator(Preconditioner::Jacobi, &csr, &vals);
+        for i in 0..n {
+            for j in 0..n {
+                let e = if i == j { 1.0 / ad[i][i] } else { 0.0 };
+                assert_eq!(p[i][j], e, "({i}, {j})");
+            }
+        }
+        assert_eq!(operator(Preconditioner::None, &csr, &vals)[1], {
+            let mut e = vec![0.0; n];
+            e[1] = 1.0;
+            e
+        });
+    }
+
+    /// The faer views (`MatOp` as `LinOp`, `PrecondOp` as `LinOp` and `Precond`) give the
+    /// products of the crate's own routines for every column, whether the columns are
+    /// contiguous or strided (then through scratch of the size the view asks for), and their
+    /// conjugate forms are the same real operators.
+    #[test]
+    fn faer_views_apply_the_same_operators_to_strided_columns() {
+        use faer::Mat;
+        use faer::dyn_stack::MemBuffer;
+        let (csr, vals, _) = grid(3, 0.3, 0.5);
+        let n = csr.n();
+        let mut data = PrecondData::new(Preconditioner::Ilu0, &csr).unwrap();
+        data.refresh(&csr, &vals).unwrap();
+        let op = MatOp {
+            csr: &csr,
+            vals: &vals,
+        };
+        let pc = PrecondOp {
+            data: &data,
+            csr: &csr,
+            vals: &vals,
+        };
+        assert_eq!(
+            (op.nrows(), op.ncols(), pc.nrows(), pc.ncols()),
+            (n, n, n, n)
+        );
+        // Two right-hand sides, stored row-major (a transposed view: strided columns).
+        let cols: Vec<Vec<f64>> = (0..2)
+            .map(|j| (0..n).map(|i| ((i + 3 * j) as f64 * 0.7).sin()).collect())
+            .collect();
+        let rows = Mat::<f64>::from_fn(2, n, |j, i| cols[j][i]);
+        let strided = rows.as_ref().transpose();
+        let contiguous = Mat::<f64>::from_fn(n, 2, |i, j| cols[j][i]);
+        let want_a: Vec<Vec<f64>> = cols
+            .iter()
+            .map(|c| {
+                let mut y = vec![0.0; n];
+                csr.spmv(&vals, c, &mut y);
+                y
+            })
+            .collect();
+        let want_p: Vec<Vec<f64>> = cols
+            .iter()
+            .map(|c| {
+                let mut y = c.clone();
+                data.apply_in_place(&csr, &vals, &mut y);
+                y
+            })
+            .collect();
+        let check = |out: &Mat<f64>, want: &[Vec<f64>], what: &str| {
+            for (j, w) in want.iter().enumerate() {
+                for i in 0..n {
+                    assert_eq!(out[(i, j)], w[i], "{what}: ({i}, {j})");
+                }
+            }
+        };
+        for (name, rhs) in [("strided", strided), ("contiguous", contiguous.as_ref())] {
+            for conj in [false, true] {
+                let what = format!("{name}, conj {conj}");
+                let mut buf = MemBuffer::new(op.apply_scratch(2, Par::Seq));
+                let mut out = Mat::<f64>::zeros(n, 2);
+                if conj {
+                    op.conj_apply(out.as_mut(), rhs, Par::Seq, MemStack::new(&mut buf));
+                } else {
+                    op.apply(out.as_mut(), rhs, Par::Seq, MemStack::new(&mut buf));
+                }
+                check(&out, &want_a, &format!("A, {what}"));
+                let mut buf = MemBuffer::new(pc.apply_scratch(2, Par::Seq));
+                let mut out = Mat::<f64>::zeros(n, 2);
+                if conj {
+                    LinOp::conj_apply(&pc, out.as_mut(), rhs, Par::Seq, MemStack::new(&mut buf));
+                } else {
+                    LinOp::apply(&pc, out.as_mut(), rhs, Par::Seq, MemStack::new(&mut buf));
+                }
+                check(&out, &want_p, &format!("P, {what}"));
+                // In place: on a copy with the same layout.
+                let mut buf = MemBuffer::new(pc.apply_in_place_scratch(2, Par::Seq));
+                let mut rows_copy = Mat::<f64>::from_fn(2, n, |j, i| cols[j][i]);
+                let mut col_copy = Mat::<f64>::from_fn(n, 2, |i, j| cols[j][i]);
+                let target = if name == "strided" {
+                    rows_copy.as_mut().transpose_mut()
+                } else {
+                    col_copy.as_mut()
+                };
+                if conj {
+                    pc.conj_apply_in_place(target, Par::Seq, MemStack::new(&mut buf));
+                } else {
+                    Precond::apply_in_place(&pc, target, Par::Seq, MemStack::new(&mut buf));
+                }
+                let done = if name == "strided" {
+                    Mat::<f64>::from_fn(n, 2, |i, j| rows_copy[(j, i)])
+                } else {
+                    col_copy
+                };
+                check(&done, &want_p, &format!("P in place, {what}"));
+            }
+        }
+    }
 }
