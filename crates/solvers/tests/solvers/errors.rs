@@ -1013,3 +1013,38 @@ fn direct_solve_errors_name_the_method() {
         "{r:?}"
     );
 }
+
+/// BiCGSTAB's breakdown test is relative to the norms: for `A = [[δ, 1, 0], [−1, 1, 0],
+/// [0, 0, 1]]` (κ ≈ 2.6) with δ = ε²/2 and `b = 2e₁`, `r̂ = r₀ = b` and `r̂·A r₀ = 4δ = 2ε²`,
+/// negligible against `‖r̂‖‖A r₀‖ ≈ 4` (the test is `≤ ε²‖r̂‖‖v‖`): Breakdown at the first
+/// iteration. (Iterating on with `α = ρ/(r̂·v) ≈ 1/δ`, the half-step residual, computed from
+/// cancelled digits, met the tolerance while the true residual was ‖b‖: NotConverged.)
+#[test]
+fn bicgstab_breakdown_is_relative_to_the_norms() {
+    let delta = 0.5 * f64::EPSILON * f64::EPSILON;
+    let a = sparse(
+        3,
+        &[
+            (0, 0, delta),
+            (0, 1, 1.0),
+            (1, 0, -1.0),
+            (1, 1, 1.0),
+            (2, 2, 1.0),
+        ],
+    );
+    let params = KrylovParams {
+        rel_tol: 1e-10,
+        abs_tol: 0.0,
+        max_iters: 50,
+    };
+    let cfg = SolverConfig::bicgstab(Preconditioner::None).with_params(params);
+    let mut s = build_solver(&cfg, &a).unwrap();
+    let mut x = vec![0.0; 3];
+    match s.solve(&[2.0, 0.0, 0.0], &mut x) {
+        Err(SolverError::Breakdown {
+            method: "bicgstab",
+            iteration,
+        }) => assert_eq!(iteration, 1),
+        other => panic!("{other:?}"),
+    }
+}

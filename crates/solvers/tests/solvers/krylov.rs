@@ -563,3 +563,28 @@ fn accessors_report_the_configuration() {
         assert_eq!(*s.params(), params);
     }
 }
+
+/// An initial guess that already meets the tolerance: 0 iterations, and the residual reported
+/// is the true relative residual `‖b − A x₀‖/‖b‖` of that guess (‖b‖ = 16 here, so a residual
+/// scaled the wrong way is off by 256).
+#[test]
+fn a_converged_initial_guess_reports_its_true_residual() {
+    let a = crate::common::poisson2d(16, |_, _| 1.0);
+    let b = vec![1.0; 256];
+    let exact = dense_solve(&a, &b);
+    let guess: Vec<f64> = exact.iter().map(|v| v * (1.0 + 1e-12)).collect();
+    let want = rel_residual(&a, &guess, &b);
+    assert!(want > 1e-13 && want < 1e-11, "{want:e}");
+    for cfg in [
+        SolverConfig::cg(Preconditioner::Jacobi),
+        SolverConfig::gmres(30, Preconditioner::Jacobi),
+        SolverConfig::bicgstab(Preconditioner::Jacobi),
+    ] {
+        let mut s = build_solver(&cfg, &a).unwrap();
+        let mut x = guess.clone();
+        let info = s.solve(&b, &mut x).unwrap();
+        assert_eq!(info.iterations, 0, "{cfg:?}");
+        assert_eq!(x, guess, "{cfg:?}");
+        approx::assert_relative_eq!(info.rel_residual, want, max_relative = 1e-6);
+    }
+}
