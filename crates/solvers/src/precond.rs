@@ -629,28 +629,22 @@ mod tests {
         let ad = dense(&a);
         for omega in [0.7, 1.0, 1.6] {
             let p = operator(Preconditioner::Ssor { omega }, &csr, &vals);
-            let lower: Vec<Vec<f64>> = (0..n)
-                .map(|i| {
-                    (0..n)
-                        .map(|j| match j.cmp(&i) {
-                            std::cmp::Ordering::Less => ad[i][j],
-                            std::cmp::Ordering::Equal => ad[i][i] / omega,
-                            std::cmp::Ordering::Greater => 0.0,
-                        })
-                        .collect()
-                })
-                .collect();
-            let upper: Vec<Vec<f64>> = (0..n)
-                .map(|i| {
-                    (0..n)
-                        .map(|j| match j.cmp(&i) {
-                            std::cmp::Ordering::Greater => ad[i][j],
-                            std::cmp::Ordering::Equal => ad[i][i] / omega,
-                            std::cmp::Ordering::Less => 0.0,
-                        })
-                        .collect()
-                })
-                .collect();
+            // D/ω + L (`side` Less) or D/ω + U (`side` Greater), dense.
+            let triangle = |side: std::cmp::Ordering| -> Vec<Vec<f64>> {
+                (0..n)
+                    .map(|i| {
+                        (0..n)
+                            .map(|j| match j.cmp(&i) {
+                                std::cmp::Ordering::Equal => ad[i][i] / omega,
+                                o if o == side => ad[i][j],
+                                _ => 0.0,
+                            })
+                            .collect()
+                    })
+                    .collect()
+            };
+            let lower = triangle(std::cmp::Ordering::Less);
+            let upper = triangle(std::cmp::Ordering::Greater);
             let inv_d: Vec<Vec<f64>> = (0..n)
                 .map(|i| {
                     (0..n)

@@ -49,7 +49,7 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     };
     let mut version = None;
     let mut nodes = Nodes::default();
-    let mut quads = Quads::default();
+    let mut quads = Elements::default();
     let mut entities = Entities::default();
     let (mut seen_nodes, mut seen_elements) = (false, false);
     let mut physical_names = Vec::new();
@@ -300,14 +300,14 @@ impl Nodes {
 /// The elements read: the quadrangles' (element tag, line), node tags and groups, and the line
 /// elements.
 #[derive(Default)]
-struct Quads {
+struct Elements {
     tags: Vec<(u64, usize)>,
     nodes: Vec<[u64; 4]>,
     groups: Vec<Groups>,
     lines: Vec<LineElement>,
 }
 
-impl Quads {
+impl Elements {
     /// `gmsh:physical` and `gmsh:geometrical` of the quadrangles, each if any quadrangle has
     /// one (0 for those without).
     fn cell_fields(&self) -> Vec<ReadField> {
@@ -499,7 +499,7 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn elements_41(&mut self, quads: &mut Quads, entities: &Entities) -> Result<()> {
+    fn elements_41(&mut self, quads: &mut Elements, entities: &Entities) -> Result<()> {
         let (line, l) = self.need("Elements")?;
         let [blocks, total, _, _] = self.numbers::<u64, 4>(line, l, "$Elements header")?;
         let mut read = 0u64;
@@ -530,7 +530,7 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
-    fn elements_2(&mut self, quads: &mut Quads) -> Result<()> {
+    fn elements_2(&mut self, quads: &mut Elements) -> Result<()> {
         let (line, l) = self.need("Elements")?;
         let [n] = self.numbers::<u64, 1>(line, l, "number of elements")?;
         for _ in 0..n {
@@ -650,7 +650,7 @@ impl<'a> Parser<'a> {
     /// refuses anything else.
     fn element(
         &self,
-        quads: &mut Quads,
+        quads: &mut Elements,
         line: usize,
         tag: u64,
         ty: u32,
