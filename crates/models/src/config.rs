@@ -1099,7 +1099,7 @@ impl TimeConfig {
         if !end.is_finite() {
             return None;
         }
-        let differs = (end - self.t_end).abs() > 1e-9 * self.t_end.abs().max(self.tau);
+        let differs = !same_time(end, self.t_end);
         let before = std::mem::replace(&mut self.t_end, end);
         (t_end_given && differs).then(|| {
             format!(
@@ -1118,7 +1118,7 @@ impl TimeConfig {
         }
         let n = crate::driver::num_steps(self.t_end, self.tau).ok()?;
         let end = n as f64 * self.tau;
-        if (end - self.t_end).abs() <= 1e-9 * self.t_end.abs().max(self.tau) {
+        if same_time(end, self.t_end) {
             return None;
         }
         // 12 significant digits: 3 × 0.3 is shown as 0.9.
@@ -1131,6 +1131,13 @@ impl TimeConfig {
             Num(shown)
         ))
     }
+}
+
+/// Whether two end times agree up to the rounding of `steps · τ` (relative 10⁻⁹ of the larger).
+/// The scale is the times', not τ's: with τ far above `t_end` (τ = 10¹⁰, `t_end` = 10) the run
+/// takes no step, which must be noted, not passed as "within 10⁻⁹ τ".
+fn same_time(a: f64, b: f64) -> bool {
+    (a - b).abs() <= 1e-9 * a.abs().max(b.abs())
 }
 
 /// Discretisation choices: quadrature and linear solver.

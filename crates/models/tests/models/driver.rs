@@ -366,6 +366,14 @@ fn rounded_ends_are_noted() {
         warnings(&["time.tau=1", "time.t_end=0.6"]),
         ["time.t_end = 0.6 is not a multiple of time.tau = 1: the run takes 1 step, to t = 1"]
     );
+    // A step longer than the run: none is taken (the tolerance is relative to the times, not
+    // to τ, under which 10 would pass as a rounding of 0).
+    assert_eq!(
+        warnings(&["time.tau=1e10", "time.t_end=10"]),
+        [
+            "time.t_end = 10 is not a multiple of time.tau = 10000000000: the run takes 0 steps, to t = 0"
+        ]
+    );
     assert!(warnings(&["time.tau=2e-3", "time.t_end=10"]).is_empty());
     assert!(warnings(&["time.tau=1.85e-2", "time.steps=540"]).is_empty());
     assert!(warnings(&["time.t_end=0"]).is_empty());
@@ -393,6 +401,14 @@ fn steps_set_the_end_and_an_ignored_t_end_is_noted() {
         prepared(&["time.steps=3", "time.t_end=1.5"])
             .warnings
             .is_empty()
+    );
+    // No step at all ends the run at 0, whatever τ.
+    let p = prepared(&["time.steps=0", "time.t_end=4", "time.tau=1e10"]);
+    assert_eq!(
+        p.warnings,
+        [
+            "time.t_end = 4 is ignored: time.steps = 0 ends the run at t = 0 (change time.steps to end elsewhere)"
+        ]
     );
     let p = prepared(&["time.steps=3", "time.t_end=4"]);
     assert_eq!(
