@@ -259,17 +259,13 @@ impl Default for BiochemicalNumerics {
 }
 
 impl BiochemicalNumerics {
-    /// Checks the quadrature order (1..=10) and both solver configurations.
+    /// Checks the quadrature order (2..=10, see [`crate::config::check_quadrature`]) and both
+    /// solver configurations.
     ///
     /// # Errors
     /// [`ConfigError::Invalid`] naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if !(1..=10).contains(&self.quadrature) {
-            return Err(ConfigError::Invalid {
-                key: "numerics.quadrature".into(),
-                reason: format!("must be between 1 and 10 points, got {}", self.quadrature),
-            });
-        }
+        crate::config::check_quadrature(self.quadrature)?;
         for (key, s) in [
             ("numerics.myosin_solver", &self.myosin_solver),
             ("numerics.actin_solver", &self.actin_solver),

@@ -1165,21 +1165,44 @@ impl NumericsConfig {
         }
     }
 
-    /// Checks the quadrature order (1..=10) and the solver configuration.
+    /// Checks the quadrature order (2..=10, see [`check_quadrature`]) and the solver
+    /// configuration.
     ///
     /// # Errors
     /// [`ConfigError::Invalid`] naming the key.
     pub fn validate(&self) -> ConfigResult<()> {
-        if !(1..=10).contains(&self.quadrature) {
-            return Err(ConfigError::Invalid {
-                key: "numerics.quadrature".into(),
-                reason: format!("must be between 1 and 10 points, got {}", self.quadrature),
-            });
-        }
+        check_quadrature(self.quadrature)?;
         self.solver
             .validate()
             .map_err(|e| solver_error("numerics.solver", e))
     }
+}
+
+/// Checks `numerics.quadrature`, the Gauss points per direction of the models' matrices and
+/// loads: 2 to 10. One point is refused: it under-integrates the Q1 mass and stiffness
+/// matrices. On a mesh whose vertices can be signed `±1` alternately around every cell (the
+/// disk, the rectangles and their refinements) that checkerboard (hourglass) vector is in the
+/// kernel of both — the field `(1 − 2ξ)(1 − 2η)` it interpolates vanishes with its gradient at
+/// each cell's centre — so every system `αM + βK` of the models is singular; on the Gmsh disk
+/// of the tests Cholesky fails too. The factorisation would refuse it at the first step, with
+/// a less telling message.
+///
+/// # Errors
+/// [`ConfigError::Invalid`] naming `numerics.quadrature`.
+pub fn check_quadrature(points: usize) -> ConfigResult<()> {
+    if (2..=10).contains(&points) {
+        return Ok(());
+    }
+    let why = if points == 1 {
+        " (one point under-integrates the Q1 mass and stiffness matrices: their hourglass \
+         mode makes the systems singular)"
+    } else {
+        ""
+    };
+    Err(ConfigError::Invalid {
+        key: "numerics.quadrature".into(),
+        reason: format!("must be between 2 and 10 points, got {points}{why}"),
+    })
 }
 
 /// A solver configuration's validation error as the configuration error of its key under

@@ -365,6 +365,8 @@ fn bad_parameters_are_rejected_by_name() {
     let mut cfg = base.clone();
     cfg.numerics.quadrature = 0;
     assert_eq!(invalid_key(&cfg), "numerics.quadrature");
+    cfg.numerics.quadrature = 1;
+    assert_eq!(invalid_key(&cfg), "numerics.quadrature");
     let mut cfg = base.clone();
     cfg.numerics.myosin_solver.params.rel_tol = -1.0;
     assert_eq!(invalid_key(&cfg), "numerics.myosin_solver.params.rel_tol");

@@ -363,6 +363,13 @@ fn bad_configurations() {
         msg(&["time.scheme=rk4"]).contains("rk4") || msg(&["time.scheme=rk4"]).contains("scheme")
     );
     assert!(msg(&["numerics.quadrature=0"]).contains("numerics.quadrature"));
+    assert_eq!(
+        msg(&["numerics.quadrature=1"]),
+        "invalid value for numerics.quadrature: must be between 2 and 10 points, got 1 (one \
+         point under-integrates the Q1 mass and stiffness matrices: their hourglass mode makes \
+         the systems singular)"
+    );
+    assert!(msg(&["numerics.quadrature=11"]).ends_with("got 11"));
     assert!(msg(&["initial.amplitude=-1"]).contains("initial.amplitude"));
     assert!(msg(&["mesh.kind=torus"]).contains("torus"));
     assert!(msg(&["mesh.bogus=1"]).contains("bogus"));
@@ -551,6 +558,52 @@ fn bad_configurations() {
         SchnakenbergModel::new(&cfg).err().unwrap(),
         ModelError::Config(_)
     ));
+}
+
+/// Why `numerics.quadrature = 1` is refused: with one Gauss point the Q1 mass and stiffness
+/// matrices of the thesis disk have the checkerboard vector (±1 alternately around every cell)
+/// in their kernel, so `3M + 2τK` is singular; with 2×2 points they do not.
+#[test]
+fn one_point_matrices_have_the_hourglass_mode() {
+    let mesh = motile_mesh::disk(motile_mesh::Point2::origin(), 1.0, 3).unwrap();
+    // Signs alternating around every cell, spread from vertex 0 cell by cell.
+    let cells = mesh.cells();
+    let mut sign = vec![0.0f64; mesh.num_vertices()];
+    sign[0] = 1.0;
+    for _ in 0..cells.len() {
+        for c in cells {
+            if let Some(k) = (0..4).find(|&k| sign[c[k]] != 0.0) {
+                for m in 0..4 {
+                    let want = if m % 2 == 0 { sign[c[k]] } else { -sign[c[k]] };
+                    let v = c[(k + m) % 4];
+                    assert!(sign[v] == 0.0 || sign[v] == want, "not bipartite at {v}");
+                    sign[v] = want;
+                }
+            }
+        }
+    }
+    assert!(sign.iter().all(|&s| s != 0.0));
+    let edge = motile_fem::EdgeRule::gauss(2).unwrap();
+    let dofs = motile_fem::DofMap::scalar(&mesh);
+    for (points, singular) in [(1, true), (2, false)] {
+        let rule = motile_fem::QuadratureRule::gauss(points).unwrap();
+        let mut asm = Assembler::new(&mesh, &dofs, &rule, &edge).unwrap();
+        for form in [0, 1] {
+            let a = if form == 0 {
+                asm.bilinear(&mesh, forms::mass()).unwrap()
+            } else {
+                asm.bilinear(&mesh, forms::laplace()).unwrap()
+            };
+            let norm = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let scale = a.val().iter().fold(0.0f64, |m, v| m.max(v.abs())) * norm(&sign);
+            let ratio = norm(&a.mul_vec(&sign).unwrap()) / scale;
+            assert_eq!(
+                ratio < 1e-14,
+                singular,
+                "{points} points, form {form}: {ratio:e}"
+            );
+        }
+    }
 }
 
 /// Type errors name what the key takes in the configuration's words, not the Rust types
