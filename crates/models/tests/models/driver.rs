@@ -375,8 +375,30 @@ fn rounded_ends_are_noted() {
         ]
     );
     assert!(warnings(&["time.tau=2e-3", "time.t_end=10"]).is_empty());
+    // The tolerance is relative: 10⁻¹⁰ of t = 1000 is rounding, not another end.
+    assert!(warnings(&["time.tau=0.1", "time.t_end=1000.0000001"]).is_empty());
     assert!(warnings(&["time.tau=1.85e-2", "time.steps=540"]).is_empty());
     assert!(warnings(&["time.t_end=0"]).is_empty());
+}
+
+/// `time.steps` may be at most `MAX_STEPS` (10¹², inclusive), and its end must be finite.
+#[test]
+fn steps_are_bounded_and_end_at_a_finite_time() {
+    let prepared = |sets: &[&str]| {
+        let mut doc = toml::Table::new();
+        for s in ["mesh.refine=1"].iter().chain(sets) {
+            apply_override(&mut doc, s).unwrap();
+        }
+        prepare("schnakenberg", doc, None).map(|_| ())
+    };
+    let max = motile_models::driver::MAX_STEPS;
+    assert!(prepared(&[&format!("time.steps={max}")]).is_ok());
+    let key = |sets: &[&str]| match prepared(sets) {
+        Err(ModelError::Config(motile_models::config::ConfigError::Invalid { key, .. })) => key,
+        other => panic!("{other:?}"),
+    };
+    assert_eq!(key(&[&format!("time.steps={}", max + 1)]), "time.steps");
+    assert_eq!(key(&["time.steps=1000000", "time.tau=1e305"]), "time.steps");
 }
 
 /// With `time.steps` given, the resolved `t_end` is `steps · τ`, and a `t_end` set to another
