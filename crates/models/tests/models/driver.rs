@@ -740,3 +740,286 @@ fn resume_refuses_a_restore_that_does_not_restore_the_step() {
         csv
     );
 }
+
+/// The progress arithmetic: the rate is this process's steps over its wall time, the time left
+/// is the steps still to take at that rate; before any time has passed the rate is 0 and the
+/// time left infinite (not NaN, also at the end).
+#[test]
+fn progress_rate_and_time_left() {
+    use motile_models::driver::Progress;
+    let p = Progress {
+        step: 30,
+        total_steps: 100,
+        time: 0.3,
+        t_end: 1.0,
+        elapsed_s: 2.0,
+        steps_this_run: 10,
+    };
+    assert_eq!(p.steps_per_second(), 5.0);
+    assert_eq!(p.seconds_left(), 14.0);
+    assert_eq!(Progress { step: 100, ..p }.seconds_left(), 0.0);
+    let start = Progress {
+        elapsed_s: 0.0,
+        ..p
+    };
+    assert_eq!(start.steps_per_second(), 0.0);
+    assert_eq!(start.seconds_left(), f64::INFINITY);
+    assert_eq!(
+        Progress { step: 100, ..start }.seconds_left(),
+        f64::INFINITY
+    );
+}
+
+/// `num_steps` rounds `t_end / τ`, accepts up to `MAX_STEPS` steps inclusive, and refuses a
+/// non-positive or non-finite τ and a negative or non-finite `t_end`, naming the key.
+#[test]
+fn num_steps_rounds_and_refuses_by_key() {
+    use motile_models::driver::{MAX_STEPS, num_steps};
+    assert_eq!(num_steps(1.0, 0.25).unwrap(), 4);
+    assert_eq!(num_steps(1.0, 0.3).unwrap(), 3);
+    assert_eq!(num_steps(0.0, 0.3).unwrap(), 0);
+    assert_eq!(num_steps(MAX_STEPS as f64, 1.0).unwrap(), MAX_STEPS);
+    let key = |t_end: f64, tau: f64| match num_steps(t_end, tau) {
+        Err(ModelError::Config(motile_models::config::ConfigError::Invalid { key, .. })) => key,
+        other => panic!("{t_end} {tau}: {other:?}"),
+    };
+    assert_eq!(key(MAX_STEPS as f64 + 1.0, 1.0), "time.t_end");
+    for tau in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+        assert_eq!(key(1.0, tau), "time.tau", "τ = {tau}");
+    }
+    for t_end in [-1.0, f64::INFINITY, f64::NAN] {
+        assert_eq!(key(t_end, 0.1), "time.t_end", "t_end = {t_end}");
+    }
+}
+
+/// A run's report and summary give the last row's diagnostics: `RunReport::last` is the final
+/// value of `series`, and `summary.json` holds the same numbers.
+#[test]
+fn report_and_summary_give_the_last_diagnostics() {
+    let dir = tempfile::tempdir().unwrap();
+    let report = run(&mut model(&[]), &into(dir.path(), 0.01), &mut |_| {}).unwrap();
+    let series = report.series("rate_u_l2").unwrap();
+    assert_eq!(series.len(), 5);
+    let last = report.last("rate_u_l2").unwrap();
+    assert_eq!(Some(last), series.last().map(|p| p.1));
+    assert!(last > 0.0);
+    assert_eq!(report.summary["rate_u_l2"].as_f64(), Some(last));
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(written["rate_u_l2"].as_f64(), Some(last));
+    assert_eq!(report.last("no_such_column"), None);
+}
+
+/// A `RunFailure` shows and chains its error as the error itself does.
+#[test]
+fn run_failure_displays_and_chains_its_error() {
+    use motile_models::driver::RunFailure;
+    let error = || ModelError::Io {
+        action: motile_mesh::IoAction::Write,
+        path: "out/diagnostics.csv".into(),
+        source: std::io::Error::other("disk full"),
+    };
+    let failure = RunFailure::from(error());
+    assert_eq!(failure.to_string(), error().to_string());
+    let source = std::error::Error::source(&failure).map(|s| s.to_string());
+    assert_eq!(source.as_deref(), Some("disk full"));
+}
+
+/// Without field output (`output.every = 0`) a run writes no `.vtu` and no `.pvd`, also when it
+/// fails; with `checkpoint_every = 2` a run failing at step 4 leaves the checkpoint of step 2
+/// (not of every step, not none), and that checkpoint resumes to the same failure.
+#[test]
+fn cadences_of_fields_and_checkpoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let options = RunOptions {
+        output_every: 0,
+        checkpoint_every: 2,
+        ..into(d, 20.0)
+    };
+    // γ = 10⁶, τ = 1: the rate overflows at step 4 (see the first test).
+    let failing = || model(&["params.gamma=1e6", "time.tau=1"]);
+    let err = run(&mut failing(), &options, &mut |_| {}).unwrap_err();
+    assert!(
+        matches!(err, ModelError::NonFiniteDiagnostic { step: 4, .. }),
+        "{err}"
+    );
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(
+        names(d),
+        ["checkpoint.json", "diagnostics.csv", "summary.json"]
+    );
+    let step = |d: &Path| {
+        let text = std::fs::read_to_string(d.join("checkpoint.json")).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()["step"].as_u64()
+    };
+    assert_eq!(step(d), Some(2));
+    // A run that ends, without fields: still none written.
+    let whole = tempfile::tempdir().unwrap();
+    let options = RunOptions {
+        output_every: 0,
+        ..into(whole.path(), 0.01)
+    };
+    run(&mut model(&[]), &options, &mut |_| {}).unwrap();
+    assert_eq!(
+        names(whole.path()),
+        ["checkpoint.json", "diagnostics.csv", "summary.json"]
+    );
+    assert_eq!(step(whole.path()), Some(5));
+}
+
+/// A resumed run reports the steps of this process (`steps_this_run`), not of the whole run,
+/// and a checkpoint at the end resumes to the same end with nothing to do.
+#[test]
+fn resume_counts_the_steps_of_this_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    run(&mut model(&[]), &into(d, 0.02), &mut |_| {}).unwrap();
+    let mut seen = Vec::new();
+    let report = resume(&mut model(&[]), &into(d, 0.04), &mut |p| {
+        seen.push((p.step, p.steps_this_run, p.total_steps))
+    })
+    .unwrap();
+    assert_eq!(report.steps, 20);
+    assert_eq!(seen.first(), Some(&(11, 1, 20)));
+    assert_eq!(seen.last(), Some(&(20, 10, 20)));
+    // At its end already: resumed to the same end, no step.
+    let report = resume(&mut model(&[]), &into(d, 0.04), &mut |_| panic!("no step")).unwrap();
+    assert_eq!(report.steps, 20);
+}
+
+/// A model whose nodal fields become non-finite at a given step, in one component of a vector
+/// field or in a scalar field.
+struct Poisoned {
+    named: Named,
+    w: Vec<motile_mesh::Vector2<f64>>,
+    at: usize,
+    vector: bool,
+}
+
+impl motile_models::Model for Poisoned {
+    fn name(&self) -> &'static str {
+        self.named.name()
+    }
+    fn mesh(&self) -> &motile_mesh::QuadMesh {
+        self.named.mesh()
+    }
+    fn tau(&self) -> f64 {
+        self.named.tau()
+    }
+    fn steps_taken(&self) -> usize {
+        self.named.steps_taken()
+    }
+    fn num_dofs(&self) -> usize {
+        self.named.num_dofs()
+    }
+    fn step(&mut self) -> Result<(), ModelError> {
+        self.named.step()?;
+        if self.named.steps == self.at {
+            if self.vector {
+                self.w[2].y = f64::NAN;
+            } else {
+                self.named.u[1] = f64::INFINITY;
+            }
+        }
+        Ok(())
+    }
+    fn fields(&self) -> Vec<motile_mesh::io::Field<'_>> {
+        let mut f = self.named.fields();
+        f.push(motile_mesh::io::Field::point_vector("w", &self.w));
+        f
+    }
+    fn diagnostics(&self) -> Vec<(&'static str, f64)> {
+        self.named.diagnostics()
+    }
+    fn save_state(&self) -> motile_models::ModelState {
+        self.named.save_state()
+    }
+    fn restore_state(&mut self, state: &motile_models::ModelState) -> Result<(), ModelError> {
+        self.named.restore_state(state)
+    }
+}
+
+/// A field that becomes NaN or infinite stops the run with an error naming the step, its time
+/// and the field — one NaN component of a vector field is enough — before that step's row.
+#[test]
+fn non_finite_fields_stop_the_run() {
+    for (vector, field) in [(false, "u"), (true, "w")] {
+        let mut m = Poisoned {
+            named: Named {
+                mesh: motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap(),
+                steps: 0,
+                u: vec![0.0; 4],
+                name: "poisoned",
+                diagnostics: vec!["a"],
+            },
+            w: vec![motile_mesh::Vector2::new(1.0, 2.0); 4],
+            at: 3,
+            vector,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let err = run(&mut m, &into(dir.path(), 1.0), &mut |_| {}).unwrap_err();
+        match err {
+            ModelError::NonFiniteField {
+                step,
+                time,
+                field: f,
+            } => assert_eq!((step, f.as_str()), (3, field), "t = {time}"),
+            other => panic!("{other}"),
+        }
+        let csv = std::fs::read_to_string(dir.path().join("diagnostics.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 3, "{csv}");
+    }
+}
+
+/// Removing files of an earlier run that the new run must not show: a missing file is no
+/// error (it is already gone), any other failure to remove is one, naming the file. A run
+/// without field output removes an earlier `.pvd`; a resumed run removes the off-cadence
+/// `.vtu` at the checkpoint of a run that ended there.
+#[test]
+fn stale_outputs_are_removed_and_failures_to_remove_are_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let no_fields = RunOptions {
+        output_every: 0,
+        ..into(d, 0.01)
+    };
+    // A directory where the collection would be cannot be removed as a file.
+    std::fs::create_dir(d.join("schnakenberg.pvd")).unwrap();
+    let err = run(&mut model(&[]), &no_fields, &mut |_| {}).unwrap_err();
+    assert!(
+        err.to_string().starts_with("cannot remove ") && err.to_string().contains(".pvd"),
+        "{err}"
+    );
+    std::fs::remove_dir(d.join("schnakenberg.pvd")).unwrap();
+    // Every 4 steps to step 10: fields at 0, 4, 8 and 10 (the end, off the cadence).
+    let every4 = |t_end| RunOptions {
+        output_every: 4,
+        ..into(d, t_end)
+    };
+    run(&mut model(&[]), &every4(0.02), &mut |_| {}).unwrap();
+    let off = d.join("schnakenberg_000010.vtu");
+    assert!(off.exists());
+    // Already gone: resuming past step 10 still works.
+    std::fs::remove_file(&off).unwrap();
+    resume(&mut model(&[]), &every4(0.03), &mut |_| {}).unwrap();
+    assert!(!off.exists());
+    // Not removable (a directory of that name): an error naming it.
+    run(&mut model(&[]), &every4(0.02), &mut |_| {}).unwrap();
+    std::fs::remove_file(&off).unwrap();
+    std::fs::create_dir(&off).unwrap();
+    let err = resume(&mut model(&[]), &every4(0.03), &mut |_| {}).unwrap_err();
+    assert!(
+        err.to_string().starts_with("cannot remove ")
+            && err.to_string().contains("schnakenberg_000010.vtu"),
+        "{err}"
+    );
+}
