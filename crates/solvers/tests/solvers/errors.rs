@@ -102,6 +102,25 @@ fn breakdown() {
     }
 }
 
+/// GMRES reports a product `A P v` that overflows as `Breakdown` at the step that made it:
+/// with every entry of the 3 × 3 matrix `1.5e308` and `b = (1, 1, 1)`, the first Arnoldi vector
+/// is `b/√3` and `A v₁ = 1.5e308·√3·(1, 1, 1)` overflows, so the Gram–Schmidt remainder is not
+/// finite at Arnoldi step 1 (the residual `b − A·0 = b` was finite).
+#[test]
+fn gmres_breakdown_on_an_overflowing_product() {
+    let big: Vec<(usize, usize, f64)> = (0..9).map(|k| (k / 3, k % 3, 1.5e308)).collect();
+    let a = sparse(3, &big);
+    let mut s = build_solver(&SolverConfig::gmres(3, Preconditioner::None), &a).unwrap();
+    let mut x = vec![0.0; 3];
+    match s.solve(&[1.0; 3], &mut x) {
+        Err(SolverError::Breakdown {
+            method: "gmres",
+            iteration,
+        }) => assert_eq!(iteration, 1),
+        other => panic!("{other:?}"),
+    }
+}
+
 #[test]
 fn dimension_mismatch() {
     let a = poisson2d(3, |_, _| 1.0);

@@ -171,6 +171,38 @@ fn gmres_restarts_report_true_residual() {
     approx::assert_relative_eq!(info.rel_residual, res, max_relative = 1e-6);
 }
 
+/// GMRES stops as soon as the rotated residual estimate meets the tolerance, not only at the
+/// end of a cycle: for `A = I + u vᵀ` (8 × 8, `1 + vᵀu ≠ 0`) every Krylov space
+/// `span{b, A b, …}` lies in `span{b, u}`, so GMRES(8) is exact after 2 Arnoldi steps (and not
+/// after 1, `b` not being an eigenvector) and must report exactly 2 iterations, although the
+/// basis vector it has built next is round-off and the cycle has 6 more steps to go.
+#[test]
+fn gmres_stops_when_the_estimate_converges() {
+    let n = 8;
+    let u: Vec<f64> = (0..n).map(|i| 0.25 + 0.1 * i as f64).collect();
+    let v: Vec<f64> = (0..n)
+        .map(|i| if i % 2 == 0 { 0.3 } else { -0.2 } * (1.0 + 0.05 * i as f64))
+        .collect();
+    let mut t = Vec::new();
+    for (i, ui) in u.iter().enumerate() {
+        for (j, vj) in v.iter().enumerate() {
+            t.push((i, j, ui * vj + if i == j { 1.0 } else { 0.0 }));
+        }
+    }
+    let a = sparse(n, &t);
+    let b: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64 * 0.7).sin()).collect();
+    let mut s = build_solver(
+        &SolverConfig::gmres(n, Preconditioner::None).with_params(TIGHT),
+        &a,
+    )
+    .unwrap();
+    let mut x = vec![0.0; n];
+    let info = s.solve(&b, &mut x).unwrap();
+    assert_eq!(info.iterations, 2, "{info:?}");
+    let res = rel_residual(&a, &x, &b);
+    assert!(res <= 1e-12, "{res:e}");
+}
+
 /// CG (motile's and faer's) and BiCGSTAB stop on a recursively updated residual but report the
 /// true one of the returned `x`, recomputed at convergence. The claim behind
 /// `TRUE_RESIDUAL_MARGIN` (10): on these systems, solved to `rel_tol` from 1e-8 to 1e-14, the
