@@ -59,7 +59,15 @@ fn nodes_are_roots_to_round_off() {
     // 20-point rule: the largest node is 0.9931285991850949 (Abramowitz & Stegun, Table 25.4).
     let (x, w) = gauss_legendre(20).unwrap();
     assert_relative_eq!(x[19], 0.993_128_599_185_094_9, epsilon = 4e-16);
-    assert_relative_eq!(w[19], 0.017_614_007_139_152_12, max_relative = 2e-15);
+    // The outer weight is 5·10⁻¹⁵ off, relatively: the rounding of its node, amplified by
+    // 2|x|/(1 − x²) ≈ 144 (module docs). (With the default absolute epsilon this check used to
+    // pass at any relative error up to 1.3·10⁻¹⁴.)
+    assert_relative_eq!(
+        w[19],
+        0.017_614_007_139_152_12,
+        epsilon = 0.0,
+        max_relative = 6e-15
+    );
     assert_relative_eq!(w.iter().sum::<f64>(), 2.0, epsilon = 1e-14);
     // High order: the weights still sum to 2 and ∫ x² is exact.
     let (x, w) = gauss_legendre(150).unwrap();
@@ -75,6 +83,36 @@ fn order_zero_is_refused() {
     ));
     assert!(EdgeRule::gauss(0).is_err());
     assert_eq!(QuadratureRule::gauss(3).unwrap().len(), 9);
+    // Every constructed rule has points (order 0 and empty point lists are refused).
+    for n in [1, 3] {
+        assert!(!EdgeRule::gauss(n).unwrap().is_empty());
+        assert!(!QuadratureRule::gauss(n).unwrap().is_empty());
+    }
+    let centre = vec![motile_mesh::Point2::new(0.5, 0.5)];
+    assert!(
+        !QuadratureRule::from_points(centre, vec![1.0])
+            .unwrap()
+            .is_empty()
+    );
+}
+
+/// The rules are exactly symmetric, as the module promises (the non-negative half is computed
+/// and mirrored): `x_i = −x_{n−1−i}` and `w_i = w_{n−1−i}` bit for bit, and the middle node of
+/// an odd rule is exactly 0, the root of the odd polynomial `P_n` — not the subnormal that
+/// Newton's method leaves from the asymptotic guess `cos(π/2) ≈ 6·10⁻¹⁷` for some odd n (87,
+/// 89, 93, …), which would also break the mirror symmetry of that node.
+#[test]
+fn rules_are_exactly_symmetric() {
+    for n in 1..=121 {
+        let (x, w) = gauss_legendre(n).unwrap();
+        for (i, (xi, wi)) in x.iter().zip(&w).enumerate() {
+            assert_eq!(*xi, -x[n - 1 - i], "n = {n}, node {i}");
+            assert_eq!(wi.to_bits(), w[n - 1 - i].to_bits(), "n = {n}, weight {i}");
+        }
+        if n % 2 == 1 {
+            assert_eq!(x[n / 2], 0.0, "n = {n}");
+        }
+    }
 }
 
 /// An explicit rule is validated: a NaN weight used to give a mass matrix of NaN entries
