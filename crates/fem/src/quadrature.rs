@@ -6,10 +6,11 @@
 //! three-term recurrence `(k+1) P_{k+1} = (2k+1) x P_k − k P_{k−1}` from the asymptotic initial
 //! guesses `cos(π(i + 3/4)/(n + 1/2))` (as in *Numerical Recipes*, §4.6); the weights are
 //! `2 / ((1 − x²) P_n'(x)²)`. Only the non-negative half is computed; the other half is its mirror
-//! image, so rules are exactly symmetric. Nodes agree with 50-digit reference values to within an
-//! ulp. So do the weights for the orders finite-element integrands need (n ≤ 10, the models'
-//! range); for large n the weights nearest ±1 inherit the rounding of their node, amplified by
-//! about `2|x|/(1 − x²)`: measured relative errors ~7·10⁻¹⁴ at n = 100, ~10⁻¹² at n = 300.
+//! image, so rules are exactly symmetric. Against 40-digit reference values the nodes are within
+//! 3 ulps (most within one) for n ≤ 100. The weights nearest ±1 inherit the rounding of their
+//! node, amplified by about `2|x|/(1 − x²)`: measured relative errors at most 6·10⁻¹⁵ for
+//! n ≤ 10 (the models' range; 27 ulps for the outer weights at n = 10), 7.5·10⁻¹⁵ for n ≤ 20,
+//! 3·10⁻¹⁴ for n ≤ 40, 1.4·10⁻¹³ at n = 100, ~10⁻¹² at n = 300.
 //! At most [`MAX_ORDER`] points per direction.
 
 use nalgebra::Point2;
