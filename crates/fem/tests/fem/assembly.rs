@@ -86,6 +86,50 @@ fn pattern_is_the_q1_adjacency() {
     }
 }
 
+/// A fan of `n` quads around the origin (cell k: the centre, spoke point k on the unit circle, a
+/// point beyond the chord at radius 1.5, spoke point k + 1; convex and counter-clockwise): the
+/// centre shares a cell with all `2n + 1` vertices.
+fn fan(n: usize) -> QuadMesh {
+    let step = std::f64::consts::TAU / n as f64;
+    let mut v = vec![Point2::origin()];
+    for k in 0..n {
+        let t = k as f64 * step;
+        v.push(Point2::new(t.cos(), t.sin()));
+        let t = t + 0.5 * step;
+        v.push(Point2::new(1.5 * t.cos(), 1.5 * t.sin()));
+    }
+    let spoke = |k: usize| 1 + 2 * (k % n);
+    let cells = (0..n)
+        .map(|k| [0, spoke(k), spoke(k) + 1, spoke(k + 1)])
+        .collect();
+    QuadMesh::new(v, cells).unwrap()
+}
+
+/// The scatter plan addresses a column by 16-bit offsets, so a column holds at most 65 535 rows.
+/// At the centre of a fan of 16 384 quads the node couples to all 32 769 nodes: its vector
+/// column has 2 × 32 769 = 65 538 rows, and the vector assembler refuses the mesh with
+/// `TooLarge`, naming the centre and its neighbour count (itself included). (Its scalar column
+/// of 32 769 rows fits; building that plan scans the long column once per cell, ~5·10⁸ steps,
+/// too slow for the unoptimised builds of the mutation runs.) Ignored: `QuadMesh::new` takes
+/// about two minutes to validate this fan of 16 384 long, thin cells (release build).
+#[test]
+#[ignore = "QuadMesh::new takes ~2 min to validate the 16 384-cell fan"]
+fn a_column_too_long_for_16_bit_offsets_is_refused() {
+    let mesh = fan(16_384);
+    assert_eq!(mesh.num_vertices(), 32_769);
+    assert!(matches!(
+        Assembler::vector(&mesh),
+        Err(FemError::TooLarge {
+            node: 0,
+            neighbours: 32_769
+        })
+    ));
+    // A small fan is assembled: the centre's column holds every node.
+    let small = fan(8);
+    let asm = Assembler::scalar(&small).unwrap();
+    assert_eq!(asm.pattern().col_range(0).len(), 17);
+}
+
 #[test]
 fn weighted_and_advection_forms() {
     let mesh = distorted_square(5);
