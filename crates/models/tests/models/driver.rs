@@ -1023,3 +1023,63 @@ fn stale_outputs_are_removed_and_failures_to_remove_are_errors() {
         "{err}"
     );
 }
+
+/// A relative mesh path in a configuration file is relative to that file (`base`), and the
+/// resolved configuration records it as the joined path.
+#[test]
+fn a_relative_mesh_path_is_relative_to_the_configuration_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mesh = motile_mesh::disk(motile_mesh::Point2::origin(), 1.0, 1).unwrap();
+    let file = dir.path().join("coarse.vtu");
+    motile_mesh::io::write_vtu(&file, &mesh, &[], motile_mesh::io::VtuFormat::Ascii).unwrap();
+    let mut doc = toml::Table::new();
+    for s in ["mesh.kind=\"file\"", "mesh.path=\"coarse.vtu\""] {
+        apply_override(&mut doc, s).unwrap();
+    }
+    let p = match prepare("schnakenberg", doc.clone(), Some(dir.path())) {
+        Ok(p) => p,
+        Err(e) => panic!("{e}"),
+    };
+    assert_eq!(p.model.mesh().num_cells(), mesh.num_cells());
+    let resolved = parse_document(&p.resolved, None).unwrap();
+    assert_eq!(
+        resolved["mesh"]["path"].as_str().map(Path::new),
+        Some(file.as_path())
+    );
+    // Without the base it is relative to the working directory, where there is no such file.
+    assert!(prepare("schnakenberg", doc, None).is_err());
+}
+
+/// `check_config_file` names the file only for an error that the file alone makes: when the
+/// overrides fix the file's error and make another, that one is left to `prepare`.
+#[test]
+fn a_configuration_file_is_blamed_only_for_its_own_error() {
+    use motile_models::run::check_config_file;
+    let table = |sets: &[&str]| {
+        let mut doc = toml::Table::new();
+        for s in ["mesh.refine=1"].iter().chain(sets) {
+            apply_override(&mut doc, s).unwrap();
+        }
+        doc
+    };
+    let origin = Path::new("run.toml");
+    let file = table(&["params.d=-1"]);
+    // The file's own error, unchanged by the overrides: named with the file.
+    let err = check_config_file("schnakenberg", &file, &table(&["params.d=-1"]), origin)
+        .map_err(|e| motile_models::chain(&e))
+        .unwrap_err();
+    assert!(
+        err.contains("run.toml") && err.contains("params.d"),
+        "{err}"
+    );
+    // The overrides fix d and break γ: not the file's error.
+    let doc = table(&["params.d=5", "params.gamma=-1"]);
+    assert!(check_config_file("schnakenberg", &file, &doc, origin).is_ok());
+    let err = prepare("schnakenberg", doc, None)
+        .err()
+        .map(|e| motile_models::chain(&e));
+    assert!(
+        err.as_deref().is_some_and(|e| e.contains("params.gamma")),
+        "{err:?}"
+    );
+}
