@@ -20,7 +20,11 @@
 //! Orientation tests are exact (adaptive-precision predicates of the `robust` crate), so
 //! touching and collinear edges are decided without a tolerance. Candidate pairs of edges come
 //! from a uniform grid over the boundary's bounding box, so the check costs about linear time in
-//! the number of boundary edges for meshes whose boundary edges have similar lengths.
+//! the number of boundary edges when the edges are about as long as the distances between them,
+//! as in generated, refined and Gmsh meshes. Many long edges close together make it quadratic:
+//! the zigzag boundary of a fan of `n` thin quads around one vertex (`2n` edges of length 0.5,
+//! `π/n` apart) took 0.08 s to validate at n = 1024, 0.46 s at 2048, 3.4 s at 4096 and about two
+//! minutes at 16 384 (release build).
 
 use nalgebra::Point2;
 use robust::{Coord, orient2d};
