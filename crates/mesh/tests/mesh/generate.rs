@@ -253,3 +253,39 @@ fn refined_disk_numbers_vertices_for_locality() {
     }
     assert!((local.area() - level.area()).abs() < 1e-14);
 }
+
+/// `estimate_bytes` (the figure the CLI prints) is the bound the generators refuse by: the
+/// r = 2 disk (80 cells) fits a limit of exactly its estimate and not one byte less.
+#[test]
+fn the_size_estimate_is_the_refusal_bound() {
+    let need = motile_mesh::estimate_bytes(80);
+    assert!(need > 0);
+    assert!(motile_mesh::disk_with_limit(Point2::origin(), 1.0, 2, need).is_ok());
+    match motile_mesh::disk_with_limit(Point2::origin(), 1.0, 2, need - 1) {
+        Err(MeshError::TooLarge {
+            cells,
+            bytes_needed,
+            ..
+        }) => assert_eq!((cells, bytes_needed), (80, need)),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// Refinement keeps reference coordinates: a mesh that has not moved refines to one whose
+/// reference is its (projected) coordinates; a moved mesh keeps its parent's reference for the
+/// old vertices, not the moved positions.
+#[test]
+fn refinement_keeps_the_reference_coordinates() {
+    let m = disk(Point2::origin(), 1.0, 1).unwrap();
+    let fine = m.refined(&Circle::unit()).unwrap();
+    assert_eq!(fine.reference_vertices(), fine.vertices());
+    let mut moved = m.clone();
+    let w = vec![motile_mesh::Vector2::new(1e-3, 0.0); moved.num_vertices()];
+    moved.advance(&w, 1.0).unwrap();
+    let fine = moved.refined(&Polygonal).unwrap();
+    assert_ne!(fine.reference_vertices(), fine.vertices());
+    // Refinement renumbers the vertices; the parent's reference points are all still there.
+    for p in m.vertices() {
+        assert!(fine.reference_vertices().contains(p), "{p}");
+    }
+}
