@@ -416,6 +416,8 @@ impl Precond<f64> for PrecondOp<'_> {
 mod tests {
     use super::*;
     use crate::SparseMatrix;
+    use faer::Mat;
+    use faer::prelude::*;
     use faer::sparse::Triplet;
 
     /// tridiag(−1, 3, −1) of size n.
@@ -512,51 +514,26 @@ mod tests {
         (csr, vals, a)
     }
 
-    /// `a` as a dense row-major array.
-    #[allow(clippy::needless_range_loop)] // (i, j) index arithmetic reads best
-    fn dense(a: &SparseMatrix) -> Vec<Vec<f64>> {
-        let n = a.nrows();
-        let mut d = vec![vec![0.0; n]; n];
-        let s = a.symbolic();
-        for j in 0..n {
-            for p in s.col_range(j) {
-                d[s.row_idx()[p] as usize][j] += a.val()[p];
-            }
-        }
-        d
-    }
-
     /// The dense matrix of the operator `P` of `kind` (column j = P e_j).
-    fn operator(kind: Preconditioner, csr: &Csr, vals: &[f64]) -> Vec<Vec<f64>> {
+    fn operator(kind: Preconditioner, csr: &Csr, vals: &[f64]) -> Mat<f64> {
         let n = csr.n();
         let mut p = PrecondData::new(kind, csr).unwrap();
         p.refresh(csr, vals).unwrap();
-        let mut m = vec![vec![0.0; n]; n];
+        let mut m = Mat::zeros(n, n);
         for j in 0..n {
             let mut e = vec![0.0; n];
             e[j] = 1.0;
             p.apply_in_place(csr, vals, &mut e);
-            for i in 0..n {
-                m[i][j] = e[i];
+            for (i, v) in e.into_iter().enumerate() {
+                m[(i, j)] = v;
             }
         }
         m
     }
 
-    fn matmul(a: &[Vec<f64>], b: &[Vec<f64>]) -> Vec<Vec<f64>> {
-        let n = a.len();
-        (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| (0..n).map(|k| a[i][k] * b[k][j]).sum())
-                    .collect()
-            })
-            .collect()
-    }
-
     /// Saad's characterisation of ILU(0) (§10.3.2): the product `L̃U` equals `A` on the pattern
     /// of `A` (the dropped fill lies outside it). `P⁻¹ = L̃U` is recovered from the operator
-    /// `P` by Gauss–Jordan and compared with `A` on its pattern; for symmetric `A`, IC(0)'s
+    /// `P` by a dense LU (faer) and compared with `A` on its pattern; for symmetric `A`, IC(0)'s
     /// `Uᵀ D_U⁻¹ U` is the same product. On a 4 × 4 grid (5-point stencil, so fill is
     /// dropped), non-symmetric for ILU(0) and symmetric for both.
     #[test]
@@ -569,48 +546,25 @@ mod tests {
             let (csr, vals, a) = grid(4, c, 0.0);
             let n = csr.n();
             let p = operator(kind, &csr, &vals);
-            // P⁻¹ by Gauss–Jordan on [P | I] (P is well conditioned here).
-            let mut aug: Vec<Vec<f64>> = (0..n)
-                .map(|i| {
-                    let mut r = p[i].clone();
-                    r.extend((0..n).map(|j| if i == j { 1.0 } else { 0.0 }));
-                    r
-                })
-                .collect();
-            for col in 0..n {
-                let piv = (col..n)
-                    .max_by(|&x, &y| aug[x][col].abs().total_cmp(&aug[y][col].abs()))
-                    .unwrap();
-                aug.swap(col, piv);
-                let d = aug[col][col];
-                for v in aug[col].iter_mut() {
-                    *v /= d;
-                }
-                for r in 0..n {
-                    if r != col {
-                        let f = aug[r][col];
-                        let pivot_row = aug[col].clone();
-                        for (v, w) in aug[r].iter_mut().zip(&pivot_row) {
-                            *v -= f * w;
-                        }
-                    }
-                }
-            }
-            let ad = dense(&a);
+            // P⁻¹ by LU (P is well conditioned here).
+            let lu = p
+                .partial_piv_lu()
+                .solve(Mat::<f64>::identity(n, n).as_ref());
+            let ad = a.as_ref().to_dense();
             let s = a.symbolic();
             let mut dropped = 0.0f64;
             for j in 0..n {
                 for p in s.col_range(j) {
                     let i = s.row_idx()[p] as usize;
-                    let lu = aug[i][n + j];
                     assert!(
-                        (lu - ad[i][j]).abs() < 1e-12,
-                        "{kind:?} c = {c}: ({i}, {j}): {lu} vs {}",
-                        ad[i][j]
+                        (lu[(i, j)] - ad[(i, j)]).abs() < 1e-12,
+                        "{kind:?} c = {c}: ({i}, {j}): {} vs {}",
+                        lu[(i, j)],
+                        ad[(i, j)]
                     );
                 }
                 for i in 0..n {
-                    dropped = dropped.max((aug[i][n + j] - ad[i][j]).abs());
+                    dropped = dropped.max((lu[(i, j)] - ad[(i, j)]).abs());
                 }
             }
             // Fill was dropped: P⁻¹ ≠ A off the pattern.
@@ -622,51 +576,37 @@ mod tests {
     /// strict upper part of A): `P⁻¹ (P e_j) = e_j`, the product formed densely here, on a
     /// non-symmetric matrix (so L and U differ) for several ω; Jacobi is `P = D⁻¹`.
     #[test]
-    #[allow(clippy::needless_range_loop)] // (i, j) index arithmetic reads best
     fn ssor_and_jacobi_are_the_textbook_operators() {
         let (csr, vals, a) = grid(3, 0.3, 0.5);
         let n = csr.n();
-        let ad = dense(&a);
+        let ad = a.as_ref().to_dense();
         for omega in [0.7, 1.0, 1.6] {
             let p = operator(Preconditioner::Ssor { omega }, &csr, &vals);
             // D/ω + L (`side` Less) or D/ω + U (`side` Greater), dense.
-            let triangle = |side: std::cmp::Ordering| -> Vec<Vec<f64>> {
-                (0..n)
-                    .map(|i| {
-                        (0..n)
-                            .map(|j| match j.cmp(&i) {
-                                std::cmp::Ordering::Equal => ad[i][i] / omega,
-                                o if o == side => ad[i][j],
-                                _ => 0.0,
-                            })
-                            .collect()
-                    })
-                    .collect()
+            let triangle = |side: std::cmp::Ordering| {
+                Mat::from_fn(n, n, |i, j| match j.cmp(&i) {
+                    std::cmp::Ordering::Equal => ad[(i, i)] / omega,
+                    o if o == side => ad[(i, j)],
+                    _ => 0.0,
+                })
             };
             let lower = triangle(std::cmp::Ordering::Less);
             let upper = triangle(std::cmp::Ordering::Greater);
-            let inv_d: Vec<Vec<f64>> = (0..n)
-                .map(|i| {
-                    (0..n)
-                        .map(|j| {
-                            if i == j {
-                                omega / (2.0 - omega) * omega / ad[i][i]
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect()
-                })
-                .collect();
-            let m = matmul(&matmul(&lower, &inv_d), &upper);
-            let id = matmul(&m, &p);
+            let inv_d = Mat::from_fn(n, n, |i, j| {
+                if i == j {
+                    omega / (2.0 - omega) * omega / ad[(i, i)]
+                } else {
+                    0.0
+                }
+            });
+            let id = &lower * &inv_d * &upper * &p;
             for i in 0..n {
                 for j in 0..n {
                     let e = if i == j { 1.0 } else { 0.0 };
                     assert!(
-                        (id[i][j] - e).abs() < 1e-13,
+                        (id[(i, j)] - e).abs() < 1e-13,
                         "ω {omega}: ({i}, {j}) {}",
-                        id[i][j]
+                        id[(i, j)]
                     );
                 }
             }
@@ -674,15 +614,12 @@ mod tests {
         let p = operator(Preconditioner::Jacobi, &csr, &vals);
         for i in 0..n {
             for j in 0..n {
-                let e = if i == j { 1.0 / ad[i][i] } else { 0.0 };
-                assert_eq!(p[i][j], e, "({i}, {j})");
+                let e = if i == j { 1.0 / ad[(i, i)] } else { 0.0 };
+                assert_eq!(p[(i, j)], e, "({i}, {j})");
             }
         }
-        assert_eq!(operator(Preconditioner::None, &csr, &vals)[1], {
-            let mut e = vec![0.0; n];
-            e[1] = 1.0;
-            e
-        });
+        let none = operator(Preconditioner::None, &csr, &vals);
+        assert_eq!(none, Mat::<f64>::identity(n, n));
     }
 
     /// The faer views (`MatOp` as `LinOp`, `PrecondOp` as `LinOp` and `Precond`) give the
@@ -691,7 +628,6 @@ mod tests {
     /// conjugate forms are the same real operators.
     #[test]
     fn faer_views_apply_the_same_operators_to_strided_columns() {
-        use faer::Mat;
         use faer::dyn_stack::MemBuffer;
         let (csr, vals, _) = grid(3, 0.3, 0.5);
         let n = csr.n();

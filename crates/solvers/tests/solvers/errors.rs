@@ -956,19 +956,10 @@ fn cholesky_refuses_nearly_singular_matrices_whatever_the_signs_of_the_off_diago
 fn lu_condition_estimate_includes_the_norm_of_the_matrix() {
     let n = 100;
     let nf = n as f64;
-    let ones_plus = |delta: f64| {
-        let mut t = Vec::new();
-        for i in 0..n {
-            for j in 0..n {
-                t.push((i, j, if i == j { 1.0 + delta } else { 1.0 }));
-            }
-        }
-        sparse(n, &t)
-    };
     let delta = 2e-13;
     let kappa1 = (nf + delta) * (2.0 * nf + delta - 2.0) / (delta * (nf + delta));
     assert!(kappa1 * nf * f64::EPSILON > 10.0, "{kappa1:e}");
-    match DirectSolver::lu(&ones_plus(delta)).err() {
+    match DirectSolver::lu(&ones_plus(n, delta)).err() {
         Some(SolverError::NumericallySingular {
             context: "lu",
             value,
@@ -980,7 +971,7 @@ fn lu_condition_estimate_includes_the_norm_of_the_matrix() {
         ),
         other => panic!("{other:?}"),
     }
-    let good = ones_plus(1.0);
+    let good = ones_plus(n, 1.0);
     let mut s = DirectSolver::lu(&good).unwrap();
     let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
     let mut x = vec![0.0; n];
