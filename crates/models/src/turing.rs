@@ -464,9 +464,8 @@ impl TuringAnalysis {
     fn analytic_fastest(&self, q1: f64, q2: f64) -> Option<FastestMode> {
         let c = self.conditions();
         // In the variable q̂ = d̄ q with D = d̄ D̂, d̄ = max(d_u, d_v), the quadratic keeps its
-        // form with D̂ in place of D (divided through by d̄²), so its coefficients, and the test
-        // for a vanishing leading one, do not depend on the scale of D (with d ~ 1e-100 the
-        // leading coefficient ~ d⁴ underflowed).
+        // form with D̂ in place of D (divided through by d̄²), so its coefficients do not depend
+        // on the scale of D (with d ~ 1e-100 the leading coefficient ~ d⁴ underflowed).
         let dbar = self.diffusivity[0].max(self.diffusivity[1]);
         let [du, dv] = self.diffusivity.map(|d| d / dbar);
         let (s, p) = (du + dv, du * dv);
@@ -474,26 +473,22 @@ impl TuringAnalysis {
         let qa = p * (4.0 * p - s * s);
         let qb = 2.0 * p * (s * c.trace - 2.0 * kappa);
         let qc = kappa * kappa - s * kappa * c.trace + s * s * c.determinant;
-        let mut roots = Vec::with_capacity(2);
-        if qa.abs() > 1e-14 * (qb.abs() + qc.abs()) {
-            let disc = qb * qb - 4.0 * qa * qc;
-            if disc >= 0.0 {
-                let sq = disc.sqrt();
-                roots.push((-qb + sq) / (2.0 * qa));
-                roots.push((-qb - sq) / (2.0 * qa));
-            }
-        } else if qb != 0.0 {
-            roots.push(-qc / qb);
+        // Only the larger root can be the maximum. The quadratic is s²(λ² + βλ + h) at
+        // λ = −h'/β' = (κ − 2pq)/s, and qa = −p(d̂_u − d̂_v)² < 0 (a Turing instability needs
+        // d_u ≠ d_v; qa = 0 is left to the scan). At the band's start q₁ < κ/(2p), h = 0 while λ
+        // and β are positive, so the quadratic is positive there: its smaller root lies below
+        // q₁, and the larger one is the one stationary point of Re λ inside the band.
+        let disc = qb * qb - 4.0 * qa * qc;
+        if !(qa < 0.0 && disc >= 0.0) {
+            return None;
         }
-        roots
-            .into_iter()
-            .map(|q| q / dbar)
-            .filter(|q| *q > q1 && *q < q2)
-            .map(|k2| FastestMode {
-                k2,
-                rate: self.growth_rate(k2),
-            })
-            .max_by(|x, y| x.rate.total_cmp(&y.rate))
+        // The larger root (−qb − √disc)/(2qa) = 2qc/(√disc − qb), the second form without
+        // cancellation since qb = 2p(s tr J − 2κ) < 0 (tr J < 0 < κ).
+        let k2 = 2.0 * qc / (disc.sqrt() - qb) / dbar;
+        (k2 > q1 && k2 < q2).then(|| FastestMode {
+            k2,
+            rate: self.growth_rate(k2),
+        })
     }
 
     fn numeric_fastest(&self) -> FastestMode {

@@ -116,3 +116,52 @@ fn bad_parameters_are_rejected() {
         .is_err()
     );
 }
+
+/// `F(u, v) = (1, 1)` with the Jacobian claimed to be the identity: every Newton step leaves
+/// `‖F‖` where it was.
+struct Flat;
+
+impl Reaction<2> for Flat {
+    const SPECIES: [&'static str; 2] = ["u", "v"];
+    fn react(&self, _: [f64; 2]) -> [f64; 2] {
+        [1.0, 1.0]
+    }
+    fn jacobian(&self, _: [f64; 2]) -> [[f64; 2]; 2] {
+        [[1.0, 0.0], [0.0, 1.0]]
+    }
+}
+
+#[test]
+fn newton_accepts_only_a_step_that_decreases_the_residual() {
+    // No halving of the first step decreases ‖F‖ = 1, so Newton stops in its first iteration
+    // (a step that merely keeps ‖F‖ would run all 100 iterations without progress).
+    let res = newton_steady_state(&Flat, [0.0, 0.0]);
+    assert!(
+        matches!(res, Err(ModelError::SteadyStateNotFound { iterations: 1, residual }) if residual == 1.0),
+        "{res:?}"
+    );
+}
+
+/// `F(u, v) = (2·10⁸ − u², 3·10⁸ − u v)`: the root `(√2, 3/√2)·10⁴`, where `F` is a difference
+/// of numbers near 10⁸, so it can be evaluated only to about `10⁸ ε ≈ 10⁻⁸`.
+struct Stiff;
+
+impl Reaction<2> for Stiff {
+    const SPECIES: [&'static str; 2] = ["u", "v"];
+    fn react(&self, [u, v]: [f64; 2]) -> [f64; 2] {
+        [2e8 - u * u, 3e8 - u * v]
+    }
+    fn jacobian(&self, [u, v]: [f64; 2]) -> [[f64; 2]; 2] {
+        [[-2.0 * u, 0.0], [-v, -u]]
+    }
+}
+
+#[test]
+fn newton_tolerance_scales_with_the_jacobian_and_the_state() {
+    // The stopping test is ‖F‖ ≤ 1e-13 (1 + ‖J‖ ‖u‖) ≈ 1e-13 · 5e8: the residual that rounding
+    // leaves at the root (~1e-8) passes it, and Newton converges. An absolute 1e-13, or one
+    // scaled by ‖J‖ + ‖u‖ or ‖J‖/‖u‖, is below what F can be evaluated to.
+    let [u, v] = newton_steady_state(&Stiff, [1e4, 1e4]).unwrap();
+    assert_relative_eq!(u, 2.0_f64.sqrt() * 1e4, max_relative = 1e-14);
+    assert_relative_eq!(v, 1.5 * 2.0_f64.sqrt() * 1e4, max_relative = 1e-14);
+}

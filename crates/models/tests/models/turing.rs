@@ -31,6 +31,38 @@ fn turing_conditions_hold_for_the_thesis_parameters() {
 }
 
 #[test]
+fn turing_conditions_are_strict_inequalities() {
+    // Each condition at its boundary, with exactly representable entries: tr J = 0 (a centre
+    // without diffusion), det J = 0, κ = 0 (with a negative or a positive discriminant) and
+    // κ² = 4 d_u d_v det J (h touches zero without becoming negative) all fail (3.2.25) or
+    // (3.2.26).
+    let cases = [
+        // (J, D, stable without diffusion, unstable with diffusion)
+        ([[1.0, 1.0], [-2.0, -1.0]], [1.0, 1.0], false, false), // tr = 0, κ = 0
+        ([[-1.0, 1.0], [1.0, -1.0]], [1.0, 1.0], false, false), // det = 0
+        ([[1.0, 1.0], [1.0, -1.0]], [1.0, 1.0], false, false),  // κ = 0, κ² − 4 det = 8
+        ([[1.0, 1.5], [-1.5, -2.0]], [1.0, 4.0], true, false),  // κ = 2, κ² = 4·4·0.25
+        ([[1.0, 1.5], [-1.5, -2.0]], [1.0, 5.0], true, true),   // κ = 3, κ² > 4·5·0.25
+    ];
+    for (j, d, stable, unstable) in cases {
+        let an = TuringAnalysis::new([1.0, 1.0], j, d).unwrap();
+        let c = an.conditions();
+        assert_eq!(
+            (c.stable_without_diffusion, c.unstable_with_diffusion),
+            (stable, unstable),
+            "J = {j:?}, D = {d:?}: {c:?}"
+        );
+        // The band is where h < 0: none where h only touches zero (not a band of width 0).
+        let band = an.unstable_band();
+        assert_eq!(
+            band.is_some(),
+            unstable || c.determinant < 0.0,
+            "J = {j:?}: {band:?}"
+        );
+    }
+}
+
+#[test]
 fn band_is_gamma_over_5_to_gamma_over_2() {
     // h(k²) = 10k⁴ − 7γk² + γ² = (5k² − γ)(2k² − γ): the band is (γ/5, γ/2).
     for (gamma, lo, hi) in [(29.0, 5.8, 14.5), (100.0, 20.0, 50.0)] {
@@ -70,6 +102,9 @@ fn dispersion_roots_are_the_eigenvalues_of_j_minus_k2_d() {
             );
         }
     }
+    // Complex roots come as a conjugate pair.
+    let [a, b] = an.dispersion(1.0);
+    assert!(a.im != 0.0 && b.re == a.re && b.im == -a.im, "{a:?} {b:?}");
     // k² = 0: λ = −2.9 ± i√(29² − 2.9²).
     let l0 = an.dispersion(0.0);
     assert_relative_eq!(l0[0].re, -2.9, epsilon = 1e-13);
@@ -110,6 +145,46 @@ fn fastest_mode_is_the_maximum_of_the_growth_rate() {
 }
 
 #[test]
+fn the_analysis_does_not_depend_on_the_order_of_the_species() {
+    // Swapping u and v (J → PJP, D → PDP) changes no eigenvalue of J − k²D: the same
+    // conditions, band, fastest mode and 2-SBDF rates, now with the faster-diffusing species first
+    // (d_u > d_v, which the analytic fastest mode normalises differently).
+    for gamma in [29.0, 100.0] {
+        let an = schnakenberg(gamma);
+        let [[a, b], [c, d]] = an.jacobian;
+        let [su, sv] = an.steady_state;
+        let [du, dv] = an.diffusivity;
+        let swapped = TuringAnalysis::new([sv, su], [[d, c], [b, a]], [dv, du]).unwrap();
+        let (x, y) = (an.conditions(), swapped.conditions());
+        assert_eq!((x.trace, x.determinant), (y.trace, y.determinant));
+        assert_relative_eq!(x.kappa, y.kappa, max_relative = 1e-14);
+        assert!(y.is_turing_unstable());
+        let ((p1, p2), (q1, q2)) = (
+            an.unstable_band().unwrap(),
+            swapped.unstable_band().unwrap(),
+        );
+        assert_relative_eq!(p1, q1, max_relative = 1e-13);
+        assert_relative_eq!(p2, q2, max_relative = 1e-13);
+        let (f, g) = (an.fastest_growing(), swapped.fastest_growing());
+        assert_relative_eq!(f.k2, g.k2, max_relative = 1e-12);
+        assert_relative_eq!(f.rate, g.rate, max_relative = 1e-12);
+        // So does the 2-SBDF amplification of each mode (its P = 3I + 2τk²D swaps too).
+        for q in [1.0, f.k2, 40.0] {
+            let (x, y) = (
+                an.sbdf2_growth_rate(q, 2e-3).unwrap(),
+                swapped.sbdf2_growth_rate(q, 2e-3).unwrap(),
+            );
+            assert_relative_eq!(x, y, max_relative = 1e-10);
+            let (x, y) = (
+                an.sbdf2_leading_error(q, 2e-3).unwrap().unwrap(),
+                swapped.sbdf2_leading_error(q, 2e-3).unwrap().unwrap(),
+            );
+            assert_relative_eq!(x.re, y.re, max_relative = 1e-9);
+        }
+    }
+}
+
+#[test]
 fn fastest_mode_without_a_band_is_found_numerically() {
     let k = Schnakenberg {
         d: 1.0,
@@ -138,6 +213,62 @@ fn fastest_mode_looks_outside_the_band_when_tr_j_is_positive() {
     assert_relative_eq!(f.rate, 0.75, epsilon = 1e-12);
 }
 
+/// With `tr J > 0` but a band whose modes outgrow the homogeneous one, the scan and its
+/// golden-section refinement must find the stationary point inside the band.
+#[test]
+fn fastest_mode_found_numerically_inside_the_band_is_the_stationary_point() {
+    // tr J = 0.1 > 0 (Re λ(0) = 0.05, complex roots), det J = 1.1, κ = 9.1: band (0.144, 0.766).
+    for (j, d) in [
+        ([[1.0, 1.0], [-2.0, -0.9]], [1.0, 10.0]),
+        ([[1.0, 1.0], [-2.0, -0.9]], [0.1, 1.0]),
+        // The faster species first.
+        ([[-0.9, -2.0], [1.0, 1.0]], [10.0, 1.0]),
+    ] {
+        let an = TuringAnalysis::new([1.0, 1.0], j, d).unwrap();
+        let c = an.conditions();
+        assert!(c.trace > 0.0);
+        let (q1, q2) = an.unstable_band().unwrap();
+        let f = an.fastest_growing();
+        assert!(f.k2 > q1 && f.k2 < q2, "{f:?} outside ({q1}, {q2})");
+        assert_eq!(f.rate, an.growth_rate(f.k2));
+        // At a maximum inside the band ∂λ/∂k² = 0, i.e. λ = −h'/β' = (κ − 2 d_u d_v k²)/(d_u + d_v):
+        // the scan's grid spacing is 1/2000 of the range, the refinement must do much better.
+        let (s, p) = (d[0] + d[1], d[0] * d[1]);
+        let stationary = (c.kappa - 2.0 * p * f.k2) / s;
+        assert_relative_eq!(f.rate, stationary, max_relative = 1e-6);
+        // And nothing on a fine scan of [0, 2 q₂] grows faster.
+        let best = (0..=200_000)
+            .map(|i| an.growth_rate(2.0 * q2 * f64::from(i) / 2e5))
+            .fold(f64::MIN, f64::max);
+        assert!(
+            best <= f.rate * (1.0 + 1e-13) && best >= f.rate * (1.0 - 1e-9),
+            "{f:?} vs scan {best}"
+        );
+    }
+}
+
+/// Without a band (here κ² < 4 d_u d_v det J), the fastest mode can still lie far out, at the
+/// reaction scale `|J|/d`: the scan must reach it.
+#[test]
+fn fastest_mode_without_a_band_can_lie_at_the_reaction_scale() {
+    let (j, d) = ([[-18.0, 17.5], [-12.4, 7.9]], [1.3e-3, 0.165e-3]);
+    let an = TuringAnalysis::new([1.0, 1.0], j, d).unwrap();
+    assert!(an.unstable_band().is_none() && an.conditions().stable_without_diffusion);
+    let f = an.fastest_growing();
+    // Re λ(0) = tr J / 2 = −5.05; the maximum is −0.357 near k² = 18 235.
+    assert!((f.k2 - 18_235.0).abs() < 10.0 && f.rate > -0.36, "{f:?}");
+    let (s, p) = (d[0] + d[1], d[0] * d[1]);
+    let c = an.conditions();
+    assert_relative_eq!(f.rate, (c.kappa - 2.0 * p * f.k2) / s, max_relative = 1e-6);
+    let best = (0..=200_000)
+        .map(|i| an.growth_rate(0.5 * f64::from(i)))
+        .fold(f64::MIN, f64::max);
+    assert!(
+        best <= f.rate + 1e-12 && best >= f.rate - 1e-6,
+        "{f:?} vs scan {best}"
+    );
+}
+
 /// With `det J < 0`, `h(0) < 0`: the band starts at 0 whatever κ is (here κ < 0, where
 /// (3.2.26) fails).
 #[test]
@@ -157,8 +288,30 @@ fn band_with_a_negative_determinant_starts_at_zero() {
 #[test]
 fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
     let an = schnakenberg(29.0);
-    // Unstable real, stable real, stable complex (k² = 0) modes.
-    for q in [9.8696, 3.39, 40.0, 0.0] {
+    // Unstable real, stable real, stable complex (k² = 0, and k² = 1 where the diffusion term
+    // wᵀKv/wᵀv of the leading error is a complex quotient) modes.
+    for q in [9.8696, 3.39, 40.0, 0.0, 1.0] {
+        check_leading_error(&an, q);
+    }
+    // Triangular J − K, where one of the two candidate eigenvectors from the rows (right
+    // eigenvector of the upper, left of the lower triangular one) vanishes at λ = m₁₁ and the
+    // other must be taken. With v or w ∝ e₂ the term wᵀKv/wᵀv is d_v k², exactly.
+    let upper = TuringAnalysis::new([1.0, 1.0], [[-2.0, 1.0], [0.0, -1.0]], [1.0, 10.0]).unwrap();
+    let lower = TuringAnalysis::new([1.0, 1.0], [[-2.0, 0.0], [1.0, -1.0]], [1.0, 10.0]).unwrap();
+    for an in [upper, lower] {
+        // k² = 0.05: m₀₀ = −2.05 < m₁₁ = −1.5 = λ.
+        let (q, tau, lam) = (0.05, 1e-3, -1.5);
+        assert_eq!(an.dispersion(q)[0].re, lam);
+        let lead = an.sbdf2_leading_error(q, tau).unwrap().unwrap();
+        let exact = -tau * tau * lam * lam * (2.0 * lam / 3.0 + 10.0 * q);
+        assert_relative_eq!(lead.re, exact, max_relative = 1e-12);
+    }
+}
+
+/// The 2-SBDF rate error of the mode `q` converges at second order to the predicted leading
+/// term, for τ = 2e-3 / 2^i, i < 5.
+fn check_leading_error(an: &TuringAnalysis, q: f64) {
+    {
         let lam = an.dispersion(q)[0].re;
         let mut prev: Option<(f64, f64)> = None;
         for i in 0..5 {
@@ -183,6 +336,19 @@ fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
             prev = Some((err, mismatch));
         }
     }
+}
+
+#[test]
+fn leading_error_is_none_only_at_a_double_root() {
+    // J = (1 1; −1 −1) at k² = 0 is a Jordan block: λ = 0 twice, and wᵀv = 0.
+    let jordan = TuringAnalysis::new([1.0, 1.0], [[1.0, 1.0], [-1.0, -1.0]], [1.0, 10.0]).unwrap();
+    assert_eq!(jordan.sbdf2_leading_error(0.0, 1e-3).unwrap(), None);
+    // Split by J₁₀ = −1 + 2⁻⁴⁰ (det = −2⁻⁴⁰): λ = ±2⁻²⁰, |wᵀv| ≈ 2⁻²⁰ |v||w|, far above the
+    // 1e-12 cut.
+    let j10 = -1.0 + 2.0_f64.powi(-40);
+    let split = TuringAnalysis::new([1.0, 1.0], [[1.0, 1.0], [j10, -1.0]], [1.0, 10.0]);
+    let lead = split.unwrap().sbdf2_leading_error(0.0, 1e-3).unwrap();
+    assert!(lead.is_some_and(|z| z.re.is_finite()), "{lead:?}");
 }
 
 #[test]
