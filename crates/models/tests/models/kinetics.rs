@@ -142,14 +142,15 @@ fn newton_accepts_only_a_step_that_decreases_the_residual() {
     );
 }
 
-/// `F(u, v) = (2·10⁸ − u², 3·10⁸ − u v)`: the root `(√2, 3/√2)·10⁴`, where `F` is a difference
-/// of numbers near 10⁸, so it can be evaluated only to about `10⁸ ε ≈ 10⁻⁸`.
+/// `F(u, v) = (2·10⁸ − u², 3·10⁸ − u v) + 10⁻⁸`: the root is about `(√2, 3/√2)·10⁴`, where
+/// `F` is a difference of numbers near 10⁸ (exact, a multiple of their spacing 2.98e-8) plus
+/// 10⁻⁸, so no double makes `|F|` smaller than 10⁻⁸.
 struct Stiff;
 
 impl Reaction<2> for Stiff {
     const SPECIES: [&'static str; 2] = ["u", "v"];
     fn react(&self, [u, v]: [f64; 2]) -> [f64; 2] {
-        [2e8 - u * u, 3e8 - u * v]
+        [(2e8 - u * u) + 1e-8, (3e8 - u * v) + 1e-8]
     }
     fn jacobian(&self, [u, v]: [f64; 2]) -> [[f64; 2]; 2] {
         [[-2.0 * u, 0.0], [-v, -u]]
@@ -158,9 +159,9 @@ impl Reaction<2> for Stiff {
 
 #[test]
 fn newton_tolerance_scales_with_the_jacobian_and_the_state() {
-    // The stopping test is ‖F‖ ≤ 1e-13 (1 + ‖J‖ ‖u‖) ≈ 1e-13 · 5e8: the residual that rounding
-    // leaves at the root (~1e-8) passes it, and Newton converges. An absolute 1e-13, or one
-    // scaled by ‖J‖ + ‖u‖ or ‖J‖/‖u‖, is below what F can be evaluated to.
+    // The stopping test is ‖F‖ ≤ 1e-13 (1 + ‖J‖ ‖u‖) ≈ 1e-13 · 7e8: the residual left at the
+    // root (≥ 1e-8) passes it, and Newton converges. An absolute 1e-13, or one scaled by
+    // ‖J‖ + ‖u‖ (5.6e-9) or ‖J‖/‖u‖, is below what F can reach.
     let [u, v] = newton_steady_state(&Stiff, [1e4, 1e4]).unwrap();
     assert_relative_eq!(u, 2.0_f64.sqrt() * 1e4, max_relative = 1e-14);
     assert_relative_eq!(v, 1.5 * 2.0_f64.sqrt() * 1e4, max_relative = 1e-14);

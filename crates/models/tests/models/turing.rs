@@ -180,6 +180,10 @@ fn the_analysis_does_not_depend_on_the_order_of_the_species() {
                 swapped.sbdf2_leading_error(q, 2e-3).unwrap().unwrap(),
             );
             assert_relative_eq!(x.re, y.re, max_relative = 1e-9);
+            assert!(
+                (x.im - y.im).abs() <= 1e-9 * x.abs(),
+                "k² = {q}: {x:?} {y:?}"
+            );
         }
     }
 }
@@ -295,9 +299,10 @@ fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
     }
     // Triangular J − K, where one of the two candidate eigenvectors from the rows (right
     // eigenvector of the upper, left of the lower triangular one) vanishes at λ = m₁₁ and the
-    // other must be taken. With v or w ∝ e₂ the term wᵀKv/wᵀv is d_v k², exactly.
-    let upper = TuringAnalysis::new([1.0, 1.0], [[-2.0, 1.0], [0.0, -1.0]], [1.0, 10.0]).unwrap();
-    let lower = TuringAnalysis::new([1.0, 1.0], [[-2.0, 0.0], [1.0, -1.0]], [1.0, 10.0]).unwrap();
+    // other (its second entry the larger) must be taken. With v or w ∝ e₂ the term wᵀKv/wᵀv
+    // is d_v k², exactly.
+    let upper = TuringAnalysis::new([1.0, 1.0], [[-2.0, 0.1], [0.0, -1.0]], [1.0, 10.0]).unwrap();
+    let lower = TuringAnalysis::new([1.0, 1.0], [[-2.0, 0.0], [0.1, -1.0]], [1.0, 10.0]).unwrap();
     for an in [upper, lower] {
         // k² = 0.05: m₀₀ = −2.05 < m₁₁ = −1.5 = λ.
         let (q, tau, lam) = (0.05, 1e-3, -1.5);
