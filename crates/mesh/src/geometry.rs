@@ -20,7 +20,7 @@ pub struct Quality {
     /// all cells. Since the determinant is affine in each reference coordinate, the corner minimum
     /// is the minimum over the whole cell.
     pub min_jacobian: f64,
-    /// The cell where [`Quality::min_jacobian`] is attained.
+    /// The lowest-numbered cell where [`Quality::min_jacobian`] is attained.
     pub worst_cell: usize,
     /// Smallest scaled Jacobian (corner determinant over the product of the two edge lengths),
     /// 1 for rectangles, ≤ 0 for inverted cells.

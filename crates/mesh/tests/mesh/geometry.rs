@@ -2,7 +2,10 @@
 //! to the disk at second order.
 
 use approx::assert_relative_eq;
-use motile_mesh::{Circle, Point2, Polygonal, QuadMesh, Vector2, disk, rectangle};
+use motile_mesh::{
+    Circle, GAUSS2_01, Point2, Polygonal, QuadMesh, Vector2, disk, jacobian_at, quad_area,
+    rectangle,
+};
 use proptest::prelude::*;
 
 #[test]
@@ -61,6 +64,8 @@ fn perimeter_converges_to_two_pi() {
 fn vertex_normals_are_the_parallelogram_average() {
     let m = disk(Point2::origin(), 1.0, 3).unwrap();
     let normals = m.boundary_vertex_normals();
+    // One normal per vertex.
+    assert_eq!(normals.len(), m.num_vertices());
     let mut worst: f64 = 0.0;
     for (v, n) in normals.iter().enumerate() {
         if m.is_boundary_vertex(v) {
@@ -169,4 +174,120 @@ fn match_vertices_refuses_a_nan_or_negative_tolerance() {
         m.match_vertices(&points, 0.0).unwrap(),
         (0..9).collect::<Vec<_>>()
     );
+}
+
+/// The quad (0,0) (2,0) (3,3) (0,1): its bilinear map from `[0,1]²` has the Jacobian
+/// determinant `2 + 4s + t` (the `st` terms cancel), so its area is `∫J = 4.5`.
+fn general_quad() -> QuadMesh {
+    let v = vec![
+        Point2::new(0.0, 0.0),
+        Point2::new(2.0, 0.0),
+        Point2::new(3.0, 3.0),
+        Point2::new(0.0, 1.0),
+    ];
+    QuadMesh::new(v, vec![[0, 1, 2, 3]]).unwrap()
+}
+
+/// The 2-point Gauss–Legendre nodes on `[0, 1]` are the roots of the shifted Legendre
+/// polynomial `6x² − 6x + 1` (sum 1, product 1/6), in increasing order, and integrate cubics
+/// exactly.
+#[test]
+fn gauss_nodes_are_the_roots_of_the_shifted_legendre_polynomial() {
+    let [g0, g1] = GAUSS2_01;
+    assert!(0.0 < g0 && g0 < g1 && g1 < 1.0);
+    assert_relative_eq!(g0 + g1, 1.0, epsilon = 1e-15);
+    assert_relative_eq!(g0 * g1, 1.0 / 6.0, epsilon = 1e-15);
+    for g in GAUSS2_01 {
+        assert!((6.0 * g * g - 6.0 * g + 1.0).abs() < 1e-15, "{g}");
+    }
+    // ∫₀¹ x³ dx = 1/4.
+    assert_relative_eq!(0.5 * (g0.powi(3) + g1.powi(3)), 0.25, epsilon = 1e-15);
+}
+
+/// `jacobian_at` is the determinant of the bilinear map at any reference point, not only the
+/// corners: `2 + 4s + t` for the general quad; `vertex_jacobians` are its corner values and
+/// `gauss_jacobians` its values at the Gauss points in the documented order.
+#[test]
+fn jacobians_of_a_general_quad_are_its_analytic_determinant() {
+    let m = general_quad();
+    let p = m.cell_points(0);
+    let exact = |s: f64, t: f64| 2.0 + 4.0 * s + t;
+    for (s, t) in [
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (0.3, 0.8),
+        (0.9, 0.1),
+        (0.25, 0.5),
+        (1.0, 1.0),
+    ] {
+        assert_relative_eq!(jacobian_at(&p, s, t), exact(s, t), epsilon = 1e-14);
+    }
+    assert_eq!(m.vertex_jacobians(0), [2.0, 6.0, 7.0, 3.0]);
+    let [g0, g1] = GAUSS2_01;
+    let expected = [exact(g0, g0), exact(g1, g0), exact(g0, g1), exact(g1, g1)];
+    for (j, e) in m.gauss_jacobians(0).iter().zip(expected) {
+        assert_relative_eq!(*j, e, epsilon = 1e-14);
+    }
+    // The Gauss rule integrates the (affine) determinant exactly: the area.
+    let mean = m.gauss_jacobians(0).iter().sum::<f64>() / 4.0;
+    assert_relative_eq!(mean, m.cell_area(0), epsilon = 1e-14);
+    assert_relative_eq!(quad_area(&p), 4.5, epsilon = 1e-15);
+}
+
+/// The centroid weights the cells' triangles by their areas: for the general quad, triangles
+/// of areas 3 and 1.5 with centroids (5/3, 1) and (1, 4/3) give (13/9, 10/9).
+#[test]
+fn centroid_of_a_general_quad_is_area_weighted() {
+    let g = general_quad().centroid();
+    assert_relative_eq!(g.x, 13.0 / 9.0, epsilon = 1e-14);
+    assert_relative_eq!(g.y, 10.0 / 9.0, epsilon = 1e-14);
+}
+
+/// Quality of the general quad from its corner determinants 2, 6, 7, 3 and edge lengths 2, √10,
+/// √13, 1: the smallest determinant 2, the smallest scaled Jacobian `7/(√13·√10)` (at corner 2,
+/// between the edges of lengths √10 and √13) and the aspect ratio √13.
+#[test]
+fn quality_of_a_general_quad_is_analytic() {
+    let q = general_quad().quality();
+    assert_relative_eq!(q.min_jacobian, 2.0, epsilon = 1e-14);
+    assert_eq!(q.worst_cell, 0);
+    assert_relative_eq!(q.min_scaled_jacobian, 7.0 / 130f64.sqrt(), epsilon = 1e-14);
+    assert_relative_eq!(q.max_aspect_ratio, 13f64.sqrt(), epsilon = 1e-14);
+}
+
+/// `worst_cell` is the lowest cell attaining the smallest determinant: cell 0 of a uniform
+/// grid (all cells tie), and cell 2 (determinant 0.5 at its top corners) once the top vertex
+/// shared by cells 1 and 2 moves right by half a cell. The aspect ratio is then the largest
+/// over the cells, √1.25/0.5 in cell 2 (1.5 in cell 1), and the smallest scaled Jacobian
+/// 1/√1.25 (corner 1 of cell 1, corner 3 of cell 2).
+#[test]
+fn quality_names_the_lowest_worst_cell() {
+    let m = rectangle([0.0, 0.0], [3.0, 1.0], 3, 1).unwrap();
+    let q = m.quality();
+    assert_eq!(q.worst_cell, 0);
+    assert_relative_eq!(q.min_jacobian, 1.0, epsilon = 1e-14);
+    let mut v = m.vertices().to_vec();
+    v[6].x += 0.5;
+    let moved = QuadMesh::new(v, m.cells().to_vec()).unwrap();
+    let q = moved.quality();
+    assert_eq!(q.worst_cell, 2);
+    assert_relative_eq!(q.min_jacobian, 0.5, epsilon = 1e-14);
+    assert_relative_eq!(q.max_aspect_ratio, 1.25f64.sqrt() / 0.5, epsilon = 1e-14);
+    assert_relative_eq!(q.min_scaled_jacobian, 1.0 / 1.25f64.sqrt(), epsilon = 1e-14);
+}
+
+/// Of several unused points within the tolerance the nearest is matched, wherever it comes in
+/// the points: here a decoy just left of each vertex (first in x order) and one farther right.
+#[test]
+fn match_vertices_takes_the_nearest_point() {
+    let m = rectangle([0.0, 0.0], [1.0, 1.0], 2, 2).unwrap();
+    let n = m.num_vertices();
+    let mut points = Vec::new();
+    for p in m.vertices() {
+        points.push(p + Vector2::new(-2e-3, 0.0));
+        points.push(p + Vector2::new(1e-3, 0.0));
+        points.push(p + Vector2::new(3e-3, 0.0));
+    }
+    let map = m.match_vertices(&points, 0.01).unwrap();
+    assert_eq!(map, (0..n).map(|i| 3 * i + 1).collect::<Vec<_>>());
 }
