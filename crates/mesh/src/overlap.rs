@@ -240,4 +240,199 @@ mod tests {
         assert!(!folds_back(a, b, p(2.0, 0.0)));
         assert!(!folds_back(a, b, p(1.0, 1.0)));
     }
+
+    /// A point level with a vertex where the boundary keeps rising (the square's right side
+    /// split at (1, 0.5)), or keeps falling (the same loop clockwise): the two edges at that
+    /// vertex count one crossing between them, not two.
+    #[test]
+    fn winding_counts_a_crossing_at_a_vertex_once() {
+        let pts = [
+            p(0.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 0.5),
+            p(1.0, 1.0),
+            p(0.0, 1.0),
+        ];
+        let ccw: Vec<[Point2<f64>; 2]> = (0..5).map(|k| [pts[k], pts[(k + 1) % 5]]).collect();
+        let cw: Vec<[Point2<f64>; 2]> = ccw.iter().map(|&[a, b]| [b, a]).collect();
+        assert_eq!(winding(&ccw, p(0.5, 0.5)), 1);
+        assert_eq!(winding(&cw, p(0.5, 0.5)), -1);
+        assert_eq!(winding(&ccw, p(1.5, 0.5)), 0);
+        assert_eq!(winding(&cw, p(1.5, 0.5)), 0);
+    }
+
+    /// `segments_meet` of the segments in all eight orders (either end first, either segment
+    /// first), which must agree: whether two segments meet does not depend on how they are
+    /// named.
+    fn meet_every_way(a: Point2<f64>, b: Point2<f64>, c: Point2<f64>, d: Point2<f64>) -> bool {
+        let first = segments_meet(a, b, c, d);
+        for (s, t) in [((a, b), (c, d)), ((c, d), (a, b))] {
+            for (p, q) in [(s.0, s.1), (s.1, s.0)] {
+                for (r, u) in [(t.0, t.1), (t.1, t.0)] {
+                    assert_eq!(
+                        segments_meet(p, q, r, u),
+                        first,
+                        "{p} {q} / {r} {u} against {a} {b} / {c} {d}"
+                    );
+                }
+            }
+        }
+        first
+    }
+
+    /// Proper crossings in every orientation, ends touching where the bounding boxes only touch
+    /// (in x and in y), and segments whose bounding boxes overlap although they do not meet:
+    /// one crosses the other's line outside the other, or both lie on one side.
+    #[test]
+    fn segment_tests_do_not_depend_on_the_order_of_the_ends() {
+        // A proper crossing of two diagonals.
+        assert!(meet_every_way(
+            p(0.0, 0.0),
+            p(2.0, 2.0),
+            p(2.0, 0.0),
+            p(0.0, 2.0)
+        ));
+        // Ends touching, the bounding boxes touching in x, then in y.
+        assert!(meet_every_way(
+            p(0.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 0.0),
+            p(2.0, 1.0)
+        ));
+        assert!(meet_every_way(
+            p(0.0, 0.0),
+            p(0.0, 1.0),
+            p(0.0, 1.0),
+            p(1.0, 2.0)
+        ));
+        // One end on the inside of the other segment (a T).
+        assert!(meet_every_way(
+            p(0.0, 0.0),
+            p(2.0, 2.0),
+            p(1.0, 1.0),
+            p(2.0, 0.0)
+        ));
+        // The line x = 1.5 meets the diagonal at (1.5, 1.5), beyond the vertical segment.
+        assert!(!meet_every_way(
+            p(0.0, 0.0),
+            p(2.0, 2.0),
+            p(1.5, 0.0),
+            p(1.5, 1.0)
+        ));
+        // Both ends of the short segment below the diagonal.
+        assert!(!meet_every_way(
+            p(0.0, 0.0),
+            p(2.0, 2.0),
+            p(1.6, 0.0),
+            p(2.0, 1.0)
+        ));
+        // Collinear, overlapping bounding boxes in x only: apart.
+        assert!(!meet_every_way(
+            p(0.0, 0.0),
+            p(1.0, 1.0),
+            p(1.5, 1.5),
+            p(2.0, 2.0)
+        ));
+    }
+
+    /// The loops of a square annulus: the outer square (0,0)–(4,4) counter-clockwise, five edges
+    /// (its top split at (2, 4), so the inner loop starts at an odd edge), with the ring cell
+    /// along its bottom, and the inner square (1,1)–(3,3) clockwise (an annulus) or
+    /// counter-clockwise (the cells then cover the inner square twice).
+    fn annulus(inner_ccw: bool) -> (Vec<Point2<f64>>, Vec<BoundaryEdge>, Vec<[usize; 4]>) {
+        let v = vec![
+            p(0.0, 0.0),
+            p(4.0, 0.0),
+            p(4.0, 4.0),
+            p(0.0, 4.0),
+            p(1.0, 1.0),
+            p(3.0, 1.0),
+            p(3.0, 3.0),
+            p(1.0, 3.0),
+            p(2.0, 4.0),
+        ];
+        // Cell 0 is the ring cell along the bottom, cell 1 one next to the inner loop's first
+        // edge on its left (inside the inner square if it is counter-clockwise, below it if not).
+        let cells = if inner_ccw {
+            vec![[0, 1, 5, 4], [4, 5, 6, 7]]
+        } else {
+            vec![[0, 1, 5, 4], [0, 1, 5, 4]]
+        };
+        let edge = |cell, vertices| BoundaryEdge {
+            cell,
+            local: 0,
+            edge: 0,
+            vertices,
+        };
+        let mut b: Vec<BoundaryEdge> = [[0, 1], [1, 2], [2, 8], [8, 3], [3, 0]]
+            .map(|e| edge(0, e))
+            .to_vec();
+        if inner_ccw {
+            b.extend((0..4).map(|k| edge(1, [4 + k, 4 + (k + 1) % 4])));
+        } else {
+            // 5 → 4 → 7 → 6 → 5: the ring to the left.
+            b.extend([[5, 4], [4, 7], [7, 6], [6, 5]].map(|e| edge(1, e)));
+        }
+        (v, b, cells)
+    }
+
+    /// Every loop is probed, not only the first: the annulus passes, and with its inner loop
+    /// counter-clockwise the second loop's first edge is named with the plane covered twice
+    /// next to it (its boundary edges do not meet, so only the winding number finds this).
+    #[test]
+    fn a_loop_winding_the_wrong_way_is_an_overlap() {
+        let (v, b, cells) = annulus(false);
+        assert!(find_overlap(&b, &cells, |i| v[i]).is_none());
+        let (v, b, cells) = annulus(true);
+        match find_overlap(&b, &cells, |i| v[i]) {
+            Some(MeshError::Overlap { cell, edge, cover }) => {
+                assert_eq!((cell, edge, cover), (1, [4, 5], 2));
+            }
+            other => panic!("{other:?}"),
+        }
+        // The outer loop alone is embedded.
+        assert!(find_overlap(&b[..5], &cells, |i| v[i]).is_none());
+    }
+
+    /// A self-crossing loop A(−2,−1) B(0,−1) C(2,1) D(2,−1) E(0,1) F(−2,1): edges BC and DE
+    /// cross at (1, 0), right of the bounding box's centre, and reach its right and top sides.
+    /// The grid of candidate pairs (3 × 3 cells) must put both edges into the cells they cover
+    /// for the crossing to be found.
+    #[test]
+    fn a_crossing_at_the_side_of_the_bounding_box_is_found() {
+        let pts = [
+            p(-2.0, -1.0),
+            p(0.0, -1.0),
+            p(2.0, 1.0),
+            p(2.0, -1.0),
+            p(0.0, 1.0),
+            p(-2.0, 1.0),
+        ];
+        let n = pts.len();
+        let boundary: Vec<BoundaryEdge> = (0..n)
+            .map(|k| BoundaryEdge {
+                cell: 0,
+                local: 0,
+                edge: k,
+                vertices: [k, (k + 1) % n],
+            })
+            .collect();
+        let ends: Vec<[Point2<f64>; 2]> = (0..n).map(|k| [pts[k], pts[(k + 1) % n]]).collect();
+        match crossing(&boundary, &ends) {
+            Some(MeshError::BoundaryIntersection { first, second }) => {
+                assert_eq!((first, second), ([1, 2], [3, 4]));
+            }
+            other => panic!("{other:?}"),
+        }
+        // The rectangle with the same bounding box does not cross itself.
+        let rect = [pts[0], pts[3], pts[2], pts[5]];
+        let ends: Vec<[Point2<f64>; 2]> = (0..4).map(|k| [rect[k], rect[(k + 1) % 4]]).collect();
+        let closed: Vec<BoundaryEdge> = (0..4)
+            .map(|k| BoundaryEdge {
+                vertices: [k, (k + 1) % 4],
+                ..boundary[k]
+            })
+            .collect();
+        assert!(crossing(&closed, &ends).is_none());
+    }
 }
