@@ -289,3 +289,73 @@ fn refinement_keeps_the_reference_coordinates() {
         assert!(fine.reference_vertices().contains(p), "{p}");
     }
 }
+
+/// Rectangles the generator cannot build are parameter errors naming the parameter: no cells in
+/// one direction, a non-finite corner coordinate (any of the four), an upper corner not above
+/// the lower one in x or in y; and one too large for the memory limit is `TooLarge` (2²⁰ × 2²⁰
+/// cells, refused before anything is allocated).
+#[test]
+fn bad_rectangle_parameters() {
+    let name = |r: Result<motile_mesh::QuadMesh, MeshError>| match r {
+        Err(MeshError::InvalidParameter { name, .. }) => name,
+        other => panic!("{other:?}"),
+    };
+    for (nx, ny) in [(0, 1), (1, 0), (0, 0)] {
+        assert_eq!(name(rectangle([0.0, 0.0], [1.0, 1.0], nx, ny)), "nx, ny");
+    }
+    for k in 0..4 {
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut c = [0.0, 0.0, 1.0, 1.0];
+            c[k] = bad;
+            assert_eq!(name(rectangle([c[0], c[1]], [c[2], c[3]], 1, 1)), "corners");
+        }
+    }
+    for (lower, upper) in [
+        ([0.0, 0.0], [1.0, 0.0]),
+        ([0.0, 0.0], [1.0, -1.0]),
+        ([0.0, 0.0], [0.0, 1.0]),
+        ([0.0, 0.0], [-1.0, 1.0]),
+    ] {
+        assert_eq!(name(rectangle(lower, upper, 1, 1)), "corners", "{upper:?}");
+    }
+    let n = 1 << 20;
+    match rectangle([0.0, 0.0], [1.0, 1.0], n, n) {
+        Err(MeshError::TooLarge { cells, .. }) => assert_eq!(cells, (n * n) as u128),
+        other => panic!("{other:?}"),
+    }
+}
+
+/// The rectangle's vertices are numbered row by row from the lower left, with spacing
+/// `(upper − lower)/n`, and its last row and column are the upper corner exactly where
+/// `lower + n·h` rounds below it (0.1 + 3 · 0.3 < 1 and 0.2 + 7 · 0.1 < 0.9); cell `(i, j)` is
+/// `j·nx + i`, counter-clockwise from its lower left vertex.
+#[test]
+fn rectangle_numbering_and_exact_corners() {
+    let (lower, upper) = ([0.1, 0.2], [1.0, 0.9]);
+    let m = rectangle(lower, upper, 3, 7).unwrap();
+    let (hx, hy) = ((upper[0] - lower[0]) / 3.0, (upper[1] - lower[1]) / 7.0);
+    assert!(lower[0] + 3.0 * hx < upper[0] && lower[1] + 7.0 * hy < upper[1]);
+    assert_eq!(m.num_vertices(), 4 * 8);
+    for j in 0..=7 {
+        for i in 0..=3 {
+            let p = m.vertices()[j * 4 + i];
+            let x = if i == 3 {
+                upper[0]
+            } else {
+                lower[0] + i as f64 * hx
+            };
+            let y = if j == 7 {
+                upper[1]
+            } else {
+                lower[1] + j as f64 * hy
+            };
+            assert_eq!((p.x, p.y), (x, y), "vertex ({i}, {j})");
+        }
+    }
+    for j in 0..7 {
+        for i in 0..3 {
+            let v = j * 4 + i;
+            assert_eq!(m.cells()[j * 3 + i], [v, v + 1, v + 5, v + 4]);
+        }
+    }
+}

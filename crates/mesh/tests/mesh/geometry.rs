@@ -3,8 +3,8 @@
 
 use approx::assert_relative_eq;
 use motile_mesh::{
-    Circle, GAUSS2_01, Point2, Polygonal, QuadMesh, Vector2, disk, jacobian_at, quad_area,
-    rectangle,
+    BoundaryShape, Circle, GAUSS2_01, Point2, Polygonal, QuadMesh, Vector2, disk, jacobian_at,
+    quad_area, rectangle,
 };
 use proptest::prelude::*;
 
@@ -290,4 +290,28 @@ fn match_vertices_takes_the_nearest_point() {
     }
     let map = m.match_vertices(&points, 0.01).unwrap();
     assert_eq!(map, (0..n).map(|i| 3 * i + 1).collect::<Vec<_>>());
+}
+
+/// The circle projects radially onto itself (its centre to the point at angle 0) and its normal
+/// is the radial unit vector, unknown at the centre; straight edges project to themselves and
+/// know no normal.
+#[test]
+fn shapes_project_and_give_normals() {
+    let c = Circle {
+        center: Point2::new(1.0, 2.0),
+        radius: 3.0,
+    };
+    assert_eq!(c.project(c.center), Point2::new(4.0, 2.0));
+    let q = c.project(Point2::new(1.0 + 0.8, 2.0 - 0.6));
+    assert_relative_eq!(q.x, 1.0 + 2.4, epsilon = 1e-15);
+    assert_relative_eq!(q.y, 2.0 - 1.8, epsilon = 1e-15);
+    let n = c.normal(Point2::new(1.0 - 6.0, 2.0 + 8.0)).unwrap();
+    assert_relative_eq!(n.x, -0.6, epsilon = 1e-15);
+    assert_relative_eq!(n.y, 0.8, epsilon = 1e-15);
+    assert_eq!(c.normal(c.center), None);
+    let u = Circle::unit();
+    assert_eq!((u.center, u.radius), (Point2::origin(), 1.0));
+    let p = Point2::new(0.25, -7.0);
+    assert_eq!(Polygonal.project(p), p);
+    assert_eq!(Polygonal.normal(p), None);
 }
