@@ -351,27 +351,30 @@ mod tests {
             p(1.0, 3.0),
             p(2.0, 4.0),
         ];
-        // Cell 0 is the ring cell along the bottom, cell 1 one next to the inner loop's first
-        // edge on its left (inside the inner square if it is counter-clockwise, below it if not).
-        let cells = if inner_ccw {
-            vec![[0, 1, 5, 4], [4, 5, 6, 7]]
-        } else {
-            vec![[0, 1, 5, 4], [0, 1, 5, 4]]
-        };
+        // The ring cells along the bottom, right, top and left sides, and the inner square; every
+        // boundary edge is owned by a cell to its left.
+        let cells = vec![
+            [0, 1, 5, 4],
+            [1, 2, 6, 5],
+            [2, 3, 7, 6],
+            [3, 0, 4, 7],
+            [4, 5, 6, 7],
+        ];
         let edge = |cell, vertices| BoundaryEdge {
             cell,
             local: 0,
             edge: 0,
             vertices,
         };
-        let mut b: Vec<BoundaryEdge> = [[0, 1], [1, 2], [2, 8], [8, 3], [3, 0]]
-            .map(|e| edge(0, e))
+        let mut b: Vec<BoundaryEdge> = [(0, [0, 1]), (1, [1, 2]), (2, [2, 8]), (2, [8, 3])]
+            .map(|(c, e)| edge(c, e))
             .to_vec();
+        b.push(edge(3, [3, 0]));
         if inner_ccw {
-            b.extend((0..4).map(|k| edge(1, [4 + k, 4 + (k + 1) % 4])));
+            b.extend((0..4).map(|k| edge(4, [4 + k, 4 + (k + 1) % 4])));
         } else {
             // 5 → 4 → 7 → 6 → 5: the ring to the left.
-            b.extend([[5, 4], [4, 7], [7, 6], [6, 5]].map(|e| edge(1, e)));
+            b.extend([(0, [5, 4]), (3, [4, 7]), (2, [7, 6]), (1, [6, 5])].map(|(c, e)| edge(c, e)));
         }
         (v, b, cells)
     }
@@ -386,7 +389,7 @@ mod tests {
         let (v, b, cells) = annulus(true);
         match find_overlap(&b, &cells, |i| v[i]) {
             Some(MeshError::Overlap { cell, edge, cover }) => {
-                assert_eq!((cell, edge, cover), (1, [4, 5], 2));
+                assert_eq!((cell, edge, cover), (4, [4, 5], 2));
             }
             other => panic!("{other:?}"),
         }
