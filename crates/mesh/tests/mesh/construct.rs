@@ -293,3 +293,69 @@ fn a_slit_of_zero_width_is_refused() {
     open[9].y = 1.1;
     QuadMesh::new(open, c).unwrap();
 }
+
+/// Reference coordinates: `set_reference` takes one finite point per vertex and refuses a wrong
+/// length (`LengthMismatch`) or a non-finite point in x or in y (`NonFiniteVertex` naming it),
+/// keeping the old reference; `reset_reference` makes the current coordinates the reference.
+#[test]
+fn reference_coordinates_are_set_checked_and_reset() {
+    let mut m = motile_mesh::rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+    let shifted: Vec<Point2<f64>> = m
+        .vertices()
+        .iter()
+        .map(|p| p + motile_mesh::Vector2::new(2.0, 0.0))
+        .collect();
+    m.set_reference(shifted.clone()).unwrap();
+    assert_eq!(m.reference_vertices(), &shifted[..]);
+    let err = m.set_reference(shifted[..3].to_vec()).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            MeshError::LengthMismatch {
+                found: 3,
+                expected: 4,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    for bad in [Point2::new(f64::NAN, 0.0), Point2::new(0.0, f64::INFINITY)] {
+        let mut r = shifted.clone();
+        r[2] = bad;
+        let err = m.set_reference(r).unwrap_err();
+        assert!(
+            matches!(err, MeshError::NonFiniteVertex { vertex: 2 }),
+            "{err}"
+        );
+    }
+    assert_eq!(m.reference_vertices(), &shifted[..]);
+    m.reset_reference();
+    assert_eq!(m.reference_vertices(), m.vertices());
+}
+
+/// `cell_edges` and `edge_cells` are inverse: local edge `k` of cell `c` is an edge whose
+/// cells include `c` and whose vertices are the cell's vertices `k`, `k + 1`; the second cell
+/// is `NO_CELL` exactly for boundary edges (a 2 × 1 grid: 7 edges, one interior).
+#[test]
+fn cell_edges_and_edge_cells_agree() {
+    let m = motile_mesh::rectangle([0.0, 0.0], [2.0, 1.0], 2, 1).unwrap();
+    assert_eq!(m.cell_edges().len(), 2);
+    assert_eq!(m.edge_cells().len(), 7);
+    for (c, ce) in m.cell_edges().iter().enumerate() {
+        for (k, &e) in ce.iter().enumerate() {
+            assert!(m.edge_cells()[e].contains(&c));
+            let mut want = [m.cells()[c][k], m.cells()[c][(k + 1) % 4]];
+            let mut got = m.edges()[e];
+            want.sort_unstable();
+            got.sort_unstable();
+            assert_eq!(got, want);
+        }
+    }
+    let interior: Vec<usize> = (0..7)
+        .filter(|&e| m.edge_cells()[e][1] != motile_mesh::NO_CELL)
+        .collect();
+    assert_eq!(interior.len(), 1);
+    assert_eq!(m.edge_cells()[interior[0]], [0, 1]);
+    assert_eq!(m.cell_edges()[0][1], interior[0]);
+    assert_eq!(m.cell_edges()[1][3], interior[0]);
+}
