@@ -1,7 +1,7 @@
 //! The dispersion relation, Turing conditions, band, fastest mode and the 2-SBDF amplification.
 
 use approx::assert_relative_eq;
-use motile_models::turing::TuringAnalysis;
+use motile_models::turing::{Complex, TuringAnalysis};
 use motile_models::{ModelError, Schnakenberg};
 
 fn schnakenberg(gamma: f64) -> TuringAnalysis {
@@ -340,6 +340,29 @@ fn check_leading_error(an: &TuringAnalysis, q: f64) {
             }
             prev = Some((err, mismatch));
         }
+    }
+}
+
+#[test]
+fn complex_leading_error_predicts_the_frequency_error_too() {
+    // For complex λ the root ρ ≈ e^{λ_h τ} of 2-SBDF is complex: ln ρ / τ − λ, real part and
+    // imaginary part (the error in the frequency), is the complex leading error up to O(τ³).
+    let an = schnakenberg(29.0);
+    for q in [0.0, 1.0, 2.0] {
+        let lam = an.dispersion(q)[0];
+        assert!(lam.im != 0.0);
+        let tau = 1.25e-4;
+        let rho = an
+            .sbdf2_roots(q, tau)
+            .unwrap()
+            .into_iter()
+            .find(|r| r.im * lam.im > 0.0)
+            .unwrap();
+        let l = rho.ln();
+        let err = Complex::new(l.re / tau - lam.re, l.im / tau - lam.im);
+        let lead = an.sbdf2_leading_error(q, tau).unwrap().unwrap();
+        let miss = Complex::new(err.re - lead.re, err.im - lead.im).abs() / lead.abs();
+        assert!(miss < 0.02, "k² = {q}: error {err:?}, predicted {lead:?}");
     }
 }
 
