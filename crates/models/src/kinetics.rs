@@ -156,7 +156,9 @@ mod tests {
             }
         }
         let s = Schnakenberg::default();
-        for p in [[1.0, 0.9], [0.3, 2.0], [1.7, 0.1]] {
+        // Including states far from 1, where the step must scale with |u_j| (a step of
+        // ε^{1/3}/|u_j| drowns the difference in rounding).
+        for p in [[1.0, 0.9], [0.3, 2.0], [1.7, 0.1], [1e3, 1e-3], [1e-3, 1e4]] {
             let (ja, jf) = (s.jacobian(p), Fd(s).jacobian(p));
             for i in 0..2 {
                 for j in 0..2 {
@@ -184,6 +186,15 @@ mod tests {
             },
             Schnakenberg {
                 a: -0.1,
+                ..Default::default()
+            },
+            // b and d must be positive (as γ above), not only non-negative.
+            Schnakenberg {
+                b: 0.0,
+                ..Default::default()
+            },
+            Schnakenberg {
+                d: 0.0,
                 ..Default::default()
             },
         ];

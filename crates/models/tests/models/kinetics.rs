@@ -23,6 +23,14 @@ fn schnakenberg_steady_state_is_thesis_3_2_9() {
         assert_relative_eq!(v, 0.9, epsilon = 1e-15);
         let f = k.react([u, v]);
         assert!(f[0].abs() < 1e-13 && f[1].abs() < 1e-13);
+        // (a + b, b/(a + b)²) is a zero of F for any a, b, not only the thesis' a + b = 1.
+        for (a, b) in [(0.2, 1.3), (0.05, 0.4), (1.0, 2.0)] {
+            let k = Schnakenberg { a, b, ..k };
+            let [u, v] = k.homogeneous_steady_state().unwrap();
+            assert_relative_eq!(u, a + b, max_relative = 1e-15);
+            let f = k.react([u, v]);
+            assert!(f[0].abs() < 1e-12 && f[1].abs() < 1e-12, "{a} {b}: {f:?}");
+        }
         // γ J with J = (f_u f_v; g_u g_v) = (−1 + 2uv, u²; −2uv, −u²) = (0.8, 1; −1.8, −1).
         let j = k.jacobian([u, v]);
         let expect = [[0.8, 1.0], [-1.8, -1.0]];
