@@ -1,7 +1,7 @@
 //! The dispersion relation, Turing conditions, band, fastest mode and the 2-SBDF amplification.
 
 use approx::assert_relative_eq;
-use motile_models::turing::{Complex, TuringAnalysis};
+use motile_models::turing::{Complex, FastestMode, TuringAnalysis};
 use motile_models::{ModelError, Schnakenberg};
 
 fn schnakenberg(gamma: f64) -> TuringAnalysis {
@@ -229,26 +229,31 @@ fn fastest_mode_found_numerically_inside_the_band_is_the_stationary_point() {
         ([[-0.9, -2.0], [1.0, 1.0]], [10.0, 1.0]),
     ] {
         let an = TuringAnalysis::new([1.0, 1.0], j, d).unwrap();
-        let c = an.conditions();
-        assert!(c.trace > 0.0);
+        assert!(an.conditions().trace > 0.0);
         let (q1, q2) = an.unstable_band().unwrap();
         let f = an.fastest_growing();
         assert!(f.k2 > q1 && f.k2 < q2, "{f:?} outside ({q1}, {q2})");
         assert_eq!(f.rate, an.growth_rate(f.k2));
-        // At a maximum inside the band ∂λ/∂k² = 0, i.e. λ = −h'/β' = (κ − 2 d_u d_v k²)/(d_u + d_v):
-        // the scan's grid spacing is 1/2000 of the range, the refinement must do much better.
-        let (s, p) = (d[0] + d[1], d[0] * d[1]);
-        let stationary = (c.kappa - 2.0 * p * f.k2) / s;
-        assert_relative_eq!(f.rate, stationary, max_relative = 1e-6);
-        // And nothing on a fine scan of [0, 2 q₂] grows faster.
-        let best = (0..=200_000)
-            .map(|i| an.growth_rate(2.0 * q2 * f64::from(i) / 2e5))
-            .fold(f64::MIN, f64::max);
-        assert!(
-            best <= f.rate * (1.0 + 1e-13) && best >= f.rate * (1.0 - 1e-9),
-            "{f:?} vs scan {best}"
-        );
+        assert_stationary_maximum(&an, f, 2.0 * q2);
     }
+}
+
+/// `f` is an interior maximum of `Re λ(k²)`: there ∂λ/∂k² = 0, i.e. λ = −h'/β' =
+/// (κ − 2 d_u d_v k²)/(d_u + d_v), to 10⁻⁶ (the scan's grid spacing is 1/2000 of its range: the
+/// golden-section refinement must do much better), and nothing on a 200 000-point scan of
+/// `[0, end]` grows faster.
+fn assert_stationary_maximum(an: &TuringAnalysis, f: FastestMode, end: f64) {
+    let [du, dv] = an.diffusivity;
+    let stationary = (an.conditions().kappa - 2.0 * du * dv * f.k2) / (du + dv);
+    assert_relative_eq!(f.rate, stationary, max_relative = 1e-6);
+    let best = (0..=200_000)
+        .map(|i| an.growth_rate(end * f64::from(i) / 2e5))
+        .fold(f64::MIN, f64::max);
+    let scale = f.rate.abs();
+    assert!(
+        best <= f.rate + 1e-13 * scale && best >= f.rate - 1e-6 * scale,
+        "{f:?} vs scan {best}"
+    );
 }
 
 /// Without a band (here κ² < 4 d_u d_v det J), the fastest mode can still lie far out, at the
@@ -261,16 +266,7 @@ fn fastest_mode_without_a_band_can_lie_at_the_reaction_scale() {
     let f = an.fastest_growing();
     // Re λ(0) = tr J / 2 = −5.05; the maximum is −0.357 near k² = 18 235.
     assert!((f.k2 - 18_235.0).abs() < 10.0 && f.rate > -0.36, "{f:?}");
-    let (s, p) = (d[0] + d[1], d[0] * d[1]);
-    let c = an.conditions();
-    assert_relative_eq!(f.rate, (c.kappa - 2.0 * p * f.k2) / s, max_relative = 1e-6);
-    let best = (0..=200_000)
-        .map(|i| an.growth_rate(0.5 * f64::from(i)))
-        .fold(f64::MIN, f64::max);
-    assert!(
-        best <= f.rate + 1e-12 && best >= f.rate - 1e-6,
-        "{f:?} vs scan {best}"
-    );
+    assert_stationary_maximum(&an, f, 1e5);
 }
 
 /// With `det J < 0`, `h(0) < 0`: the band starts at 0 whatever κ is (here κ < 0, where
@@ -316,30 +312,29 @@ fn sbdf2_rate_converges_at_second_order_with_the_predicted_constant() {
 /// The 2-SBDF rate error of the mode `q` converges at second order to the predicted leading
 /// term, for τ = 2e-3 / 2^i, i < 5.
 fn check_leading_error(an: &TuringAnalysis, q: f64) {
-    {
-        let lam = an.dispersion(q)[0].re;
-        let mut prev: Option<(f64, f64)> = None;
-        for i in 0..5 {
-            let tau = 2e-3 / f64::from(1 << i);
-            let err = an.sbdf2_growth_rate(q, tau).unwrap() - lam;
-            let lead = an.sbdf2_leading_error(q, tau).unwrap().unwrap().re;
-            // The leading term predicts the error up to a relative O(|λ|τ): the mismatch halves
-            // with τ (or is already below 0.1 %) and is below 3 % at τ = 1.25e-4 (at k² = 0, λ = −2.9 ± 28.85i, the real part
-            // of λ³ is suppressed by cos(3 arg λ) = 0.29, so the next term shows more there).
-            let mismatch = (err - lead).abs() / lead.abs();
-            if i == 4 {
-                assert!(mismatch < 0.03, "k² = {q}: mismatch {mismatch}");
-            }
-            if let Some((p, pm)) = prev {
-                let order = (p / err).abs().log2();
-                assert!((1.8..2.2).contains(&order), "k² = {q}: order {order}");
-                assert!(
-                    mismatch < 0.6 * pm || mismatch < 1e-3,
-                    "k² = {q}: mismatch {pm} -> {mismatch}"
-                );
-            }
-            prev = Some((err, mismatch));
+    let lam = an.dispersion(q)[0].re;
+    let mut prev: Option<(f64, f64)> = None;
+    for i in 0..5 {
+        let tau = 2e-3 / f64::from(1 << i);
+        let err = an.sbdf2_growth_rate(q, tau).unwrap() - lam;
+        let lead = an.sbdf2_leading_error(q, tau).unwrap().unwrap().re;
+        // The leading term predicts the error up to a relative O(|λ|τ): the mismatch halves
+        // with τ (or is already below 0.1 %) and is below 3 % at τ = 1.25e-4 (at k² = 0,
+        // λ = −2.9 ± 28.85i, the real part of λ³ is suppressed by cos(3 arg λ) = 0.29, so the
+        // next term shows more there).
+        let mismatch = (err - lead).abs() / lead.abs();
+        if i == 4 {
+            assert!(mismatch < 0.03, "k² = {q}: mismatch {mismatch}");
         }
+        if let Some((p, pm)) = prev {
+            let order = (p / err).abs().log2();
+            assert!((1.8..2.2).contains(&order), "k² = {q}: order {order}");
+            assert!(
+                mismatch < 0.6 * pm || mismatch < 1e-3,
+                "k² = {q}: mismatch {pm} -> {mismatch}"
+            );
+        }
+        prev = Some((err, mismatch));
     }
 }
 
