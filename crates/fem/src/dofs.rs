@@ -120,6 +120,26 @@ mod tests {
         assert_eq!((v.dof(0, 1), v.dof(4, 0), v.dof(8, 1)), (1, 8, 17));
     }
 
+    /// `cell_dofs` lists, in local order, the dofs `dof(node, c)` of the cell's nodes: for the
+    /// vector space `2·node, 2·node + 1` per node.
+    #[test]
+    fn cell_dofs_are_the_dofs_of_the_cells_nodes_in_local_order() {
+        let m = square();
+        let (s, v) = (DofMap::scalar(&m), DofMap::vector(&m));
+        for cell in 0..m.num_cells() {
+            let nodes = m.cells()[cell];
+            assert_eq!(s.cell_dofs(&m, cell), nodes.to_vec());
+            let expected: Vec<usize> = nodes
+                .iter()
+                .flat_map(|&n| [v.dof(n, 0), v.dof(n, 1)])
+                .collect();
+            assert_eq!(v.cell_dofs(&m, cell), expected);
+        }
+        // Cell 3 of the 2×2 square has nodes 4, 5, 8, 7 (counter-clockwise from its lower left).
+        assert_eq!(m.cells()[3], [4, 5, 8, 7]);
+        assert_eq!(v.cell_dofs(&m, 3), vec![8, 9, 10, 11, 16, 17, 14, 15]);
+    }
+
     /// A component out of range used to be checked only by a debug assertion: in release
     /// `DofMap::scalar(&m).dof(0, 2)` returned 2, the dof of node 2.
     #[test]

@@ -91,4 +91,25 @@ mod tests {
         let g: Vector2<f64> = Q1Quad.gradients(&p).iter().sum();
         assert!((s - 1.0).abs() < 1e-15 && g.norm() < 1e-15);
     }
+
+    /// A tabulation has one entry per point of its rule; only one built by hand can be empty.
+    #[test]
+    fn a_tabulation_has_the_rules_points() {
+        for n in 1..=3 {
+            let rule = QuadratureRule::gauss(n).unwrap();
+            let t = Tabulation::new(&Q1Quad, &rule);
+            assert_eq!((t.len(), t.is_empty()), (n * n, false));
+            assert_eq!(
+                t.values[n * n - 1],
+                Q1Quad.values(&rule.points()[n * n - 1])
+            );
+        }
+        let empty = Tabulation::<4> {
+            points: vec![],
+            weights: vec![],
+            values: vec![],
+            ref_grads: vec![],
+        };
+        assert_eq!((empty.len(), empty.is_empty()), (0, true));
+    }
 }

@@ -2,7 +2,7 @@
 //! to panic during assembly (index out of bounds) and a longer one was silently read from its
 //! first entries.
 
-use motile_fem::{Assembler, FemError, forms};
+use motile_fem::{Assembler, FemError, QPoint, forms};
 use motile_mesh::{Point2, QuadMesh, Vector2, disk, rectangle};
 
 use crate::common::{bits, distorted_square, matvec, nodal};
@@ -205,4 +205,29 @@ fn kernel_accessors_give_nan_for_a_field_of_the_wrong_length() {
     vasm.linear_vector_into(&mesh, &mut b, |q, v| q.vector_value_of(&f2).dot(&v.value))
         .unwrap();
     assert!((b.iter().sum::<f64>() - 4.0).abs() < 1e-14);
+}
+
+/// `weighted_laplace` multiplies the stiffness kernel by the coefficient at the quadrature
+/// point: a constant 3 gives `3K`, a variable coefficient the kernel written out, bit for bit.
+#[test]
+fn weighted_laplace_scales_the_stiffness_by_the_coefficient() {
+    let mesh = distorted_square(4);
+    let mut asm = Assembler::scalar(&mesh).unwrap();
+    let k = asm.bilinear(&mesh, forms::laplace()).unwrap();
+    let s = asm
+        .bilinear(&mesh, forms::weighted_laplace(|_| 3.0))
+        .unwrap();
+    assert!(k.val().iter().any(|&v| v.abs() > 0.1));
+    for (a, b) in s.val().iter().zip(k.val()) {
+        assert!(
+            (a - 3.0 * b).abs() <= 1e-14 * b.abs().max(1.0),
+            "{a} against 3·{b}"
+        );
+    }
+    let d = |q: &QPoint<'_>| 1.0 + q.x().x * q.x().y;
+    let s = asm.bilinear(&mesh, forms::weighted_laplace(d)).unwrap();
+    let s0 = asm
+        .bilinear(&mesh, |q, u, v| d(q) * u.grad.dot(&v.grad))
+        .unwrap();
+    assert_eq!(bits(s.val()), bits(s0.val()));
 }
