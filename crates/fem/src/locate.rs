@@ -366,3 +366,68 @@ impl PointLocator {
         Ok(gradient_in(mesh, u, cell, xi))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bins and the boxes only make the search fast (every candidate is checked by Newton,
+    /// so a wrong bin or box changes no value): this checks that they do. A padded cell box
+    /// rejects points beyond its pad, and each bin of the locator lists only the few cells near
+    /// it, so a query costs `O(1)`, not `O(num_cells)`.
+    #[test]
+    fn bins_and_boxes_prune_the_search() {
+        let c = [(1.0, 2.0), (3.0, 2.0), (3.0, 3.0), (1.0, 3.0)].map(|(x, y)| Point2::new(x, y));
+        let b = cell_box(&c);
+        let pad = 2.0 * TOL;
+        assert_eq!(b, [1.0 - pad, 2.0 - pad, 3.0 + pad, 3.0 + pad]);
+        for (x, y) in [(1.0, 2.0), (3.0, 3.0), (2.0, 2.5), (1.0 - pad, 3.0 + pad)] {
+            assert!(in_box(&b, Point2::new(x, y)), "({x}, {y})");
+        }
+        for (x, y) in [
+            (0.99, 2.5),
+            (3.01, 2.5),
+            (2.0, 1.99),
+            (2.0, 3.01),
+            (0.0, 0.0),
+        ] {
+            assert!(!in_box(&b, Point2::new(x, y)), "({x}, {y})");
+        }
+        // The pad follows the larger extent, whichever axis it is on.
+        let c = [(2.0, 1.0), (3.0, 1.0), (3.0, 3.0), (2.0, 3.0)].map(|(x, y)| Point2::new(x, y));
+        assert_eq!(cell_box(&c), [2.0 - pad, 1.0 - pad, 3.0 + pad, 3.0 + pad]);
+
+        let disk = motile_mesh::disk(Point2::origin(), 1.0, 4).unwrap();
+        let rect = motile_mesh::rectangle([-1.0, 2.0], [3.0, 3.0], 32, 8).unwrap();
+        for mesh in [&disk, &rect] {
+            let l = PointLocator::new(mesh);
+            let n = mesh.num_cells();
+            let bins = l.nx * l.ny;
+            assert!(
+                bins >= n && bins <= 2 * n + 2 * (l.nx + l.ny),
+                "{bins} bins"
+            );
+            let most = (0..bins).map(|b| l.offsets[b + 1] - l.offsets[b]).max();
+            assert!(
+                most.is_some_and(|m| m <= 12),
+                "a bin of {most:?} of {n} cells"
+            );
+            // Every cell is listed in the bin of each of its points.
+            for cell in (0..n).step_by(7) {
+                let p = mesh.cell_points(cell);
+                let centre =
+                    Point2::from((p[0].coords + p[1].coords + p[2].coords + p[3].coords) / 4.0);
+                for q in [centre, p[0], p[2]] {
+                    let (i, j) = l.bin_of(q.x, q.y);
+                    let bin = j * l.nx + i;
+                    assert!(l.cells[l.offsets[bin]..l.offsets[bin + 1]].contains(&cell));
+                }
+            }
+            // The bins are the uniform grid over the bounding box.
+            let (i, j) = l.bin_of(l.lower.x + 0.5 / l.scale.x, l.lower.y + 1.5 / l.scale.y);
+            assert_eq!((i, j), (0, 1));
+            let (i, j) = l.bin_of(l.lower.x + (l.nx as f64 - 0.5) / l.scale.x, l.lower.y);
+            assert_eq!((i, j), (l.nx - 1, 0));
+        }
+    }
+}
