@@ -208,17 +208,34 @@ mod tests {
         record(&slot, nan(9));
         record(&slot, Failure::sum(0, 0, f64::INFINITY));
         assert_eq!(take(slot).map(|f| f.at), Some(7));
+        // Sums rank by column, then row, whatever the order they are recorded in.
+        let sums = [(5, 3), (1, 4), (6, 3)];
+        for first in 0..3 {
+            let slot = Slot::new(None);
+            for k in 0..3 {
+                let (row, col) = sums[(first + k) % 3];
+                record(&slot, Failure::sum(row, col, f64::INFINITY));
+            }
+            assert_eq!(
+                take(slot).map(|f| f.kind),
+                Some(Kind::Sum {
+                    row: 5,
+                    col: 3,
+                    value: f64::INFINITY
+                }),
+                "{first}"
+            );
+        }
+        // Of two failures that rank the same, the first recorded is kept.
         let slot = Slot::new(None);
-        record(&slot, Failure::sum(5, 3, f64::INFINITY));
-        record(&slot, Failure::sum(1, 4, f64::INFINITY));
-        record(&slot, Failure::sum(6, 3, f64::INFINITY));
-        assert_eq!(
-            take(slot).map(|f| f.kind),
-            Some(Kind::Sum {
-                row: 5,
-                col: 3,
-                value: f64::INFINITY
-            })
-        );
+        record(&slot, nan(4));
+        let inf = Failure {
+            at: 4,
+            kind: Kind::NonFinite {
+                value: f64::INFINITY,
+            },
+        };
+        record(&slot, inf);
+        assert!(take(slot).is_some_and(|f| f.at == 4 && f != inf));
     }
 }
