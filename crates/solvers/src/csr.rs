@@ -355,7 +355,9 @@ mod tests {
         let v = [3.0, -4.0, 0.0];
         assert_eq!(norm2_robust(&v), 5.0);
         assert_eq!(scale_exponent(&v), 0);
-        for s in [1e300, 1e160, 1e-160, 1e-170, 1e-300, 1e-310] {
+        // ‖w‖² beyond 2^±600 is rescaled, whether it overflows (1e160) or not (1e100), and
+        // whether it underflows (1e-160) or not (1e-100).
+        for s in [1e300, 1e160, 1e100, 1e-100, 1e-160, 1e-170, 1e-300, 1e-310] {
             let w: Vec<f64> = v.iter().map(|x| x * s).collect();
             let n = norm2_robust(&w);
             assert!((n / (5.0 * s) - 1.0).abs() < 1e-12, "{s:e}: {n:e}");
@@ -439,6 +441,69 @@ mod tests {
             a.first_asymmetry(1e-12)
         );
         assert!(a.first_asymmetry(1e-12).is_some());
+    }
+
+    /// The one-pass check's tolerance is `rel_tol·√(|a_ii| |a_jj|)`, as in the general check,
+    /// at any scale of the matrix: a change of half the tolerance passes, one of twice fails.
+    #[test]
+    fn mirrored_asymmetry_tolerance_is_relative_to_the_diagonal() {
+        let rel_tol = 1e-10;
+        for scale in [1e-8, 1.0, 1e8] {
+            // [[4, 1, 0], [1, 9, 2], [0, 2, 16]]·scale: √(a_ii a_jj) is 6·scale for (1, 0),
+            // 12·scale for (2, 1); they are the values at 1 and 4 in faer's column order.
+            let t: Vec<_> = [
+                (0, 0, 4.0),
+                (1, 0, 1.0),
+                (0, 1, 1.0),
+                (1, 1, 9.0),
+                (2, 1, 2.0),
+                (1, 2, 2.0),
+                (2, 2, 16.0),
+            ]
+            .iter()
+            .map(|&(i, j, v)| Triplet::new(i, j, v * scale))
+            .collect();
+            let a = SparseMatrix::try_new_from_triplets(3, 3, &t).unwrap();
+            let csr = Csr::new(&a).unwrap();
+            assert!(csr.mirrored);
+            for (k, pair, root) in [(1, (1, 0), 6.0), (4, (2, 1), 12.0)] {
+                for (factor, expect) in [(0.5, None), (2.0, Some(pair))] {
+                    let mut b = a.clone();
+                    b.val_mut()[k] += factor * rel_tol * root * scale;
+                    let mut vals = vec![0.0; csr.nnz()];
+                    csr.gather(&b, &mut vals).unwrap();
+                    let what = format!("scale {scale:e}, entry {pair:?}, {factor} × tolerance");
+                    assert_eq!(csr.first_asymmetry(&b, &vals, rel_tol), expect, "{what}");
+                    assert_eq!(b.first_asymmetry(rel_tol), expect, "{what}");
+                }
+            }
+        }
+    }
+
+    /// From `PAR_MIN_ROWS` rows on, the product is formed in parallel chunks of `CHUNK` rows:
+    /// the same rows, bit for bit, as the column product (here with a last, partial chunk).
+    #[test]
+    fn parallel_product_by_rows_equals_the_column_product() {
+        let n = PAR_MIN_ROWS + CHUNK + 7;
+        let mut t = Vec::new();
+        for i in 0..n {
+            t.push(Triplet::new(i, i, 3.0 + (i % 5) as f64));
+            if i >= 1 {
+                t.push(Triplet::new(i, i - 1, -1.0 - (i % 3) as f64 / 4.0));
+            }
+            if i + 7 < n {
+                t.push(Triplet::new(i, i + 7, 0.5 + (i % 7) as f64 / 8.0));
+            }
+        }
+        let a = SparseMatrix::try_new_from_triplets(n, n, &t).unwrap();
+        let csr = Csr::new(&a).unwrap();
+        let mut vals = vec![0.0; csr.nnz()];
+        csr.gather(&a, &mut vals).unwrap();
+        let x: Vec<f64> = (0..n).map(|i| 1.0 + (i % 11) as f64 / 3.0).collect();
+        let (mut y, mut z) = (vec![0.0; n], vec![0.0; n]);
+        csr.spmv(&vals, &x, &mut y);
+        csc_mul(&a, &x, &mut z);
+        assert_eq!(y, z);
     }
 
     #[test]
