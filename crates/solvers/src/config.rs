@@ -225,3 +225,48 @@ impl SolverConfig {
         self.params.validate()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The constructors give the method and preconditioner asked for (none for the direct
+    /// methods, which ignore it), the default tolerances and the residual check on;
+    /// `is_direct` tells the factorising methods from the Krylov ones.
+    #[test]
+    fn constructors_and_is_direct() {
+        let with = |method, precond| SolverConfig {
+            method,
+            precond,
+            params: KrylovParams::default(),
+            check_residual: true,
+        };
+        let pc = Preconditioner::Ic0;
+        for (cfg, expected, direct) in [
+            (SolverConfig::cg(pc), with(Method::Cg, pc), false),
+            (
+                SolverConfig::gmres(30, pc),
+                with(Method::Gmres { restart: 30 }, pc),
+                false,
+            ),
+            (
+                SolverConfig::bicgstab(pc),
+                with(Method::Bicgstab, pc),
+                false,
+            ),
+            (
+                SolverConfig::cholesky(),
+                with(Method::Cholesky, Preconditioner::None),
+                true,
+            ),
+            (
+                SolverConfig::lu(),
+                with(Method::Lu, Preconditioner::None),
+                true,
+            ),
+        ] {
+            assert_eq!(cfg, expected);
+            assert_eq!(cfg.method.is_direct(), direct, "{cfg:?}");
+        }
+    }
+}
