@@ -412,6 +412,23 @@ mod tests {
         assert!(clone.shares_pattern(&a));
         assert_eq!(a.to_faer().to_dense(), a.as_ref().to_dense());
         assert_eq!(a.nnz(), 13);
+        // Values in column order: column 0 holds rows 0 and 1, column 1 rows 0, 1 and 2.
+        assert_eq!(a.val()[..5], [2.0, -1.0, -1.0, 2.0, -1.0]);
+        assert_eq!(
+            format!("{a:?}"),
+            "SparseMatrix { nrows: 5, ncols: 5, nnz: 13, .. }"
+        );
+        // Same dimensions, other column pointers; same column pointers, other row indices.
+        let diag = |n: usize| {
+            let t: Vec<_> = (0..n).map(|i| Triplet::new(i, i, 1.0)).collect();
+            SparseMatrix::try_new_from_triplets(n, n, &t).unwrap()
+        };
+        assert!(!diag(5).same_pattern(&a) && !a.same_pattern(&diag(5)));
+        let swap = [Triplet::new(1, 0, 1.0), Triplet::new(0, 1, 1.0)];
+        let swap = SparseMatrix::try_new_from_triplets(2, 2, &swap).unwrap();
+        assert_eq!(swap.symbolic().col_ptr(), diag(2).symbolic().col_ptr());
+        assert!(!swap.same_pattern(&diag(2)));
+        assert!(diag(2).same_pattern(&diag(2)));
     }
 
     #[test]
@@ -453,6 +470,23 @@ mod tests {
             )
             .unwrap();
             assert_eq!(b.first_asymmetry(1e-12), expect);
+        }
+        // The scale is √(|a_ii| |a_jj|) = 6 for a_00 = 4, a_11 = 9 (not their sum, 13, nor their
+        // quotient): a difference of 0.9 times the tolerance passes, of 1.1 times fails.
+        let rel_tol = 1e-10;
+        for (factor, expect) in [(0.9, None), (1.1, Some((1, 0)))] {
+            let b = SparseMatrix::try_new_from_triplets(
+                2,
+                2,
+                &[
+                    Triplet::new(0, 0, 4.0),
+                    Triplet::new(1, 0, 1.0),
+                    Triplet::new(0, 1, 1.0 + factor * 6.0 * rel_tol),
+                    Triplet::new(1, 1, 9.0),
+                ],
+            )
+            .unwrap();
+            assert_eq!(b.first_asymmetry(rel_tol), expect, "{factor}");
         }
         let rect = SparseMatrix::try_new_from_triplets(2, 3, &[Triplet::new(0, 0, 1.0)]).unwrap();
         assert_eq!(rect.first_asymmetry(1.0), Some((2, 3)));
