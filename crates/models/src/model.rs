@@ -497,4 +497,42 @@ mod tests {
         };
         old.expect_fingerprint(&b).unwrap();
     }
+
+    /// Nested objects and arrays are walked down to dotted keys; an empty object or array is a
+    /// leaf of its own, so adding or removing one is a difference, and arrays are compared by
+    /// element.
+    #[test]
+    fn leaves_walk_nested_values_and_keep_empty_ones() {
+        use serde_json::json;
+        let v = json!({"a": {"b": 1, "c": [2, 3]}, "e": {}, "f": [], "g": [[]]});
+        let found: Vec<(String, serde_json::Value)> = leaves(&v)
+            .into_iter()
+            .map(|(k, x)| (k, x.clone()))
+            .collect();
+        let expected = [
+            ("a.b", json!(1)),
+            ("a.c.0", json!(2)),
+            ("a.c.1", json!(3)),
+            ("e", json!({})),
+            ("f", json!([])),
+            ("g.0", json!([])),
+        ]
+        .map(|(k, x)| (k.to_string(), x));
+        assert_eq!(found, expected);
+        let key =
+            |a: serde_json::Value, b: serde_json::Value| first_difference(&a, &b).map(|d| d.0);
+        assert_eq!(
+            key(json!({"a": {}, "b": 1}), json!({"b": 1})),
+            Some("a".into())
+        );
+        assert_eq!(
+            key(json!({"b": 1}), json!({"a": [], "b": 1})),
+            Some("a".into())
+        );
+        assert_eq!(
+            key(json!({"a": [1, 2]}), json!({"a": [1, 3]})),
+            Some("a.1".into())
+        );
+        assert_eq!(key(json!({"a": [1, 2]}), json!({"a": [1, 2]})), None);
+    }
 }
