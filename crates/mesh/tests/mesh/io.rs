@@ -973,6 +973,193 @@ fn crafted_binary_vtu_errors() {
     assert!(m.contains("truncated") || m.contains("XML"), "{m}");
 }
 
+/// `text` with its `<DataArray … Name="connectivity" …>…</DataArray>` element replaced by
+/// `element`.
+fn with_connectivity(text: &str, element: &str) -> String {
+    let start = text
+        .find("<DataArray type=\"Int32\" Name=\"connectivity\"")
+        .unwrap();
+    let end = start + text[start..].find("</DataArray>").unwrap() + "</DataArray>".len();
+    format!("{}{element}{}", &text[..start], &text[end..])
+}
+
+/// The cell arrays may have any VTK integer type (VTK writes Int64, older tools Int32, UInt32
+/// or smaller types), in ASCII or binary, little- or big-endian; a floating-point type is
+/// refused even when its values are integers.
+#[test]
+fn crafted_vtu_connectivity_of_every_integer_type() {
+    use base64::Engine as _;
+    let b64 = base64::engine::general_purpose::STANDARD;
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (9, &[1, 2, 5, 4])], &[]);
+    let conn = [0u64, 1, 4, 3, 1, 2, 5, 4];
+    let cells = [[0, 1, 4, 3], [1, 2, 5, 4]];
+    let types = [
+        ("Int8", 1),
+        ("Char", 1),
+        ("UInt8", 1),
+        ("UChar", 1),
+        ("Int16", 2),
+        ("UInt16", 2),
+        ("Int32", 4),
+        ("UInt32", 4),
+        ("Int64", 8),
+        ("UInt64", 8),
+    ];
+    for (ty, size) in types {
+        let ascii = with_connectivity(
+            &text,
+            &format!(
+                "<DataArray type=\"{ty}\" Name=\"connectivity\" format=\"ascii\">0 1 4 3 1 2 5 \
+                 4</DataArray>"
+            ),
+        );
+        let read = read_str(&ascii).unwrap_or_else(|e| panic!("{ty}: {e}"));
+        assert_eq!(read.mesh.cells(), &cells, "{ty}");
+        for big in [false, true] {
+            let n = (conn.len() * size) as u32;
+            let mut block = if big {
+                n.to_be_bytes()
+            } else {
+                n.to_le_bytes()
+            }
+            .to_vec();
+            for c in conn {
+                let le = c.to_le_bytes();
+                if big {
+                    block.extend(le[..size].iter().rev());
+                } else {
+                    block.extend(&le[..size]);
+                }
+            }
+            let mut binary = with_connectivity(
+                &text,
+                &format!(
+                    "<DataArray type=\"{ty}\" Name=\"connectivity\" format=\"binary\">{}</DataArray>",
+                    b64.encode(&block)
+                ),
+            );
+            if big {
+                binary = binary.replacen(
+                    "version=\"0.1\"",
+                    "version=\"0.1\" byte_order=\"BigEndian\"",
+                    1,
+                );
+            }
+            let read = read_str(&binary).unwrap_or_else(|e| panic!("{ty} big {big}: {e}"));
+            assert_eq!(read.mesh.cells(), &cells, "{ty} big {big}");
+        }
+    }
+    for ty in ["Float32", "Float64"] {
+        let float = with_connectivity(
+            &text,
+            &format!(
+                "<DataArray type=\"{ty}\" Name=\"connectivity\" format=\"ascii\">0 1 4 3 1 2 5 4</DataArray>"
+            ),
+        );
+        let m = parse_message(&read_str(&float).unwrap_err());
+        assert!(
+            m.contains("\"connectivity\": must have an integer type"),
+            "{m}"
+        );
+    }
+    // Text in a CDATA section is the array's text.
+    let cdata = with_connectivity(
+        &text,
+        "<DataArray type=\"Int32\" Name=\"connectivity\" format=\"ascii\">0 1 4 3<![CDATA[ 1 2 5 \
+         4]]></DataArray>",
+    );
+    assert_eq!(read_str(&cdata).unwrap().mesh.cells(), &cells);
+}
+
+/// More than one `<Piece>`, a wrong number of components, an offset below the one before it and
+/// appended data without its closing tag are refused.
+#[test]
+fn crafted_vtu_structure_errors() {
+    let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (9, &[1, 2, 5, 4])], &[]);
+    assert!(read_str(&text).is_ok());
+    let two = text.replacen(
+        "</UnstructuredGrid>",
+        "<Piece NumberOfPoints=\"0\" NumberOfCells=\"0\"></Piece>\n</UnstructuredGrid>",
+        1,
+    );
+    let m = parse_message(&read_str(&two).unwrap_err());
+    assert!(m.contains("more than one <Piece>"), "{m}");
+    let none = text.replacen("NumberOfComponents=\"3\"", "NumberOfComponents=\"0\"", 1);
+    assert_ne!(none, text);
+    let m = parse_message(&read_str(&none).unwrap_err());
+    assert!(m.contains("invalid NumberOfComponents"), "{m}");
+    // Points of 2 components are read (some tools drop z); 1 or 4 are refused.
+    let mut flat = text.replacen("NumberOfComponents=\"3\"", "NumberOfComponents=\"2\"", 1);
+    for p in TWO {
+        flat = flat.replacen(
+            &format!("{} {} 0\n", p[0], p[1]),
+            &format!("{} {}\n", p[0], p[1]),
+            1,
+        );
+    }
+    assert_eq!(
+        read_str(&flat).unwrap().mesh.vertices(),
+        read_str(&text).unwrap().mesh.vertices()
+    );
+    for k in [1, 4] {
+        let odd = text.replacen(
+            "NumberOfComponents=\"3\"",
+            &format!("NumberOfComponents=\"{k}\""),
+            1,
+        );
+        let m = parse_message(&read_str(&odd).unwrap_err());
+        assert!(m.contains("points must have 2 or 3 components"), "{k}: {m}");
+    }
+    // An offset below the one before it.
+    let three = vtu(
+        &TWO,
+        &[(9, &[0, 1, 4, 3]), (1, &[2]), (9, &[1, 2, 5, 4])],
+        &[],
+    );
+    assert!(read_str(&three).is_ok());
+    let back = three.replacen("4 5 9 ", "4 3 9 ", 1);
+    assert_ne!(back, three);
+    let m = parse_message(&read_str(&back).unwrap_err());
+    assert!(m.contains("cell 1: offset 3 is not between 4 and 9"), "{m}");
+    let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
+    let u = vec![0.5; mesh.num_vertices()];
+    for raw in [true, false] {
+        let bytes = appended(&mesh, &u, raw, false);
+        let at = bytes
+            .windows(15)
+            .position(|w| w == b"</AppendedData>")
+            .unwrap();
+        let cut = [&bytes[..at], &bytes[at + 15..]].concat();
+        let m = parse_message(&read_vtu_bytes(&cut, Path::new("cut.vtu")).unwrap_err());
+        assert!(m.contains("truncated"), "raw {raw}: {m}");
+    }
+}
+
+/// The writer reports its format, and its ASCII integer arrays hold eight cells a line.
+#[test]
+fn vtu_writer_format_and_ascii_lines() {
+    assert_eq!(VtuWriter::new(VtuFormat::Ascii).format(), VtuFormat::Ascii);
+    assert_eq!(
+        VtuWriter::new(VtuFormat::Binary).format(),
+        VtuFormat::Binary
+    );
+    let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 5, 4).unwrap();
+    let mut w = VtuWriter::new(VtuFormat::Ascii);
+    let text = String::from_utf8(w.render(&mesh, &[]).unwrap().to_vec()).unwrap();
+    let lines = |name: &str| -> Vec<usize> {
+        let start = text.find(&format!("Name=\"{name}\"")).unwrap();
+        let body = &text[start..];
+        let body = &body[body.find('>').unwrap() + 1..body.find("</DataArray>").unwrap()];
+        body.lines()
+            .map(|l| l.split_whitespace().count())
+            .filter(|&n| n > 0)
+            .collect()
+    };
+    assert_eq!(lines("connectivity"), [32, 32, 16]);
+    assert_eq!(lines("offsets"), [8, 8, 4]);
+    assert_eq!(lines("types"), [8, 8, 4]);
+}
+
 /// Rewrites one of our ASCII-free binary files into the appended layout ParaView writes.
 fn appended(mesh: &QuadMesh, u: &[f64], raw: bool, compress: bool) -> Vec<u8> {
     appended_with(mesh, u, raw, compress, false)
