@@ -772,7 +772,13 @@ fn crafted_vtu_valid_with_lines_and_unused_points() {
         read.point_scalar("u").unwrap(),
         [0.0, 1.0, 3.0, 4.0, 5.0, 6.0]
     );
-    assert_eq!(read.warnings.len(), 2, "{:?}", read.warnings);
+    assert_eq!(
+        read.warnings,
+        [
+            "2 vertex or line cell(s) ignored",
+            "1 point(s) used by no quadrilateral dropped, with their point data"
+        ]
+    );
     // A point no cell uses may lie off the plane: it is dropped, not checked.
     let off = text.replace("5 5 0\n", "5 5 3\n");
     assert_ne!(off, text);
@@ -815,6 +821,35 @@ fn crafted_vtu_non_finite_point_data() {
             err.to_string(),
             "line 9: DataArray \"u\": value 4 is not finite"
         );
+    }
+}
+
+/// A vector point field may hold NaN or infinity too, also at a dropped point; the values kept
+/// are those of the points kept.
+#[test]
+fn crafted_vtu_non_finite_vector_point_data() {
+    let mut pts = TWO.to_vec();
+    pts.insert(2, [5.0, 5.0]); // unused point 2: dropped with its value
+    let text = vtu(&pts, &[(9, &[0, 1, 5, 4]), (9, &[1, 3, 6, 5])], &[]);
+    let mut w: Vec<f64> = (0..7).flat_map(|p| [p as f64, -(p as f64), 0.0]).collect();
+    w[3] = f64::NAN; // point 1, x
+    w[6] = f64::INFINITY; // point 2 (dropped), x
+    let values: Vec<String> = w.iter().map(|x| format!("{x:?}")).collect();
+    let text = text.replacen(
+        "<PointData>\n",
+        &format!(
+            "<PointData>\n<DataArray type=\"Float64\" Name=\"w\" NumberOfComponents=\"3\" \
+             format=\"ascii\">{}</DataArray>\n",
+            values.join(" ")
+        ),
+        1,
+    );
+    let read = read_str(&text).unwrap();
+    let v = read.point_vector("w").unwrap();
+    assert_eq!(v.len(), 6);
+    assert!(v[1].x.is_nan() && v[1].y == -1.0);
+    for (k, p) in [(0, 0.0), (2, 3.0), (5, 6.0)] {
+        assert_eq!(v[k], Vector2::new(p, -p), "{k}");
     }
 }
 
@@ -1084,6 +1119,22 @@ fn crafted_vtu_structure_errors() {
     );
     let m = parse_message(&read_str(&two).unwrap_err());
     assert!(m.contains("more than one <Piece>"), "{m}");
+    // A vertex index one past the last point.
+    let past = vtu(&TWO, &[(9, &[0, 1, 4, 6])], &[]);
+    let err = read_str(&past).unwrap_err();
+    let (place, error) = invalid(&err);
+    assert_eq!(place, "cell 0");
+    assert!(
+        matches!(
+            error,
+            MeshError::VertexOutOfRange {
+                cell: 0,
+                vertex: 6,
+                num_vertices: 6
+            }
+        ),
+        "{error}"
+    );
     let none = text.replacen("NumberOfComponents=\"3\"", "NumberOfComponents=\"0\"", 1);
     assert_ne!(none, text);
     let m = parse_message(&read_str(&none).unwrap_err());
