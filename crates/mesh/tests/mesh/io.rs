@@ -1172,6 +1172,27 @@ fn crafted_vtu_structure_errors() {
     assert_ne!(back, three);
     let m = parse_message(&read_str(&back).unwrap_err());
     assert!(m.contains("cell 1: offset 3 is not between 4 and 9"), "{m}");
+    // A compressed block whose header claims more blocks than the text holds.
+    {
+        use base64::Engine as _;
+        let b64 = base64::engine::general_purpose::STANDARD;
+        let start = text.find("<Points>").unwrap();
+        let end = start + text[start..].find("</Points>").unwrap();
+        let header = b64.encode([1000u32, 64, 0].map(u32::to_le_bytes).concat());
+        let claims = format!(
+            "{}<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" \
+             format=\"binary\">{header}</DataArray>\n{}",
+            &text[..start],
+            &text[end..]
+        )
+        .replacen(
+            "version=\"0.1\"",
+            "version=\"0.1\" compressor=\"vtkZLibDataCompressor\"",
+            1,
+        );
+        let m = parse_message(&read_str(&claims).unwrap_err());
+        assert!(m.contains("the compressed block header is cut short"), "{m}");
+    }
     let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
     let u = vec![0.5; mesh.num_vertices()];
     for raw in [true, false] {
