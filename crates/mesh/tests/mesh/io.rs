@@ -1084,6 +1084,21 @@ fn crafted_vtu_connectivity_of_every_integer_type() {
             assert_eq!(read.mesh.cells(), &cells, "{ty} big {big}");
         }
     }
+    // A block whose header gives another size than the piece's counts.
+    let mut block = 28u32.to_le_bytes().to_vec();
+    block.extend(conn.iter().flat_map(|&c| (c as u32).to_le_bytes()));
+    let short = with_connectivity(
+        &text,
+        &format!(
+            "<DataArray type=\"UInt32\" Name=\"connectivity\" format=\"binary\">{}</DataArray>",
+            b64.encode(&block)
+        ),
+    );
+    let m = parse_message(&read_str(&short).unwrap_err());
+    assert!(
+        m.contains("expected 32 bytes of data, the block header says 28"),
+        "{m}"
+    );
     for ty in ["Float32", "Float64"] {
         let float = with_connectivity(
             &text,
@@ -1191,7 +1206,10 @@ fn crafted_vtu_structure_errors() {
             1,
         );
         let m = parse_message(&read_str(&claims).unwrap_err());
-        assert!(m.contains("the compressed block header is cut short"), "{m}");
+        assert!(
+            m.contains("the compressed block header is cut short"),
+            "{m}"
+        );
     }
     let mesh = disk(Point2::origin(), 1.0, 1).unwrap();
     let u = vec![0.5; mesh.num_vertices()];
