@@ -1221,7 +1221,10 @@ fn crafted_vtu_structure_errors() {
             .unwrap();
         let cut = [&bytes[..at], &bytes[at + 15..]].concat();
         let m = parse_message(&read_vtu_bytes(&cut, Path::new("cut.vtu")).unwrap_err());
-        assert!(m.contains("truncated"), "raw {raw}: {m}");
+        assert!(
+            m.contains("the file ends inside <AppendedData>"),
+            "raw {raw}: {m}"
+        );
     }
 }
 

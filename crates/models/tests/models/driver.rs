@@ -316,6 +316,13 @@ fn resume_compares_configurations() {
     let (key, old, _) = first_difference(&a, &b, &["m", "n.b"]).unwrap();
     assert_eq!((key.as_str(), old), ("n.z", None));
     assert!(first_difference(&a, &b, &["m", "n"]).is_none());
+    // A kind on one side only comes first too.
+    let c = parse_document("[m]\na = 1\n", None).unwrap();
+    let d = parse_document("[m]\na = 2\nkind = \"y\"\n", None).unwrap();
+    let (key, old, _) = first_difference(&c, &d, &[]).unwrap();
+    assert_eq!((key.as_str(), old), ("m.kind", None));
+    let (key, _, new) = first_difference(&d, &c, &[]).unwrap();
+    assert_eq!((key.as_str(), new), ("m.kind", None));
 }
 
 /// A run of zero steps writes the header, the initial fields and a checkpoint that resumes.

@@ -374,6 +374,9 @@ fn bad_configurations() {
     assert!(msg(&["mesh.kind=torus"]).contains("torus"));
     assert!(msg(&["mesh.bogus=1"]).contains("bogus"));
     assert!(msg(&["noequals"]).contains("key=value"));
+    for set in ["a..b=1", ".a=1", "a.=1", "=1", "a. .b=1"] {
+        assert_eq!(msg(&[set]), format!("invalid override '{set}': empty key"));
+    }
     // A value that starts like an array, inline table or quoted string must parse; a bare word
     // that is no TOML literal is a string.
     for (set, expected) in [
