@@ -1121,6 +1121,37 @@ fn crafted_vtu_connectivity_of_every_integer_type() {
     assert_eq!(read_str(&cdata).unwrap().mesh.cells(), &cells);
 }
 
+/// A cell that is not a quadrilateral is refused by its VTK name and number.
+#[test]
+fn crafted_vtu_names_the_cell_type_it_refuses() {
+    for (t, name) in [
+        (5, "triangle"),
+        (6, "triangle strip"),
+        (7, "polygon"),
+        (8, "pixel"),
+        (10, "tetrahedron"),
+        (11, "voxel"),
+        (12, "hexahedron"),
+        (13, "wedge"),
+        (14, "pyramid"),
+        (22, "quadratic triangle"),
+        (23, "quadratic (8-node) quad"),
+        (28, "biquadratic (9-node) quad"),
+        (69, "Lagrange triangle"),
+        (70, "Lagrange quadrilateral"),
+        (99, "non-quadrilateral cell"),
+    ] {
+        let text = vtu(&TWO, &[(9, &[0, 1, 4, 3]), (t, &[1, 2, 5, 4])], &[]);
+        let m = parse_message(&read_str(&text).unwrap_err());
+        assert!(
+            m.contains(&format!(
+                "cell 1 is a {name} (VTK type {t}); only quadrilaterals"
+            )),
+            "{m}"
+        );
+    }
+}
+
 /// More than one `<Piece>`, a wrong number of components, an offset below the one before it and
 /// appended data without its closing tag are refused.
 #[test]
