@@ -94,6 +94,10 @@ fn rectangle_geometry() {
 }
 
 /// A rectangle grid with interior nodes displaced by bounded random offsets (straight edges).
+/// Each offset is at most 0.2 of the spacing per axis, so an edge's components change by at
+/// most 0.4 of it and every corner's Jacobian is at least `(1 − 0.4)² − 0.4² = 0.2` of
+/// `hx·hy`: the mesh is valid for every offset. (With 0.3 the bound is `0.4² − 0.6² < 0`, and
+/// proptest found an inverted cell.)
 fn distorted(nx: usize, ny: usize, offsets: &[(f64, f64)]) -> QuadMesh {
     let base = rectangle([0.0, 0.0], [1.0, 1.0], nx, ny).unwrap();
     let (hx, hy) = (1.0 / nx as f64, 1.0 / ny as f64);
@@ -106,11 +110,44 @@ fn distorted(nx: usize, ny: usize, offsets: &[(f64, f64)]) -> QuadMesh {
                 *p
             } else {
                 let o = offsets[i % offsets.len()];
-                p + Vector2::new(0.3 * hx * o.0, 0.3 * hy * o.1)
+                p + Vector2::new(0.2 * hx * o.0, 0.2 * hy * o.1)
             }
         })
         .collect();
     QuadMesh::new(v, base.cells().to_vec()).unwrap()
+}
+
+/// The distorted meshes are valid for extreme offsets, among them the case that inverted a
+/// cell when the offsets were 0.3 of the spacing.
+#[test]
+fn distorted_meshes_are_valid_for_extreme_offsets() {
+    let found = [
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.4623439408404769, 0.6530939906847927),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.0, 0.0),
+        (0.8290185825583862, 0.9512538495171856),
+        (-0.9665148394945414, -0.9529491653409443),
+    ];
+    for offsets in [
+        &found[..],
+        &[(1.0, 1.0), (-1.0, -1.0)],
+        &[(1.0, -1.0), (-1.0, 1.0)],
+        &[(1.0, 1.0), (-1.0, -1.0), (-1.0, 1.0)],
+    ] {
+        for nx in 1..6 {
+            for ny in 1..6 {
+                assert!(distorted(nx, ny, offsets).quality().min_jacobian > 0.0);
+            }
+        }
+    }
 }
 
 proptest! {
