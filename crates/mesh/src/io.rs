@@ -540,22 +540,27 @@ pub(crate) fn build_mesh(
         }
     })?;
     if !reoriented.is_empty() {
-        const SHOWN: usize = 5;
-        let mut list: Vec<String> = reoriented
-            .iter()
-            .take(SHOWN)
-            .map(|&c| cell_place(c))
-            .collect();
-        if reoriented.len() > SHOWN {
-            list.push(format!("and {} more", reoriented.len() - SHOWN));
-        }
         warnings.push(format!(
             "{} clockwise cell(s) reoriented to counter-clockwise: {}",
             reoriented.len(),
-            list.join(", ")
+            first_few(reoriented.iter().map(|&c| cell_place(c)))
         ));
     }
     Ok((mesh, reoriented))
+}
+
+/// How many items a warning lists before `and N more`.
+const LISTED: usize = 5;
+
+/// The first [`LISTED`] of `items`, joined by `, `, then `and N more` for the rest: the list a
+/// warning shows.
+pub(crate) fn first_few<T: std::fmt::Display>(items: impl ExactSizeIterator<Item = T>) -> String {
+    let total = items.len();
+    let mut list: Vec<String> = items.take(LISTED).map(|x| x.to_string()).collect();
+    if total > LISTED {
+        list.push(format!("and {} more", total - LISTED));
+    }
+    list.join(", ")
 }
 
 /// Checks that the points lie in one plane `z = const`; returns the first offender.
@@ -569,4 +574,66 @@ pub(crate) fn non_planar(z: impl IntoIterator<Item = f64>) -> Option<(usize, f64
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Field, TEMP_COUNTER, first_few, write_atomic};
+    use nalgebra::Vector2;
+    use std::sync::atomic::Ordering;
+
+    /// A temporary name already taken (by a crashed run's leftover, say) is skipped for the
+    /// next number: the write succeeds, and the leftovers are left alone.
+    #[test]
+    fn write_atomic_skips_temporary_names_that_exist() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.vtu");
+        let next = TEMP_COUNTER.load(Ordering::Relaxed);
+        let taken: Vec<_> = (next..next + 64)
+            .map(|n| {
+                dir.path()
+                    .join(format!(".f.vtu.{}.{n}.tmp", std::process::id()))
+            })
+            .collect();
+        for t in &taken {
+            std::fs::write(t, b"leftover").unwrap();
+        }
+        write_atomic(&path, b"new").unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), b"new");
+        assert!(
+            taken
+                .iter()
+                .all(|t| std::fs::read(t).unwrap() == b"leftover")
+        );
+    }
+
+    #[test]
+    fn field_data_len_and_emptiness() {
+        let v = [Vector2::new(1.0, 2.0); 3];
+        for (field, len, on_points) in [
+            (Field::point_scalar("a", &[]), 0, true),
+            (Field::point_scalar("a", &[1.0, 2.0]), 2, true),
+            (Field::point_vector("a", &v), 3, true),
+            (Field::cell_scalar("a", &[1.0]), 1, false),
+            (Field::cell_vector("a", &v[..0]), 0, false),
+        ] {
+            assert_eq!(field.data.len(), len);
+            assert_eq!(field.data.is_empty(), len == 0);
+            assert_eq!(field.data.on_points(), on_points);
+        }
+    }
+
+    #[test]
+    fn warnings_list_five_items_then_how_many_more() {
+        assert_eq!(first_few(std::iter::empty::<u8>()), "");
+        assert_eq!(first_few([1, 2, 3, 4, 5].iter()), "1, 2, 3, 4, 5");
+        assert_eq!(
+            first_few([1, 2, 3, 4, 5, 6].iter()),
+            "1, 2, 3, 4, 5, and 1 more"
+        );
+        assert_eq!(
+            first_few((10..20).map(|c| format!("cell {c}"))),
+            "cell 10, cell 11, cell 12, cell 13, cell 14, and 5 more"
+        );
+    }
 }

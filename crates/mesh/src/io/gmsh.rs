@@ -8,8 +8,8 @@ use std::str::FromStr;
 use nalgebra::Point2;
 
 use super::{
-    PhysicalName, ReadField, ReadMesh, build_mesh, compact_vertices, non_planar, parse_error,
-    read_file,
+    PhysicalName, ReadField, ReadMesh, build_mesh, compact_vertices, first_few, non_planar,
+    parse_error, read_file,
 };
 use crate::error::{MeshError, Result};
 
@@ -136,18 +136,14 @@ pub fn read_msh_str(text: &str, path: &Path) -> Result<ReadMesh> {
     let kept = compact_vertices(nodes.coords.len(), &mut cells);
     let mut warnings = Vec::new();
     if !entities.shared.is_empty() {
-        let mut list: Vec<String> = entities
-            .shared
-            .iter()
-            .take(5)
-            .map(|(dim, tag, groups)| format!("entity {tag} (dimension {dim}): {groups:?}"))
-            .collect();
-        if entities.shared.len() > 5 {
-            list.push(format!("and {} more", entities.shared.len() - 5));
-        }
+        let list = first_few(
+            entities
+                .shared
+                .iter()
+                .map(|(dim, tag, groups)| format!("entity {tag} (dimension {dim}): {groups:?}")),
+        );
         warnings.push(format!(
-            "entities of several physical groups keep the first: {}",
-            list.join(", ")
+            "entities of several physical groups keep the first: {list}"
         ));
     }
     if kept.len() < nodes.coords.len() && !cells.is_empty() {
@@ -244,13 +240,7 @@ fn boundary_ids(
             },
         }
     }
-    let shown = |tags: &[u64]| {
-        let mut list: Vec<String> = tags.iter().take(5).map(u64::to_string).collect();
-        if tags.len() > 5 {
-            list.push(format!("and {} more", tags.len() - 5));
-        }
-        list.join(", ")
-    };
+    let shown = |tags: &[u64]| first_few(tags.iter());
     if !inside.is_empty() {
         warnings.push(format!(
             "{} line element(s) of a physical group lie on no boundary edge and are dropped \

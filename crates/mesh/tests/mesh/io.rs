@@ -603,6 +603,58 @@ fn pvd_reader_refuses_bad_files() {
     }
 }
 
+/// A `.pvd` named without a directory has its entries in `.`, the working directory (not in
+/// the empty path). The test writes one into the working directory and removes it.
+#[test]
+fn pvd_writer_directory_of_a_bare_file_name() {
+    struct Remove(&'static str);
+    impl Drop for Remove {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_file(self.0);
+        }
+    }
+    let name = "motile-mesh-test-bare-name.pvd";
+    let _remove = Remove(name);
+    let w = PvdWriter::create(name).unwrap();
+    assert_eq!(w.directory(), Path::new("."));
+    assert_eq!(w.path(), Path::new(name));
+    let dir = tempfile::tempdir().unwrap();
+    let nested = dir.path().join("c.pvd");
+    assert_eq!(PvdWriter::create(&nested).unwrap().directory(), dir.path());
+}
+
+/// The `.pvd` reader's errors name the line: of the element, of the end of a truncated file, of
+/// malformed XML.
+#[test]
+fn pvd_reader_errors_name_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bad.pvd");
+    for (text, expected) in [
+        (
+            "<VTKFile type=\"Collection\">\n<Collection>\n\n  <DataSet file=\"a.vtu\"/>\n",
+            "line 4: DataSet without a valid (finite) timestep",
+        ),
+        (
+            "<VTKFile type=\"Collection\">\n<Collection>\n<DataSet timestep=\"0\"/>",
+            "line 3: DataSet without a file",
+        ),
+        (
+            "<VTKFile type=\"Collection\">\n<Collection>\n\n",
+            "line 4: the file ends early (truncated?)",
+        ),
+        (
+            "\n\n<VTKFile type=\"Collection\"/>",
+            "line 1: no <Collection> element",
+        ),
+    ] {
+        std::fs::write(&path, text).unwrap();
+        assert_eq!(parse_message(&read_pvd(&path).unwrap_err()), expected);
+    }
+    std::fs::write(&path, "<VTKFile>\n<Collection>\n</Wrong>\n").unwrap();
+    let m = parse_message(&read_pvd(&path).unwrap_err());
+    assert!(m.starts_with("line 3: malformed XML"), "{m}");
+}
+
 // --------------------------------------------------------------------------------------------
 // Files written by meshio 5.3.5 (`.txt` so that the repository's `*.vtu` ignore rule keeps them):
 // a 3×2 grid of unit quads on [0,3]×[0,2] with cell 4 clockwise, two line cells, an unused
@@ -1757,6 +1809,121 @@ fn reads_gmsh_physical_groups() {
 
 fn msh_message(text: &str) -> String {
     parse_message(&msh(text).unwrap_err())
+}
+
+/// Sections the reader does not know are skipped whole (their lines are not read as
+/// sections), `$Entities` in a 2.x file among them; a stray `$End…` and a file that ends inside
+/// a section are errors at the right line.
+#[test]
+fn gmsh_sections_skipped_and_misplaced() {
+    let after_format =
+        |extra: &str| MSH22.replacen("$EndMeshFormat\n", &format!("$EndMeshFormat\n{extra}"), 1);
+    let plain = msh(MSH22).unwrap();
+    for extra in [
+        "$Comments\nsome words\n$Nodes\n$EndNodes\n\n1 2 3\n$EndComments\n",
+        "$Comments\n$EndComments\n",
+        // MSH 2.x has no entities: the section is skipped, not parsed as 4.1's.
+        "$Entities\nnot entities at all\n$EndEntities\n",
+    ] {
+        let read = msh(&after_format(extra)).unwrap();
+        assert_eq!(read.mesh.vertices(), plain.mesh.vertices(), "{extra}");
+        assert_eq!(read.mesh.cells(), plain.mesh.cells(), "{extra}");
+    }
+    assert_eq!(
+        msh_message(&after_format("$EndNodes\n")),
+        "line 4: $EndNodes without a matching opening"
+    );
+    // The line of a truncation is the file's last.
+    for (text, section) in [
+        (format!("{MSH22}$Comments\nabc\n"), "Comments"),
+        (
+            MSH41[..MSH41.rfind("$EndNodes").unwrap()].to_string(),
+            "Nodes",
+        ),
+        (format!("{MSH22}$Comments\nabc\n\n  \n"), "Comments"),
+    ] {
+        assert_eq!(
+            msh_message(&text),
+            format!(
+                "line {}: the file ends inside ${section} (truncated?)",
+                text.lines().count()
+            )
+        );
+    }
+}
+
+/// MSH 2.2 element lines: the tags are as many as announced (one tag is the physical group
+/// alone, with no entity), a line of three numbers is a type without nodes, and a repeated line
+/// of the same group on an edge is no conflict.
+#[test]
+fn gmsh_22_element_tags() {
+    let one_tag = MSH22
+        .replace("3 3 2 1 1 10 11 14 13", "3 3 1 1 10 11 14 13")
+        .replace("4 3 2 1 1 11 14 15 12", "4 3 1 7 11 14 15 12");
+    let read = msh(&one_tag).unwrap();
+    assert_eq!(read.cell_scalar("gmsh:physical"), Some(&[1.0, 7.0][..]));
+    assert_eq!(read.cell_scalar("gmsh:geometrical"), None);
+    assert_eq!(
+        msh_message(&MSH22.replace("1 15 2 0 1 99", "1 3 0")),
+        "line 16: element 1 is a quadrangle (type 3) but lists 0 nodes, not 4"
+    );
+    assert_eq!(
+        msh_message(&MSH22.replace("1 15 2 0 1 99", "1 15")),
+        "line 16: element: expected tag, type and number of tags"
+    );
+    // The bottom edge 10–11 again, reversed, in the same group 11: still one conflict (the
+    // left edge's).
+    let again = GROUPS_22
+        .replace("$Elements\n8\n", "$Elements\n9\n")
+        .replace("$EndElements", "9 1 2 11 2 11 10\n$EndElements");
+    let read = msh(&again).unwrap();
+    let conflicts: Vec<&String> = read
+        .warnings
+        .iter()
+        .filter(|w| w.contains("cover a boundary edge"))
+        .collect();
+    assert_eq!(conflicts.len(), 1, "{:?}", read.warnings);
+    assert!(
+        conflicts[0].starts_with("1 line element(s)"),
+        "{}",
+        conflicts[0]
+    );
+}
+
+/// Every element type that is not a quadrangle, a line or a point is refused by its name.
+#[test]
+fn gmsh_names_every_refused_element_type() {
+    for (ty, name) in [
+        (2, "3-node triangle"),
+        (4, "4-node tetrahedron"),
+        (5, "8-node hexahedron"),
+        (6, "6-node prism"),
+        (7, "5-node pyramid"),
+        (9, "6-node triangle"),
+        (10, "9-node quadrangle"),
+        (11, "10-node tetrahedron"),
+        (12, "27-node hexahedron"),
+        (16, "8-node quadrangle"),
+        (17, "20-node hexahedron"),
+        (20, "high-order triangle"),
+        (25, "high-order triangle"),
+        (36, "high-order quadrangle"),
+        (37, "high-order quadrangle"),
+        (13, "element of unsupported type"),
+        (99, "element of unsupported type"),
+    ] {
+        let text = MSH22.replace(
+            "4 3 2 1 1 11 14 15 12",
+            &format!("4 {ty} 2 1 1 11 14 15 12"),
+        );
+        assert_eq!(
+            msh_message(&text),
+            format!(
+                "line 19: element 4 is a {name} (Gmsh type {ty}); only 4-node quadrangles \
+                 (type 3) are supported"
+            )
+        );
+    }
 }
 
 #[test]
