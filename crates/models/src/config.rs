@@ -1348,3 +1348,23 @@ pub fn check_run_size(
         ),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::replace_words;
+
+    #[test]
+    fn replace_words_replaces_only_whole_words() {
+        let text =
+            "expected u32 in `a`, expected u32x, expected u32_b, expected u320, expected u32";
+        assert_eq!(
+            replace_words(text, "expected u32", "expected N"),
+            "expected N in `a`, expected u32x, expected u32_b, expected u320, expected N"
+        );
+        assert_eq!(replace_words("", "a", "b"), "");
+        assert_eq!(
+            replace_words("map map", "map", "a table"),
+            "a table a table"
+        );
+    }
+}

@@ -328,6 +328,86 @@ fn initial_data_from_a_file() {
     ));
 }
 
+/// The parser's Rust names in a message become TOML words for any configuration type, not only
+/// motile's (whose enums say what they expect themselves): a struct variant `E::V` (the whole
+/// path, `::` included), an internally tagged enum, a struct.
+#[test]
+fn rust_type_names_in_messages_become_toml_words() {
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    enum E {
+        V { x: u32 },
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(tag = "kind")]
+    #[allow(dead_code)]
+    enum Tagged {
+        A { x: u32 },
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    #[allow(dead_code)]
+    struct Inner {
+        x: u32,
+    }
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Outer {
+        e: Option<E>,
+        t: Option<Tagged>,
+        s: Option<Inner>,
+    }
+    let msg = |text: &str| {
+        let doc = motile_models::config::parse_document(text, None).unwrap();
+        motile_models::config::interpret::<Outer>(doc, None)
+            .unwrap_err()
+            .to_string()
+    };
+    assert_eq!(
+        msg("e = { V = 3 }"),
+        "invalid configuration: invalid type: integer `3`, expected a table in `e`"
+    );
+    assert_eq!(
+        msg("t = 3"),
+        "invalid configuration: invalid type: integer `3`, expected a table with a `kind` in `t`"
+    );
+    assert_eq!(
+        msg("s = 3"),
+        "invalid configuration: invalid type: integer `3`, expected a table in `s`"
+    );
+    // An unknown key that is a struct's only key is reported at the struct, even when its
+    // value is a table holding a key of the same name (that is no enum's variant).
+    assert_eq!(
+        msg("s = { junk = { junk = 1 } }"),
+        "invalid configuration: unknown field `junk`, expected `x` in `s`"
+    );
+}
+
+/// A seed read by a deserializer other than TOML's (JSON gives a non-negative integer as a
+/// `u64`, not an `i64`) is the same seed, and one beyond 2^63 - 1 is refused with the range.
+#[test]
+fn seeds_from_json_are_read_and_range_checked() {
+    use motile_models::schnakenberg::SchnakenbergInitial;
+    use serde_json::json;
+    for seed in [0u64, 7, motile_models::config::MAX_SEED] {
+        let initial: SchnakenbergInitial =
+            serde_json::from_value(json!({"kind": "random", "seed": seed})).unwrap();
+        assert!(
+            matches!(initial, SchnakenbergInitial::Random { seed: s, .. } if s == seed),
+            "{initial:?}"
+        );
+    }
+    let err = serde_json::from_value::<SchnakenbergInitial>(
+        json!({"kind": "random", "seed": motile_models::config::MAX_SEED + 1}),
+    )
+    .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "seed 9223372036854775808 is too large: a seed is an integer from 0 to \
+         9223372036854775807 (2^63 - 1, the largest TOML integer)"
+    );
+}
+
 /// Bad configurations give errors that name the key.
 #[test]
 fn bad_configurations() {
