@@ -2264,3 +2264,63 @@ fn a_gmsh_mesh_that_overlaps_itself_names_the_nodes() {
     assert!(m.contains("boundary edges from node "), "{m}");
     assert!(m.contains("the boundary meets itself"), "{m}");
 }
+
+/// A mesh error of a file names the place in the file's terms: the nodes and elements of a
+/// non-manifold edge, the node of a non-manifold vertex or of a non-finite coordinate.
+#[test]
+fn gmsh_mesh_errors_name_nodes_and_elements() {
+    let file = |nodes: &[(u64, f64, f64)], quads: &[[u64; 4]]| {
+        let mut t = format!(
+            "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n{}\n",
+            nodes.len()
+        );
+        for (n, x, y) in nodes {
+            t += &format!("{n} {x} {y} 0\n");
+        }
+        t += &format!("$EndNodes\n$Elements\n{}\n", quads.len());
+        for (k, q) in quads.iter().enumerate() {
+            t += &format!("{} 3 2 1 1 {} {} {} {}\n", k + 1, q[0], q[1], q[2], q[3]);
+        }
+        t + "$EndElements\n"
+    };
+    let square = [(1, 0.0, 0.0), (2, 1.0, 0.0), (3, 1.0, 1.0), (4, 0.0, 1.0)];
+    // Two squares meeting at node 3 only.
+    let bowtie = file(
+        &[
+            square,
+            [(5, 2.0, 1.0), (6, 2.0, 2.0), (7, 1.0, 2.0), (8, 9.0, 9.0)],
+        ]
+        .concat(),
+        &[[1, 2, 3, 4], [3, 5, 6, 7]],
+    );
+    // Three cells on the edge from node 2 to node 3.
+    let fin = file(
+        &[
+            square,
+            [(8, 2.0, 0.0), (9, 2.0, 1.0), (10, 3.0, 0.0), (11, 3.0, 1.0)],
+        ]
+        .concat(),
+        &[[1, 2, 3, 4], [2, 8, 9, 3], [2, 10, 11, 3]],
+    );
+    let nan = file(
+        &[
+            (1, 0.0, 0.0),
+            (2, f64::NAN, 0.0),
+            (3, 1.0, 1.0),
+            (4, 0.0, 1.0),
+        ],
+        &[[1, 2, 3, 4]],
+    );
+    for (text, place) in [
+        (bowtie, "node 3"),
+        (
+            fin,
+            "edge from node 2 to node 3 in element 1 (line 17), element 2 (line 18), element 3 \
+             (line 19)",
+        ),
+        (nan, "node 2"),
+    ] {
+        let err = msh(&text).unwrap_err();
+        assert_eq!(invalid(&err).0, place, "{err}");
+    }
+}
