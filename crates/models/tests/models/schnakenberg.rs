@@ -383,6 +383,65 @@ fn rust_type_names_in_messages_become_toml_words() {
     );
 }
 
+/// A mesh section gives what it leaves out its defaults: the thesis disk (5 refinements of the
+/// unit disk at the origin) and the 16 × 16 unit square. A radius whose square underflows to 0
+/// or overflows is refused.
+#[test]
+fn mesh_sections_default_and_refuse_radii_whose_square_is_not_finite() {
+    use motile_models::config::{MeshConfig, interpret, parse_document};
+    let mesh = |text: &str| interpret::<MeshConfig>(parse_document(text, None).unwrap(), None);
+    assert_eq!(
+        mesh("kind = \"disk\"").unwrap(),
+        MeshConfig::Disk {
+            refine: 5,
+            radius: 1.0,
+            center: [0.0, 0.0]
+        }
+    );
+    assert_eq!(mesh("kind = \"disk\"").unwrap(), MeshConfig::default());
+    assert_eq!(
+        mesh("kind = \"rectangle\"").unwrap(),
+        MeshConfig::Rectangle {
+            lower: [0.0, 0.0],
+            upper: [1.0, 1.0],
+            cells: [16, 16],
+            refine: 0
+        }
+    );
+    for radius in [1e200, 1e-200, 0.0, -1.0] {
+        let disk = MeshConfig::Disk {
+            refine: 1,
+            radius,
+            center: [0.0, 0.0],
+        };
+        let err = disk.validate().unwrap_err().to_string();
+        assert!(
+            err.starts_with("invalid value for mesh.radius: must be positive and finite"),
+            "{radius}: {err}"
+        );
+    }
+    // A rectangle needs upper > lower in x and in y.
+    for upper in [[0.0, 1.0], [1.0, 0.0], [-1.0, 1.0]] {
+        let rect = MeshConfig::Rectangle {
+            lower: [0.0, 0.0],
+            upper,
+            cells: [2, 2],
+            refine: 0,
+        };
+        let err = rect.validate().unwrap_err().to_string();
+        assert!(err.starts_with("invalid value for mesh.upper"), "{err}");
+    }
+    for radius in [1e150, 1e-150] {
+        MeshConfig::Disk {
+            refine: 1,
+            radius,
+            center: [0.0, 0.0],
+        }
+        .validate()
+        .unwrap();
+    }
+}
+
 /// A seed read by a deserializer other than TOML's (JSON gives a non-negative integer as a
 /// `u64`, not an `i64`) is the same seed, and one beyond 2^63 - 1 is refused with the range.
 #[test]
@@ -503,6 +562,16 @@ fn bad_configurations() {
             &["initial.seed=18446744073709551615"],
             "invalid configuration: seed 18446744073709551615 is too large: a seed is an integer \
              from 0 to 9223372036854775807 (2^63 - 1, the largest TOML integer) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=abc"],
+            "invalid configuration: invalid type: string \"abc\", expected an integer seed from 0 \
+             to 9223372036854775807 (2^63 - 1) in `initial.seed`",
+        ),
+        (
+            &["initial.seed=\"\""],
+            "invalid configuration: invalid type: string \"\", expected an integer seed from 0 \
+             to 9223372036854775807 (2^63 - 1) in `initial.seed`",
         ),
         (
             &["initial.seed=\"12\""],
