@@ -572,14 +572,10 @@ pub fn homogeneous_steady_states(
     }
     Ok(roots
         .into_iter()
-        .map(|r| {
-            let h = 1e-7 * c.max(1.0);
-            let slope = (g(r + h) - g(r - h)) / (2.0 * h);
-            SteadyState {
-                rho_a: r,
-                rho_cyt: c - r,
-                stable: slope < 0.0,
-            }
+        .map(|r| SteadyState {
+            rho_a: r,
+            rho_cyt: c - r,
+            stable: decreases_through(g, r, c),
         })
         .collect())
 }
@@ -615,17 +611,19 @@ pub fn attracting_state(
     };
     Ok(match pick {
         Some(s) => *s,
-        None => {
-            let h = 1e-7 * c.max(1.0);
-            let slope =
-                (params.balance(rho0 + h, area) - params.balance(rho0 - h, area)) / (2.0 * h);
-            SteadyState {
-                rho_a: rho0,
-                rho_cyt: c - rho0,
-                stable: slope < 0.0,
-            }
-        }
+        None => SteadyState {
+            rho_a: rho0,
+            rho_cyt: c - rho0,
+            stable: decreases_through(|r| params.balance(r, area), rho0, c),
+        },
     })
+}
+
+/// Whether `g` decreases through `r` (a root of the well-mixed `ρ' = g(ρ)` that is stable):
+/// the sign of the central difference of step `1e-7·max(c, 1)` (`c = ρ_tot/|Ω|`).
+fn decreases_through(g: impl Fn(f64) -> f64, r: f64, c: f64) -> bool {
+    let h = 1e-7 * c.max(1.0);
+    g(r + h) < g(r - h)
 }
 
 /// Wall time spent in the parts of the steps so far (for benchmarks).

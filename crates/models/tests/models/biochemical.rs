@@ -139,6 +139,95 @@ fn actin_obeys_its_discrete_balance() {
     }
 }
 
+/// Uniform data at a root of the balance stay there: without nucleation (k4 = 0) ρ_a = 0 is a
+/// root, and a stable one (g'(0) = −e), with the whole pool free.
+#[test]
+fn a_root_as_initial_state_is_its_own_limit() {
+    let params = BiochemicalParams {
+        k4: 0.0,
+        ..BiochemicalParams::default()
+    };
+    let area = 2.0;
+    let s = attracting_state(&params, area, 0.0).unwrap();
+    assert_eq!(
+        (s.rho_a, s.rho_cyt, s.stable),
+        (0.0, params.rho_tot / area, true)
+    );
+    let states = homogeneous_steady_states(&params, area).unwrap();
+    assert_eq!((states[0].rho_a, states[0].stable), (0.0, true));
+    // A root where g increases is unstable: the roots alternate, stable, unstable, stable.
+    let bistable = BiochemicalParams {
+        rho_tot: 16.0,
+        ..BiochemicalParams::default()
+    };
+    let stable: Vec<bool> = homogeneous_steady_states(&bistable, std::f64::consts::PI)
+        .unwrap()
+        .iter()
+        .map(|s| s.stable)
+        .collect();
+    assert_eq!(stable, [true, false, true]);
+}
+
+/// The state diagnostics: the monomer pool is the model's `ρ_cyt`, and F-actin plus the pool
+/// is ρ_tot; the steady states are those of the balance on the mesh's area; a solver that
+/// fails names the step and the time it was reaching.
+#[test]
+fn diagnostics_steady_states_and_the_step_of_a_failure() {
+    let mut cfg = config(2, 1e-3);
+    cfg.initial = BiochemicalInitial::Random {
+        seed: 3,
+        rho_m: 1.0,
+        rho_a: 1.0,
+        amplitude: 0.1,
+    };
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    for _ in 0..3 {
+        assert_eq!(model.diagnostic("rho_cyt"), Some(model.rho_cyt()));
+        let total = model.diagnostic("total_actin").unwrap();
+        assert!((total - cfg.params.rho_tot).abs() < 1e-12, "{total}");
+        model.step().unwrap();
+    }
+    assert_eq!(
+        model.steady_states().unwrap(),
+        homogeneous_steady_states(&cfg.params, model.area()).unwrap()
+    );
+    assert!(!model.steady_states().unwrap().is_empty());
+
+    cfg.numerics.myosin_solver.params.max_iters = 1;
+    cfg.numerics.myosin_solver.params.rel_tol = 1e-14;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    match model.step() {
+        Err(ModelError::Solver { step, time, .. }) => assert_eq!((step, time), (1, 1e-3)),
+        other => panic!("expected a solver error, got {other:?}"),
+    }
+}
+
+/// The summary's well-mixed limit starts from the mean of the initial F-actin, ∫ρ_a/|Ω|; the
+/// model keeps the parameters it was given and times its steps.
+#[test]
+fn the_summary_names_the_initial_actin_mean() {
+    let mut cfg = config(2, 1e-3);
+    cfg.initial = uniform(1.0, 1.5);
+    cfg.params.k4 = 0.25;
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    assert_eq!(model.params(), &cfg.params);
+    assert_eq!(model.timing(), Default::default());
+    model.step().unwrap();
+    let t = model.timing();
+    assert!(
+        t.reaction_s > 0.0 && t.myosin_solve_s > 0.0 && t.actin_solve_s > 0.0,
+        "{t:?}"
+    );
+    let summary = model.summary();
+    let mean = summary["initial_actin_mean"].as_f64().unwrap();
+    assert!((mean - 1.5).abs() < 1e-14, "{mean}");
+    let limit = attracting_state(&cfg.params, model.area(), mean).unwrap();
+    assert_eq!(
+        summary["well_mixed_limit"],
+        serde_json::to_value(limit).unwrap()
+    );
+}
+
 #[test]
 fn uniform_data_converge_to_the_state_the_balance_predicts() {
     for (rho_tot, expect_high) in [(5.0, false), (8.0, false), (16.0, true)] {
@@ -359,6 +448,12 @@ fn bad_parameters_are_rejected_by_name() {
         attracting_state(&BiochemicalParams::default(), 1.0, 9.0),
         Err(ModelError::InvalidParameter { name: "rho0", .. })
     ));
+    // The range is [0, ρ_tot/|Ω|] (8/π on the unit disk).
+    let c = BiochemicalParams::default().rho_tot / std::f64::consts::PI;
+    for (rho0, ok) in [(c, true), (c * (1.0 + 1e-12), false), (-1e-300, false)] {
+        let r = attracting_state(&BiochemicalParams::default(), std::f64::consts::PI, rho0);
+        assert_eq!(r.is_ok(), ok, "{rho0}: {r:?}");
+    }
     let mut cfg = base.clone();
     cfg.time.tau = 0.0;
     assert_eq!(invalid_key(&cfg), "time.tau");
@@ -373,6 +468,30 @@ fn bad_parameters_are_rejected_by_name() {
     let mut cfg = base;
     cfg.model = "schnakenberg".into();
     assert_eq!(invalid_key(&cfg), "model");
+}
+
+/// A run's memory estimate counts one factor per Cholesky system and two per LU system, for
+/// the myosin and the actin solver together: 2048 bytes a cell plus 1024 per factor.
+#[test]
+fn memory_estimate_counts_both_solvers_factors() {
+    use motile_solvers::SolverConfig;
+    let mut cfg = BiochemicalConfig::default();
+    cfg.numerics.myosin_solver = SolverConfig::cholesky();
+    cfg.numerics.actin_solver = SolverConfig::lu();
+    // (2048 + 3 · 1024) bytes a cell, 1000 cells.
+    cfg.check_memory(Some(1000), 5_120_000).unwrap();
+    let err = cfg.check_memory(Some(1000), 5_119_999).unwrap_err();
+    assert!(
+        motile_models::chain(&err).contains("needs about 5120000 bytes (5120 a cell)"),
+        "{}",
+        motile_models::chain(&err)
+    );
+    cfg.numerics.actin_solver = SolverConfig::cg(motile_solvers::Preconditioner::Jacobi);
+    cfg.check_memory(Some(1000), 3_072_000).unwrap();
+    assert!(cfg.check_memory(Some(1000), 3_071_999).is_err());
+    // Without a cell count, the mesh configuration's: the default disk, refined 4 times.
+    assert!(cfg.check_memory(None, 1).is_err());
+    cfg.check_memory(None, u128::MAX).unwrap();
 }
 
 #[test]
@@ -404,6 +523,14 @@ fn bad_initial_data_are_rejected_with_reasons() {
         invalid_key(&with(random(1.0, 0.5, 0.6))),
         "initial.amplitude"
     );
+    // Noise as large as a density keeps it non-negative: allowed.
+    for initial in [
+        random(0.5, 1.0, 0.5),
+        random(1.0, 0.5, 0.5),
+        random(0.5, 0.5, 0.5),
+    ] {
+        with(initial).validate().unwrap();
+    }
     let half = BiochemicalInitial::HalfDisk {
         seed: 1,
         rho_m: 1.0,
