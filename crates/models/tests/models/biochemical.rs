@@ -168,6 +168,53 @@ fn a_root_as_initial_state_is_its_own_limit() {
     assert_eq!(stable, [true, false, true]);
 }
 
+/// Random initial data are the given densities plus the seeded noise stream: myosin takes the
+/// first sample of every node, then actin the next (the half-disk's actin is a step, no noise).
+#[test]
+fn random_initial_data_are_the_densities_plus_the_seeded_stream() {
+    use motile_models::random::UniformNoise;
+    let mut cfg = config(1, 1e-3);
+    cfg.initial = BiochemicalInitial::Random {
+        seed: 11,
+        rho_m: 1.0,
+        rho_a: 0.5,
+        amplitude: 0.2,
+    };
+    let model = BiochemicalModel::new(&cfg).unwrap();
+    let n = model.mesh().num_vertices();
+    assert_eq!(model.num_dofs(), 2 * n);
+    let mut noise = UniformNoise::new(11, 0.2);
+    let m: Vec<f64> = (0..n).map(|_| 1.0 + noise.sample()).collect();
+    let a: Vec<f64> = (0..n).map(|_| 0.5 + noise.sample()).collect();
+    assert_eq!((model.rho_m(), model.rho_a()), (&m[..], &a[..]));
+    // The output fields are the two densities, per node.
+    let fields: Vec<(&str, &[f64])> = model
+        .fields()
+        .iter()
+        .map(|f| match f.data {
+            motile_mesh::io::FieldData::PointScalar(v) => (f.name, v),
+            _ => panic!("{} is not a nodal scalar", f.name),
+        })
+        .collect();
+    assert_eq!(fields, [("rho_m", &m[..]), ("rho_a", &a[..])]);
+
+    cfg.initial = BiochemicalInitial::HalfDisk {
+        seed: 11,
+        rho_m: 1.0,
+        rho_a: 0.5,
+        amplitude: 0.2,
+        split_x: 0.25,
+    };
+    let model = BiochemicalModel::new(&cfg).unwrap();
+    let a: Vec<f64> = model
+        .mesh()
+        .vertices()
+        .iter()
+        .map(|p| if p.x > 0.25 { 0.5 } else { 0.0 })
+        .collect();
+    assert_eq!((model.rho_m(), model.rho_a()), (&m[..], &a[..]));
+}
+
 /// The state diagnostics: the monomer pool is the model's `ρ_cyt`, and F-actin plus the pool
 /// is ρ_tot; the steady states are those of the balance on the mesh's area; a solver that
 /// fails names the step and the time it was reaching.
@@ -181,11 +228,35 @@ fn diagnostics_steady_states_and_the_step_of_a_failure() {
         amplitude: 0.1,
     };
     let mut model = BiochemicalModel::new(&cfg).unwrap();
+    // ‖(x_new − x_old)/τ‖ in the mass-matrix norm.
+    let rate = |model: &BiochemicalModel, new: &[f64], old: &[f64]| {
+        let d: Vec<f64> = new.iter().zip(old).map(|(a, b)| a - b).collect();
+        let md = model.mass().mul_vec(&d).unwrap();
+        d.iter().zip(&md).map(|(a, b)| a * b).sum::<f64>().sqrt() / 1e-3
+    };
     for _ in 0..3 {
         assert_eq!(model.diagnostic("rho_cyt"), Some(model.rho_cyt()));
         let total = model.diagnostic("total_actin").unwrap();
         assert!((total - cfg.params.rho_tot).abs() < 1e-12, "{total}");
+        let (m0, a0) = (model.rho_m().to_vec(), model.rho_a().to_vec());
         model.step().unwrap();
+        for (name, new, old) in [
+            ("rate_m_l2", model.rho_m(), &m0),
+            ("rate_a_l2", model.rho_a(), &a0),
+        ] {
+            let (got, want) = (model.diagnostic(name).unwrap(), rate(&model, new, old));
+            assert!(
+                (got - want).abs() <= 1e-12 * want,
+                "{name}: {got} vs {want}"
+            );
+            assert!(want > 0.0);
+        }
+    }
+    let listed = model.diagnostics();
+    assert_eq!(listed.len(), motile_models::biochemical::DIAGNOSTICS.len());
+    for ((name, value), expected) in listed.iter().zip(motile_models::biochemical::DIAGNOSTICS) {
+        assert_eq!(*name, expected);
+        assert_eq!(Some(*value), model.diagnostic(name), "{name}");
     }
     assert_eq!(
         model.steady_states().unwrap(),
@@ -211,6 +282,11 @@ fn the_summary_names_the_initial_actin_mean() {
     cfg.params.k4 = 0.25;
     let mut model = BiochemicalModel::new(&cfg).unwrap();
     assert_eq!(model.params(), &cfg.params);
+    let fingerprint = model.fingerprint().unwrap();
+    assert_eq!(
+        (fingerprint.vertices, fingerprint.cells),
+        (model.mesh().num_vertices(), model.mesh().num_cells())
+    );
     assert_eq!(model.timing(), Default::default());
     model.step().unwrap();
     let t = model.timing();
@@ -412,6 +488,23 @@ fn a_negative_monomer_pool_stops_the_run() {
         model.step().unwrap();
     }
     assert!(model.rho_cyt() > 0.0 && model.integral(model.rho_a()) > 0.0);
+    // The other way: nucleation so fast (k4 = 5000, τk4 = 500) that the explicit load takes
+    // more monomers than the pool holds in the first step.
+    let mut cfg = config(2, 0.1);
+    cfg.params.k4 = 5000.0;
+    cfg.initial = uniform(1.0, 0.1);
+    let mut model = BiochemicalModel::new(&cfg).unwrap();
+    match model.step() {
+        Err(ModelError::Unphysical { step, time, reason }) => {
+            assert_eq!((step, time), (1, 0.1));
+            assert!(
+                reason.starts_with("the monomer pool rho_cyt = -2.2")
+                    && reason.contains("is negative"),
+                "{reason}"
+            );
+        }
+        other => panic!("expected Unphysical, got {other:?}"),
+    }
 }
 
 #[test]
