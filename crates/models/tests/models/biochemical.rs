@@ -155,6 +155,15 @@ fn a_root_as_initial_state_is_its_own_limit() {
     );
     let states = homogeneous_steady_states(&params, area).unwrap();
     assert_eq!((states[0].rho_a, states[0].stable), (0.0, true));
+    // Linear kinetics (k3 = 0, k4 = e): g(ρ) = e(c − 2ρ), whose root c/2 = 2 (c = 8/2) is
+    // exact, with half the pool free.
+    let linear = BiochemicalParams {
+        k3: 0.0,
+        k4: BiochemicalParams::default().e,
+        ..BiochemicalParams::default()
+    };
+    let s = attracting_state(&linear, area, 2.0).unwrap();
+    assert_eq!((s.rho_a, s.rho_cyt, s.stable), (2.0, 2.0, true));
     // A root where g increases is unstable: the roots alternate, stable, unstable, stable.
     let bistable = BiochemicalParams {
         rho_tot: 16.0,

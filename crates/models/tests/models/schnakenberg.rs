@@ -442,6 +442,31 @@ fn mesh_sections_default_and_refuse_radii_whose_square_is_not_finite() {
     }
 }
 
+/// The output and numerics sections give what they leave out their documented defaults: a
+/// `.vtu` every 500 steps, a checkpoint every 1000, binary, plots on; 2×2 Gauss points.
+#[test]
+fn output_and_numerics_sections_default() {
+    use motile_models::config::{
+        NumericsConfig, OutputConfig, VtuEncoding, interpret, parse_document,
+    };
+    let doc = |text: &str| parse_document(text, None).unwrap();
+    let output: OutputConfig = interpret(doc(""), None).unwrap();
+    assert_eq!(
+        output,
+        OutputConfig {
+            every: 500,
+            checkpoint_every: 1000,
+            format: VtuEncoding::Binary,
+            plot: true
+        }
+    );
+    assert_eq!(output, OutputConfig::default());
+    let numerics: NumericsConfig =
+        interpret(doc("solver = { method = \"cholesky\" }"), None).unwrap();
+    assert_eq!(numerics.quadrature, 2);
+    assert_eq!(numerics.solver.method, motile_solvers::Method::Cholesky);
+}
+
 /// A seed read by a deserializer other than TOML's (JSON gives a non-negative integer as a
 /// `u64`, not an `i64`) is the same seed, and one beyond 2^63 - 1 is refused with the range.
 #[test]
