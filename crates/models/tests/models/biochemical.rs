@@ -29,11 +29,15 @@ fn config(refine: u32, tau: f64) -> BiochemicalConfig {
 }
 
 fn uniform(rho_m: f64, rho_a: f64) -> BiochemicalInitial {
+    noisy(1, rho_m, rho_a, 0.0)
+}
+
+fn noisy(seed: u64, rho_m: f64, rho_a: f64, amplitude: f64) -> BiochemicalInitial {
     BiochemicalInitial::Random {
-        seed: 1,
+        seed,
         rho_m,
         rho_a,
-        amplitude: 0.0,
+        amplitude,
     }
 }
 
@@ -183,12 +187,7 @@ fn a_root_as_initial_state_is_its_own_limit() {
 fn random_initial_data_are_the_densities_plus_the_seeded_stream() {
     use motile_models::random::UniformNoise;
     let mut cfg = config(1, 1e-3);
-    cfg.initial = BiochemicalInitial::Random {
-        seed: 11,
-        rho_m: 1.0,
-        rho_a: 0.5,
-        amplitude: 0.2,
-    };
+    cfg.initial = noisy(11, 1.0, 0.5, 0.2);
     let model = BiochemicalModel::new(&cfg).unwrap();
     let n = model.mesh().num_vertices();
     assert_eq!(model.num_dofs(), 2 * n);
@@ -230,12 +229,7 @@ fn random_initial_data_are_the_densities_plus_the_seeded_stream() {
 #[test]
 fn diagnostics_steady_states_and_the_step_of_a_failure() {
     let mut cfg = config(2, 1e-3);
-    cfg.initial = BiochemicalInitial::Random {
-        seed: 3,
-        rho_m: 1.0,
-        rho_a: 1.0,
-        amplitude: 0.1,
-    };
+    cfg.initial = noisy(3, 1.0, 1.0, 0.1);
     let mut model = BiochemicalModel::new(&cfg).unwrap();
     // ‖(x_new − x_old)/τ‖ in the mass-matrix norm.
     let rate = |model: &BiochemicalModel, new: &[f64], old: &[f64]| {
@@ -354,12 +348,7 @@ fn uniform_data_converge_to_the_state_the_balance_predicts() {
 fn run_to(t_end: f64, steps: usize, coefficient: MyosinCoefficient) -> BiochemicalModel {
     let mut cfg = config(2, t_end / steps as f64);
     cfg.numerics.myosin_coefficient = coefficient;
-    cfg.initial = BiochemicalInitial::Random {
-        seed: 3,
-        rho_m: 1.0,
-        rho_a: 1.0,
-        amplitude: 0.3,
-    };
+    cfg.initial = noisy(3, 1.0, 1.0, 0.3);
     let mut model = BiochemicalModel::new(&cfg).unwrap();
     for _ in 0..steps {
         model.step().unwrap();
@@ -602,12 +591,7 @@ fn bad_initial_data_are_rejected_with_reasons() {
         initial,
         ..BiochemicalConfig::default()
     };
-    let random = |rho_m, rho_a, amplitude| BiochemicalInitial::Random {
-        seed: 1,
-        rho_m,
-        rho_a,
-        amplitude,
-    };
+    let random = |rho_m, rho_a, amplitude| noisy(1, rho_m, rho_a, amplitude);
     assert_eq!(
         invalid_key(&with(random(1.0, 1.0, -0.1))),
         "initial.amplitude"
