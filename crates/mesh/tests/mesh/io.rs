@@ -578,31 +578,6 @@ fn pvd_file_names_round_trip_exactly() {
     assert!(err.to_string().contains("attribute file"), "{err}");
 }
 
-#[test]
-fn pvd_reader_refuses_bad_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("bad.pvd");
-    for (text, needle) in [
-        (
-            "<VTKFile type=\"Collection\"><Collection><DataSet file=\"a.vtu\"/>",
-            "timestep",
-        ),
-        ("<VTKFile type=\"Collection\"><Collection>", "truncated"),
-        (
-            "<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"inf\" file=\"a.vtu\"/>",
-            "finite",
-        ),
-        ("<VTKFile/>", "Collection"),
-    ] {
-        std::fs::write(&path, text).unwrap();
-        let err = read_pvd(&path).unwrap_err();
-        assert!(
-            matches!(err, MeshError::Parse { .. }) && err.to_string().contains(needle),
-            "{err}"
-        );
-    }
-}
-
 /// A `.pvd` named without a directory has its entries in `.`, the working directory (not in
 /// the empty path). The test writes one into the working directory and removes it.
 #[test]
@@ -623,13 +598,27 @@ fn pvd_writer_directory_of_a_bare_file_name() {
     assert_eq!(PvdWriter::create(&nested).unwrap().directory(), dir.path());
 }
 
-/// The `.pvd` reader's errors name the line: of the element, of the end of a truncated file, of
-/// malformed XML.
+/// The `.pvd` reader refuses a data set without a finite time or a file, a truncated file, one
+/// without `<Collection>` and malformed XML, each a parse error naming the line: of the element,
+/// of the end of a truncated file, of the malformed XML.
 #[test]
-fn pvd_reader_errors_name_the_line() {
+fn pvd_reader_refuses_bad_files_naming_the_line() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bad.pvd");
     for (text, expected) in [
+        (
+            "<VTKFile type=\"Collection\"><Collection><DataSet file=\"a.vtu\"/>",
+            "line 1: DataSet without a valid (finite) timestep",
+        ),
+        (
+            "<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"inf\" file=\"a.vtu\"/>",
+            "line 1: DataSet without a valid (finite) timestep",
+        ),
+        (
+            "<VTKFile type=\"Collection\"><Collection>",
+            "line 1: the file ends early (truncated?)",
+        ),
+        ("<VTKFile/>", "line 1: no <Collection> element"),
         (
             "<VTKFile type=\"Collection\">\n<Collection>\n\n  <DataSet file=\"a.vtu\"/>\n",
             "line 4: DataSet without a valid (finite) timestep",
