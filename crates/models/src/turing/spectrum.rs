@@ -9,9 +9,10 @@
 //! The Bessel functions are those of the `libm` crate (the Rust port of musl's `jn`, from
 //! FreeBSD's msun; about 1 ulp). `J_m' = (J_{m−1} − J_{m+1})/2` (`J_0' = −J_1`); the zeros of one
 //! order ([`bessel_jp_zeros`]) are bracketed by a scan with step 0.05 (consecutive zeros are at
-//! least ~π apart, except the first ones, whose gaps are still > 1) starting just above `x = m`
-//! (for `m ≥ 1` all zeros satisfy `j'_{m,1} ≥ √(m(m+2))`), then refined by safeguarded Newton
-//! with `J_m'' = −J_m'/x − (1 − m²/x²) J_m` (the Bessel equation), falling back to bisection.
+//! least ~π apart, except the first ones, whose gaps are still > 1) starting at `x = m`
+//! (for `m ≥ 1` all zeros satisfy `j'_{m,1} ≥ √(m(m+2)) > m`; for `m = 0` at `x = 1`), then
+//! refined by safeguarded Newton with `J_m'' = −J_m'/x − (1 − m²/x²) J_m` (the Bessel equation),
+//! falling back to bisection.
 //! Each evaluation costs `O(m)`; the disk list, which needs the zeros of every order, scans
 //! all orders at once instead, with `O(1)` per order and point (see [`disk_neumann`]).
 
@@ -61,10 +62,14 @@ pub const MAX_ZERO_SCAN: f64 = 1e6;
 /// `m ≥ 2` (and the constant mode for `m = 0`) is not included.
 ///
 /// # Errors
-/// [`ModelError::BesselZero`] if a zero cannot be bracketed or refined (not expected for
-/// `m, n` up to a few hundred); [`ModelError::InvalidParameter`] if `m` exceeds
-/// `i32::MAX − 1` or the scan for `count` zeros would be longer than [`MAX_ZERO_SCAN`]
-/// (`count` above about `2.5·10⁵`).
+/// [`ModelError::BesselZero`] if the refinement of a zero does not converge (not expected);
+/// [`ModelError::InvalidParameter`] if `m` exceeds
+/// `i32::MAX − 1`, or naming `count` if the scan for `count` zeros would be longer than
+/// [`MAX_ZERO_SCAN`]: at once if `(count − 2)π` exceeds it (`count` above about `3.2·10⁵`; the
+/// zeros of `J_m` are at least `π` apart for `m ≥ 1/2`, and those of `J_m'` interlace with them,
+/// so `j'_{m,count} > m + (count − 2)π`), otherwise when the scan reaches `m + MAX_ZERO_SCAN`.
+/// Each evaluation of `J_m'` costs `O(m)`, so high orders scan slowly (`m = 30 000`: 0.05 s for
+/// the first zero).
 pub fn bessel_jp_zeros(m: u32, count: usize) -> Result<Vec<f64>> {
     scan_zeros(m, count, f64::INFINITY)
 }
@@ -98,33 +103,30 @@ fn scan_zeros(m: u32, count: usize, x_max: f64) -> Result<Vec<f64>> {
     }
     let mut zeros = Vec::new();
     let step = 0.05;
-    let mut a = if m == 0 { 1.0 } else { m as f64 * 0.999 + 0.05 };
-    let mut fa = bessel_j_prime(m, a);
-    // Zeros are asymptotically π apart; 4 units per zero is a generous cap on the scan.
+    // J_m' > 0 on (0, j'_{m,1}) for m ≥ 1 (J_m rises to its first maximum) and j'_{m,1} > m;
+    // J_0' = −J_1 < 0 on (0, j_{1,1}).
+    let mut a = if m == 0 { 1.0 } else { f64::from(m) };
     let bounded = x_max.is_finite();
-    let cap = if bounded {
-        x_max
-    } else {
-        let length = 4.0 * (count as f64 + 2.0) + 50.0;
-        if length > MAX_ZERO_SCAN {
-            return Err(ModelError::InvalidParameter {
-                name: "count",
-                value: count as f64,
-                reason: "too many zeros: the scan would be longer than 1e6",
-            });
-        }
-        a + length
-    };
+    if bounded && a > x_max {
+        // No zero below x_max; J_m' is not evaluated (O(m) for a high order).
+        return Ok(zeros);
+    }
+    let mut fa = bessel_j_prime(m, a);
+    // The zeros of J_m' interlace with those of J_m, which are at least π apart: the count-th
+    // lies beyond a + (count − 2)π. (It was capped at a + 4(count + 2) + 50 as if the zeros
+    // were about π apart from m on, but the first ones of a high order lie ~m^{1/3} above m:
+    // `bessel_jp_zeros(1000, 10)` failed.)
+    if !bounded && (count as f64 - 2.0) * std::f64::consts::PI > MAX_ZERO_SCAN {
+        return Err(too_many_zeros(count));
+    }
+    let cap = if bounded { x_max } else { a + MAX_ZERO_SCAN };
     while zeros.len() < count {
         let b = a + step;
         if b > cap + step {
             if bounded {
                 break;
             }
-            return Err(ModelError::BesselZero {
-                order: m,
-                index: zeros.len() as u32 + 1,
-            });
+            return Err(too_many_zeros(count));
         }
         let fb = bessel_j_prime(m, b);
         if fa == 0.0 {
@@ -136,6 +138,14 @@ fn scan_zeros(m: u32, count: usize, x_max: f64) -> Result<Vec<f64>> {
     }
     zeros.retain(|&z| z <= x_max);
     Ok(zeros)
+}
+
+fn too_many_zeros(count: usize) -> ModelError {
+    ModelError::InvalidParameter {
+        name: "count",
+        value: count as f64,
+        reason: "too many zeros: the scan would be longer than 1e6",
+    }
 }
 
 /// The `n`-th (1-based) positive zero `j'_{m,n}` of `J_m'`.

@@ -387,6 +387,26 @@ fn longest_disk_list_interlaces_and_follows_weyls_law() {
             assert!(left < z, "j'_({},{s}) = {left} ≥ j'_({m},{s}) = {z}", m - 1);
         }
     }
+    // High orders, whose first zeros lie ~m^{1/3} above m and closer together than π, agree
+    // with the per-order scan (which failed from m = 1000, n = 10 before it was fixed).
+    for m in [700u32, 1000, 1300] {
+        let listed: Vec<f64> = (1u32..)
+            .map_while(|s| zeros.get(&(m, s)).map(|e| e.1))
+            .collect();
+        assert!(
+            listed.len() >= 10 || m == 1300,
+            "order {m}: {}",
+            listed.len()
+        );
+        let scanned = bessel_jp_zeros(m, listed.len()).unwrap();
+        for (s, (a, b)) in listed.iter().zip(&scanned).enumerate() {
+            assert!(
+                (a - b).abs() <= 1e-12 * b,
+                "j'_({m},{}) = {a} vs {b}",
+                s + 1
+            );
+        }
+    }
     // Weyl: N(x) = x²/4 + x/2 + O(x^{2/3}), for x up to the end of the list (measured: within
     // 0.37·x^{2/3}).
     let top = last.k2.sqrt();
@@ -399,4 +419,98 @@ fn longest_disk_list_interlaces_and_follows_weyls_law() {
             "x = {x}: {n} vs {weyl}"
         );
     }
+}
+
+/// `J_m'` itself, not only its zeros (whose places do not show its sign): `J_0' = −J_1` and
+/// `J_m' = (J_{m−1} − J_{m+1})/2`, against tabulated values at `x = 1`.
+#[test]
+fn bessel_derivatives_have_their_sign_and_value() {
+    // J_0(1), J_1(1), J_2(1), J_3(1) (Abramowitz & Stegun, Table 9.1).
+    let j = [
+        0.765_197_686_557_966_6,
+        0.440_050_585_744_933_5,
+        0.114_903_484_931_900_5,
+        0.019_563_353_982_668_4,
+    ];
+    for (m, want) in [
+        (0, -j[1]),
+        (1, 0.5 * (j[0] - j[2])),
+        (2, 0.5 * (j[1] - j[3])),
+    ] {
+        let got = bessel_j_prime(m, 1.0);
+        assert!((got - want).abs() < 1e-15, "J'_{m}(1) = {got}, want {want}");
+    }
+}
+
+/// Orders beyond `libm::jn` are zero only where `J_m` underflows, `|x| < m/3`; from `m/3` on
+/// they are NaN, for `J_m` and `J_m'` alike: `jn` with such an order would wrap `m ± 1` (and
+/// take minutes at large `x`).
+#[test]
+fn huge_orders_are_nan_from_a_third_of_the_order() {
+    for m in [i32::MAX as u32, i32::MAX as u32 + 1, u32::MAX] {
+        let third = f64::from(m) / 3.0;
+        assert_eq!(bessel_j(m, third.next_down()), 0.0, "J_{m} below m/3");
+        assert!(bessel_j(m, third).is_nan(), "J_{m}(m/3)");
+        assert!(bessel_j(m, -third).is_nan(), "J_{m}(-m/3)");
+        assert_eq!(
+            bessel_j_prime(m, -third.next_down()),
+            0.0,
+            "J'_{m} below m/3"
+        );
+        assert!(bessel_j_prime(m, third).is_nan(), "J'_{m}(m/3)");
+        assert!(bessel_j_prime(m, 4e9).is_nan(), "J'_{m}(4e9)");
+    }
+}
+
+/// The largest order `libm::jn` takes, `i32::MAX − 1`, is scanned (its zeros lie above
+/// `2·10⁹`, so none below 10, and no `J_m'` is evaluated: each costs `O(m)`); one more is
+/// refused.
+#[test]
+fn the_largest_jn_order_is_scanned_and_the_next_refused() {
+    let top = i32::MAX as u32 - 1;
+    assert_eq!(bessel_jp_zeros_below(top, 10.0).unwrap(), Vec::<f64>::new());
+    for m in [top + 1, u32::MAX] {
+        let e = bessel_jp_zeros_below(m, 10.0);
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: "m", .. })),
+            "{m}: {e:?}"
+        );
+    }
+}
+
+/// The first zeros of a high order lie only `~0.81 m^{1/3}` above `m`, so the scan must start
+/// below them, and they are closer together than the `π` of large `n`, so the scan may not be
+/// cut at `4` per zero: at `m = 30 000`, `j'_{m,1} ≈ 30 025.1` (5 below `m/0.999`) and
+/// `j'_{m,2} ≈ 30 080.2` (the old cut, `0.999m + 0.05 + 4·4 + 50`, was at 30 036). The
+/// asymptotic expansion (DLMF 10.21.42) `j'_{ν,1} = ν + |a'_1| (ν/2)^{1/3} + 0.0724901 ν^{−1/3}
+/// − 0.0509831 ν^{−1} + O(ν^{−5/3})`, `a'_1 = −1.0187929716474711` the first zero of `Ai'`, is
+/// good to ~10⁻¹¹ here, and `j'_{ν,2}` has `|a'_2| = 3.2481975821798366` in place of `|a'_1|`.
+#[test]
+fn first_zeros_of_a_high_order_are_found() {
+    let nu = 30_000.0f64;
+    let zeros = bessel_jp_zeros(30_000, 2).unwrap();
+    let first = nu + 1.018_792_971_647_471 * (nu / 2.0).cbrt() + 0.072_490_1 / nu.cbrt()
+        - 0.050_983_1 / nu;
+    assert!((zeros[0] - first).abs() < 1e-6, "{} vs {first}", zeros[0]);
+    // The second zero's expansion has a larger ν^{−1/3} term: compare its leading terms only.
+    let second = nu + 3.248_197_582_179_836_6 * (nu / 2.0).cbrt();
+    assert!((zeros[1] - second).abs() < 0.1, "{} vs {second}", zeros[1]);
+}
+
+/// A count whose last zero is certainly beyond the longest scan (`(count − 2)π >
+/// MAX_ZERO_SCAN`) is refused at once; the largest count that is not (318 311: its zero lies at
+/// about `10⁶ + 3.9`, past `1 + 10⁶`) is refused when the scan reaches its end, with the same
+/// error rather than "zero not found".
+#[test]
+fn zero_counts_beyond_the_longest_scan_are_refused() {
+    let t = std::time::Instant::now();
+    let e = bessel_jp_zeros(0, 318_312);
+    assert!(t.elapsed().as_secs_f64() < 0.5);
+    let refused = |e: &Result<Vec<f64>, ModelError>, count: f64| {
+        matches!(e, Err(ModelError::InvalidParameter { name: "count", value, reason })
+            if *value == count && reason.contains("longer than 1e6"))
+    };
+    assert!(refused(&e, 318_312.0), "{e:?}");
+    let e = bessel_jp_zeros(0, 318_311);
+    assert!(refused(&e, 318_311.0), "{e:?}");
 }
