@@ -509,8 +509,10 @@ fn a_negative_monomer_pool_stops_the_run() {
 fn bad_parameters_are_rejected_by_name() {
     let base = BiochemicalConfig::default();
     type Case = (&'static str, fn(&mut BiochemicalParams));
-    let cases: [Case; 9] = [
+    let cases: [Case; 10] = [
         ("a", |p| p.a = -1.0),
+        // e must be positive, not just non-negative as a, k3 and k4.
+        ("e", |p| p.e = 0.0),
         ("k3", |p| p.k3 = -0.5),
         ("k4", |p| p.k4 = f64::NAN),
         ("d", |p| p.d = 0.0),
@@ -724,6 +726,43 @@ fn an_empty_actin_area_fraction_is_a_positive_zero() {
     for row in rows {
         assert!(row.split(',').all(|v| v != "-0"), "{row}");
     }
+}
+
+/// The defaults of each kind of `[initial]` section given by its kind alone: seed 1, densities
+/// 1, noise 0.01, the split at x = 0, nodes matched within 1e-8.
+#[test]
+fn initial_sections_have_their_serde_defaults() {
+    let read = |text: &str| {
+        let doc: toml::Table = text.parse().unwrap();
+        interpret_over(&BiochemicalConfig::default(), doc, None)
+            .unwrap()
+            .initial
+    };
+    assert_eq!(
+        read("[initial]\nkind = \"random\"\n"),
+        noisy(1, 1.0, 1.0, 0.01)
+    );
+    assert_eq!(
+        read("[initial]\nkind = \"half_disk\"\n"),
+        BiochemicalInitial::HalfDisk {
+            seed: 1,
+            rho_m: 1.0,
+            rho_a: 1.0,
+            amplitude: 0.01,
+            split_x: 0.0,
+        }
+    );
+    assert_eq!(
+        read("[initial]\nkind = \"file\"\npath = \"start.vtu\"\n"),
+        BiochemicalInitial::File {
+            path: "start.vtu".into(),
+            tolerance: 1e-8,
+        }
+    );
+    assert_eq!(
+        BiochemicalConfig::default().initial,
+        noisy(1, 1.0, 1.0, 0.01)
+    );
 }
 
 #[test]

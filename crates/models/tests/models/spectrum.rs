@@ -489,8 +489,8 @@ fn the_largest_jn_order_is_scanned_and_the_next_refused() {
 fn first_zeros_of_a_high_order_are_found() {
     let nu = 30_000.0f64;
     let zeros = bessel_jp_zeros(30_000, 2).unwrap();
-    let first = nu + 1.018_792_971_647_471 * (nu / 2.0).cbrt() + 0.072_490_1 / nu.cbrt()
-        - 0.050_983_1 / nu;
+    let first =
+        nu + 1.018_792_971_647_471 * (nu / 2.0).cbrt() + 0.072_490_1 / nu.cbrt() - 0.050_983_1 / nu;
     assert!((zeros[0] - first).abs() < 1e-6, "{} vs {first}", zeros[0]);
     // The second zero's expansion has a larger ν^{−1/3} term: compare its leading terms only.
     let second = nu + 3.248_197_582_179_836_6 * (nu / 2.0).cbrt();
