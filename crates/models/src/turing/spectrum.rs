@@ -652,12 +652,22 @@ mod tests {
         0.25, 0.5, 1.0, 2.75, 10.0, 37.25, 100.0, 333.5, 640.25, 1000.0, 1414.25,
     ];
 
+    /// The inverse of Weyl's count `N(x) = x²/4 + x/2`, exact at even `x` (`1 + 4N = (x + 1)²`).
+    #[test]
+    fn weyl_inverse_inverts_the_count() {
+        for x in [0usize, 2, 10, 100, 1414] {
+            assert_eq!(weyl_disk_inverse(x * x / 4 + x / 2), x as f64, "x = {x}");
+        }
+    }
+
     /// Miller's rows agree with `libm::jn` (backward recurrence above `x`, forward below) for
     /// every order up to the top the scan uses, to a few ulps of the row's largest value.
+    /// Below the scan's first grid point (`x < h`) the backward recurrence grows past 10¹⁵⁰
+    /// (`J_0/J_N ≈ N! (2/x)^N`), so these points also check its rescaling.
     #[test]
     fn bessel_rows_match_libm() {
         let mut row = Vec::new();
-        for x in POINTS {
+        for x in [1e-3, 0.01, 0.1].into_iter().chain(POINTS) {
             let top = x.floor() as usize + TAYLOR_DEGREE + 3;
             bessel_row(x, top, &mut row);
             assert_eq!(row.len(), top + 1);

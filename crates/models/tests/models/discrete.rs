@@ -475,6 +475,41 @@ fn measure_growth_refuses_malformed_trajectories() {
     ));
 }
 
+/// A rotating, growing amplitude `cⁿ = ρⁿ (cos nθ, sin nθ)` is `c^{n+1} = ρ R(θ) cⁿ` exactly:
+/// the matrix fit returns `ln ρ/τ` and `θ/τ`, settled, and the rank indicator is `σ₂/σ₁` of the
+/// last window's unit directions (from their 2×2 Gram matrix).
+#[test]
+fn measure_growth_fits_a_rotating_amplitude() {
+    use motile_models::turing::discrete::ModeTrajectory;
+    let (rate, theta, tau, steps) = (0.04, 0.3, 0.5, 400usize);
+    let angle = |n: usize| n as f64 * theta;
+    let t = ModeTrajectory {
+        tau,
+        directions: (0..=steps)
+            .map(|n| [angle(n).cos(), angle(n).sin()])
+            .collect(),
+        log_norms: (0..=steps).map(|n| rate * tau * n as f64).collect(),
+    };
+    let m = measure_growth(&t).unwrap();
+    assert_eq!(m.fit, FitKind::Matrix);
+    assert_eq!(m.steps, steps);
+    assert!((m.rate - rate).abs() < 1e-12, "{m:?}");
+    assert!((m.frequency - theta / tau).abs() < 1e-12, "{m:?}");
+    assert!(m.settled && m.spread < 1e-12, "{m:?}");
+    let (mut a, mut b, mut c) = (0.0, 0.0, 0.0);
+    for n in 3 * steps / 4..steps {
+        let (x, y) = (angle(n).cos(), angle(n).sin());
+        (a, b, c) = (a + x * x, b + x * y, c + y * y);
+    }
+    let (mean, half) = ((a + c) / 2.0, (((a - c) / 2.0).powi(2) + b * b).sqrt());
+    let want = ((mean - half) / (mean + half)).sqrt();
+    assert!(
+        want > 0.5 && (m.rank_ratio - want).abs() < 1e-12,
+        "{} vs {want}",
+        m.rank_ratio
+    );
+}
+
 #[test]
 fn neumann_eigenpairs_refuses_non_symmetric_matrices() {
     use motile_models::ModelError;
@@ -491,17 +526,20 @@ fn neumann_eigenpairs_refuses_non_symmetric_matrices() {
     };
     // Rounding-level asymmetry passes.
     assert!(neumann_eigenpairs(&perturbed(&m, 1e-15), &perturbed(&a, 1e-15), 3).is_ok());
-    // An order-one one was symmetrised away and the pencil's eigenvalues returned.
+    // An order-one one was symmetrised away and the pencil's eigenvalues returned. The error's
+    // value is a_ij − a_ji of the pair found first, here (row, 0): 1.5 a − a.
     let e = neumann_eigenpairs(&m, &perturbed(&a, 0.5), 3).unwrap_err();
+    let orig = a.val()[off];
     assert!(
         matches!(
             e,
             ModelError::InvalidParameter {
                 name: "stiffness matrix",
+                value,
                 ..
-            }
+            } if (value - 0.5 * orig).abs() <= 1e-14 * orig.abs()
         ),
-        "{e:?}"
+        "{e:?}, a = {orig}"
     );
     let e = neumann_eigenpairs(&perturbed(&m, 0.5), &a, 3).unwrap_err();
     assert!(
@@ -520,6 +558,133 @@ fn neumann_eigenpairs_refuses_non_symmetric_matrices() {
         neumann_eigenpairs(&m, &nan, 3),
         Err(ModelError::NonFinite { .. })
     ));
+}
+
+/// All `n` eigenpairs can be asked for (one more is `TooManyModes`): ascending from the constant
+/// (`k_h² = 0`), `M`-orthonormal, `A x = k_h² M x`, each scaled so that its first entry of
+/// largest magnitude is positive.
+#[test]
+fn all_eigenpairs_are_normalised() {
+    use motile_models::ModelError;
+    let (m, a) = q1_mass_stiffness(&unit_square(4));
+    let n = m.nrows();
+    let e = neumann_eigenpairs(&m, &a, n + 1).unwrap_err();
+    assert!(
+        matches!(e, ModelError::TooManyModes { requested, available } if requested == n + 1 && available == n),
+        "{e:?}"
+    );
+    let modes = neumann_eigenpairs(&m, &a, n).unwrap();
+    assert_eq!(modes.len(), n);
+    assert!(modes[0].k2.abs() < 1e-12, "{}", modes[0].k2);
+    assert!(modes.windows(2).all(|w| w[0].k2 <= w[1].k2));
+    let mul = |mat: &motile_fem::SparseMatrix, x: &[f64]| mat.mul_vec(x).unwrap();
+    let dot = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+    for (i, mi) in modes.iter().enumerate() {
+        let mx = mul(&m, &mi.vector);
+        let ax = mul(&a, &mi.vector);
+        let residual = ax
+            .iter()
+            .zip(&mx)
+            .map(|(a, b)| (a - mi.k2 * b).abs())
+            .fold(0.0, f64::max);
+        assert!(residual < 1e-11 * (1.0 + mi.k2), "mode {i}: {residual}");
+        for (j, mj) in modes.iter().enumerate() {
+            let want = if i == j { 1.0 } else { 0.0 };
+            let got = dot(&mj.vector, &mx);
+            assert!((got - want).abs() < 1e-12, "({i}, {j}): {got}");
+        }
+        let big = mi
+            .vector
+            .iter()
+            .fold(0.0_f64, |b, v| if v.abs() > b.abs() { *v } else { b });
+        assert!(big > 0.0, "mode {i}: largest entry {big}");
+    }
+}
+
+/// A mode run's parameters: τ > 0 finite, 40 ≤ steps ≤ 10⁷, ε > 0 finite, each refused by
+/// name; the boundaries are accepted.
+#[test]
+fn run_parameters_are_checked_by_name() {
+    use motile_models::ModelError;
+    use motile_models::turing::discrete::{MAX_STEPS, RunParams};
+    let ok = RunParams::default();
+    assert!(ok.validate().is_ok());
+    let edges = [
+        RunParams { steps: 40, ..ok },
+        RunParams {
+            steps: MAX_STEPS,
+            ..ok
+        },
+        RunParams {
+            tau: 1e-300,
+            amplitude: 1e-300,
+            ..ok
+        },
+    ];
+    for p in edges {
+        assert!(p.validate().is_ok(), "{p:?}");
+    }
+    let bad = [
+        ("tau", RunParams { tau: 0.0, ..ok }),
+        ("tau", RunParams { tau: -1.0, ..ok }),
+        (
+            "tau",
+            RunParams {
+                tau: f64::NAN,
+                ..ok
+            },
+        ),
+        (
+            "tau",
+            RunParams {
+                tau: f64::INFINITY,
+                ..ok
+            },
+        ),
+        ("steps", RunParams { steps: 39, ..ok }),
+        (
+            "steps",
+            RunParams {
+                steps: MAX_STEPS + 1,
+                ..ok
+            },
+        ),
+        (
+            "amplitude",
+            RunParams {
+                amplitude: 0.0,
+                ..ok
+            },
+        ),
+        (
+            "amplitude",
+            RunParams {
+                amplitude: -1.0,
+                ..ok
+            },
+        ),
+        (
+            "amplitude",
+            RunParams {
+                amplitude: f64::NAN,
+                ..ok
+            },
+        ),
+        (
+            "amplitude",
+            RunParams {
+                amplitude: f64::INFINITY,
+                ..ok
+            },
+        ),
+    ];
+    for (name, p) in bad {
+        let e = p.validate();
+        assert!(
+            matches!(e, Err(ModelError::InvalidParameter { name: n, .. }) if n == name),
+            "{p:?}: {e:?}"
+        );
+    }
 }
 
 #[test]

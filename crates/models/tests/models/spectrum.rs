@@ -208,22 +208,38 @@ fn huge_bessel_orders_do_not_wrap() {
 
 #[test]
 fn degenerate_rectangles_and_disks_are_errors() {
-    for (lx, ly, name) in [
-        (0.0, 1.0, "lx"),
-        (f64::NAN, 1.0, "lx"),
-        (1.0, -1.0, "ly"),
-        (1.0, f64::INFINITY, "ly"),
+    const SIDE: &str = "side length must be positive and finite";
+    const EXTREME: &str = "side length so extreme that an eigenvalue under- or overflows";
+    // A side whose first mode has π²/l² ≈ 10³⁰⁸, and one 1 % shorter: each mode alone is
+    // finite, their sum (1, 1) is not.
+    let near = std::f64::consts::PI * 1e-154;
+    for (lx, ly, name, reason) in [
+        (0.0, 1.0, "lx", SIDE),
+        (f64::NAN, 1.0, "lx", SIDE),
+        (1.0, -1.0, "ly", SIDE),
+        (1.0, 0.0, "ly", SIDE),
+        (1.0, f64::INFINITY, "ly", SIDE),
         // k² overflows (and the constant mode was 0/0 = NaN)
-        (1e-200, 1.0, "lx"),
+        (1e-200, 1.0, "lx", EXTREME),
+        (1.0, 1e-200, "ly", EXTREME),
         // π²/l² underflows to zero
-        (1.0, 1e200, "ly"),
+        (1.0, 1e200, "ly", EXTREME),
+        (
+            near,
+            0.99 * near,
+            "lx",
+            "side lengths so small that an eigenvalue overflows",
+        ),
     ] {
         let e = rectangle_neumann(lx, ly, 3);
         assert!(
-            matches!(e, Err(ModelError::InvalidParameter { name: n, .. }) if n == name),
+            matches!(e, Err(ModelError::InvalidParameter { name: n, reason: r, .. })
+                if n == name && r == reason),
             "{lx} {ly}: {e:?}"
         );
     }
+    assert_eq!(rectangle_neumann(2.0, 3.0, 0).unwrap(), Vec::new());
+    assert_eq!(unit_square_neumann(0), Vec::new());
     // A tiny side is fine as long as the modes asked for stay finite.
     let one = rectangle_neumann(1e-200, 1.0, 1).unwrap();
     assert_eq!(one[0].k2, 0.0);
