@@ -160,33 +160,57 @@ pub fn bessel_jp_zero(m: u32, n: u32) -> Result<f64> {
         .ok_or(ModelError::BesselZero { order: m, index: n })
 }
 
-fn refine(m: u32, mut lo: f64, mut hi: f64, index: u32) -> Result<f64> {
-    let flo = bessel_j_prime(m, lo);
-    let mut x = 0.5 * (lo + hi);
-    let mf = m as f64;
-    for _ in 0..100 {
+/// The zero of `J_m'` in `[lo, hi]`, where it changes sign, by [`safeguarded_newton`] from the
+/// midpoint with `J_m'' = −J_m'/x − (1 − m²/x²) J_m`, to `4ε·lo`.
+fn refine(m: u32, lo: f64, hi: f64, index: u32) -> Result<f64> {
+    let negative_at_lo = bessel_j_prime(m, lo) < 0.0;
+    let mf = f64::from(m);
+    let f = |x: f64| {
         let f = bessel_j_prime(m, x);
-        if f == 0.0 {
-            return Ok(x);
+        (f, -f / x - (1.0 - mf * mf / (x * x)) * bessel_j(m, x))
+    };
+    let tol = 4.0 * f64::EPSILON * lo;
+    safeguarded_newton(f, [lo, hi], 0.5 * (lo + hi), negative_at_lo, tol, 100)
+        .ok_or(ModelError::BesselZero { order: m, index })
+}
+
+/// A zero of `f` (which returns `(f(x), f'(x))`) in `bracket = [lo, hi]`, where `f` changes
+/// sign (`negative_at_lo`: the sign at `lo`), from `start`: Newton's step where it stays
+/// strictly inside the bracket, else bisection; the bracket shrinks to the side of each
+/// iterate that keeps the sign change. Returns the iterate at which `f` is exactly 0, or the
+/// next one once the step or the bracket is at most `tol`; `None` after `max_iter` iterations.
+fn safeguarded_newton(
+    mut f: impl FnMut(f64) -> (f64, f64),
+    bracket: [f64; 2],
+    start: f64,
+    negative_at_lo: bool,
+    tol: f64,
+    max_iter: usize,
+) -> Option<f64> {
+    let [mut lo, mut hi] = bracket;
+    let mut x = start;
+    for _ in 0..max_iter {
+        let (fx, dfx) = f(x);
+        if fx == 0.0 {
+            return Some(x);
         }
-        if (f < 0.0) == (flo < 0.0) {
+        if (fx < 0.0) == negative_at_lo {
             lo = x;
         } else {
             hi = x;
         }
-        let fpp = -f / x - (1.0 - mf * mf / (x * x)) * bessel_j(m, x);
-        let newton = x - f / fpp;
+        let newton = x - fx / dfx;
         let next = if newton.is_finite() && newton > lo && newton < hi {
             newton
         } else {
             0.5 * (lo + hi)
         };
-        if (next - x).abs() <= 4.0 * f64::EPSILON * x || hi - lo <= 4.0 * f64::EPSILON * x {
-            return Ok(next);
+        if (next - x).abs() <= tol || hi - lo <= tol {
+            return Some(next);
         }
         x = next;
     }
-    Err(ModelError::BesselZero { order: m, index })
+    None
 }
 
 /// One exact Neumann eigenvalue, with its labels.
@@ -584,8 +608,8 @@ impl TaylorWeights {
 }
 
 /// The zero `t ∈ [0, h]` of the Taylor polynomial of `J_m'` about the left end `x0` of a cell
-/// (`row` is at `x0`), where `J_m'` changes sign from `c_0` to `f_right`: safeguarded Newton
-/// from the secant point, falling back to bisection, to a step below `ε·x0`.
+/// (`row` is at `x0`), where `J_m'` changes sign from `c_0` to `f_right`: [`safeguarded_newton`]
+/// from the secant point, to a step below `ε·x0`.
 fn refine_in_cell(
     taylor: &TaylorWeights,
     row: &[f64],
@@ -604,7 +628,6 @@ fn refine_in_cell(
         }
         (f, df)
     };
-    let (mut lo, mut hi) = (0.0, h);
     let negative_at_lo = c[0] < 0.0;
     // The polynomial may disagree with the row at the right end within rounding when the zero
     // is that close to it: the zero is then the end itself.
@@ -612,33 +635,22 @@ fn refine_in_cell(
     if f_hi == 0.0 || (f_hi < 0.0) == negative_at_lo {
         return Ok(h);
     }
-    let tol = f64::EPSILON * x0;
-    let mut t = h * c[0] / (c[0] - f_right);
-    if !(t > lo && t < hi) {
-        t = 0.5 * (lo + hi);
-    }
-    for _ in 0..200 {
-        let (f, df) = eval(t);
-        if f == 0.0 {
-            return Ok(t);
-        }
-        if (f < 0.0) == negative_at_lo {
-            lo = t;
-        } else {
-            hi = t;
-        }
-        let newton = t - f / df;
-        let next = if newton.is_finite() && newton > lo && newton < hi {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-        if (next - t).abs() <= tol || hi - lo <= tol {
-            return Ok(next);
-        }
-        t = next;
-    }
-    Err(ModelError::BesselZero {
+    // Start from the secant point (inside the cell, as c_0 and f_right differ in sign).
+    let secant = h * c[0] / (c[0] - f_right);
+    let start = if secant > 0.0 && secant < h {
+        secant
+    } else {
+        0.5 * h
+    };
+    safeguarded_newton(
+        eval,
+        [0.0, h],
+        start,
+        negative_at_lo,
+        f64::EPSILON * x0,
+        200,
+    )
+    .ok_or(ModelError::BesselZero {
         order: m as u32,
         index,
     })
@@ -651,6 +663,60 @@ mod tests {
     const POINTS: [f64; 11] = [
         0.25, 0.5, 1.0, 2.75, 10.0, 37.25, 100.0, 333.5, 640.25, 1000.0, 1414.25,
     ];
+
+    /// Newton converges where it may (`x² − 2`: √2 in a few steps, exact to the rounding of its
+    /// last step); where its steps leave the bracket (`atan`, from far out) or go the wrong way
+    /// (a derivative of the wrong sign), bisection still finds the zero; an exact zero is
+    /// returned as it is; too few iterations give `None`.
+    #[test]
+    fn safeguarded_newton_finds_the_zero_whatever_newton_does() {
+        let mut calls = 0;
+        let square = |x: f64| {
+            calls += 1;
+            (x * x - 2.0, 2.0 * x)
+        };
+        let r = safeguarded_newton(square, [1.0, 2.0], 1.5, true, 1e-15, 100).unwrap();
+        assert!((r - 2f64.sqrt()).abs() <= 2.0 * f64::EPSILON, "{r}");
+        assert!(calls <= 6, "{calls} evaluations");
+        // Newton from 5 jumps to −21 (outside [0, 10]): bisection takes over.
+        let atan = |x: f64| ((x - 0.7).atan(), 1.0 / (1.0 + (x - 0.7).powi(2)));
+        let r = safeguarded_newton(atan, [0.0, 10.0], 5.0, true, 1e-14, 200).unwrap();
+        assert!((r - 0.7).abs() < 1e-13, "{r}");
+        // The derivative's sign flipped: every Newton step leaves the bracket.
+        let wrong = |x: f64| (x - 0.3, -1.0);
+        let r = safeguarded_newton(wrong, [0.0, 1.0], 0.5, true, 1e-12, 200).unwrap();
+        assert!((r - 0.3).abs() < 2e-12, "{r}");
+        // Pure bisection (no derivative) of x − 0.3 on [0, 1] to 2⁻¹⁰: the midpoints
+        // 0.5, 0.25, 0.375, …; after the 9th the next step, 2⁻¹⁰, is small enough.
+        let (mut seen, mut lo, mut hi) = (Vec::new(), 0.0, 1.0);
+        let no_derivative = |x: f64| {
+            seen.push(x);
+            (x - 0.3, f64::NAN)
+        };
+        let r = safeguarded_newton(no_derivative, [0.0, 1.0], 0.5, true, 2f64.powi(-10), 60);
+        for &x in &seen {
+            assert_eq!(x, 0.5 * (lo + hi));
+            if x < 0.3 { lo = x } else { hi = x }
+        }
+        assert_eq!(seen.len(), 9);
+        let r = r.unwrap();
+        assert_eq!(r, 0.5 * (lo + hi));
+        assert!((r - 0.3).abs() <= 2f64.powi(-10), "{r}");
+        // A sign change the other way: f > 0 at lo.
+        let down = |x: f64| (0.3 - x, -1.0);
+        let r = safeguarded_newton(down, [0.0, 1.0], 0.9, false, 1e-15, 100).unwrap();
+        assert!((r - 0.3).abs() < 1e-15, "{r}");
+        let exact = |x: f64| (x - 0.5, 1.0);
+        assert_eq!(
+            safeguarded_newton(exact, [0.0, 1.0], 0.5, true, 0.0, 1),
+            Some(0.5)
+        );
+        let slow = |x: f64| (x - 0.3, f64::NAN);
+        assert_eq!(
+            safeguarded_newton(slow, [0.0, 1.0], 0.5, true, 1e-15, 5),
+            None
+        );
+    }
 
     /// The inverse of Weyl's count `N(x) = x²/4 + x/2`, exact at even `x` (`1 + 4N = (x + 1)²`).
     #[test]
