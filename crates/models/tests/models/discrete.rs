@@ -508,6 +508,28 @@ fn measure_growth_fits_a_rotating_amplitude() {
         "{} vs {want}",
         m.rank_ratio
     );
+
+    // The spread adds the change of frequency to that of the rate, and counts as settled up to
+    // 10⁻¹⁰ (1 + |rate|): at rate 100 a frequency that changes by 1.005·10⁻⁸ between the last
+    // two quarters is settled (the bound is 1.01·10⁻⁸; 10⁻¹⁰·|rate| would be 10⁻⁸).
+    let (rate, df) = (100.0, 1.005e-8);
+    let q3 = 3 * steps / 4;
+    let angle = |n: usize| {
+        let turned = n.min(q3) as f64 * theta;
+        turned + n.saturating_sub(q3) as f64 * (theta + df * tau)
+    };
+    let t = ModeTrajectory {
+        tau,
+        directions: (0..=steps)
+            .map(|n| [angle(n).cos(), angle(n).sin()])
+            .collect(),
+        log_norms: (0..=steps).map(|n| rate * tau * n as f64).collect(),
+    };
+    let m = measure_growth(&t).unwrap();
+    assert!((m.rate - rate).abs() < 1e-10, "{m:?}");
+    assert!((m.frequency - (theta / tau + df)).abs() < 1e-12, "{m:?}");
+    assert!((m.spread - df).abs() < 2e-12, "{m:?}");
+    assert!(m.settled, "{m:?}");
 }
 
 #[test]
@@ -687,6 +709,37 @@ fn run_parameters_are_checked_by_name() {
     }
 }
 
+/// A run whose amplitude leaves `[10⁻¹⁵⁰, 10¹⁵⁰]` is rescaled (the scale kept in `ln|cⁿ|`):
+/// the fastest-decaying mode of the 4 × 4 square falls by about e^{−800} in 2000 steps (past
+/// 10⁻¹⁵⁰ twice, and below the smallest double) and
+/// is still measured at its exact 2-SBDF rate. It starts at `ε e` with `e` the unit dominant
+/// direction, so `ln|c⁰| = ln ε`.
+#[test]
+fn long_runs_rescale_without_changing_the_rate() {
+    let an = schnakenberg(29.0);
+    let (m, a) = q1_mass_stiffness(&unit_square(4));
+    let modes = neumann_eigenpairs(&m, &a, m.nrows()).unwrap();
+    let tau = 1e-3;
+    let scheme = LinearisedSbdf2::new(&an, &m, &a, tau).unwrap();
+    assert_eq!(scheme.tau(), tau);
+    let mode = modes.last().unwrap();
+    let (steps, eps) = (2000, 1e-6);
+    let traj = scheme.run(mode, steps, eps).unwrap();
+    assert!(
+        (traj.log_norms[0] - eps.ln()).abs() < 1e-12,
+        "{}",
+        traj.log_norms[0]
+    );
+    let last = traj.log_norms[steps];
+    assert!(last < -700.0, "ln|c^N| = {last}");
+    let measured = measure_growth(&traj).unwrap();
+    let want = an.sbdf2_growth_rate(mode.k2, tau).unwrap();
+    assert!(
+        measured.settled && (measured.rate - want).abs() <= roundoff_tol(want),
+        "{measured:?} vs {want}"
+    );
+}
+
 #[test]
 fn mode_runs_refuse_non_finite_modes() {
     use motile_models::ModelError;
@@ -726,4 +779,20 @@ fn mode_runs_refuse_non_finite_modes() {
         )
         .unwrap_err();
     assert!(matches!(e, ModelError::DimensionMismatch { .. }), "{e:?}");
+    // A zero vector has no direction: xᵀMx = 0 is refused before the run.
+    let zero = DiscreteMode {
+        k2: 1.0,
+        vector: vec![0.0; n],
+    };
+    let e = scheme.run(&zero, 40, 1e-6).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ModelError::NonFinite {
+                what: "mode norm xᵀMx",
+                step: 0
+            }
+        ),
+        "{e:?}"
+    );
 }
