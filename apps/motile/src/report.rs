@@ -114,7 +114,21 @@ impl std::fmt::Display for Fixed {
 
 #[cfg(test)]
 mod tests {
-    use super::Secs;
+    use super::{Fixed, Secs};
+
+    /// Fixed decimals below 10¹⁶, scientific notation from there on (where `{:.6}` would print
+    /// every digit of the integer part); NaN and infinities as Rust prints them; width applies.
+    #[test]
+    fn fixed_switches_to_scientific_from_1e16() {
+        assert_eq!(Fixed(1.5, 6).to_string(), "1.500000");
+        assert_eq!(Fixed(-2.9, 4).to_string(), "-2.9000");
+        assert_eq!(Fixed(9.9e15, 1).to_string(), "9900000000000000.0");
+        assert_eq!(Fixed(1e16, 2).to_string(), "1.00e16");
+        assert_eq!(Fixed(-3.25e20, 3).to_string(), "-3.250e20");
+        assert_eq!(Fixed(f64::NAN, 6).to_string(), "NaN");
+        assert_eq!(Fixed(f64::INFINITY, 6).to_string(), "inf");
+        assert_eq!(format!("{:>10}", Fixed(0.5, 2)), "      0.50");
+    }
 
     /// Times below 10⁻⁴ s keep four significant digits instead of reading `0.0000`.
     #[test]

@@ -36,6 +36,28 @@ fn fails_with_one_line(args: &[&str], needle: &str) {
     assert!(err.contains(needle), "{args:?}: '{err}' lacks '{needle}'");
 }
 
+/// Without `--json`, `motile mesh` prints aligned `key  value` lines: floating-point values as
+/// `{:.6e}`, integers and strings as they are.
+#[test]
+fn mesh_table_shows_numbers_by_kind() {
+    let out = motile(&["mesh", "rectangle", "--cells", "2,2"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    for want in [
+        "area                 1.000000e0",
+        "boundary_edges       8",
+        "cells                4",
+        "h_max                7.071068e-1",
+        "kind                 rectangle",
+        "min_jacobian         2.500000e-1",
+        "nodes                9",
+        "refine               0",
+    ] {
+        assert!(lines.contains(&want), "{want:?} in\n{text}");
+    }
+}
+
 #[test]
 fn mesh_disk_json_has_the_documented_fields() {
     let v = json_of(&["mesh", "disk", "--refine", "5", "--json"]);
@@ -128,6 +150,73 @@ fn a_failing_stderr_does_not_panic() {
     assert_eq!(out.status.code(), Some(0));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["steps"], 3);
+}
+
+/// `motile` without a command prints the whole help on standard error, as a usage error
+/// (status 2), not a one-line error.
+#[test]
+fn no_command_prints_the_help_as_a_usage_error() {
+    let out = motile(&[]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(out.stdout.is_empty());
+    let help = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        help.contains("Usage: motile <COMMAND>") && help.contains("Commands:"),
+        "{help}"
+    );
+    for command in ["mesh", "run", "presets", "bench", "dispersion"] {
+        assert!(
+            help.contains(&format!("\n  {command} ")),
+            "{command}: {help}"
+        );
+    }
+}
+
+/// A standard output that fails other than by a closed pipe (here `/dev/full`: ENOSPC) is an
+/// error naming it, status 1; only a closed pipe (`motile … | head`) ends quietly.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_failing_stdout_is_an_error() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_motile"))
+        .args(["presets"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: cannot write to standard output: No space left on device (os error 28)"
+    );
+}
+
+/// A rectangle too large for memory is refused before anything is allocated, with the limit:
+/// the machine's available memory (`MemAvailable`, in KiB in `/proc/meminfo`), at most 16 GiB.
+/// (This assumes at least 1 GiB available where the tests run.)
+#[test]
+fn huge_rectangles_are_refused_with_the_memory_limit() {
+    let out = motile(&[
+        "mesh",
+        "rectangle",
+        "--cells",
+        "100000,100000",
+        "--refine",
+        "3",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    let prefix = "error: a 100000x100000 rectangle refined 3 times needs about \
+                  256000000000000 bytes, more than the limit of ";
+    let limit: u128 = err
+        .trim_end()
+        .strip_prefix(prefix)
+        .and_then(|r| r.strip_suffix(" bytes"))
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!((1 << 30..=16 << 30).contains(&limit), "{limit}");
 }
 
 #[test]
@@ -710,6 +799,49 @@ fn small_run(dir: &std::path::Path, extra: &[&str]) -> Output {
     ];
     args.extend_from_slice(extra);
     motile(&args)
+}
+
+/// Without `--json` a run prints its summary as aligned `key  value` lines (floating-point
+/// values as `{:.6e}`, integers and strings as they are) and where its results are; a run whose
+/// plot is drawn says nothing on standard error.
+#[test]
+fn text_summary_and_a_quiet_stderr() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let r = run.to_str().unwrap();
+    let out = motile(&[
+        "run",
+        "schnakenberg",
+        "--set",
+        "mesh.refine=1",
+        "--set",
+        "time.tau=0.3",
+        "--set",
+        "time.t_end=0.9",
+        "--out",
+        r,
+    ]);
+    assert!(out.status.success());
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(run.join("rate.png").is_file());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    for want in [
+        "cells              20",
+        "model              schnakenberg",
+        "status             ok",
+        "steady_state       {\"u\":1.0,\"v\":0.9}",
+        "steps              3",
+        "t_end              9.000000e-1",
+        "tau                3.000000e-1",
+    ] {
+        assert!(lines.contains(&want), "{want:?} in\n{text}");
+    }
+    assert_eq!(lines.last(), Some(&format!("results in {r}").as_str()));
 }
 
 /// The checkpoint must match the diagnostics, and a corrupt diagnostics.csv is an error
@@ -1298,6 +1430,78 @@ fn plot_errors_name_the_file() {
     assert!(small_run(&run, &[]).status.success());
     let bytes = std::fs::read(&png).unwrap();
     assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
+}
+
+/// The text report of `motile dispersion` on the coarsest square (25 nodes) at γ = 29: the
+/// analysis (the numbers of the thesis' §3.2 example), then one row per mode with its label,
+/// exact and discrete k², the complex pair or the real root, and the rates, and the growing
+/// modes. (The relative differences, at round-off for 2-SBDF, are not compared.)
+#[test]
+fn dispersion_text_report() {
+    let out = motile(&[
+        "dispersion",
+        "schnakenberg",
+        "--domain",
+        "square",
+        "--refine",
+        "1",
+        "--modes",
+        "6",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    let head = [
+        "Schnakenberg a = 0.1, b = 0.9, d = 10, gamma = 29; diffusivities (1, 10)",
+        "steady state       (u*, v*) = (1, 0.9)",
+        "jacobian           J = [[23.200000, 29.000000], [-52.200000, -29.000000]]",
+        "no diffusion       tr J = -5.800000 < 0, det J = 841.000000 > 0: stable yes",
+        "with diffusion     d_v J11 + d_u J22 = 203.000000 > 0, (.)² − 4 d_u d_v det J = \
+         7569.000000 > 0: unstable yes",
+        "turing unstable    yes",
+        "band h(k²) < 0     5.800000 < k² < 14.500000",
+        "fastest mode       k² = 9.237804, Re λ = 1.658538",
+        "mesh               square, refine 1, 16 cells, 25 nodes; tau = 0.002",
+        "",
+    ];
+    assert_eq!(lines[..head.len()], head, "{text}");
+    assert!(lines[head.len()].starts_with("mode      label     k² exact         k_h²"));
+    let rows = [
+        "   0    i=0,j=0     0.000000     0.000000       -2.9000 ± 28.8546i   -2.90000000   \
+         -2.91534377   -2.91534377",
+        "   1    i=0,j=1     9.869604    10.386642                 1.551464    1.55146368    \
+         1.55143612    1.55143612",
+        "   2    i=1,j=0     9.869604    10.386642                 1.551464    1.55146368    \
+         1.55143612    1.55143612",
+        "   3    i=1,j=1    19.739209    20.773284                -4.079974   -4.07997367   \
+         -4.08082470   -4.08082470",
+        "   4    i=0,j=2    39.478418    48.000000               -27.946846  -27.94684560  \
+         -28.03475631  -28.03475631",
+        "   5    i=2,j=0    39.478418    48.000000               -27.946846  -27.94684560  \
+         -28.03475631  -28.03475631",
+    ];
+    for (line, want) in lines[head.len() + 1..].iter().zip(rows) {
+        let got: String = line.chars().take(want.chars().count()).collect();
+        assert_eq!(got, want, "{text}");
+        // Two relative differences follow, and no "not settled" mark.
+        let rest: Vec<&str> = line[got.len()..].split_whitespace().collect();
+        assert_eq!(rest.len(), 2, "{line}");
+        assert!(rest.iter().all(|r| r.parse::<f64>().is_ok()), "{line}");
+    }
+    assert_eq!(
+        lines[head.len() + 1 + rows.len()..],
+        ["", "growing modes (measured): 1 (i=0,j=1), 2 (i=1,j=0)"],
+        "{text}"
+    );
 }
 
 /// More modes than the mesh has nodes: a warning says how many were computed.
@@ -2232,6 +2436,24 @@ fn negative_numbers_reach_the_value_parser() {
             &["mesh", "disk", "--refine", "abc"][..],
             "error: invalid value 'abc' for '--refine <REFINE>': invalid digit found in string",
         ),
+        // A minus sign before something that is not all digits is not a negative count.
+        (
+            &["mesh", "disk", "--refine=-1a"][..],
+            "error: invalid value '-1a' for '--refine <REFINE>': invalid digit found in string",
+        ),
+        (
+            &["mesh", "rectangle", "--cells=-0,1"][..],
+            "error: invalid value '-0,1' for '--cells <NX,NY>': '-0' is not a cell count",
+        ),
+        // Either coordinate not finite.
+        (
+            &["mesh", "disk", "--center", "1,inf"][..],
+            "error: invalid value '1,inf' for '--center <X,Y>': '1,inf' is not finite",
+        ),
+        (
+            &["mesh", "disk", "--center=nan,0"][..],
+            "error: invalid value 'nan,0' for '--center <X,Y>': 'nan,0' is not finite",
+        ),
     ] {
         let out = motile(args);
         assert_eq!(out.status.code(), Some(2), "{args:?}");
@@ -2356,6 +2578,18 @@ fn a_new_run_leaves_no_stale_pvd_or_plot() {
     );
     assert!(!png.exists());
     assert!(pvd.is_file());
+    // A stale plot that cannot be removed (here a directory of that name) is an error naming
+    // it, after the run's own files are written.
+    std::fs::create_dir(&png).unwrap();
+    let out = small_run(&run, &["--set", "output.plot=false"]);
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.trim_end()
+            .starts_with(&format!("error: cannot remove {}: ", png.display())),
+        "{err}"
+    );
+    assert!(run.join("summary.json").is_file());
 }
 
 /// Times, tolerances and coordinates in warnings and errors are in scientific notation below

@@ -434,6 +434,39 @@ fn modes_are_matched_by_their_content() {
     assert!(disk_mode_content(&short, &w, [0.0, 0.0], &modes, 2).is_err());
 }
 
+/// The content of fields of known angular order, `±r^k cos mθ` and `±r^k sin mθ` about the
+/// disk's centre, on a disk centred away from the origin: the order `m`, whatever the sign, the
+/// phase and the centre (`r² − 1/2` is `m = 0`).
+#[test]
+fn disk_content_finds_the_angular_order_of_known_fields() {
+    let center = [2.0, -1.0];
+    let mesh = motile_mesh::disk(motile_mesh::Point2::new(center[0], center[1]), 1.0, 4).unwrap();
+    let (m, _) = q1_mass_stiffness(&mesh);
+    let points: Vec<[f64; 2]> = mesh.vertices().iter().map(|p| [p.x, p.y]).collect();
+    let field = |f: &dyn Fn(f64, f64) -> f64| DiscreteMode {
+        k2: 1.0,
+        vector: points
+            .iter()
+            .map(|p| {
+                let (dx, dy) = (p[0] - center[0], p[1] - center[1]);
+                f(dx.hypot(dy), dy.atan2(dx))
+            })
+            .collect(),
+    };
+    let mut modes = vec![field(&|r, _| r * r - 0.5)];
+    let mut want = vec![ModeContent::Angular(0)];
+    for order in [1u32, 2, 3, 5] {
+        let mf = f64::from(order);
+        for sign in [1.0, -1.0] {
+            modes.push(field(&move |r, t| sign * r.powi(3) * (mf * t).sin()));
+            modes.push(field(&move |r, t| sign * r * r * (mf * t).cos()));
+            want.extend([ModeContent::Angular(order); 2]);
+        }
+    }
+    let got = disk_mode_content(&points, &m.row_sums(), center, &modes, 6).unwrap();
+    assert_eq!(got, want);
+}
+
 #[test]
 fn measure_growth_refuses_malformed_trajectories() {
     use motile_models::ModelError;
