@@ -45,6 +45,10 @@ fn assert_measures_sbdf2(rows: &[ModeRow]) {
 
 fn check_rows(an: &TuringAnalysis, rows: &[ModeRow], tau: f64) {
     for r in rows {
+        let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+        assert_eq!(r.rel_diff_theory, rel(r.measured.rate, r.rate_theory));
+        assert_eq!(r.rel_diff_sbdf2, rel(r.measured.rate, r.rate_sbdf2));
+        assert_eq!(r.unstable, r.rate_theory > 0.0);
         let lead = an
             .sbdf2_leading_error(r.k2_h, tau)
             .unwrap()
@@ -401,6 +405,7 @@ fn modes_are_matched_by_their_content() {
     assert_eq!(found, expected_m);
     let exact = disk_neumann(1.0, 40).unwrap();
     let matched = match_modes(&content, &exact, true);
+    assert_eq!(matched.len(), modes.len());
     for (i, (h, e)) in modes.iter().zip(&matched).enumerate() {
         let e = e.unwrap_or_else(|| panic!("mode {i} unmatched"));
         assert_eq!(e.first, expected_m[i]);
@@ -413,6 +418,24 @@ fn modes_are_matched_by_their_content() {
     }
     // By position, mode 9 (an m = 1 mode) would take the label and k² of the second m = 4.
     assert_eq!((exact[9].first, found[9]), (4, 1));
+    // Each exact mode is used once, in order; a content the exact list has no more of is None.
+    let few = &exact[..4]; // (0, 0), m = 1 twice, m = 2
+    let labels = |v: Vec<Option<motile_models::turing::spectrum::ExactMode>>| -> Vec<_> {
+        v.into_iter()
+            .map(|e| e.map(|e| (e.first, e.second)))
+            .collect()
+    };
+    let c = [
+        ModeContent::Angular(1),
+        ModeContent::Angular(0),
+        ModeContent::Angular(1),
+        ModeContent::Angular(1),
+        ModeContent::Angular(7),
+    ];
+    assert_eq!(
+        labels(match_modes(&c, few, true)),
+        [Some((1, 1)), Some((0, 0)), Some((1, 1)), None, None]
+    );
 
     // The square: (0, 1) and (1, 0) first, then (1, 1).
     let sq = unit_square(8);
@@ -763,6 +786,18 @@ fn long_runs_rescale_without_changing_the_rate() {
         "{}",
         traj.log_norms[0]
     );
+    // e: the eigenvector of J − k_h² D for the dominant (here real) root.
+    let (mat, l) = (an.mode_matrix(mode.k2), an.dispersion(mode.k2)[0]);
+    let d = traj.directions[0];
+    assert_eq!(l.im, 0.0);
+    for i in 0..2 {
+        let r = mat[i][0] * d[0] + mat[i][1] * d[1] - l.re * d[i];
+        assert!(
+            r.abs() < 1e-9 * l.re.abs(),
+            "row {i}: {r} ({d:?}, λ = {})",
+            l.re
+        );
+    }
     let last = traj.log_norms[steps];
     assert!(last < -700.0, "ln|c^N| = {last}");
     let measured = measure_growth(&traj).unwrap();
