@@ -68,22 +68,52 @@ pub fn line_plot(
     series: &[Series<'_>],
     log_y: bool,
 ) -> CliResult<bool> {
-    let keep = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0);
-    let pts: Vec<(f64, f64)> = series
-        .iter()
-        .flat_map(|s| s.points.iter().copied())
-        .filter(keep)
-        .collect();
-    if pts.is_empty() {
+    let Some(ranges) = axis_ranges(series, log_y) else {
         return Ok(false);
+    };
+    let text = have_font();
+    // Drawn in memory, then encoded and written to a temporary name and renamed: a failed
+    // write leaves no partial PNG, and its error is the file's (`cannot write FILE: …`).
+    let mut pixels = vec![0_u8; (WIDTH * HEIGHT * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
+        draw_chart(&root, title, x_label, y_label, series, log_y, text, ranges).map_err(|e| {
+            format!(
+                "cannot draw {}: {}",
+                path.display(),
+                crate::report::chain(e.as_ref())
+            )
+        })?;
     }
+    let png = encode_png(&pixels)
+        .map_err(|e| format!("cannot draw {}: PNG encoding: {e}", path.display()))?;
+    motile::mesh::io::write_atomic(path, &png)?;
+    Ok(true)
+}
+
+/// Whether a point is drawn: finite, and positive on a logarithmic y axis.
+fn kept(log_y: bool, &(x, y): &(f64, f64)) -> bool {
+    x.is_finite() && y.is_finite() && (!log_y || y > 0.0)
+}
+
+/// The axes' ranges `(x0, x1, y0, y1)` over the points of all series that are drawn; `None`
+/// if there is none. The x range is the points' (one unit wide if they share one x); on a
+/// logarithmic axis y spans a factor 2 beyond the extremes, on a linear one 5 % of the span
+/// beyond them (half of `max(|y|, 1)` when all points share one y).
+fn axis_ranges(series: &[Series<'_>], log_y: bool) -> Option<(f64, f64, f64, f64)> {
+    let mut pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| kept(log_y, p))
+        .peekable();
+    pts.peek()?;
     let (mut x0, mut x1, mut y0, mut y1) = (
         f64::INFINITY,
         f64::NEG_INFINITY,
         f64::INFINITY,
         f64::NEG_INFINITY,
     );
-    for &(x, y) in &pts {
+    for &(x, y) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
@@ -104,34 +134,7 @@ pub fn line_plot(
         y0 -= pad;
         y1 += pad;
     }
-    let text = have_font();
-    // Drawn in memory, then encoded and written to a temporary name and renamed: a failed
-    // write leaves no partial PNG, and its error is the file's (`cannot write FILE: …`).
-    let mut pixels = vec![0_u8; (WIDTH * HEIGHT * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
-        draw_chart(
-            &root,
-            title,
-            x_label,
-            y_label,
-            series,
-            log_y,
-            text,
-            (x0, x1, y0, y1),
-        )
-        .map_err(|e| {
-            format!(
-                "cannot draw {}: {}",
-                path.display(),
-                crate::report::chain(e.as_ref())
-            )
-        })?;
-    }
-    let png = encode_png(&pixels)
-        .map_err(|e| format!("cannot draw {}: PNG encoding: {e}", path.display()))?;
-    motile::mesh::io::write_atomic(path, &png)?;
-    Ok(true)
+    Some((x0, x1, y0, y1))
 }
 
 /// The size of a plot in pixels.
@@ -162,7 +165,7 @@ fn draw_chart(
     text: bool,
     (x0, x1, y0, y1): (f64, f64, f64, f64),
 ) -> CliResult {
-    let keep = |&(x, y): &(f64, f64)| x.is_finite() && y.is_finite() && (!log_y || y > 0.0);
+    let keep = |p: &(f64, f64)| kept(log_y, p);
     root.fill(&WHITE)?;
     let mut builder = ChartBuilder::on(root);
     builder
@@ -237,4 +240,115 @@ where
 /// Plotters' errors borrow the backend; keep their message only.
 fn text_error(e: impl std::fmt::Display) -> crate::report::CliError {
     e.to_string().into()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{COLOURS, HEIGHT, Series, WIDTH, axis_ranges, line_plot};
+
+    fn series<'a>(label: &'a str, points: &'a [(f64, f64)]) -> Series<'a> {
+        Series { label, points }
+    }
+
+    /// The ranges cover the drawn points of every series, with the documented margins;
+    /// non-finite points (and non-positive ones on a logarithmic axis) do not count.
+    #[test]
+    fn ranges_cover_the_drawn_points() {
+        let (a, b) = (
+            [(0.0, 1.0), (2.0, 3.0)],
+            [(1.0, f64::NAN), (f64::INFINITY, 9.0)],
+        );
+        let (x0, x1, y0, y1) = axis_ranges(&[series("a", &a), series("b", &b)], false).unwrap();
+        assert_eq!((x0, x1), (0.0, 2.0));
+        assert!(
+            (y0 - 0.9).abs() < 1e-15 && (y1 - 3.1).abs() < 1e-15,
+            "{y0} {y1}"
+        );
+        // The second series' points count too (the x range is both series').
+        let c = [(-1.0, 2.0), (5.0, -7.0)];
+        let r = axis_ranges(&[series("a", &a), series("c", &c)], false).unwrap();
+        assert_eq!((r.0, r.1), (-1.0, 5.0));
+        assert!(
+            (r.2 + 7.5).abs() < 1e-14 && (r.3 - 3.5).abs() < 1e-14,
+            "{r:?}"
+        );
+        // Logarithmic: -1 and 0 are left out, a factor 2 each side.
+        let l = [(0.0, -1.0), (1.0, 0.0), (2.0, 1e-3), (3.0, 10.0)];
+        assert_eq!(
+            axis_ranges(&[series("l", &l)], true),
+            Some((2.0, 3.0, 5e-4, 20.0))
+        );
+        // One point: one unit of x; half of max(|y|, 1) of y each side.
+        assert_eq!(
+            axis_ranges(&[series("p", &[(3.0, 2.0)])], false),
+            Some((3.0, 4.0, 1.0, 3.0))
+        );
+        assert_eq!(
+            axis_ranges(&[series("p", &[(3.0, -4.0), (3.0, -4.0)])], false),
+            Some((3.0, 4.0, -6.0, -2.0))
+        );
+        assert_eq!(
+            axis_ranges(&[series("p", &[(0.0, 0.25)])], false),
+            Some((0.0, 1.0, -0.25, 0.75))
+        );
+        // Nothing to draw.
+        assert_eq!(axis_ranges(&[], false), None);
+        assert_eq!(axis_ranges(&[series("e", &[])], false), None);
+        assert_eq!(axis_ranges(&[series("n", &[(0.0, f64::NAN)])], false), None);
+        assert_eq!(
+            axis_ranges(&[series("z", &[(0.0, 0.0), (1.0, -2.0)])], true),
+            None
+        );
+        assert!(axis_ranges(&[series("z", &[(0.0, 0.0), (1.0, -2.0)])], false).is_some());
+    }
+
+    /// Pixels of colour `c`, as (column, row) with row 0 at the top.
+    fn pixels_of(png: &[u8], c: plotters::style::RGBColor) -> Vec<(u32, u32)> {
+        let mut decoder = png::Decoder::new(std::io::Cursor::new(png));
+        decoder.set_transformations(png::Transformations::EXPAND);
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!((info.width, info.height), (WIDTH, HEIGHT));
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        buf[..info.buffer_size()]
+            .chunks_exact(3)
+            .enumerate()
+            .filter(|(_, p)| p == &[c.0, c.1, c.2])
+            .map(|(i, _)| (i as u32 % WIDTH, i as u32 / WIDTH))
+            .collect()
+    }
+
+    /// A drawn plot is a PNG of the documented size with each series in its colour, rising
+    /// lines rising on the image, on both axes; with nothing to draw no file is written.
+    #[test]
+    fn plots_draw_each_series() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.png");
+        let up = [(0.0, 1.0), (1.0, 100.0)];
+        let down = [(0.0, 50.0), (1.0, 2.0)];
+        for log_y in [false, true] {
+            let s = [series("up", &up), series("down", &down)];
+            assert!(line_plot(&path, "title", "t", "y", &s, log_y).unwrap());
+            let png = std::fs::read(&path).unwrap();
+            for (colour, rising) in [(COLOURS[0], true), (COLOURS[1], false)] {
+                let px = pixels_of(&png, colour);
+                assert!(px.len() > 300, "log_y {log_y}: {} pixels", px.len());
+                // The row at the leftmost and at the rightmost pixel of the line.
+                let left = px.iter().min_by_key(|p| p.0).unwrap();
+                let right = px.iter().max_by_key(|p| p.0).unwrap();
+                assert!(right.0 - left.0 > WIDTH / 2, "{left:?} {right:?}");
+                assert_eq!(
+                    right.1 < left.1,
+                    rising,
+                    "log_y {log_y}: {left:?} {right:?}"
+                );
+            }
+            assert!(pixels_of(&png, COLOURS[2]).is_empty());
+        }
+        std::fs::remove_file(&path).unwrap();
+        let s = [series("neg", &[(0.0, -1.0), (1.0, 0.0)])];
+        assert!(!line_plot(&path, "t", "t", "y", &s, true).unwrap());
+        assert!(!path.exists());
+    }
 }
