@@ -531,21 +531,31 @@ fn measure_growth_refuses_malformed_trajectories() {
     ));
 }
 
-/// A rotating, growing amplitude `cⁿ = ρⁿ (cos nθ, sin nθ)` is `c^{n+1} = ρ R(θ) cⁿ` exactly:
-/// the matrix fit returns `ln ρ/τ` and `θ/τ`, settled, and the rank indicator is `σ₂/σ₁` of the
-/// last window's unit directions (from their 2×2 Gram matrix).
-#[test]
-fn measure_growth_fits_a_rotating_amplitude() {
-    use motile_models::turing::discrete::ModeTrajectory;
-    let (rate, theta, tau, steps) = (0.04, 0.3, 0.5, 400usize);
-    let angle = |n: usize| n as f64 * theta;
-    let t = ModeTrajectory {
+/// A trajectory of `steps` steps of `τ` whose norm grows at `rate` and whose direction is at
+/// `angle(n)` after step `n`.
+fn rotating(
+    tau: f64,
+    steps: usize,
+    rate: f64,
+    angle: impl Fn(usize) -> f64,
+) -> motile_models::turing::discrete::ModeTrajectory {
+    motile_models::turing::discrete::ModeTrajectory {
         tau,
         directions: (0..=steps)
             .map(|n| [angle(n).cos(), angle(n).sin()])
             .collect(),
         log_norms: (0..=steps).map(|n| rate * tau * n as f64).collect(),
-    };
+    }
+}
+
+/// A rotating, growing amplitude `cⁿ = ρⁿ (cos nθ, sin nθ)` is `c^{n+1} = ρ R(θ) cⁿ` exactly:
+/// the matrix fit returns `ln ρ/τ` and `θ/τ`, settled, and the rank indicator is `σ₂/σ₁` of the
+/// last window's unit directions (from their 2×2 Gram matrix).
+#[test]
+fn measure_growth_fits_a_rotating_amplitude() {
+    let (rate, theta, tau, steps) = (0.04, 0.3, 0.5, 400usize);
+    let angle = |n: usize| n as f64 * theta;
+    let t = rotating(tau, steps, rate, angle);
     let m = measure_growth(&t).unwrap();
     assert_eq!(m.fit, FitKind::Matrix);
     assert_eq!(m.steps, steps);
@@ -574,13 +584,7 @@ fn measure_growth_fits_a_rotating_amplitude() {
         let turned = n.min(q3) as f64 * theta;
         turned + n.saturating_sub(q3) as f64 * (theta + df * tau)
     };
-    let t = ModeTrajectory {
-        tau,
-        directions: (0..=steps)
-            .map(|n| [angle(n).cos(), angle(n).sin()])
-            .collect(),
-        log_norms: (0..=steps).map(|n| rate * tau * n as f64).collect(),
-    };
+    let t = rotating(tau, steps, rate, angle);
     let m = measure_growth(&t).unwrap();
     assert!((m.rate - rate).abs() < 1e-10, "{m:?}");
     assert!((m.frequency - (theta / tau + df)).abs() < 1e-12, "{m:?}");
