@@ -114,3 +114,38 @@ pub fn run(args: BenchArgs) -> CliResult {
         Which::Solvers(a) => solvers::run(a),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{at_least_one, finite, positive_finite};
+
+    /// Counts: zero and negative numbers are "at least 1" errors, other text keeps the parse
+    /// error; times and speeds name their condition.
+    #[test]
+    fn option_parsers_say_what_is_wrong() {
+        assert_eq!(at_least_one("7"), Ok(7));
+        for s in ["0", "-3", "-99999999999999999999"] {
+            assert_eq!(at_least_one(s), Err("must be at least 1".into()), "{s}");
+        }
+        assert_eq!(
+            at_least_one("abc"),
+            Err("invalid digit found in string".into())
+        );
+        assert_eq!(
+            at_least_one("1.5"),
+            Err("invalid digit found in string".into())
+        );
+        assert_eq!(positive_finite("2e-3"), Ok(2e-3));
+        for s in ["0", "-1", "inf", "NaN"] {
+            assert_eq!(
+                positive_finite(s),
+                Err("must be positive and finite".into()),
+                "{s}"
+            );
+        }
+        assert_eq!(positive_finite("x"), Err("invalid float literal".into()));
+        assert_eq!(finite("-4.5"), Ok(-4.5));
+        assert_eq!(finite("-inf"), Err("must be finite".into()));
+        assert_eq!(finite("x"), Err("invalid float literal".into()));
+    }
+}

@@ -244,7 +244,7 @@ fn text_error(e: impl std::fmt::Display) -> crate::report::CliError {
 
 #[cfg(test)]
 mod tests {
-    use super::{COLOURS, HEIGHT, Series, WIDTH, axis_ranges, line_plot};
+    use super::{COLOURS, HEIGHT, RGBColor, Series, WIDTH, axis_ranges, have_font, line_plot};
 
     fn series<'a>(label: &'a str, points: &'a [(f64, f64)]) -> Series<'a> {
         Series { label, points }
@@ -302,8 +302,8 @@ mod tests {
         assert!(axis_ranges(&[series("z", &[(0.0, 0.0), (1.0, -2.0)])], false).is_some());
     }
 
-    /// Pixels of colour `c`, as (column, row) with row 0 at the top.
-    fn pixels_of(png: &[u8], c: plotters::style::RGBColor) -> Vec<(u32, u32)> {
+    /// The RGB pixels of a PNG of the plot size, row by row from the top.
+    fn decode(png: &[u8]) -> Vec<[u8; 3]> {
         let mut decoder = png::Decoder::new(std::io::Cursor::new(png));
         decoder.set_transformations(png::Transformations::EXPAND);
         let mut reader = decoder.read_info().unwrap();
@@ -313,10 +313,38 @@ mod tests {
         assert_eq!(info.color_type, png::ColorType::Rgb);
         buf[..info.buffer_size()]
             .chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect()
+    }
+
+    fn rgb(c: RGBColor) -> [u8; 3] {
+        [c.0, c.1, c.2]
+    }
+
+    /// Pixels of colour `c`, as (column, row) with row 0 at the top.
+    fn pixels_of(png: &[u8], c: RGBColor) -> Vec<(u32, u32)> {
+        decode(png)
+            .iter()
             .enumerate()
-            .filter(|(_, p)| p == &[c.0, c.1, c.2])
+            .filter(|(_, p)| **p == rgb(c))
             .map(|(i, _)| (i as u32 % WIDTH, i as u32 / WIDTH))
             .collect()
+    }
+
+    /// Horizontal runs of at least 15 pixels of colour `c`: `(row, first column, length)`.
+    fn runs_of(pixels: &[[u8; 3]], c: RGBColor) -> Vec<(u32, u32, u32)> {
+        let mut runs = Vec::new();
+        for (y, row) in pixels.chunks_exact(WIDTH as usize).enumerate() {
+            let mut x = 0;
+            while x < row.len() {
+                let len = row[x..].iter().take_while(|p| **p == rgb(c)).count();
+                if len >= 15 {
+                    runs.push((y as u32, x as u32, len as u32));
+                }
+                x += len.max(1);
+            }
+        }
+        runs
     }
 
     /// A drawn plot is a PNG of the documented size with each series in its colour, rising
@@ -350,5 +378,44 @@ mod tests {
         let s = [series("neg", &[(0.0, -1.0), (1.0, 0.0)])];
         assert!(!line_plot(&path, "t", "t", "y", &s, true).unwrap());
         assert!(!path.exists());
+    }
+
+    /// With a font, two or more series get a legend: a box (black border) holding each
+    /// series' 21-pixel mark in its colour, in order, right of the box's border and left of
+    /// its label; one series gets none. Without a font there is no legend.
+    #[test]
+    fn legends_mark_each_series() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.png");
+        let (up, down) = ([(0.0, 1.0), (1.0, 100.0)], [(0.0, 50.0), (1.0, 2.0)]);
+        let two = [series("up", &up), series("down", &down)];
+        assert!(line_plot(&path, "title", "t", "y", &two, false).unwrap());
+        let pixels = decode(&std::fs::read(&path).unwrap());
+        let marks: Vec<_> = COLOURS[..2].iter().map(|&c| runs_of(&pixels, c)).collect();
+        if !have_font() {
+            assert!(marks.iter().all(Vec::is_empty), "{marks:?}");
+            return;
+        }
+        let at = |x: u32, y: u32| pixels[(y * WIDTH + x) as usize];
+        let dark = |p: [u8; 3]| p.iter().all(|&v| v < 100);
+        for m in &marks {
+            assert_eq!(m.len(), 1, "{marks:?}");
+            let (row, first, len) = m[0];
+            assert_eq!(len, 21, "{marks:?}");
+            assert!(
+                (first - 12..first).any(|x| at(x, row) == [0, 0, 0]),
+                "no border left of the mark: {marks:?}"
+            );
+            assert!(
+                (first + len..first + len + 30).any(|x| dark(at(x, row))),
+                "no label right of the mark: {marks:?}"
+            );
+        }
+        assert_eq!(marks[0][0].1, marks[1][0].1);
+        assert!(marks[0][0].0 < marks[1][0].0, "{marks:?}");
+        let one = [series("up", &up)];
+        assert!(line_plot(&path, "title", "t", "y", &one, false).unwrap());
+        let pixels = decode(&std::fs::read(&path).unwrap());
+        assert_eq!(runs_of(&pixels, COLOURS[0]), []);
     }
 }
