@@ -1,6 +1,7 @@
 //! `motile bench …`: timings of the numerical kernels, as a table or one JSON object.
 
 use clap::{Args, Subcommand};
+use motile::mesh::{QuadMesh, Vector2};
 use motile::models::config::{self, apply_override};
 
 use crate::report::CliResult;
@@ -61,6 +62,31 @@ fn finite(s: &str) -> Result<f64, String> {
     }
 }
 
+/// The minimum and the median (the upper one of an even count) of a sample of times; NaN for
+/// none.
+fn min_median(mut t: Vec<f64>) -> (f64, f64) {
+    t.sort_by(f64::total_cmp);
+    (
+        t.first().copied().unwrap_or(f64::NAN),
+        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
+    )
+}
+
+/// The threads the parallel kernels run on: rayon's pool (`RAYON_NUM_THREADS`, else one per
+/// core).
+fn threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// The velocity the mesh and assembly benchmarks move their disks by: a rotation with a mild
+/// radial stretch, `w = (−y + 0.1x, x + 0.1y)` (smooth; a step of 10⁻³ inverts no cell).
+fn rotation_and_stretch(mesh: &QuadMesh) -> Vec<Vector2<f64>> {
+    mesh.vertices()
+        .iter()
+        .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
+        .collect()
+}
+
 /// The keys a model benchmark sets itself (or that do not apply to it), with why a `--set`
 /// may not change them: the output would label another run than the one timed.
 const SET_BY_BENCH: &[(&str, &str)] = &[
@@ -117,7 +143,7 @@ pub fn run(args: BenchArgs) -> CliResult {
 
 #[cfg(test)]
 mod tests {
-    use super::{at_least_one, finite, positive_finite};
+    use super::{at_least_one, finite, min_median, positive_finite};
 
     /// Counts: zero and negative numbers are "at least 1" errors, other text keeps the parse
     /// error; times and speeds name their condition.
@@ -147,5 +173,14 @@ mod tests {
         assert_eq!(finite("-4.5"), Ok(-4.5));
         assert_eq!(finite("-inf"), Err("must be finite".into()));
         assert_eq!(finite("x"), Err("invalid float literal".into()));
+    }
+
+    #[test]
+    fn minimum_and_median() {
+        assert_eq!(min_median(vec![3.0, 1.0, 2.0]), (1.0, 2.0));
+        assert_eq!(min_median(vec![4.0, 3.0, 1.0, 2.0]), (1.0, 3.0));
+        assert_eq!(min_median(vec![0.5]), (0.5, 0.5));
+        let (a, b) = min_median(vec![]);
+        assert!(a.is_nan() && b.is_nan());
     }
 }

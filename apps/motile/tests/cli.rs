@@ -1980,6 +1980,181 @@ fn bench_solvers_checks_its_numbers() {
     );
 }
 
+/// `bench biochemical` times the run that `run biochemical` makes with the same refinement and
+/// steps: its last diagnostics are that run's, its mean CG iterations the mean of the CSV's
+/// column, and the myosin it conserves drifts by round-off only.
+#[test]
+fn bench_biochemical_reports_the_run_it_times() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let out = motile(&[
+        "run",
+        "biochemical",
+        "--set",
+        "mesh.refine=2",
+        "--set",
+        "time.steps=6",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let csv = std::fs::read_to_string(run.join("diagnostics.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 6);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let v = json_of(&[
+        "bench",
+        "biochemical",
+        "--refine",
+        "2",
+        "--steps",
+        "6",
+        "--json",
+    ]);
+    for key in ["rho_a_min", "rho_a_max", "rate_a_l2"] {
+        assert_eq!(v[key].as_f64().unwrap(), rows[5][col(key)], "{key}");
+    }
+    let it = col("myosin_iterations");
+    let mean = rows.iter().map(|r| r[it]).sum::<f64>() / 6.0;
+    assert!(mean >= 1.0);
+    assert_eq!(v["myosin_cg_iterations_mean"].as_f64().unwrap(), mean);
+    let drift = v["myosin_relative_drift"].as_f64().unwrap();
+    assert!((0.0..1e-12).contains(&drift), "{drift}");
+}
+
+/// `bench mesh` moves the disk `repeats` times by the nodal velocity `w = Bx₀` of its start,
+/// `B = [[0.1, −1], [1, 0.1]]`, so after `k` moves `x = (I + kτB)x₀`: a linear map, which
+/// multiplies every cell's Jacobian by `det(I + kτB) = (1 + 0.1kτ)² + (kτ)²`, and the smallest
+/// is the fresh disk's (from `mesh disk`) times that. The threads are rayon's
+/// (`RAYON_NUM_THREADS`); minima are at most medians.
+#[test]
+fn bench_mesh_moves_the_disk_it_reports() {
+    let fresh = json_of(&["mesh", "disk", "--refine", "2", "--json"]);
+    let out = Command::new(env!("CARGO_BIN_EXE_motile"))
+        .args([
+            "bench",
+            "mesh",
+            "--refine",
+            "3",
+            "--move-refine",
+            "2",
+            "--repeats",
+            "3",
+            "--json",
+        ])
+        .env("RAYON_NUM_THREADS", "3")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (v["cells"].as_u64(), v["move_cells"].as_u64()),
+        (Some(320), Some(80))
+    );
+    assert_eq!(v["threads"], 3);
+    let kt: f64 = 3.0 * 1e-3;
+    let det = (1.0 + 0.1 * kt) * (1.0 + 0.1 * kt) + kt * kt;
+    let want = fresh["min_jacobian"].as_f64().unwrap() * det;
+    let got = v["min_jacobian_after_moves"].as_f64().unwrap();
+    assert!((got - want).abs() < 1e-12 * want, "{got} vs {want}");
+    for t in ["disk_generation", "lagrangian_move", "quality"] {
+        let (min, med) = (
+            v[format!("{t}_s")].as_f64().unwrap(),
+            v[format!("{t}_median_s")].as_f64().unwrap(),
+        );
+        assert!(min > 0.0 && min <= med, "{t}: {v}");
+    }
+}
+
+/// `bench assembly` reports its disk and pattern (the r = 2 disk's 89 nodes; nonzeros: one
+/// per node, two per edge (168), four per cell for its diagonals (80)), and its three ways of
+/// re-assembling M and K agree (or it fails its sanity check).
+#[test]
+fn bench_assembly_reports_its_pattern() {
+    let v = json_of(&[
+        "bench",
+        "assembly",
+        "--refine",
+        "2",
+        "--repeats",
+        "2",
+        "--json",
+    ]);
+    assert_eq!(
+        (v["cells"].as_u64(), v["nodes"].as_u64()),
+        (Some(80), Some(89))
+    );
+    assert_eq!(v["nonzeros"], 89 + 2 * 168 + 4 * 80);
+    assert_eq!(v["repeats"], 2);
+    for t in [
+        "pattern_and_assembly",
+        "reassembly",
+        "reassembly_generic",
+        "reassembly_separate",
+    ] {
+        let (min, med) = (
+            v[format!("{t}_s")].as_f64().unwrap(),
+            v[format!("{t}_median_s")].as_f64().unwrap(),
+        );
+        assert!(min > 0.0 && min <= med, "{t}: {v}");
+    }
+    let p = v["pattern_s"].as_f64().unwrap();
+    assert!(
+        p > 0.0 && p < v["pattern_and_assembly_s"].as_f64().unwrap(),
+        "{v}"
+    );
+}
+
+/// Every solver of `bench solvers` meets the tolerance it reports (`rel_tol` for the iterative
+/// ones, round-off for the direct ones) on both right-hand sides; the warm start from `x(b₀)`
+/// for `b₁ = b₀ + O(τ)` takes fewer iterations than the cold one; minima are at most medians.
+#[test]
+fn bench_solvers_rows_meet_their_tolerance() {
+    let v = json_of(&[
+        "bench",
+        "solvers",
+        "--refine",
+        "2",
+        "--repeats",
+        "3",
+        "--json",
+    ]);
+    let tol = v["rel_tol"].as_f64().unwrap();
+    assert_eq!(tol, 1e-10);
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 9);
+    for r in results {
+        assert_eq!(r["status"], "ok", "{r}");
+        let direct = ["cholesky", "lu"].contains(&r["solver"].as_str().unwrap());
+        let bound = if direct { 1e-14 } else { tol };
+        for key in ["rel_residual", "warm_rel_residual"] {
+            let res = r[key].as_f64().unwrap();
+            assert!(res >= 0.0 && res <= bound, "{key}: {r}");
+        }
+        let (cold, warm) = (
+            r["iterations"].as_u64().unwrap(),
+            r["warm_iterations"].as_u64().unwrap(),
+        );
+        if direct {
+            assert_eq!((cold, warm), (0, 0), "{r}");
+        } else {
+            assert!(warm >= 1 && warm < cold, "{r}");
+        }
+        for t in ["update", "solve", "warm_solve"] {
+            let (min, med) = (
+                r[format!("{t}_s")].as_f64().unwrap(),
+                r[format!("{t}_median_s")].as_f64().unwrap(),
+            );
+            assert!(min > 0.0 && min <= med, "{t}: {r}");
+        }
+    }
+}
+
 /// A solver that fails on its system is a result of `bench solvers`, shown in its row, and the
 /// table goes on: at `--speed 1e300` the advection swamps `M + τA` in `M + τ(A + C)` (finite,
 /// but numerically the skew part alone), so ILU(0) meets a zero pivot and LU a numerically

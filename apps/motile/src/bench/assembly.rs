@@ -12,14 +12,16 @@
 //! ([`Assembler::bilinear_many_into`]) and `reassembly_separate_s` two separate generic
 //! `bilinear_into` calls.
 //!
-//! Each is repeated; the minimum is reported (and the median). The run checks that M sums to
-//! the area of the (moved) disk.
+//! Each is repeated; the minimum is reported (and the median). The run checks that the three
+//! ways give the same M and K (to 10⁻¹² of the largest entry) and that M sums to the area of
+//! the (moved) disk.
 
 use std::time::Instant;
 
 use clap::Args;
 use motile::fem::{Assembler, QPoint, ShapeFn, forms};
-use motile::mesh::{self, Point2, Vector2};
+use motile::mesh::{self, Point2};
+use motile::solvers::SparseMatrix;
 use serde_json::json;
 
 use crate::report::{CliResult, Secs, print_json};
@@ -43,12 +45,25 @@ fn mass_and_stiffness(_: &QPoint<'_>, u: ShapeFn, v: ShapeFn) -> [f64; 2] {
     [u.value * v.value, u.grad.dot(&v.grad)]
 }
 
-fn min_median(mut t: Vec<f64>) -> (f64, f64) {
-    t.sort_by(f64::total_cmp);
-    (
-        t.first().copied().unwrap_or(f64::NAN),
-        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
-    )
+/// A sanity check of the benchmark: `M` and `K` assembled by `how` (`got`) agree with the
+/// specialised kernel's (`want`) to 10⁻¹² of each matrix's largest entry (the kernels add the
+/// same terms in other orders).
+fn same_matrices(how: &str, want: [&SparseMatrix; 2], got: [&SparseMatrix; 2]) -> CliResult {
+    for ((name, a), b) in ["M", "K"].into_iter().zip(want).zip(got) {
+        let scale = a.val().iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        let diff = a
+            .val()
+            .iter()
+            .zip(b.val())
+            .fold(0.0f64, |d, (x, y)| d.max((x - y).abs()));
+        if diff.is_nan() || diff > 1e-12 * scale {
+            return Err(format!(
+                "sanity check failed: {name} by {how} differs from mass_and_stiffness_into by {diff:e} (largest entry {scale:e})"
+            )
+            .into());
+        }
+    }
+    Ok(())
 }
 
 /// Runs the assembly benchmark.
@@ -73,38 +88,38 @@ pub fn run(args: AssemblyBench) -> CliResult {
         return Err("no repetition ran".into());
     };
     // (b) move the nodes (untimed), then re-assemble both into the existing pattern.
-    let w: Vec<Vector2<f64>> = mesh
-        .vertices()
-        .iter()
-        .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
-        .collect();
+    let w = super::rotation_and_stretch(&mesh);
     let mut again = Vec::with_capacity(repeats);
     let mut generic = Vec::with_capacity(repeats);
     let mut separate = Vec::with_capacity(repeats);
+    // The other two ways assemble into a second pair, checked against the first (untimed).
+    let (mut m2, mut k2) = (asm.zero_matrix(), asm.zero_matrix());
     for _ in 0..repeats {
         mesh.advance(&w, 1e-3)?;
         let t = Instant::now();
         asm.mass_and_stiffness_into(&mesh, &mut m, &mut k)?;
         again.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
-        asm.bilinear_many_into(&mesh, [&mut m, &mut k], mass_and_stiffness)?;
+        asm.bilinear_many_into(&mesh, [&mut m2, &mut k2], mass_and_stiffness)?;
         generic.push(t.elapsed().as_secs_f64());
+        same_matrices("bilinear_many_into", [&m, &k], [&m2, &k2])?;
         let t = Instant::now();
-        asm.bilinear_into(&mesh, &mut m, forms::mass())?;
-        asm.bilinear_into(&mesh, &mut k, forms::laplace())?;
+        asm.bilinear_into(&mesh, &mut m2, forms::mass())?;
+        asm.bilinear_into(&mesh, &mut k2, forms::laplace())?;
         separate.push(t.elapsed().as_secs_f64());
+        same_matrices("bilinear_into", [&m, &k], [&m2, &k2])?;
     }
     let total: f64 = m.val().iter().sum();
     let area = mesh.area();
     if (total - area).abs() > 1e-10 * area {
         return Err(format!("sanity check failed: M sums to {total}, the area is {area}").into());
     }
-    let (a_min, a_med) = min_median(first);
-    let (p_min, _) = min_median(pattern);
-    let (b_min, b_med) = min_median(again);
-    let (g_min, g_med) = min_median(generic);
-    let (s_min, s_med) = min_median(separate);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let (a_min, a_med) = super::min_median(first);
+    let (p_min, _) = super::min_median(pattern);
+    let (b_min, b_med) = super::min_median(again);
+    let (g_min, g_med) = super::min_median(generic);
+    let (s_min, s_med) = super::min_median(separate);
+    let threads = super::threads();
     let v = json!({
         "refine": args.refine,
         "cells": mesh.num_cells(),

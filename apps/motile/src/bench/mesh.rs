@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use clap::Args;
-use motile::mesh::{self, Point2, Vector2};
+use motile::mesh::{self, Point2};
 use serde_json::json;
 
 use crate::report::{CliResult, Secs, print_json};
@@ -26,15 +26,6 @@ pub struct MeshBench {
     json: bool,
 }
 
-/// Minimum and median of a sample.
-pub fn min_median(mut t: Vec<f64>) -> (f64, f64) {
-    t.sort_by(f64::total_cmp);
-    (
-        t.first().copied().unwrap_or(f64::NAN),
-        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
-    )
-}
-
 /// Runs the mesh benchmark.
 pub fn run(args: MeshBench) -> CliResult {
     let repeats = args.repeats;
@@ -48,12 +39,7 @@ pub fn run(args: MeshBench) -> CliResult {
         cells = m.num_cells();
     }
     let mut moving = mesh::disk_with_limit(Point2::origin(), 1.0, args.move_refine, limit)?;
-    // A smooth, valid velocity: rotation plus a mild radial stretch.
-    let w: Vec<Vector2<f64>> = moving
-        .vertices()
-        .iter()
-        .map(|p| Vector2::new(-p.y + 0.1 * p.x, p.x + 0.1 * p.y))
-        .collect();
+    let w = super::rotation_and_stretch(&moving);
     let tau = 1e-3;
     let mut move_times = Vec::with_capacity(repeats);
     let mut quality_times = Vec::with_capacity(repeats);
@@ -66,10 +52,10 @@ pub fn run(args: MeshBench) -> CliResult {
         min_jacobian = moving.quality().min_jacobian;
         quality_times.push(t.elapsed().as_secs_f64());
     }
-    let (gen_min, gen_med) = min_median(gen_times);
-    let (mv_min, mv_med) = min_median(move_times);
-    let (q_min, q_med) = min_median(quality_times);
-    let threads = rayon_threads();
+    let (gen_min, gen_med) = super::min_median(gen_times);
+    let (mv_min, mv_med) = super::min_median(move_times);
+    let (q_min, q_med) = super::min_median(quality_times);
+    let threads = super::threads();
     let v = json!({
         "refine": args.refine,
         "cells": cells,
@@ -110,8 +96,4 @@ pub fn run(args: MeshBench) -> CliResult {
         outln!("threads: {threads}, repeats: {repeats}")?;
         Ok(())
     }
-}
-
-fn rayon_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
 }

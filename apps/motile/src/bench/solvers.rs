@@ -84,19 +84,6 @@ fn print_row(r: &Value) -> CliResult {
     )
 }
 
-/// `y = A x`.
-fn matvec(a: &SparseMatrix, x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; a.nrows()];
-    let sym = a.symbolic();
-    for (j, &xj) in x.iter().enumerate() {
-        let r = sym.col_range(j);
-        for (&i, &v) in sym.row_idx()[r.clone()].iter().zip(&a.val()[r]) {
-            y[i as usize] += v * xj;
-        }
-    }
-    y
-}
-
 /// `Σ cᵢ Aᵢ` on the shared pattern of the `Aᵢ`.
 fn combine(terms: &[(f64, &SparseMatrix)]) -> SparseMatrix {
     let mut out = terms[0].1.clone();
@@ -104,14 +91,6 @@ fn combine(terms: &[(f64, &SparseMatrix)]) -> SparseMatrix {
         *v = terms.iter().map(|(c, a)| c * a.val()[k]).sum();
     }
     out
-}
-
-fn min_median(mut t: Vec<f64>) -> (f64, f64) {
-    t.sort_by(f64::total_cmp);
-    (
-        t.first().copied().unwrap_or(f64::NAN),
-        t.get(t.len() / 2).copied().unwrap_or(f64::NAN),
-    )
 }
 
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
@@ -203,9 +182,9 @@ fn bench_case(
         warm_info = res.map_err(at("warm_solve"))?;
         warm.push(t);
     }
-    let (up_min, up_med) = min_median(updates);
-    let (cold_min, cold_med) = min_median(cold);
-    let (warm_min, warm_med) = min_median(warm);
+    let (up_min, up_med) = super::min_median(updates);
+    let (cold_min, cold_med) = super::min_median(cold);
+    let (warm_min, warm_med) = super::min_median(warm);
     let info: motile::solvers::SolveInfo = info;
     let warm_info: motile::solvers::SolveInfo = warm_info;
     Ok(json!({
@@ -324,7 +303,7 @@ pub fn run(args: SolversBench) -> CliResult {
         .map(|(p, u)| u + tau * (p.x + p.y).cos())
         .collect();
     let m3 = combine(&[(3.0, &m)]);
-    let (b0, b1) = (matvec(&m3, &u0), matvec(&m3, &u1));
+    let (b0, b1) = (m3.mul_vec(&u0)?, m3.mul_vec(&u1)?);
 
     if !args.json {
         outln!(
@@ -364,7 +343,7 @@ pub fn run(args: SolversBench) -> CliResult {
         let (b0, b1) = if case.system == s {
             (b0.clone(), b1.clone())
         } else {
-            (matvec(&m, &u0), matvec(&m, &u1))
+            (m.mul_vec(&u0)?, m.mul_vec(&u1)?)
         };
         // A solver that fails on its system (ILU(0) meeting a zero pivot, GMRES stalling at a
         // high cell Péclet number) is a result of the benchmark: its row says so, and the
@@ -383,7 +362,7 @@ pub fn run(args: SolversBench) -> CliResult {
         }
         results.push(r);
     }
-    let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let threads = super::threads();
     if args.json {
         return print_json(&json!({
             "refine": args.refine,
