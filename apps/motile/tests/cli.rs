@@ -1982,7 +1982,7 @@ fn bench_solvers_checks_its_numbers() {
 
 /// `bench biochemical` times the run that `run biochemical` makes with the same refinement and
 /// steps: its last diagnostics are that run's, its mean CG iterations the mean of the CSV's
-/// column, and the myosin it conserves drifts by round-off only.
+/// column, and the myosin it conserves drifts by round-off only, relative to its total.
 #[test]
 fn bench_biochemical_reports_the_run_it_times() {
     let dir = tempfile::tempdir().unwrap();
@@ -2023,6 +2023,21 @@ fn bench_biochemical_reports_the_run_it_times() {
     let mean = rows.iter().map(|r| r[it]).sum::<f64>() / 6.0;
     assert!(mean >= 1.0);
     assert_eq!(v["myosin_cg_iterations_mean"].as_f64().unwrap(), mean);
+    let drift = v["myosin_relative_drift"].as_f64().unwrap();
+    assert!((0.0..1e-12).contains(&drift), "{drift}");
+    // Relative: a million times the myosin drifts by the same fraction (its absolute drift is
+    // ~10⁻⁷ there).
+    let v = json_of(&[
+        "bench",
+        "biochemical",
+        "--refine",
+        "2",
+        "--steps",
+        "6",
+        "--set",
+        "initial.rho_m=1e6",
+        "--json",
+    ]);
     let drift = v["myosin_relative_drift"].as_f64().unwrap();
     assert!((0.0..1e-12).contains(&drift), "{drift}");
 }

@@ -55,13 +55,25 @@ fn same_matrices(how: &str, want: [&SparseMatrix; 2], got: [&SparseMatrix; 2]) -
             .val()
             .iter()
             .zip(b.val())
-            .fold(0.0f64, |d, (x, y)| d.max((x - y).abs()));
+            .map(|(x, y)| (x - y).abs())
+            // The largest difference, NaN if any is (`f64::max` would drop it).
+            .fold(0.0f64, |d, e| if e > d || e.is_nan() { e } else { d });
         if diff.is_nan() || diff > 1e-12 * scale {
             return Err(format!(
                 "sanity check failed: {name} by {how} differs from mass_and_stiffness_into by {diff:e} (largest entry {scale:e})"
             )
             .into());
         }
+    }
+    Ok(())
+}
+
+/// A sanity check of the benchmark: the entries of `M` sum to `∫ 1 = area`, to 10⁻¹⁰
+/// relative.
+fn mass_sums_to_area(m: &SparseMatrix, area: f64) -> CliResult {
+    let total: f64 = m.val().iter().sum();
+    if (total - area).abs() > 1e-10 * area || total.is_nan() {
+        return Err(format!("sanity check failed: M sums to {total}, the area is {area}").into());
     }
     Ok(())
 }
@@ -109,11 +121,7 @@ pub fn run(args: AssemblyBench) -> CliResult {
         separate.push(t.elapsed().as_secs_f64());
         same_matrices("bilinear_into", [&m, &k], [&m2, &k2])?;
     }
-    let total: f64 = m.val().iter().sum();
-    let area = mesh.area();
-    if (total - area).abs() > 1e-10 * area {
-        return Err(format!("sanity check failed: M sums to {total}, the area is {area}").into());
-    }
+    mass_sums_to_area(&m, mesh.area())?;
     let (a_min, a_med) = super::min_median(first);
     let (p_min, _) = super::min_median(pattern);
     let (b_min, b_med) = super::min_median(again);
@@ -157,4 +165,51 @@ pub fn run(args: AssemblyBench) -> CliResult {
     outln!("    (two separate bilinear_into calls:   {s_min} s (median {s_med} s))")?;
     outln!("threads: {threads}, repeats: {repeats} (times are minima)")?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{mass_sums_to_area, same_matrices};
+    use motile::fem::{Assembler, forms};
+    use motile::mesh::rectangle;
+
+    /// The sanity checks pass the right matrices and name what is wrong otherwise: 10⁻¹² of
+    /// the largest entry apart (M's is 1/9 on the unit square) is refused, half of it not.
+    #[test]
+    fn sanity_checks_refuse_wrong_matrices() {
+        let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
+        let mut asm = Assembler::scalar(&mesh).unwrap();
+        let m = asm.bilinear(&mesh, forms::mass()).unwrap();
+        let k = asm.bilinear(&mesh, forms::laplace()).unwrap();
+        let scale = m.val().iter().fold(0.0f64, |s, v| s.max(v.abs()));
+        assert!((scale - 1.0 / 9.0).abs() < 1e-15);
+        assert!(same_matrices("x", [&m, &k], [&m, &k]).is_ok());
+        let nudged = |d: f64| {
+            let mut m2 = m.clone();
+            m2.val_mut()[0] += d;
+            m2
+        };
+        assert!(same_matrices("x", [&m, &k], [&nudged(0.5e-12 * scale), &k]).is_ok());
+        let err = same_matrices("the way", [&m, &k], [&nudged(2e-12 * scale), &k])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with(
+                "sanity check failed: M by the way differs from mass_and_stiffness_into by 2.2"
+            ),
+            "{err}"
+        );
+        let mut k2 = k.clone();
+        k2.val_mut()[3] = f64::NAN;
+        let err = same_matrices("x", [&m, &k], [&m, &k2])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("K by x differs"), "{err}");
+
+        assert!(mass_sums_to_area(&m, 1.0).is_ok());
+        assert!(mass_sums_to_area(&m, 1.0 + 0.5e-10).is_ok());
+        let err = mass_sums_to_area(&m, 1.0 + 2e-10).unwrap_err().to_string();
+        assert!(err.starts_with("sanity check failed: M sums to 1"), "{err}");
+        assert!(mass_sums_to_area(&nudged(f64::NAN), 1.0).is_err());
+    }
 }
