@@ -206,10 +206,19 @@ mod tests {
             .to_string();
         assert!(err.contains("K by x differs"), "{err}");
 
-        assert!(mass_sums_to_area(&m, 1.0).is_ok());
-        assert!(mass_sums_to_area(&m, 1.0 + 0.5e-10).is_ok());
-        let err = mass_sums_to_area(&m, 1.0 + 2e-10).unwrap_err().to_string();
-        assert!(err.starts_with("sanity check failed: M sums to 1"), "{err}");
-        assert!(mass_sums_to_area(&nudged(f64::NAN), 1.0).is_err());
+        // Relative to the area: on a 2 × 1 rectangle M sums to 2.
+        let wide = rectangle([0.0, 0.0], [2.0, 1.0], 2, 1).unwrap();
+        let mut asm = Assembler::scalar(&wide).unwrap();
+        let m = asm.bilinear(&wide, forms::mass()).unwrap();
+        assert!(mass_sums_to_area(&m, 2.0).is_ok());
+        assert!(mass_sums_to_area(&m, 2.0 * (1.0 + 0.5e-10)).is_ok());
+        let err = mass_sums_to_area(&m, 2.0 * (1.0 + 2e-10))
+            .unwrap_err()
+            .to_string();
+        assert!(err.starts_with("sanity check failed: M sums to 2"), "{err}");
+        assert!(mass_sums_to_area(&m, 2.0 * (1.0 - 2e-10)).is_err());
+        let mut nan = m.clone();
+        nan.val_mut()[0] = f64::NAN;
+        assert!(mass_sums_to_area(&nan, 2.0).is_err());
     }
 }
