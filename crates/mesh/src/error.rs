@@ -381,3 +381,66 @@ impl std::fmt::Display for Num {
         f.pad(&s)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Count, IoAction, Num};
+
+    /// Scientific notation exactly outside `[10⁻⁴, 10¹⁶)` in magnitude, for either sign; zero,
+    /// NaN and infinities as `{}` prints them; width and alignment apply.
+    #[test]
+    fn num_switches_notation_at_the_documented_bounds() {
+        for (x, s) in [
+            (1e-4, "0.0001"),
+            (9.99e-5, "9.99e-5"),
+            (-9.99e-5, "-9.99e-5"),
+            (9.9e15, "9900000000000000"),
+            (1e16, "1e16"),
+            (-1e16, "-1e16"),
+            (0.0, "0"),
+            (-2.5, "-2.5"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+            (f64::NEG_INFINITY, "-inf"),
+        ] {
+            assert_eq!(Num(x).to_string(), s, "{x}");
+        }
+        assert_eq!(format!("{:<7}|", Num(1e20)), "1e20   |");
+    }
+
+    /// Counts are exact below 10¹⁶ (after the qualifier), in scientific notation from there,
+    /// and `u128::MAX` (an overflowed count) is `more than 3.4e38` without the qualifier.
+    #[test]
+    fn counts_for_messages() {
+        assert_eq!(Count(123, "about ").to_string(), "about 123");
+        assert_eq!(
+            Count(10u128.pow(16) - 1, "").to_string(),
+            "9999999999999999"
+        );
+        assert_eq!(Count(10u128.pow(16), "about ").to_string(), "about 1e16");
+        assert_eq!(Count(u128::MAX - 1, "").to_string(), "3.402823669209385e38");
+        assert_eq!(Count(u128::MAX, "about ").to_string(), "more than 3.4e38");
+    }
+
+    #[test]
+    fn io_actions_read_as_verbs() {
+        let all = [
+            IoAction::Read,
+            IoAction::Create,
+            IoAction::Write,
+            IoAction::Rename,
+            IoAction::Remove,
+        ];
+        let words: Vec<String> = all.iter().map(ToString::to_string).collect();
+        assert_eq!(
+            words,
+            [
+                "read",
+                "create",
+                "write",
+                "rename the written file to",
+                "remove"
+            ]
+        );
+    }
+}

@@ -173,3 +173,28 @@ impl std::fmt::Display for Num {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    /// As `motile_mesh::Num` (which this crate, depending on no mesh, cannot use): scientific
+    /// notation exactly outside `[10⁻⁴, 10¹⁶)` in magnitude.
+    #[test]
+    fn num_switches_notation_at_the_documented_bounds() {
+        for (x, s) in [
+            (1e-4, "0.0001"),
+            (9.99e-5, "9.99e-5"),
+            (-9.99e-5, "-9.99e-5"),
+            (9.9e15, "9900000000000000"),
+            (1e16, "1e16"),
+            (-1e16, "-1e16"),
+            (0.0, "0"),
+            (-2.5, "-2.5"),
+            (f64::NAN, "NaN"),
+            (f64::INFINITY, "inf"),
+        ] {
+            assert_eq!(Num(x).to_string(), s, "{x}");
+        }
+    }
+}
