@@ -79,7 +79,9 @@ fn threads() -> usize {
 }
 
 /// The velocity the mesh and assembly benchmarks move their disks by: a rotation with a mild
-/// radial stretch, `w = (−y + 0.1x, x + 0.1y)` (smooth; a step of 10⁻³ inverts no cell).
+/// radial stretch, `w = Bx = (−y + 0.1x, x + 0.1y)` at the nodes (smooth; a step of 10⁻³
+/// inverts no cell). The benchmarks keep these nodal values for every move, so `k` moves of
+/// `τ` map the nodes to `(I + kτB)x`.
 fn rotation_and_stretch(mesh: &QuadMesh) -> Vec<Vector2<f64>> {
     mesh.vertices()
         .iter()
