@@ -259,6 +259,42 @@ fn errors_name_the_problem() {
             ..
         })
     ));
+    // The same number of cells: a 4 × 1 strip has 10 vertices; a ring of four cells around a
+    // square hole has 8 vertices and, like the 2 × 2 grid, 8 boundary edges.
+    let strip = rectangle([0.0, 0.0], [4.0, 1.0], 4, 1).unwrap();
+    assert!(matches!(
+        asm.bilinear_into(&strip, &mut m, forms::mass()),
+        Err(FemError::MeshMismatch {
+            found_vertices: 10,
+            expected_vertices: 9,
+            found_cells: 4,
+            expected_cells: 4,
+        })
+    ));
+    let p = |x: f64, y: f64| Point2::new(x, y);
+    let ring = QuadMesh::new(
+        vec![
+            p(1.0, 1.0),
+            p(2.0, 1.0),
+            p(2.0, 2.0),
+            p(1.0, 2.0),
+            p(0.0, 0.0),
+            p(3.0, 0.0),
+            p(3.0, 3.0),
+            p(0.0, 3.0),
+        ],
+        vec![[4, 5, 1, 0], [5, 6, 2, 1], [6, 7, 3, 2], [7, 4, 0, 3]],
+    )
+    .unwrap();
+    assert_eq!(ring.num_boundary_edges(), mesh.num_boundary_edges());
+    assert!(matches!(
+        asm.bilinear_into(&ring, &mut m, forms::mass()),
+        Err(FemError::MeshMismatch {
+            found_vertices: 8,
+            expected_vertices: 9,
+            ..
+        })
+    ));
     let mut vm = vasm.zero_matrix();
     assert!(matches!(
         asm.bilinear_into(&mesh, &mut vm, forms::mass()),
