@@ -173,8 +173,9 @@ mod tests {
     use motile::fem::{Assembler, forms};
     use motile::mesh::rectangle;
 
-    /// The sanity checks pass the right matrices and name what is wrong otherwise: 10⁻¹² of
-    /// the largest entry apart (M's is 1/9 on the unit square) is refused, half of it not.
+    /// The sanity checks pass the right matrices and name what is wrong otherwise: an entry
+    /// 2·10⁻¹² of the largest entry off (M's is 1/9 on the unit square) is refused, 0.5·10⁻¹²
+    /// is not; a NaN is refused.
     #[test]
     fn sanity_checks_refuse_wrong_matrices() {
         let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 1, 1).unwrap();
