@@ -217,8 +217,10 @@ where
     for (i, s) in series.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
         let line: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| keep(p)).collect();
+        // One pixel wide: plotters drops near-vertical segments of wider lines (see the test
+        // `steep_excursions_are_drawn`).
         let drawn = chart
-            .draw_series(LineSeries::new(line, c.stroke_width(2)))
+            .draw_series(LineSeries::new(line, c.stroke_width(1)))
             .map_err(text_error)?;
         if labels.text {
             drawn
@@ -321,12 +323,26 @@ mod tests {
         [c.0, c.1, c.2]
     }
 
-    /// Pixels of colour `c`, as (column, row) with row 0 at the top.
+    /// Whether pixel `p` is colour `c` drawn over white with coverage of at least a half (lines
+    /// one pixel wide are anti-aliased): `p = a·c + (1 − a)·white` to within 12 per channel for
+    /// some `a` in `[0.5, 1]`, `a` read off the channel where `c` is darkest.
+    fn tinted(p: [u8; 3], c: RGBColor) -> bool {
+        let c = rgb(c);
+        let k = (0..3).max_by_key(|&k| 255 - c[k]).unwrap();
+        let a = f64::from(255 - p[k]) / f64::from(255 - c[k]);
+        (0.5..=1.05).contains(&a)
+            && (0..3).all(|j| {
+                let want = a * f64::from(c[j]) + (1.0 - a) * 255.0;
+                (f64::from(p[j]) - want).abs() <= 12.0
+            })
+    }
+
+    /// Pixels of colour `c` (see [`tinted`]), as (column, row) with row 0 at the top.
     fn pixels_of(png: &[u8], c: RGBColor) -> Vec<(u32, u32)> {
         decode(png)
             .iter()
             .enumerate()
-            .filter(|(_, p)| **p == rgb(c))
+            .filter(|(_, p)| tinted(**p, c))
             .map(|(i, _)| (i as u32 % WIDTH, i as u32 / WIDTH))
             .collect()
     }
@@ -417,5 +433,38 @@ mod tests {
         assert!(line_plot(&path, "title", "t", "y", &one, false).unwrap());
         let pixels = decode(&std::fs::read(&path).unwrap());
         assert_eq!(runs_of(&pixels, COLOURS[0]), []);
+    }
+
+    /// Every excursion of a dense series is drawn: 100 one-sample dips from 5·10⁻³ to
+    /// 10⁻³ among 5000 points (as the early rates of a run oscillate) each cross the row
+    /// half-way down. (plotters draws lines wider than one pixel as polygons and drops the
+    /// near-vertical ones, plotters-rs/plotters#549: at width 2 most dips lost their sides and
+    /// showed as detached dots.)
+    #[test]
+    fn steep_excursions_are_drawn() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("p.png");
+        let pts: Vec<(f64, f64)> = (0..5000)
+            .map(|i| (i as f64 * 2e-3, if i % 50 == 25 { 1e-3 } else { 5e-3 }))
+            .collect();
+        assert!(line_plot(&path, "t", "t", "y", &[series("dips", &pts)], true).unwrap());
+        let px = pixels_of(&std::fs::read(&path).unwrap(), COLOURS[0]);
+        let (top, bottom) = (
+            px.iter().map(|p| p.1).min().unwrap(),
+            px.iter().map(|p| p.1).max().unwrap(),
+        );
+        assert!(bottom - top > 100, "{top} {bottom}");
+        let middle = (top + bottom) / 2;
+        let crossing: std::collections::BTreeSet<u32> =
+            px.iter().filter(|p| p.1 == middle).map(|p| p.0).collect();
+        // Dips 7.9 pixels apart: one or two columns each.
+        assert!(crossing.len() >= 100, "{} columns", crossing.len());
+        let groups = crossing
+            .iter()
+            .zip(crossing.iter().skip(1))
+            .filter(|(a, b)| **b > **a + 1)
+            .count()
+            + 1;
+        assert_eq!(groups, 100, "{crossing:?}");
     }
 }
