@@ -1980,6 +1980,68 @@ fn bench_solvers_checks_its_numbers() {
     );
 }
 
+/// Relative paths of the mesh and the initial data in a `--config` file are relative to that
+/// file, not to the working directory, and `config.toml` records them as absolute paths.
+#[test]
+fn config_file_paths_are_relative_to_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("cfg");
+    std::fs::create_dir(&cfg).unwrap();
+    let in_dir = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_motile"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}: {out:?}");
+    };
+    in_dir(&["mesh", "disk", "--refine", "1", "--out", "cfg/disk.vtu"]);
+    in_dir(&[
+        "run",
+        "schnakenberg",
+        "--mesh",
+        "cfg/disk.vtu",
+        "--set",
+        "time.steps=0",
+        "--out",
+        "first",
+        "--quiet",
+    ]);
+    std::fs::copy(
+        dir.path().join("first/schnakenberg_000000.vtu"),
+        cfg.join("init.vtu"),
+    )
+    .unwrap();
+    std::fs::write(
+        cfg.join("run.toml"),
+        "[mesh]\nkind = \"file\"\npath = \"disk.vtu\"\n\
+         [initial]\nkind = \"file\"\npath = \"init.vtu\"\n\
+         [time]\ntau = 0.1\nsteps = 2\n",
+    )
+    .unwrap();
+    in_dir(&[
+        "run",
+        "schnakenberg",
+        "--config",
+        "cfg/run.toml",
+        "--out",
+        "out",
+        "--quiet",
+    ]);
+    let resolved: toml::Table = std::fs::read_to_string(dir.path().join("out/config.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    for (section, file) in [("mesh", "disk.vtu"), ("initial", "init.vtu")] {
+        let path = resolved[section]["path"].as_str().unwrap();
+        assert!(std::path::Path::new(path).is_absolute(), "{path}");
+        assert_eq!(
+            std::fs::canonicalize(path).unwrap(),
+            std::fs::canonicalize(cfg.join(file)).unwrap()
+        );
+    }
+}
+
 /// `bench biochemical` times the run that `run biochemical` makes with the same refinement and
 /// steps: its last diagnostics are that run's, its mean CG iterations the mean of the CSV's
 /// column, and the myosin it conserves drifts by round-off only, relative to its total.
