@@ -1980,6 +1980,18 @@ fn bench_solvers_checks_its_numbers() {
     );
 }
 
+/// Each timing `NAME` of a benchmark's JSON: `NAME_s`, a minimum over repeats, is positive and
+/// at most `NAME_median_s`.
+fn assert_min_at_most_median(v: &serde_json::Value, names: &[&str]) {
+    for t in names {
+        let (min, med) = (
+            v[format!("{t}_s")].as_f64().unwrap(),
+            v[format!("{t}_median_s")].as_f64().unwrap(),
+        );
+        assert!(min > 0.0 && min <= med, "{t}: {v}");
+    }
+}
+
 /// Relative paths of the mesh and the initial data in a `--config` file are relative to that
 /// file, not to the working directory, and `config.toml` records them as absolute paths.
 #[test]
@@ -2139,13 +2151,7 @@ fn bench_mesh_moves_the_disk_it_reports() {
     let want = fresh["min_jacobian"].as_f64().unwrap() * det;
     let got = v["min_jacobian_after_moves"].as_f64().unwrap();
     assert!((got - want).abs() < 1e-12 * want, "{got} vs {want}");
-    for t in ["disk_generation", "lagrangian_move", "quality"] {
-        let (min, med) = (
-            v[format!("{t}_s")].as_f64().unwrap(),
-            v[format!("{t}_median_s")].as_f64().unwrap(),
-        );
-        assert!(min > 0.0 && min <= med, "{t}: {v}");
-    }
+    assert_min_at_most_median(&v, &["disk_generation", "lagrangian_move", "quality"]);
 }
 
 /// `bench assembly` reports its disk and pattern (the r = 2 disk's 89 nodes; nonzeros: one
@@ -2168,18 +2174,15 @@ fn bench_assembly_reports_its_pattern() {
     );
     assert_eq!(v["nonzeros"], 89 + 2 * 168 + 4 * 80);
     assert_eq!(v["repeats"], 2);
-    for t in [
-        "pattern_and_assembly",
-        "reassembly",
-        "reassembly_generic",
-        "reassembly_separate",
-    ] {
-        let (min, med) = (
-            v[format!("{t}_s")].as_f64().unwrap(),
-            v[format!("{t}_median_s")].as_f64().unwrap(),
-        );
-        assert!(min > 0.0 && min <= med, "{t}: {v}");
-    }
+    assert_min_at_most_median(
+        &v,
+        &[
+            "pattern_and_assembly",
+            "reassembly",
+            "reassembly_generic",
+            "reassembly_separate",
+        ],
+    );
     let p = v["pattern_s"].as_f64().unwrap();
     assert!(
         p > 0.0 && p < v["pattern_and_assembly_s"].as_f64().unwrap(),
@@ -2222,13 +2225,7 @@ fn bench_solvers_rows_meet_their_tolerance() {
         } else {
             assert!(warm >= 1 && warm < cold, "{r}");
         }
-        for t in ["update", "solve", "warm_solve"] {
-            let (min, med) = (
-                r[format!("{t}_s")].as_f64().unwrap(),
-                r[format!("{t}_median_s")].as_f64().unwrap(),
-            );
-            assert!(min > 0.0 && min <= med, "{t}: {r}");
-        }
+        assert_min_at_most_median(r, &["update", "solve", "warm_solve"]);
     }
 }
 
