@@ -588,6 +588,7 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
         "solve_s",
         "diagnostics_s",
         "factor_stream_s",
+        "cholesky_solves_s",
     ] {
         let x = v[key].as_f64().unwrap_or(f64::NAN);
         assert!(x.is_finite() && x > 0.0, "{key}: {x}");
@@ -596,6 +597,37 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
     assert!(
         (337 + 656 + 640..337 * 338 / 2).contains(&entries),
         "{entries}"
+    );
+}
+
+/// Without `--json`, `bench schnakenberg` prints the run, its parts and both references, one
+/// line each.
+#[test]
+fn bench_schnakenberg_table_names_its_parts() {
+    let out = motile(&["bench", "schnakenberg", "--refine", "2", "--steps", "5"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 4, "{text}");
+    assert!(
+        lines[0].starts_with("schnakenberg r = 2 (178 dofs), 5 steps: ")
+            && lines[0].ends_with(" ms per step"),
+        "{text}"
+    );
+    assert!(lines[1].starts_with("  per step: reaction "), "{text}");
+    assert!(
+        lines[2].starts_with("  reference: reading both factors (")
+            && lines[2].contains(" entries each) forward and back, one per core: "),
+        "{text}"
+    );
+    assert!(
+        lines[3].starts_with("  reference: the two species' Cholesky solves alone, one per core: ")
+            && lines[3].ends_with(" ms"),
+        "{text}"
     );
 }
 

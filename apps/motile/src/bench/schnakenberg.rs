@@ -5,7 +5,9 @@
 //! time to read the values of both species' Cholesky factors once forward and once backward
 //! (one species per core, as the model solves them) with plain vectorised sums — the memory
 //! traffic any exact substitution with these factors needs, without any of its arithmetic or
-//! indexing.
+//! indexing — and `cholesky_solves_s`, the time of the two species' Cholesky solves alone
+//! (the 2-SBDF systems factored once, one species per core, nothing else of a step): the least
+//! any step with the default solver costs. Each is the minimum over batches of a batch's mean.
 
 use std::time::Instant;
 
@@ -13,7 +15,7 @@ use clap::Args;
 use motile::fem::{Assembler, forms};
 use motile::models::Model;
 use motile::models::schnakenberg::{SchnakenbergConfig, SchnakenbergModel};
-use motile::solvers::DirectSolver;
+use motile::solvers::{DirectSolver, LinearSolver, SparseMatrix};
 use serde_json::json;
 
 use crate::report::{CliResult, print_json};
@@ -49,7 +51,9 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
     }
     let total = t.elapsed().as_secs_f64();
     let timing = model.timing();
-    let (factor_entries, factor_stream_s) = factor_stream(model.mesh(), cfg.time.tau)?;
+    let [au, av] = systems(model.mesh(), cfg.time.tau, cfg.params.d)?;
+    let (factor_entries, factor_stream_s) = factor_stream(&au)?;
+    let cholesky_solves_s = cholesky_solves(&au, &av, factor_entries)?;
     let n = args.steps as f64;
     let v = json!({
         "refine": args.refine,
@@ -65,6 +69,7 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
         "rate_u_l2": model.diagnostic("rate_u_l2"),
         "factor_entries": factor_entries,
         "factor_stream_s": factor_stream_s,
+        "cholesky_solves_s": cholesky_solves_s,
         "solver": format!("{:?}", cfg.numerics.solver.method),
     });
     if args.json {
@@ -89,21 +94,35 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
             "  reference: reading both factors ({factor_entries} entries each) forward and back, one per core: {:.4} ms",
             1e3 * factor_stream_s
         )?;
+        outln!(
+            "  reference: the two species' Cholesky solves alone, one per core: {:.4} ms",
+            1e3 * cholesky_solves_s
+        )?;
         Ok(())
     }
 }
 
-/// The entries of the Cholesky factor of `3M + 2τA` on `mesh` (both species' systems have this
-/// pattern), and the minimum over batches of the mean time to sum two arrays of that length
-/// forward and then backward, one array per core.
-fn factor_stream(mesh: &motile::mesh::QuadMesh, tau: f64) -> CliResult<(usize, f64)> {
+/// The 2-SBDF systems `3M + 2τA` (u) and `3M + 2τdA` (v) on `mesh`, as the model forms them
+/// after its first step (with the default quadrature; the pattern and the work per solve do not
+/// depend on the rule).
+fn systems(mesh: &motile::mesh::QuadMesh, tau: f64, d: f64) -> CliResult<[SparseMatrix; 2]> {
     let mut asm = Assembler::scalar(mesh)?;
-    let mut sys = asm.bilinear(mesh, forms::mass())?;
+    let m = asm.bilinear(mesh, forms::mass())?;
     let a = asm.bilinear(mesh, forms::laplace())?;
-    for (s, &k) in sys.val_mut().iter_mut().zip(a.val()) {
-        *s = 3.0 * *s + 2.0 * tau * k;
-    }
-    let entries = DirectSolver::cholesky(&sys)?
+    Ok([1.0, d].map(|diffusion| {
+        let mut sys = m.clone();
+        for (s, &k) in sys.val_mut().iter_mut().zip(a.val()) {
+            *s = 3.0 * *s + 2.0 * tau * diffusion * k;
+        }
+        sys
+    }))
+}
+
+/// The entries of the Cholesky factor of `sys` (both species' systems have its pattern), and
+/// the minimum over batches of the mean time to sum two arrays of that length forward and then
+/// backward, one array per core.
+fn factor_stream(sys: &SparseMatrix) -> CliResult<(usize, f64)> {
+    let entries = DirectSolver::cholesky(sys)?
         .factor_entries()
         .ok_or("no Cholesky factor")?;
     let (x, y) = (vec![1.0f64; entries], vec![1.0f64; entries]);
@@ -135,4 +154,90 @@ fn factor_stream(mesh: &motile::mesh::QuadMesh, tau: f64) -> CliResult<(usize, f
         best = best.min(t.elapsed().as_secs_f64() / per_batch as f64);
     }
     Ok((entries, best))
+}
+
+/// The minimum over batches of the mean time of solving `au x = b` and `av y = b` with their
+/// Cholesky factors (residual check off, as in the model), one system per core. Fails unless
+/// both solutions are the ones `b` was made from, to 10⁻¹⁰ relative: the timed work solves the
+/// systems.
+fn cholesky_solves(au: &SparseMatrix, av: &SparseMatrix, entries: usize) -> CliResult<f64> {
+    let n = au.nrows();
+    // A smooth non-constant solution: every unknown takes part.
+    let want: Vec<f64> = (0..n).map(|i| 1.0 + (0.37 * i as f64).sin()).collect();
+    let (bu, bv) = (au.mul_vec(&want)?, av.mul_vec(&want)?);
+    let mut su = DirectSolver::cholesky(au)?.with_residual_check(false);
+    let mut sv = DirectSolver::cholesky(av)?.with_residual_check(false);
+    let (mut xu, mut xv) = (vec![0.0; n], vec![0.0; n]);
+    let (batches, per_batch) = (20, (20_000_000 / entries.max(1)).clamp(1, 100));
+    let mut best = f64::INFINITY;
+    for _ in 0..batches {
+        let t = Instant::now();
+        for _ in 0..per_batch {
+            let (ru, rv) = rayon::join(|| su.solve(&bu, &mut xu), || sv.solve(&bv, &mut xv));
+            ru?;
+            rv?;
+        }
+        best = best.min(t.elapsed().as_secs_f64() / per_batch as f64);
+    }
+    check_solution("u", &xu, &want)?;
+    check_solution("v", &xv, &want)?;
+    Ok(best)
+}
+
+/// The sanity check of [`cholesky_solves`]: `x` equals `want` to 10⁻¹⁰ of `want`'s largest
+/// entry (a NaN fails).
+fn check_solution(name: &str, x: &[f64], want: &[f64]) -> CliResult {
+    let scale = want.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+    // A comparison with NaN is false: a NaN entry fails.
+    if x.iter()
+        .zip(want)
+        .all(|(a, b)| (a - b).abs() <= 1e-10 * scale)
+    {
+        return Ok(());
+    }
+    let err = x
+        .iter()
+        .zip(want)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, |m: f64, e| {
+            if m.is_nan() || e.is_nan() {
+                f64::NAN
+            } else {
+                m.max(e)
+            }
+        });
+    Err(format!(
+        "sanity check failed: the {name} system's Cholesky solve is off by {err:e} (max norm; \
+         the solution's max norm is {scale:e})"
+    )
+    .into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_solution;
+
+    /// Solutions within 10⁻¹⁰ of the largest entry pass; farther ones, and NaN anywhere, are
+    /// refused, naming the system.
+    #[test]
+    fn sanity_check_refuses_wrong_solutions() {
+        let want = [1.0, -2.0, 0.5];
+        assert!(check_solution("u", &want, &want).is_ok());
+        let off = |d: f64| [1.0, -2.0, 0.5 + d];
+        assert!(check_solution("u", &off(0.5e-10 * 2.0), &want).is_ok());
+        let err = check_solution("v", &off(2e-10 * 2.0), &want)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("sanity check failed: the v system's Cholesky solve is off by 4"),
+            "{err}"
+        );
+        assert!(err.ends_with("the solution's max norm is 2e0)"), "{err}");
+        // The NaN is reported wherever it is (`f64::max` alone would drop it).
+        for x in [[f64::NAN, -2.0, 0.5], [1.0, -2.0, f64::NAN]] {
+            let err = check_solution("u", &x, &want).unwrap_err().to_string();
+            assert!(err.contains("off by NaN"), "{err}");
+        }
+        assert!(check_solution("u", &[1.0, f64::INFINITY, 0.5], &want).is_err());
+    }
 }
