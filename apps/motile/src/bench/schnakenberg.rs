@@ -215,7 +215,37 @@ fn check_solution(name: &str, x: &[f64], want: &[f64]) -> CliResult {
 
 #[cfg(test)]
 mod tests {
-    use super::check_solution;
+    use super::{check_solution, systems};
+    use motile::mesh::rectangle;
+
+    /// The systems are `3M + 2τDA` with D = 1 for u and d for v: on the unit square,
+    /// `𝟙ᵀS𝟙 = 3|Ω|` (A𝟙 = 0) and, for the coordinate x (a Q1 function), `xᵀSx = 3∫x² + 2τD∫|∇x|²
+    /// = 1 + 2τD`.
+    #[test]
+    fn systems_are_the_sbdf2_matrices() {
+        let mesh = rectangle([0.0, 0.0], [1.0, 1.0], 4, 4).unwrap();
+        let (tau, d) = (0.01, 10.0);
+        let [su, sv] = systems(&mesh, tau, d).unwrap();
+        let ones = vec![1.0; mesh.num_vertices()];
+        let x: Vec<f64> = mesh.vertices().iter().map(|p| p.x).collect();
+        let form = |s: &motile::solvers::SparseMatrix, v: &[f64]| -> f64 {
+            s.mul_vec(v)
+                .unwrap()
+                .iter()
+                .zip(v)
+                .map(|(a, b)| a * b)
+                .sum()
+        };
+        for (s, diffusion) in [(&su, 1.0), (&sv, d)] {
+            assert!((form(s, &ones) - 3.0).abs() < 1e-13, "{}", form(s, &ones));
+            let want = 1.0 + 2.0 * tau * diffusion;
+            assert!(
+                (form(s, &x) - want).abs() < 1e-13,
+                "{} vs {want}",
+                form(s, &x)
+            );
+        }
+    }
 
     /// Solutions within 10⁻¹⁰ of the largest entry pass; farther ones, and NaN anywhere, are
     /// refused, naming the system.
@@ -228,8 +258,10 @@ mod tests {
         let err = check_solution("v", &off(2e-10 * 2.0), &want)
             .unwrap_err()
             .to_string();
+        // 0.5 + 4·10⁻¹⁰ − 0.5 in floating point: 4.0000003…·10⁻¹⁰.
         assert!(
-            err.starts_with("sanity check failed: the v system's Cholesky solve is off by 4"),
+            err.starts_with("sanity check failed: the v system's Cholesky solve is off by 4.0000")
+                && err.contains("e-10 (max norm;"),
             "{err}"
         );
         assert!(err.ends_with("the solution's max norm is 2e0)"), "{err}");
