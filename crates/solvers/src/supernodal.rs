@@ -26,6 +26,14 @@
 //!
 //! A factorisation's values are copied into the panels by [`Supernodal::refill`] (one pass over
 //! `L`), so faer's numeric factorisation is kept and only the solve is ours.
+//!
+//! Measured alternatives on the thesis system (r = 5 disk, 178 534 factor entries; not kept):
+//! faer's own supernodal factor and solve, forced, took 0.43–0.56 ms per solve against 0.22–0.32
+//! ms for this one (its relaxed supernodes hold 245 645 values); relaxing the supernodes here
+//! (CHOLMOD-style amalgamation, up to 10–30 % explicit zeros) executed 0.2–7.6 % more
+//! instructions per solve (callgrind); solving both species in one pass over the shared pattern
+//! (two lanes per entry) took 0.32–0.46 ms on one core, no faster than one species per core,
+//! and a two-way split of the elimination tree keeps 76 % of the work on its critical path.
 
 use motile_sparse::Index;
 
