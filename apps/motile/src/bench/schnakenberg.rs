@@ -156,10 +156,10 @@ fn factor_stream(sys: &SparseMatrix) -> CliResult<(usize, f64)> {
     Ok((entries, best))
 }
 
-/// The minimum over batches of the mean time of solving `au x = b` and `av y = b` with their
-/// Cholesky factors (residual check off, as in the model), one system per core. Fails unless
-/// both solutions are the ones `b` was made from, to 10⁻¹⁰ relative: the timed work solves the
-/// systems.
+/// The minimum over batches of the mean time of solving `au x = b_u` and `av y = b_v` with
+/// their Cholesky factors (residual check off, as in the model), one system per core. Fails
+/// unless both solutions are the one the right-hand sides were made from, to 10⁻¹⁰ of its
+/// largest entry: the timed work solves the systems.
 fn cholesky_solves(au: &SparseMatrix, av: &SparseMatrix, entries: usize) -> CliResult<f64> {
     let n = au.nrows();
     // A smooth non-constant solution: every unknown takes part.
