@@ -18,13 +18,18 @@
 //! one point just inside each loop therefore checks (2).
 //!
 //! Orientation tests are exact (adaptive-precision predicates of the `robust` crate), so
-//! touching and collinear edges are decided without a tolerance. Candidate pairs of edges come
-//! from a uniform grid over the boundary's bounding box, so the check costs about linear time in
-//! the number of boundary edges when the edges are about as long as the distances between them,
-//! as in generated, refined and Gmsh meshes. Many long edges close together make it quadratic:
-//! the zigzag boundary of a fan of `n` thin quads around one vertex (`2n` edges of length 0.5,
-//! `π/n` apart) took 0.08 s to validate at n = 1024, 0.46 s at 2048, 3.4 s at 4096 and about two
-//! minutes at 16 384 (release build).
+//! touching and collinear edges are decided without a tolerance. (1) is checked by a sweep over
+//! the edges' end points (Shamos and Hoey's test, see `crossing`), which compares only edges
+//! that are neighbours along the sweep line: `O(n log n)` orientation tests for `n` boundary
+//! edges whatever their lengths and spacing, plus moving the sweep's ordered list of edges on
+//! each insertion (its length is the number of edges one line cuts at once: two for a convex
+//! domain, two more per hole). The uniform grid of candidate pairs it replaced took quadratic
+//! time and more for many long edges close together: the zigzag boundary of a fan of `n` thin
+//! quads around one vertex (`2n` edges of length 0.5, `π/n` apart) took 0.19 s to validate at
+//! n = 2048, 1.3 s at 4096 and about two minutes at 16 384; with the sweep, 0.004 s, 0.010 s
+//! and 0.063 s (0.7 s at 65 536, where that list holds thousands of edges; release build).
+
+use std::cmp::Ordering;
 
 use nalgebra::Point2;
 use robust::{Coord, orient2d};
@@ -132,49 +137,96 @@ pub(crate) fn find_overlap(
     None
 }
 
-/// The first pair of boundary edges that meet where they should not.
+/// Whether boundary edges `i` and `j` meet where they should not: consecutive edges (sharing a
+/// vertex) only if they fold back onto each other, any other two if they have a point in common.
+fn bad_pair(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]], i: usize, j: usize) -> bool {
+    let ([a, b], [c, d]) = (ends[i], ends[j]);
+    let (vi, vj) = (boundary[i].vertices, boundary[j].vertices);
+    if vi[1] == vj[0] {
+        folds_back(a, b, d)
+    } else if vj[1] == vi[0] {
+        folds_back(c, d, b)
+    } else {
+        segments_meet(a, b, c, d)
+    }
+}
+
+/// Lexicographic order of points: by `x`, then by `y` (the sweep's order). `-0` and `+0` are
+/// the same coordinate (the same point must give one event position); `total_cmp` only orders
+/// NaN, which a mesh never has.
+fn lex(p: Point2<f64>, q: Point2<f64>) -> Ordering {
+    let cmp = |a: f64, b: f64| a.partial_cmp(&b).unwrap_or_else(|| a.total_cmp(&b));
+    cmp(p.x, q.x).then(cmp(p.y, q.y))
+}
+
+/// Whether the segment `s = [s₀, s₁]`, cut by the sweep line, lies below the segment
+/// `t = [t₀, t₁]` entering it at `t₀` (each with its points in sweep order, so `s₀ ≤ t₀`):
+/// whether `t₀` lies left of the line through `s` (above it), or on that line with `t₁` left
+/// of it. Exact. A `t₀` on `s` is a meeting the sweep reports once the two are neighbours, and
+/// `t₁` then places `t` next to `s`; a `t` collinear with `s` (which meets it) is placed
+/// below it (either side would do).
+fn below(s: [Point2<f64>; 2], t: [Point2<f64>; 2]) -> bool {
+    let first = orient(s[0], s[1], t[0]);
+    first > 0.0 || (first == 0.0 && orient(s[0], s[1], t[1]) > 0.0)
+}
+
+/// The first pair of boundary edges that meet where they should not, found by a sweep over the
+/// edges' end points in lexicographic order (Shamos and Hoey's test): the edges cut by the
+/// sweep line are kept in their order along it, and only edges that become neighbours in that
+/// order are tested. The leftmost point where two edges meet wrongly is reached only after
+/// those two (or two others meeting there) have been neighbours, so it is found; before it
+/// the order is well defined. `O(n log n)` orientation tests for `n` edges, whatever their
+/// shapes and lengths, plus moving the ordered list on each insertion and removal (its length
+/// is the number of edges the sweep line cuts at once).
 fn crossing(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]]) -> Option<MeshError> {
-    let nb = boundary.len();
-    let (mut lo, mut hi) = (ends[0][0], ends[0][0]);
-    for p in ends.iter().flatten() {
-        lo = lo.inf(p);
-        hi = hi.sup(p);
-    }
-    // About one edge per grid cell: ⌈√nb⌉ cells a side.
-    let side = ((nb as f64).sqrt().ceil() as usize).clamp(1, 4096);
-    let span = |l: f64, h: f64| if h > l { h - l } else { 1.0 };
-    let (sx, sy) = (span(lo.x, hi.x), span(lo.y, hi.y));
-    let index = |x: f64, l: f64, s: f64| (((x - l) / s * side as f64) as usize).min(side - 1);
-    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); side * side];
-    for (i, [a, b]) in ends.iter().enumerate() {
-        let (x0, x1) = (index(a.x.min(b.x), lo.x, sx), index(a.x.max(b.x), lo.x, sx));
-        let (y0, y1) = (index(a.y.min(b.y), lo.y, sy), index(a.y.max(b.y), lo.y, sy));
-        for gy in y0..=y1 {
-            for gx in x0..=x1 {
-                grid[gy * side + gx].push(i as u32);
-            }
-        }
-    }
     let error = |i: usize, j: usize| MeshError::BoundaryIntersection {
         first: boundary[i.min(j)].vertices,
         second: boundary[i.max(j)].vertices,
     };
-    for bucket in &grid {
-        for (k, &i) in bucket.iter().enumerate() {
-            let (i, [a, b]) = (i as usize, ends[i as usize]);
-            for &j in &bucket[k + 1..] {
-                let (j, [c, d]) = (j as usize, ends[j as usize]);
-                let (vi, vj) = (boundary[i].vertices, boundary[j].vertices);
-                let bad = if vi[1] == vj[0] {
-                    folds_back(a, b, d)
-                } else if vj[1] == vi[0] {
-                    folds_back(c, d, b)
-                } else {
-                    segments_meet(a, b, c, d)
-                };
-                if bad {
-                    return Some(error(i, j));
+    // Each edge with its end points in sweep order.
+    let seg: Vec<[Point2<f64>; 2]> = ends
+        .iter()
+        .map(|&[a, b]| if lex(a, b).is_gt() { [b, a] } else { [a, b] })
+        .collect();
+    // Events: (point, 0 = an edge starts, 1 = an edge ends, edge). Edges starting at a point
+    // enter before those ending there leave, so that two edges meeting only at that point
+    // (one ending, one starting there: consecutive edges, or a vertex repeated at the
+    // position of another) are in the order together and compared.
+    let mut events: Vec<(Point2<f64>, u8, u32)> = Vec::with_capacity(2 * seg.len());
+    for (i, s) in seg.iter().enumerate() {
+        if s[0] == s[1] {
+            // An edge of length zero (a degenerate cell) is a point the sweep cannot order:
+            // it is tested against every other edge instead.
+            if let Some(j) = (0..seg.len()).find(|&j| j != i && bad_pair(boundary, ends, i, j)) {
+                return Some(error(i, j));
+            }
+            continue;
+        }
+        events.push((s[0], 0, i as u32));
+        events.push((s[1], 1, i as u32));
+    }
+    events.sort_unstable_by(|a, b| lex(a.0, b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let bad = |i: u32, j: u32| bad_pair(boundary, ends, i as usize, j as usize);
+    let mut active: Vec<u32> = Vec::new();
+    for &(_, kind, e) in &events {
+        if kind == 0 {
+            let ei = e as usize;
+            let at = active.partition_point(|&k| below(seg[k as usize], seg[ei]));
+            active.insert(at, e);
+            for k in [at.checked_sub(1), Some(at + 1)].into_iter().flatten() {
+                if let Some(&other) = active.get(k)
+                    && bad(e, other)
+                {
+                    return Some(error(ei, other as usize));
                 }
+            }
+        } else if let Some(at) = active.iter().position(|&k| k == e) {
+            active.remove(at);
+            if at > 0
+                && let (Some(&lo), Some(&hi)) = (active.get(at - 1), active.get(at))
+                && bad(lo, hi)
+            {
+                return Some(error(lo as usize, hi as usize));
             }
         }
     }
@@ -397,10 +449,122 @@ mod tests {
         assert!(find_overlap(&b[..5], &cells, |i| v[i]).is_none());
     }
 
+    /// Loops of boundary edges through `loops` (each at least three points; vertex `k` of the
+    /// whole list is point `k`).
+    fn loops_of(loops: &[Vec<Point2<f64>>]) -> (Vec<BoundaryEdge>, Vec<[Point2<f64>; 2]>) {
+        let (mut boundary, mut ends) = (Vec::new(), Vec::new());
+        let mut first = 0;
+        for pts in loops {
+            let n = pts.len();
+            for k in 0..n {
+                boundary.push(BoundaryEdge {
+                    cell: 0,
+                    local: 0,
+                    edge: boundary.len(),
+                    vertices: [first + k, first + (k + 1) % n],
+                });
+                ends.push([pts[k], pts[(k + 1) % n]]);
+            }
+            first += n;
+        }
+        (boundary, ends)
+    }
+
+    /// Whether any two edges meet wrongly, by testing every pair.
+    fn any_bad_pair(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]]) -> bool {
+        (0..ends.len()).any(|i| (i + 1..ends.len()).any(|j| bad_pair(boundary, ends, i, j)))
+    }
+
+    /// The sweep against every pair: it finds a wrong meeting exactly when one exists, and the
+    /// pair it names is one. Points on a 6 × 6 integer grid make touching, collinear and
+    /// overlapping edges, shared positions and vertical edges common; the same loops scaled
+    /// to the unit square and shifted by an irrational amount are generic.
+    #[test]
+    fn the_sweep_finds_exactly_the_wrong_meetings() {
+        use proptest::prelude::*;
+        let point = (0..6u8, 0..6u8).prop_map(|(x, y)| p(f64::from(x), f64::from(y)));
+        let a_loop = proptest::collection::vec(point, 3..9);
+        let config = ProptestConfig {
+            cases: 4000,
+            ..ProptestConfig::default()
+        };
+        proptest!(config, |(loops in proptest::collection::vec(a_loop, 1..4), generic in any::<bool>())| {
+            let loops: Vec<Vec<Point2<f64>>> = if generic {
+                loops
+                    .iter()
+                    .map(|l| l.iter().map(|q| p(q.x / 5.0 + 0.1 * std::f64::consts::SQRT_2, q.y / 7.0 + q.x / 31.0)).collect())
+                    .collect()
+            } else {
+                loops
+            };
+            let (boundary, ends) = loops_of(&loops);
+            let expected = any_bad_pair(&boundary, &ends);
+            match crossing(&boundary, &ends) {
+                Some(MeshError::BoundaryIntersection { first, second }) => {
+                    prop_assert!(expected);
+                    let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v).unwrap();
+                    prop_assert!(bad_pair(&boundary, &ends, at(first), at(second)));
+                }
+                None => prop_assert!(!expected, "missed a wrong meeting: {loops:?}"),
+                other => prop_assert!(false, "{other:?}"),
+            }
+        });
+    }
+
+    /// Long, thin, nearly parallel edges: the zigzag boundary of a fan of thin quads around
+    /// one vertex (2n edges of length 0.5, π/n apart), where a grid of candidate pairs tested
+    /// about n² pairs; the sweep compares neighbours only. With one zig moved across its
+    /// neighbour the crossing is found.
+    #[test]
+    fn a_fan_of_thin_edges_is_checked_by_neighbours() {
+        let n = 4096;
+        let step = std::f64::consts::TAU / n as f64;
+        let mut pts = Vec::new();
+        for k in 0..n {
+            let t = k as f64 * step;
+            pts.push(p(1.5 * t.cos(), 1.5 * t.sin()));
+            let t = t + 0.5 * step;
+            pts.push(p(t.cos(), t.sin()));
+        }
+        let (boundary, ends) = loops_of(&[pts.clone()]);
+        assert!(crossing(&boundary, &ends).is_none());
+        // The inner point 15 at angle 7.5·step moved to 8.7·step, past the inner point 17 at
+        // 8.5·step: its edges cross the two edges of the next zig, 16 → 17 and 17 → 18.
+        let t = 8.7 * step;
+        pts[15] = p(t.cos(), t.sin());
+        let (boundary, ends) = loops_of(&[pts]);
+        match crossing(&boundary, &ends) {
+            Some(MeshError::BoundaryIntersection { first, second }) => {
+                assert!(
+                    [([14, 15], [16, 17]), ([15, 16], [17, 18])].contains(&(first, second)),
+                    "{first:?} {second:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// Two triangles touching at one point, written `(-0, 0)` in one and `(+0, 0)` in the
+    /// other: the same position, so the edges of the left one ending there are still in the
+    /// sweep when those of the right one start there, and the touch is found.
+    #[test]
+    fn a_touch_at_minus_and_plus_zero_is_found() {
+        let left = vec![p(-1.0, -1.0), p(-0.0, 0.0), p(-1.0, 1.0)];
+        let right = vec![p(0.0, 0.0), p(1.0, -1.0), p(1.0, 1.0)];
+        let (boundary, ends) = loops_of(&[left.clone(), right]);
+        assert!(matches!(
+            crossing(&boundary, &ends),
+            Some(MeshError::BoundaryIntersection { .. })
+        ));
+        let apart = vec![p(0.5, 0.0), p(1.0, -1.0), p(1.0, 1.0)];
+        let (boundary, ends) = loops_of(&[left, apart]);
+        assert!(crossing(&boundary, &ends).is_none());
+    }
+
     /// A self-crossing loop A(−2,−1) B(0,−1) C(2,1) D(2,−1) E(0,1) F(−2,1): edges BC and DE
-    /// cross at (1, 0), right of the bounding box's centre, and reach its right and top sides.
-    /// The grid of candidate pairs (3 × 3 cells) must put both edges into the cells they cover
-    /// for the crossing to be found.
+    /// cross at (1, 0), right of the bounding box's centre, and reach its right and top sides
+    /// (where the former grid of candidate pairs had to put both edges into the cells they
+    /// cover).
     #[test]
     fn a_crossing_at_the_side_of_the_bounding_box_is_found() {
         let pts = [

@@ -110,10 +110,8 @@ fn fan(n: usize) -> QuadMesh {
 /// column has 2 × 32 769 = 65 538 rows, and the vector assembler refuses the mesh with
 /// `TooLarge`, naming the centre and its neighbour count (itself included). (Its scalar column
 /// of 32 769 rows fits; building that plan scans the long column once per cell, ~5·10⁸ steps,
-/// too slow for the unoptimised builds of the mutation runs.) Ignored: `QuadMesh::new` takes
-/// about two minutes to validate this fan of 16 384 long, thin cells (release build).
+/// too slow for the unoptimised builds of the mutation runs.)
 #[test]
-#[ignore = "QuadMesh::new takes ~2 min to validate the 16 384-cell fan"]
 fn a_column_too_long_for_16_bit_offsets_is_refused() {
     let mesh = fan(16_384);
     assert_eq!(mesh.num_vertices(), 32_769);
