@@ -598,6 +598,54 @@ fn bench_schnakenberg_json_has_the_documented_fields() {
         (337 + 656 + 640..337 * 338 / 2).contains(&entries),
         "{entries}"
     );
+    // One run by default: its time per step is the median.
+    assert_eq!(v["repeats"], 1);
+    assert_eq!(v["per_step_median_s"], v["per_step_s"]);
+    assert!(v["threads"].as_u64().unwrap() >= 1);
+}
+
+/// `bench schnakenberg --repeats 3` reports the fastest of three runs, whose final state is the
+/// same as a single run's, and a median no faster than it; `--repeats 0` is refused.
+#[test]
+fn bench_schnakenberg_repeats_report_the_fastest_run() {
+    let args = |repeats: &'static str| {
+        [
+            "bench",
+            "schnakenberg",
+            "--refine",
+            "2",
+            "--steps",
+            "10",
+            "--repeats",
+            repeats,
+            "--json",
+        ]
+    };
+    let one = json_of(&args("1"));
+    let three = json_of(&args("3"));
+    assert_eq!(three["repeats"], 3);
+    assert_eq!(three["rate_u_l2"], one["rate_u_l2"]);
+    let (fast, median) = (
+        three["per_step_s"].as_f64().unwrap(),
+        three["per_step_median_s"].as_f64().unwrap(),
+    );
+    assert!(fast > 0.0 && fast <= median, "{fast} {median}");
+    // The table says so on its second line.
+    let out = motile(&args("3")[..8]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let second = text.lines().nth(1).unwrap_or_default();
+    assert!(
+        second.starts_with("  fastest of 3 runs; median ") && second.ends_with(" ms per step"),
+        "{text}"
+    );
+    let out = motile(&args("0"));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("invalid value '0' for '--repeats <REPEATS>': must be at least 1"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// Without `--json`, `bench schnakenberg` prints the run, its parts and both references, one

@@ -8,6 +8,9 @@
 //! indexing — and `cholesky_solves_s`, the time of the two species' Cholesky solves alone
 //! (the 2-SBDF systems factored once, one species per core, nothing else of a step): the least
 //! any step with the default solver costs. Each is the minimum over batches of a batch's mean.
+//!
+//! With `--repeats N` the thesis run is made N times, each from a new model, and the fastest
+//! is reported with the median over the runs; the runs must end in the same fields.
 
 use std::time::Instant;
 
@@ -33,6 +36,10 @@ pub struct SchnakenbergBench {
     /// mesh.*, time.steps, time.t_end or output.*: use --refine and --steps).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
+    /// Runs of the benchmark, each from a new model: the fastest run's figures are reported,
+    /// with the median time per step (every run must give the same final diagnostics).
+    #[arg(long, default_value_t = 1, value_parser = super::at_least_one)]
+    repeats: usize,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -42,14 +49,28 @@ pub struct SchnakenbergBench {
 pub fn run(args: SchnakenbergBench) -> CliResult {
     let doc = super::model_document(args.refine, &args.sets)?;
     let cfg = motile::models::config::interpret_over(&SchnakenbergConfig::default(), doc, None)?;
-    let t = Instant::now();
-    let mut model = SchnakenbergModel::new(&cfg)?;
-    let setup_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    for _ in 0..args.steps {
-        model.step()?;
+    // The runs: (wall time of the steps, set-up time, model), the fastest kept.
+    let mut totals = Vec::with_capacity(args.repeats);
+    let mut fastest: Option<(f64, f64, SchnakenbergModel)> = None;
+    for _ in 0..args.repeats {
+        let t = Instant::now();
+        let mut model = SchnakenbergModel::new(&cfg)?;
+        let setup_s = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for _ in 0..args.steps {
+            model.step()?;
+        }
+        let total = t.elapsed().as_secs_f64();
+        totals.push(total);
+        if let Some((_, _, first)) = &fastest {
+            same_result(first, &model)?;
+        }
+        if fastest.as_ref().is_none_or(|(best, _, _)| total < *best) {
+            fastest = Some((total, setup_s, model));
+        }
     }
-    let total = t.elapsed().as_secs_f64();
+    let (total, setup_s, model) = fastest.ok_or("no run")?;
+    let (_, median) = super::min_median(totals);
     let timing = model.timing();
     let [au, av] = systems(model.mesh(), cfg.time.tau, cfg.params.d)?;
     let (factor_entries, factor_stream_s) = factor_stream(&au)?;
@@ -63,6 +84,9 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
         "setup_s": setup_s,
         "total_s": total,
         "per_step_s": total / n,
+        "per_step_median_s": median / n,
+        "repeats": args.repeats,
+        "threads": super::threads(),
         "reaction_s": timing.reaction_s / n,
         "solve_s": timing.solve_s / n,
         "diagnostics_s": timing.diagnostics_s / n,
@@ -83,6 +107,13 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
             total,
             1e3 * total / n
         )?;
+        if args.repeats > 1 {
+            outln!(
+                "  fastest of {} runs; median {:.4} ms per step",
+                args.repeats,
+                1e3 * median / n
+            )?;
+        }
         outln!(
             "  per step: reaction {:.4} ms, solve {:.4} ms, diagnostics {:.4} ms; set-up {:.3} s",
             1e3 * timing.reaction_s / n,
@@ -99,6 +130,17 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
             1e3 * cholesky_solves_s
         )?;
         Ok(())
+    }
+}
+
+/// Refuses runs of one benchmark that end in different states: every run computes the same
+/// numbers (the fields, compared bit for bit).
+fn same_result(a: &SchnakenbergModel, b: &SchnakenbergModel) -> CliResult {
+    let same = |x: &[f64], y: &[f64]| x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+    if same(a.u(), b.u()) && same(a.v(), b.v()) {
+        Ok(())
+    } else {
+        Err("the benchmark's runs ended in different states (u or v differ)".into())
     }
 }
 
@@ -215,8 +257,47 @@ fn check_solution(name: &str, x: &[f64], want: &[f64]) -> CliResult {
 
 #[cfg(test)]
 mod tests {
-    use super::{check_solution, systems};
+    use super::{check_solution, same_result, systems};
     use motile::mesh::rectangle;
+    use motile::models::Model;
+    use motile::models::config::MeshConfig;
+    use motile::models::schnakenberg::{
+        SchnakenbergConfig, SchnakenbergInitial, SchnakenbergModel,
+    };
+
+    /// Runs agree when their fields agree bit for bit: two models from one seed after the same
+    /// steps pass, one from another seed, or one step behind, is refused.
+    #[test]
+    fn runs_must_end_in_the_same_state() {
+        let model = |seed: u64, steps: usize| {
+            let mut cfg = SchnakenbergConfig {
+                mesh: MeshConfig::Disk {
+                    refine: 1,
+                    radius: 1.0,
+                    center: [0.0, 0.0],
+                },
+                ..SchnakenbergConfig::default()
+            };
+            cfg.initial = SchnakenbergInitial::Random {
+                seed,
+                amplitude: 0.01,
+            };
+            let mut m = SchnakenbergModel::new(&cfg).unwrap();
+            for _ in 0..steps {
+                m.step().unwrap();
+            }
+            m
+        };
+        let a = model(1, 3);
+        assert!(same_result(&a, &model(1, 3)).is_ok());
+        for other in [model(2, 3), model(1, 2)] {
+            let err = same_result(&a, &other).unwrap_err().to_string();
+            assert_eq!(
+                err,
+                "the benchmark's runs ended in different states (u or v differ)"
+            );
+        }
+    }
 
     /// The systems are `3M + 2τDA` with D = 1 for u and d for v: on the unit square,
     /// `𝟙ᵀS𝟙 = 3|Ω|` (A𝟙 = 0) and, for the coordinate x (a Q1 function), `xᵀSx = 3∫x² + 2τD∫|∇x|²
