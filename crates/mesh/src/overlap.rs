@@ -28,6 +28,9 @@
 //! quads around one vertex (`2n` edges of length 0.5, `π/n` apart) took 0.19 s to validate at
 //! n = 2048, 1.3 s at 4096 and about two minutes at 16 384; with the sweep, 0.004 s, 0.010 s
 //! and 0.063 s (0.7 s at 65 536, where that list holds thousands of edges; release build).
+//! (The `geo` crate's Bentley–Ottmann iterator would find the same meetings, but it reports
+//! every intersecting pair, the `n` allowed touches of consecutive edges included, and brings
+//! its dependency tree for what is here a short loop over the predicates already used.)
 
 use std::cmp::Ordering;
 
