@@ -514,6 +514,58 @@ mod tests {
         });
     }
 
+    /// As above for loops that are mostly simple: star-shaped polygons (vertices at increasing
+    /// angles, sixteenths of a turn, and radii 1–4 around centres on a 12 × 12 grid) rounded to
+    /// integer points, so that rounding makes collinear and repeated points, and loops that
+    /// touch or overlap each other.
+    #[test]
+    fn the_sweep_agrees_on_star_shaped_loops() {
+        use proptest::prelude::*;
+        let star = (
+            0..12u8,
+            0..12u8,
+            proptest::collection::btree_set(0..16u8, 3..10),
+            proptest::collection::vec(1..5u8, 10),
+        )
+            .prop_map(|(cx, cy, angles, radii)| {
+                angles
+                    .iter()
+                    .zip(&radii)
+                    .map(|(&k, &r)| {
+                        let t = f64::from(k) * std::f64::consts::TAU / 16.0;
+                        let r = f64::from(r);
+                        p(
+                            (f64::from(cx) + r * t.cos()).round(),
+                            (f64::from(cy) + r * t.sin()).round(),
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            });
+        let config = ProptestConfig {
+            cases: 4000,
+            ..ProptestConfig::default()
+        };
+        let (simple, not) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+        proptest!(config, |(loops in proptest::collection::vec(star, 1..4))| {
+            let (boundary, ends) = loops_of(&loops);
+            let expected = any_bad_pair(&boundary, &ends);
+            let count = if expected { &not } else { &simple };
+            count.set(count.get() + 1);
+            match crossing(&boundary, &ends) {
+                Some(MeshError::BoundaryIntersection { first, second }) => {
+                    prop_assert!(expected);
+                    let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v).unwrap();
+                    prop_assert!(bad_pair(&boundary, &ends, at(first), at(second)));
+                }
+                None => prop_assert!(!expected, "missed a wrong meeting: {loops:?}"),
+                other => prop_assert!(false, "{other:?}"),
+            }
+        });
+        // Both kinds of input occur often.
+        let (simple, not) = (simple.get(), not.get());
+        assert!(simple > 500 && not > 500, "{simple} simple, {not} not");
+    }
+
     /// Long, thin, nearly parallel edges: the zigzag boundary of a fan of thin quads around
     /// one vertex (2n edges of length 0.5, π/n apart), where a grid of candidate pairs tested
     /// about n² pairs; the sweep compares neighbours only. With one zig moved across its
