@@ -225,8 +225,8 @@ fn crossing(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]]) -> Option<Mesh
             }
         } else if let Some(at) = active.iter().position(|&k| k == e) {
             active.remove(at);
-            if at > 0
-                && let (Some(&lo), Some(&hi)) = (active.get(at - 1), active.get(at))
+            if let Some(below_at) = at.checked_sub(1)
+                && let (Some(&lo), Some(&hi)) = (active.get(below_at), active.get(at))
                 && bad(lo, hi)
             {
                 return Some(error(lo as usize, hi as usize));
@@ -564,6 +564,36 @@ mod tests {
         // Both kinds of input occur often.
         let (simple, not) = (simple.get(), not.get());
         assert!(simple > 500 && not > 500, "{simple} simple, {not} not");
+    }
+
+    /// Of several crossings, the first pair the sweep finds as neighbours is named, not the
+    /// lowest-numbered one: a loop with one bow-tie on the right, made by its first edges (0
+    /// and 2 cross at (5, 1)), and one on the left, made by later edges (4 and 6 cross at
+    /// (1, 1)), which the sweep reaches first.
+    #[test]
+    fn a_crossing_is_named_in_sweep_order() {
+        let pts = [
+            p(4.0, 0.0),
+            p(6.0, 2.0),
+            p(6.0, 0.0),
+            p(4.0, 2.0),
+            p(2.0, 2.0),
+            p(0.0, 0.0),
+            p(0.0, 2.0),
+            p(2.0, 0.0),
+        ];
+        let (boundary, ends) = loops_of(&[pts.to_vec()]);
+        let pairs: Vec<(usize, usize)> = (0..8)
+            .flat_map(|i| (i + 1..8).map(move |j| (i, j)))
+            .filter(|&(i, j)| bad_pair(&boundary, &ends, i, j))
+            .collect();
+        assert_eq!(pairs, [(0, 2), (4, 6)]);
+        match crossing(&boundary, &ends) {
+            Some(MeshError::BoundaryIntersection { first, second }) => {
+                assert_eq!((first, second), ([4, 5], [6, 7]));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 
     /// Long, thin, nearly parallel edges: the zigzag boundary of a fan of thin quads around
