@@ -473,13 +473,32 @@ mod tests {
         (boundary, ends)
     }
 
-    /// Whether any two edges meet wrongly, by testing every pair.
-    fn any_bad_pair(boundary: &[BoundaryEdge], ends: &[[Point2<f64>; 2]]) -> bool {
-        (0..ends.len()).any(|i| (i + 1..ends.len()).any(|j| bad_pair(boundary, ends, i, j)))
+    /// The sweep against every pair on the boundary `loops`: it finds a wrong meeting exactly
+    /// when one exists, and the pair it names is one. Returns whether one exists.
+    fn check_against_all_pairs(
+        loops: &[Vec<Point2<f64>>],
+    ) -> Result<bool, proptest::test_runner::TestCaseError> {
+        use proptest::prelude::*;
+        let (boundary, ends) = loops_of(loops);
+        let n = ends.len();
+        let expected = (0..n).any(|i| (i + 1..n).any(|j| bad_pair(&boundary, &ends, i, j)));
+        match crossing(&boundary, &ends) {
+            Some(MeshError::BoundaryIntersection { first, second }) => {
+                prop_assert!(expected);
+                let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v);
+                let (i, j) = (at(first), at(second));
+                prop_assert!(
+                    i.zip(j)
+                        .is_some_and(|(i, j)| bad_pair(&boundary, &ends, i, j))
+                );
+            }
+            None => prop_assert!(!expected, "missed a wrong meeting: {loops:?}"),
+            other => prop_assert!(false, "{other:?}"),
+        }
+        Ok(expected)
     }
 
-    /// The sweep against every pair: it finds a wrong meeting exactly when one exists, and the
-    /// pair it names is one. Points on a 6 × 6 integer grid make touching, collinear and
+    /// The sweep against every pair on random loops. Points on a 6 × 6 integer grid make touching, collinear and
     /// overlapping edges, shared positions and vertical edges common; the same loops scaled
     /// to the unit square and shifted by an irrational amount are generic.
     #[test]
@@ -500,17 +519,7 @@ mod tests {
             } else {
                 loops
             };
-            let (boundary, ends) = loops_of(&loops);
-            let expected = any_bad_pair(&boundary, &ends);
-            match crossing(&boundary, &ends) {
-                Some(MeshError::BoundaryIntersection { first, second }) => {
-                    prop_assert!(expected);
-                    let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v).unwrap();
-                    prop_assert!(bad_pair(&boundary, &ends, at(first), at(second)));
-                }
-                None => prop_assert!(!expected, "missed a wrong meeting: {loops:?}"),
-                other => prop_assert!(false, "{other:?}"),
-            }
+            check_against_all_pairs(&loops)?;
         });
     }
 
@@ -547,19 +556,8 @@ mod tests {
         };
         let (simple, not) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
         proptest!(config, |(loops in proptest::collection::vec(star, 1..4))| {
-            let (boundary, ends) = loops_of(&loops);
-            let expected = any_bad_pair(&boundary, &ends);
-            let count = if expected { &not } else { &simple };
+            let count = if check_against_all_pairs(&loops)? { &not } else { &simple };
             count.set(count.get() + 1);
-            match crossing(&boundary, &ends) {
-                Some(MeshError::BoundaryIntersection { first, second }) => {
-                    prop_assert!(expected);
-                    let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v).unwrap();
-                    prop_assert!(bad_pair(&boundary, &ends, at(first), at(second)));
-                }
-                None => prop_assert!(!expected, "missed a wrong meeting: {loops:?}"),
-                other => prop_assert!(false, "{other:?}"),
-            }
         });
         // Both kinds of input occur often.
         let (simple, not) = (simple.get(), not.get());
