@@ -474,7 +474,8 @@ mod tests {
     }
 
     /// The sweep against every pair on the boundary `loops`: it finds a wrong meeting exactly
-    /// when one exists, and the pair it names is one. Returns whether one exists.
+    /// when one exists, and the pair it names is one, of two different edges. Returns whether
+    /// one exists.
     fn check_against_all_pairs(
         loops: &[Vec<Point2<f64>>],
     ) -> Result<bool, proptest::test_runner::TestCaseError> {
@@ -485,6 +486,7 @@ mod tests {
         match crossing(&boundary, &ends) {
             Some(MeshError::BoundaryIntersection { first, second }) => {
                 prop_assert!(expected);
+                prop_assert_ne!(first, second, "an edge named with itself");
                 let at = |v: [usize; 2]| boundary.iter().position(|e| e.vertices == v);
                 let (i, j) = (at(first), at(second));
                 prop_assert!(
