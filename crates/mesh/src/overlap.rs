@@ -500,9 +500,10 @@ mod tests {
         Ok(expected)
     }
 
-    /// The sweep against every pair on random loops. Points on a 6 × 6 integer grid make touching, collinear and
-    /// overlapping edges, shared positions and vertical edges common; the same loops scaled
-    /// to the unit square and shifted by an irrational amount are generic.
+    /// The sweep against every pair on random loops. Points on a 6 × 6 integer grid make
+    /// touching, collinear and overlapping edges, shared positions and vertical edges common;
+    /// the same loops scaled to the unit square and shifted by an irrational amount are
+    /// generic.
     #[test]
     fn the_sweep_finds_exactly_the_wrong_meetings() {
         use proptest::prelude::*;
@@ -512,12 +513,16 @@ mod tests {
             cases: 4000,
             ..ProptestConfig::default()
         };
-        proptest!(config, |(loops in proptest::collection::vec(a_loop, 1..4), generic in any::<bool>())| {
+        let generic_point = |q: &Point2<f64>| {
+            p(
+                q.x / 5.0 + 0.1 * std::f64::consts::SQRT_2,
+                q.y / 7.0 + q.x / 31.0,
+            )
+        };
+        let loops = proptest::collection::vec(a_loop, 1..4);
+        proptest!(config, |(loops in loops, generic in any::<bool>())| {
             let loops: Vec<Vec<Point2<f64>>> = if generic {
-                loops
-                    .iter()
-                    .map(|l| l.iter().map(|q| p(q.x / 5.0 + 0.1 * std::f64::consts::SQRT_2, q.y / 7.0 + q.x / 31.0)).collect())
-                    .collect()
+                loops.iter().map(|l| l.iter().map(generic_point).collect()).collect()
             } else {
                 loops
             };

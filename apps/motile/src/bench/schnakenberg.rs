@@ -37,7 +37,7 @@ pub struct SchnakenbergBench {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     sets: Vec<String>,
     /// Runs of the benchmark, each from a new model: the fastest run's figures are reported,
-    /// with the median time per step (every run must give the same final diagnostics).
+    /// with the median time per step (every run must end in the same fields, bit for bit).
     #[arg(long, default_value_t = 1, value_parser = super::at_least_one)]
     repeats: usize,
     /// Print one JSON object instead of a table.
@@ -62,8 +62,8 @@ pub fn run(args: SchnakenbergBench) -> CliResult {
         }
         let total = t.elapsed().as_secs_f64();
         totals.push(total);
-        if let Some((_, _, first)) = &fastest {
-            same_result(first, &model)?;
+        if let Some((_, _, kept)) = &fastest {
+            same_result(kept, &model)?;
         }
         if fastest.as_ref().is_none_or(|(best, _, _)| total < *best) {
             fastest = Some((total, setup_s, model));
