@@ -1896,6 +1896,14 @@ fn dispersion_bad_arguments() {
         let args: Vec<&str> = base.iter().chain(extra).copied().collect();
         fails_with_one_line(&args, needle);
     }
+    // A γ whose Jacobian overflows: the quantity named, without a time step (there is none).
+    let args: Vec<&str> = base.iter().chain(&["--gamma", "1e308"]).copied().collect();
+    let out = motile(&args);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim_end(),
+        "error: non-finite value in steady state or jacobian"
+    );
+    assert_eq!(out.status.code(), Some(1));
     fails_with_one_line(&["dispersion", "schnakenberg", "--modes", "0"], "--modes");
     // One message for the eigensolver's limit, whatever the refinement (--refine 6 and 7 had
     // two), naming the nodes, the limit and the finest refinement within it.

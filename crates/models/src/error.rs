@@ -65,12 +65,13 @@ pub enum ModelError {
         available: usize,
     },
     /// A computed quantity became NaN or infinite.
-    #[error("non-finite value in {what} at step {step}")]
+    #[error("non-finite value in {what}{}", AtStep(*step))]
     NonFinite {
         /// What became non-finite.
         what: &'static str,
-        /// Step (0 for quantities that are not time-stepped).
-        step: usize,
+        /// The step of a time-stepped quantity (0: the initial data), `None` for the others
+        /// (a steady state, an eigenvector).
+        step: Option<usize>,
     },
     /// A root of a special function could not be bracketed or refined.
     #[error("could not locate zero {index} of J'_{order}")]
@@ -210,3 +211,39 @@ pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
 /// Numbers in messages: scientific notation where `{}` would be long (see
 /// [`motile_mesh::Num`]).
 pub(crate) use motile_mesh::Num;
+
+/// `" at step N"` for a time-stepped quantity, nothing for the others.
+struct AtStep(Option<usize>);
+
+impl std::fmt::Display for AtStep {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(step) => write!(f, " at step {step}"),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ModelError;
+
+    /// A non-finite value names its step only for a time-stepped quantity (step 0 is the
+    /// initial data, which is one).
+    #[test]
+    fn non_finite_names_a_step_only_when_there_is_one() {
+        let e = |step| ModelError::NonFinite {
+            what: "mode amplitude",
+            step,
+        };
+        assert_eq!(e(None).to_string(), "non-finite value in mode amplitude");
+        assert_eq!(
+            e(Some(0)).to_string(),
+            "non-finite value in mode amplitude at step 0"
+        );
+        assert_eq!(
+            e(Some(12)).to_string(),
+            "non-finite value in mode amplitude at step 12"
+        );
+    }
+}

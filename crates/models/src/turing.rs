@@ -318,7 +318,7 @@ impl TuringAnalysis {
         {
             return Err(ModelError::NonFinite {
                 what: "steady state or jacobian",
-                step: 0,
+                step: None,
             });
         }
         // The dispersion formulas divide by p = d_u d_v and multiply p by s² = (d_u + d_v)²:
@@ -363,7 +363,7 @@ impl TuringAnalysis {
             return Err(ModelError::NonFinite {
                 what: "dispersion relation (unstable band or fastest mode): the jacobian and \
                        diffusivities are too extreme",
-                step: 0,
+                step: None,
             });
         }
         Ok(analysis)
@@ -556,7 +556,7 @@ impl TuringAnalysis {
         if !g.iter().all(|x| x.is_finite()) {
             return Err(ModelError::NonFinite {
                 what: "2-SBDF companion matrix",
-                step: 0,
+                step: None,
             });
         }
         Ok(g)
@@ -577,7 +577,7 @@ impl TuringAnalysis {
         if !roots.iter().all(|r| r.re.is_finite() && r.im.is_finite()) {
             return Err(ModelError::NonFinite {
                 what: "2-SBDF roots",
-                step: 0,
+                step: None,
             });
         }
         roots.sort_by(|a, b| b.abs().total_cmp(&a.abs()));

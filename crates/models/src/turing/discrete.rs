@@ -93,7 +93,7 @@ pub fn neumann_eigenpairs(
     }
     for (what, mat) in [("mass matrix", m), ("stiffness matrix", a)] {
         if !mat.val().iter().all(|v| v.is_finite()) {
-            return Err(ModelError::NonFinite { what, step: 0 });
+            return Err(ModelError::NonFinite { what, step: None });
         }
         if let Some((i, j)) = mat.first_asymmetry(motile_solvers::SYMMETRY_TOLERANCE) {
             // In range: the matrix is square (checked above), so (i, j) is an entry position.
@@ -149,7 +149,7 @@ pub fn neumann_eigenpairs(
         if !k2.is_finite() {
             return Err(ModelError::NonFinite {
                 what: "discrete eigenvalue",
-                step: 0,
+                step: None,
             });
         }
         modes.push(DiscreteMode { k2, vector });
@@ -320,7 +320,7 @@ fn estimate(traj: &ModeTrajectory, from: usize, to: usize) -> Result<(f64, f64, 
     }
     let tt = svd.solve(&y, 0.0).map_err(|_| ModelError::NonFinite {
         what: "amplification fit",
-        step: to,
+        step: Some(to),
     })?;
     let (tr, det) = (
         tt[(0, 0)] + tt[(1, 1)],
@@ -380,7 +380,7 @@ pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
         ),
     ] {
         if !finite {
-            return Err(ModelError::NonFinite { what, step: 0 });
+            return Err(ModelError::NonFinite { what, step: None });
         }
     }
     let (q2, q3) = (steps / 2, 3 * steps / 4);
@@ -390,7 +390,7 @@ pub fn measure_growth(traj: &ModeTrajectory) -> Result<Measured> {
     if !(rate.is_finite() && frequency.is_finite()) {
         return Err(ModelError::NonFinite {
             what: "measured growth rate",
-            step: steps,
+            step: Some(steps),
         });
     }
     Ok(Measured {
@@ -522,7 +522,7 @@ impl LinearisedSbdf2 {
         if !(xmx.is_finite() && xmx > 0.0) {
             return Err(ModelError::NonFinite {
                 what: "mode norm xᵀMx",
-                step: 0,
+                step: None,
             });
         }
         let j = self.analysis.jacobian;
@@ -557,7 +557,7 @@ impl LinearisedSbdf2 {
             if !(norm.is_finite() && norm > 0.0) {
                 return Err(ModelError::NonFinite {
                     what: "mode amplitude",
-                    step,
+                    step: Some(step),
                 });
             }
             traj.directions.push([c[0] / norm, c[1] / norm]);
@@ -828,7 +828,7 @@ fn check_mode(mode: &DiscreteMode, n: usize) -> Result<()> {
     if !mode.vector.iter().all(|v| v.is_finite()) {
         return Err(ModelError::NonFinite {
             what: "mode vector",
-            step: 0,
+            step: None,
         });
     }
     Ok(())

@@ -862,7 +862,7 @@ fn mode_runs_refuse_non_finite_modes() {
             e,
             ModelError::NonFinite {
                 what: "mode norm xᵀMx",
-                step: 0
+                step: None,
             }
         ),
         "{e:?}"
