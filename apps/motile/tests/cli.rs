@@ -2524,6 +2524,11 @@ fn mesh_files_are_checked_by_name() {
         );
     }
     assert!(!txt.exists());
+    // Read: any extension but .vtu and .msh is refused, naming the file.
+    fails_with_one_line(
+        &["mesh", "info", t],
+        &format!("error: {t}: unknown extension (expected .vtu or .msh)"),
+    );
     let upper = dir.path().join("X.VTU");
     let u = upper.to_str().unwrap();
     assert!(
@@ -2533,7 +2538,7 @@ fn mesh_files_are_checked_by_name() {
     );
     assert_eq!(json_of(&["mesh", "info", u, "--json"])["cells"], 20);
     let d = dir.path().to_str().unwrap();
-    let is_dir = format!("{d} is a directory, not a mesh file");
+    let is_dir = format!("error: {d}: a directory, not a mesh file");
     fails_with_one_line(&["mesh", "info", d], &is_dir);
     let out = dir.path().join("run");
     fails_with_one_line(

@@ -240,6 +240,16 @@ pub enum MeshError {
         #[source]
         source: std::io::Error,
     },
+    /// A path that names no mesh file this crate reads: a directory, or a file whose extension
+    /// is neither `.vtu` nor `.msh`.
+    #[error("{path}: {reason}")]
+    NotAMeshFile {
+        /// The path.
+        path: PathBuf,
+        /// Why: `"a directory, not a mesh file"` or `"unknown extension (expected .vtu or
+        /// .msh)"`.
+        reason: &'static str,
+    },
     /// A malformed mesh file.
     #[error("{path}: {message}")]
     Parse {

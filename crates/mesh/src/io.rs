@@ -313,14 +313,14 @@ impl ReadMesh {
 /// ([`read_msh`]).
 ///
 /// # Errors
-/// [`MeshError::InvalidParameter`] for a directory or another extension, else those of the
+/// [`MeshError::NotAMeshFile`] for a directory or another extension, else those of the
 /// reader.
 pub fn read_mesh(path: impl AsRef<Path>) -> Result<ReadMesh> {
     let path = path.as_ref();
     if path.is_dir() {
-        return Err(MeshError::InvalidParameter {
-            name: "mesh file",
-            reason: format!("{} is a directory, not a mesh file", path.display()),
+        return Err(MeshError::NotAMeshFile {
+            path: path.to_path_buf(),
+            reason: "a directory, not a mesh file",
         });
     }
     match path
@@ -331,12 +331,9 @@ pub fn read_mesh(path: impl AsRef<Path>) -> Result<ReadMesh> {
     {
         Some("vtu") => read_vtu(path),
         Some("msh") => read_msh(path),
-        _ => Err(MeshError::InvalidParameter {
-            name: "mesh file",
-            reason: format!(
-                "{}: unknown extension (expected .vtu or .msh)",
-                path.display()
-            ),
+        _ => Err(MeshError::NotAMeshFile {
+            path: path.to_path_buf(),
+            reason: "unknown extension (expected .vtu or .msh)",
         }),
     }
 }

@@ -1626,8 +1626,21 @@ fn reads_gmsh_41_and_22() {
     std::fs::write(&path, MSH22).unwrap();
     assert_eq!(read_msh(&path).unwrap().mesh.num_cells(), 2);
     assert_eq!(read_mesh(&path).unwrap().mesh.num_cells(), 2);
-    let err = read_mesh(dir.path().join("two.obj")).unwrap_err();
-    assert!(matches!(err, MeshError::InvalidParameter { .. }));
+    let obj = dir.path().join("two.obj");
+    let err = read_mesh(&obj).unwrap_err();
+    assert!(matches!(err, MeshError::NotAMeshFile { ref path, .. } if *path == obj));
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "{}: unknown extension (expected .vtu or .msh)",
+            obj.display()
+        )
+    );
+    let err = read_mesh(dir.path()).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        format!("{}: a directory, not a mesh file", dir.path().display())
+    );
     let err = read_msh(dir.path().join("missing.msh")).unwrap_err();
     assert!(matches!(err, MeshError::Io { .. }));
 }
