@@ -21,6 +21,17 @@ fn json_of(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
+/// The command succeeds; its standard output as text.
+fn text_of(args: &[&str]) -> String {
+    let out = motile(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
 /// The command fails with status 1 or 2 and exactly one line on stderr, no panic.
 fn fails_with_one_line(args: &[&str], needle: &str) {
     let out = motile(args);
@@ -631,8 +642,7 @@ fn bench_schnakenberg_repeats_report_the_fastest_run() {
     );
     assert!(fast > 0.0 && fast <= median, "{fast} {median}");
     // The table says so on its second line.
-    let out = motile(&args("3")[..8]);
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = text_of(&args("3")[..8]);
     let second = text.lines().nth(1).unwrap_or_default();
     assert!(
         second.starts_with("  fastest of 3 runs; median ") && second.ends_with(" ms per step"),
@@ -652,13 +662,7 @@ fn bench_schnakenberg_repeats_report_the_fastest_run() {
 /// line each.
 #[test]
 fn bench_schnakenberg_table_names_its_parts() {
-    let out = motile(&["bench", "schnakenberg", "--refine", "2", "--steps", "5"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = text_of(&["bench", "schnakenberg", "--refine", "2", "--steps", "5"]);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 4, "{text}");
     assert!(
@@ -2692,13 +2696,7 @@ fn huge_and_tiny_numbers_are_short() {
         "--speed",
         "1e20",
     ];
-    let out = motile(&bench);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = text_of(&bench);
     assert!(
         text.starts_with(
             "disk r = 1 (20 cells, 25 dofs, 193 nonzeros), tau = 1e-7, speed = 1e20, rel_tol = 1e-10\n"
@@ -2707,7 +2705,7 @@ fn huge_and_tiny_numbers_are_short() {
     );
     let v = json_of(&[&bench[..], &["--json"]].concat());
     assert_eq!(v["speed"], 1e20);
-    let out = motile(&[
+    let text = text_of(&[
         "dispersion",
         "schnakenberg",
         "--refine",
@@ -2719,12 +2717,6 @@ fn huge_and_tiny_numbers_are_short() {
         "--a",
         "1e-300",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.starts_with("Schnakenberg a = 1e-300, b = 0.9, d = 10, gamma = 29;"),
         "{text}"
