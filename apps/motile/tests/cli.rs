@@ -10,17 +10,6 @@ fn motile(args: &[&str]) -> Output {
         .unwrap()
 }
 
-/// The command succeeds; its standard output parsed as JSON.
-fn json_of(args: &[&str]) -> serde_json::Value {
-    let out = motile(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
 /// The command succeeds; its standard output as text.
 fn text_of(args: &[&str]) -> String {
     let out = motile(args);
@@ -30,6 +19,11 @@ fn text_of(args: &[&str]) -> String {
         String::from_utf8_lossy(&out.stderr)
     );
     String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The command succeeds; its standard output parsed as JSON.
+fn json_of(args: &[&str]) -> serde_json::Value {
+    serde_json::from_str(&text_of(args)).unwrap()
 }
 
 /// The command fails with status 1 or 2 and exactly one line on stderr, no panic.
