@@ -228,16 +228,22 @@ pub(crate) fn csc_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
 /// product over its column (independent gathers rather than the scatter of [`csc_mul`];
 /// 1.3–1.4× faster on the thesis matrices, 38 vs 48 µs for 46,273 entries). Serial,
 /// deterministic.
+///
+/// Columns of nine entries (a vertex inside a Q1 mesh, eight neighbours and itself) take a
+/// path whose length the compiler knows, so it unrolls the same left-to-right sum: the result
+/// is bit for bit that of the general path, in about three quarters of the time on the thesis
+/// mass matrix (5185 rows, most of them of nine entries: 32–39 µs against 44–51 µs, the two
+/// versions alternating in one process).
 pub(crate) fn sym_mul(a: &SparseMatrix, x: &[f64], y: &mut [f64]) {
     let sym = a.symbolic();
     let (rows, val) = (sym.row_idx(), a.val());
     for (i, yi) in y.iter_mut().enumerate() {
         let range = sym.col_range(i);
-        *yi = rows[range.clone()]
-            .iter()
-            .zip(&val[range])
-            .map(|(&j, &v)| v * x[j as usize])
-            .sum();
+        let (r, v) = (&rows[range.clone()], &val[range]);
+        *yi = match (<&[Index; 9]>::try_from(r), <&[f64; 9]>::try_from(v)) {
+            (Ok(r), Ok(v)) => r.iter().zip(v).map(|(&j, &v)| v * x[j as usize]).sum(),
+            _ => r.iter().zip(v).map(|(&j, &v)| v * x[j as usize]).sum(),
+        };
     }
 }
 
@@ -554,6 +560,41 @@ mod tests {
         assert!(!m().is_symmetric());
         mul(&m(), false, &[1.0, 2.0, 3.0], &mut z[..3]);
         assert_eq!(z[..3], [10.0, 5.0, 28.0]);
+    }
+
+    /// Columns of nine entries take the unrolled path: the same left-to-right sums as the
+    /// others, bit for bit, next to columns of other lengths.
+    #[test]
+    fn nine_entry_columns_sum_in_the_same_order() {
+        // A symmetric 11 × 11 matrix: the leading 9 × 9 block dense (nine entries per column),
+        // columns 9 and 10 coupled to column 0 only (two entries each; column 0 has eleven).
+        let n = 11;
+        let entry = |i: usize, j: usize| 1.0 / (1.0 + (i + j) as f64) + 0.1 * ((i * j) % 5) as f64;
+        let mut t = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let coupled = (i < 9 && j < 9) || i == j || (i == 0 || j == 0);
+                if coupled {
+                    t.push(Triplet::new(i, j, entry(i.min(j), i.max(j))));
+                }
+            }
+        }
+        let a = SparseMatrix::try_new_from_triplets(n, n, &t).unwrap();
+        assert!(a.is_symmetric());
+        let lens: Vec<usize> = (0..n).map(|i| a.symbolic().col_range(i).len()).collect();
+        assert_eq!(lens, [11, 9, 9, 9, 9, 9, 9, 9, 9, 2, 2]);
+        let x: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).sin() + 0.3).collect();
+        let mut y = vec![0.0; n];
+        sym_mul(&a, &x, &mut y);
+        // Each column's products summed from the top (faer keeps rows sorted).
+        let sym = a.symbolic();
+        for (i, yi) in y.iter().enumerate() {
+            let mut expected = -0.0;
+            for k in sym.col_range(i) {
+                expected += a.val()[k] * x[sym.row_idx()[k] as usize];
+            }
+            assert_eq!(yi.to_bits(), expected.to_bits(), "row {i}");
+        }
     }
 
     #[test]
