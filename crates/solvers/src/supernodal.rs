@@ -34,6 +34,15 @@
 //! instructions per solve (callgrind); solving both species in one pass over the shared pattern
 //! (two lanes per entry) took 0.32–0.46 ms on one core, no faster than one species per core,
 //! and a two-way split of the elimination tree keeps 76 % of the work on its critical path.
+//! Timed too (one process, alternating, 4000 solves each): chain amalgamation of a supernode
+//! into the next when at most 10 / 20 / 30 / 50 % of the merged panel is zeros (2300 / 1559 /
+//! 1444 / 1277 supernodes instead of 2642) took 0.156–0.163 / 0.170–0.173 / 0.184–0.189 /
+//! 0.223–0.240 ms per solve against 0.155–0.170 ms unmerged; and the runs of width-one
+//! supernodes (mostly six in a row) taken in one loop without the per-supernode dispatch
+//! differed by less than the host's noise (0.20–0.25 ms per solve both ways, a busy host). Where the time goes: supernodes of width ≥ 7 hold 76 % of the entries
+//! and take about half of a solve (~0.3 ns per entry read), those of width one to six the
+//! other half (~0.85 ns per entry, indexed updates of `y`); a plain sum over an array of the
+//! factor's size, from L2, runs at ~57 GB/s, 0.025 ms per pass.
 
 use motile_sparse::Index;
 
