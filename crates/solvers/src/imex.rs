@@ -365,14 +365,14 @@ impl<S: LinearSolver> ImexStepper<S> {
             // Zipped rather than indexed: indexing `self.mu[i]` beside stores to `self.rhs`
             // reloads and bounds-checks every vector each iteration (3.6× slower at 5185 rows).
             ImexScheme::Sbdf2 => {
-                let old = self.mu.iter().zip(&self.mu_old).zip(f).zip(&self.f_old);
-                for (r, (((&mu, &mu_old), &fi), &f_old)) in self.rhs.iter_mut().zip(old) {
+                let inputs = self.mu.iter().zip(&self.mu_old).zip(f).zip(&self.f_old);
+                for (r, (((&mu, &mu_old), &fi), &f_old)) in self.rhs.iter_mut().zip(inputs) {
                     *r = 4.0 * mu - mu_old + 2.0 * tau * (2.0 * fi - f_old);
                 }
             }
             ImexScheme::Cnab => {
-                let old = self.mu.iter().zip(&self.ku).zip(f).zip(&self.f_old);
-                for (r, (((&mu, &ku), &fi), &f_old)) in self.rhs.iter_mut().zip(old) {
+                let inputs = self.mu.iter().zip(&self.ku).zip(f).zip(&self.f_old);
+                for (r, (((&mu, &ku), &fi), &f_old)) in self.rhs.iter_mut().zip(inputs) {
                     let f_ex = if first { fi } else { 1.5 * fi - 0.5 * f_old };
                     *r = mu - 0.5 * tau * ku + tau * f_ex;
                 }
