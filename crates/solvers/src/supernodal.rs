@@ -39,10 +39,14 @@
 //! 1444 / 1277 supernodes instead of 2642) took 0.156–0.163 / 0.170–0.173 / 0.184–0.189 /
 //! 0.223–0.240 ms per solve against 0.155–0.170 ms unmerged; and the runs of width-one
 //! supernodes (mostly six in a row) taken in one loop without the per-supernode dispatch
-//! differed by less than the host's noise (0.20–0.25 ms per solve both ways, a busy host). Where the time goes: supernodes of width ≥ 7 hold 76 % of the entries
-//! and take about half of a solve (~0.3 ns per entry read), those of width one to six the
-//! other half (~0.85 ns per entry, indexed updates of `y`); a plain sum over an array of the
-//! factor's size, from L2, runs at ~57 GB/s, 0.025 ms per pass.
+//! differed by less than the host's noise (0.20–0.25 ms per solve both ways, a busy host).
+//! Building this solve with `-C target-cpu=native` (AVX-512) changed nothing measurable
+//! either (forward 0.093–0.147 against 0.101–0.132 ms, four alternating pairs on a busy host).
+//!
+//! Where the time goes: supernodes of width ≥ 7 hold 76 % of the entries and take about half
+//! of a solve (~0.3 ns per entry read, bound by L2 bandwidth rather than vector width), those
+//! of width one to six the other half (~0.85 ns per entry, indexed updates of `y`); a plain
+//! sum over an array of the factor's size, from L2, runs at ~57 GB/s, 0.025 ms per pass.
 
 use motile_sparse::Index;
 
