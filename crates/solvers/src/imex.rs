@@ -363,7 +363,8 @@ impl<S: LinearSolver> ImexStepper<S> {
                 }
             }
             // Zipped rather than indexed: indexing `self.mu[i]` beside stores to `self.rhs`
-            // reloads and bounds-checks every vector each iteration (3.6× slower at 5185 rows).
+            // reloads and bounds-checks every vector each iteration (10.7 against 2.9 µs at
+            // 5185 rows in a probe).
             ImexScheme::Sbdf2 => {
                 let inputs = self.mu.iter().zip(&self.mu_old).zip(f).zip(&self.f_old);
                 for (r, (((&mu, &mu_old), &fi), &f_old)) in self.rhs.iter_mut().zip(inputs) {
